@@ -1,0 +1,106 @@
+"""The ``servokin`` command.
+
+Each command group lives in its own module under ``servokin.cli`` and exposes
+``register(subparsers, common)``: it adds its sub-commands with ``set_defaults(run=...)``.
+``run(args)`` returns an exit code (``None`` means 0) and raises ``ServokinError`` for every
+failure a user can meet; ``main`` prints that as one line and exits with its code.
+
+The global options (``--port``, ``--arm``, ``--calibration``, ``--json``) are accepted both
+before and after the command name: ``servokin --json fk 0 0 0`` and ``servokin fk 0 0 0 --json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .. import __version__
+from ..errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, ServokinError
+from ..resources import DEFAULT_ARM
+
+# Command-group modules, in the order their commands appear in --help.
+COMMAND_MODULES = (
+    "servokin.cli.kin",
+    "servokin.cli.simport",
+)
+
+DEFAULT_PORT = "mock://"
+
+DESCRIPTION = """\
+Kinematics and a safe controller for hobby serial-bus servo arms
+(Dynamixel Protocol 1.0/2.0, Feetech STS/SCS). Without --port, everything runs on a
+simulated arm, so every command can be tried without hardware."""
+
+EPILOG = """\
+examples:
+  servokin fk 30 0 45                 where the hand is for these joint angles (degrees)
+  servokin ik 2.0 5.5 2.0 --json      joint angles that put the hand at (2.0, 5.5, 2.0)
+  servokin COMMAND --help             what a command does, with an example
+
+exit codes: 0 ok, 1 goal not reached, 2 bad input, 3 hardware/bus trouble, 130 interrupted"""
+
+
+def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> None:
+    def default(value):
+        return argparse.SUPPRESS if suppress else value
+
+    group = parser.add_argument_group("global options")
+    group.add_argument("--port", metavar="URL", default=default(DEFAULT_PORT),
+                       help="serial port or pyserial URL: /dev/ttyUSB0, COM3, sim://..., "
+                            "socket://host:port; default mock:// (the simulated arm)")
+    group.add_argument("--arm", metavar="FILE", default=default(DEFAULT_ARM),
+                       help=f"arm description (TOML); default {DEFAULT_ARM}")
+    group.add_argument("--calibration", metavar="FILE", default=default(None),
+                       help="calibration file (servo ids, zero ticks, ranges)")
+    group.add_argument("--json", action="store_true", default=default(False),
+                       help="print machine-readable JSON instead of text")
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    def __init__(self, prog: str) -> None:
+        super().__init__(prog, max_help_position=32)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="servokin", description=DESCRIPTION, epilog=EPILOG,
+                                     formatter_class=_Formatter)
+    parser.add_argument("--version", action="version", version=f"servokin {__version__}")
+    _add_global_options(parser, suppress=False)
+
+    common = argparse.ArgumentParser(add_help=False)
+    _add_global_options(common, suppress=True)
+
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(subparsers, common)
+    return parser
+
+
+def add_command(subparsers, common, name: str, *, help: str, description: str,
+                example: str) -> argparse.ArgumentParser:
+    """Add one sub-command with the shared look: a description, an example, global options."""
+    return subparsers.add_parser(
+        name, help=help, description=description, parents=[common],
+        epilog="example:\n" + "\n".join("  " + line for line in example.strip().splitlines()),
+        formatter_class=_Formatter)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "run", None) is None:
+        parser.print_help(sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        code = args.run(args)
+    except ServokinError as error:
+        print(f"servokin: error: {error}", file=sys.stderr)
+        return error.exit_code
+    except KeyboardInterrupt:
+        print("servokin: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # Output piped into `head` and the like: not an error of ours.
+        return 0
+    return 0 if code is None else int(code)

@@ -1,0 +1,42 @@
+"""Finding the files servokin ships (arm descriptions, calibrations, keyframes).
+
+The top-level ``calibration/`` folder of the checkout is also installed as the package
+``servokin._calibration``. A path given by the user is used as it is when it exists; a path
+that does not exist but names a shipped file (``calibration/thesis-arm.toml`` or just
+``thesis-arm.toml``) resolves to the shipped copy, so the defaults work from any directory.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from .errors import ConfigError
+
+DEFAULT_ARM = "calibration/thesis-arm.toml"
+
+
+def shipped_dir() -> Path:
+    """The folder holding the shipped calibration files."""
+    return Path(str(resources.files("servokin._calibration")))
+
+
+def shipped_files() -> list[str]:
+    """Names of the shipped files, sorted."""
+    return sorted(p.name for p in shipped_dir().iterdir()
+                  if p.is_file() and not p.name.startswith(("_", ".")))
+
+
+def resolve(path: str | Path, *, what: str = "file") -> Path:
+    """Return an existing file for ``path``, falling back to a shipped file of the same name."""
+    given = Path(path).expanduser()
+    if given.is_file():
+        return given
+    if given.exists():
+        raise ConfigError(f"{what} is not a regular file", path=given)
+    if len(given.parts) == 1 or (len(given.parts) == 2 and given.parts[0] == "calibration"):
+        candidate = shipped_dir() / given.name
+        if candidate.is_file():
+            return candidate
+    raise ConfigError(f"{what} not found", path=given,
+                      hint="shipped files: " + ", ".join(shipped_files()))

@@ -1,0 +1,31 @@
+"""Shared test options.
+
+``--port URL`` points the hardware-safe subset (tests marked ``hardware``) at a real bus; without
+it those tests are skipped and everything runs against the simulator.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--port", default=None,
+                     help="serial port of a real arm; enables tests marked 'hardware'")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if config.getoption("--port"):
+        return
+    skip = pytest.mark.skip(reason="needs a real arm: pass --port /dev/ttyUSB0 (or similar)")
+    for item in items:
+        if "hardware" in item.keywords:
+            item.add_marker(skip)
+
+
+@pytest.fixture
+def hardware_port(request: pytest.FixtureRequest) -> str:
+    port = request.config.getoption("--port")
+    if not port:
+        pytest.skip("needs --port")
+    return port
