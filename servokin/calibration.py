@@ -1,0 +1,345 @@
+"""Joint angle <-> servo ticks, per joint, within limits; calibration files.
+
+A joint's calibration says which servo drives it and how: the servo ``id`` and ``model``, the
+tick at joint angle 0 (``zero_tick``), the ``direction`` (+1: ticks grow with the angle, -1:
+they shrink) and the calibrated range ``min_tick..max_tick`` (where the joint can physically
+go: found by moving it through its range). Ticks per degree come from the model (4096 over
+360° for X series and STS3215, 1024 over 300° for AX-12A).
+
+Safety rule, whatever the input: :meth:`JointCalibration.angle_to_ticks` only ever returns a
+tick inside ``min_tick..max_tick``. The angle is first clamped to the intersection of the
+joint's limits (from the arm description) and the angles of the calibrated range, then rounded
+to the nearest tick; ``clamped`` says when the clamp changed the angle. Rounding can put the
+commanded angle up to half a tick (0.044° on X series) past a joint limit, never past the
+calibrated range. NaN and infinite angles are refused (``InvalidTargetError``), not clamped:
+there is no sensible tick for them. ``ticks_to_angle`` inverts ``angle_to_ticks`` within half
+a tick.
+
+File format (TOML, beside the arm description in ``calibration/``)::
+
+    arm = "thesis-arm.toml"        # the arm description this calibrates (informational)
+    protocol = "dxl2"              # dxl1, dxl2 or feetech
+    baud = 1000000                 # bits per second of the bus
+
+    [joints.shoulder_ud]
+    id = 1
+    model = "XL430-W250"
+    zero_tick = 2048
+    direction = 1
+    min_tick = 1024
+    max_tick = 3072
+
+Saving is atomic: the file is written to a temporary file in the same folder, flushed to disk
+and renamed over the old one, so an interrupted save never leaves a broken calibration.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Mapping, Sequence
+
+from .buses import tables
+from .errors import ConfigError, InvalidTargetError
+from .fileio import atomic_write_text
+from .resources import resolve
+
+PROTOCOLS = tables.PROTOCOLS
+DIRECTIONS = (1, -1)
+# A joint's calibrated range must span at least this many ticks to be usable (≈ 5.6° on X
+# series): anything smaller is almost certainly a calibration taken without moving the joint.
+MIN_RANGE_TICKS = 64
+# Angles closer than this to a limit count as inside it (no "clamped" report for round-off).
+ANGLE_EPS_DEG = 1e-9
+
+
+@dataclass(frozen=True)
+class TickGoal:
+    """The result of mapping one angle: the tick to command and whether the angle was clamped."""
+
+    ticks: int
+    clamped: bool
+    angle_deg: float  # the angle that ``ticks`` stands for (after clamping and rounding)
+
+
+@dataclass(frozen=True)
+class JointCalibration:
+    """How one joint maps to one servo. See the module docstring."""
+
+    joint: str
+    servo_id: int
+    model: str
+    zero_tick: int
+    direction: int
+    min_tick: int
+    max_tick: int
+    # Joint limits from the arm description, in degrees; None = only the calibrated range counts.
+    lower_deg: float | None = None
+    upper_deg: float | None = None
+    spec: tables.ModelSpec = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        try:
+            spec = tables.model(self.model)
+        except KeyError as error:
+            raise ValueError(str(error).strip('"')) from None
+        object.__setattr__(self, "spec", spec)
+        object.__setattr__(self, "model", spec.name)
+        if self.direction not in DIRECTIONS:
+            raise ValueError(f"direction must be 1 or -1, not {self.direction}")
+        for name in ("zero_tick", "min_tick", "max_tick"):
+            value = getattr(self, name)
+            if not spec.min_tick <= value <= spec.max_tick:
+                raise ValueError(f"{name} {value} is outside the {spec.name}'s ticks "
+                                 f"{spec.min_tick}..{spec.max_tick}")
+        if self.min_tick >= self.max_tick:
+            raise ValueError(f"min_tick {self.min_tick} must be below max_tick {self.max_tick}")
+        if self.max_tick - self.min_tick < MIN_RANGE_TICKS:
+            raise ValueError(f"calibrated range {self.min_tick}..{self.max_tick} spans only "
+                             f"{self.max_tick - self.min_tick} ticks (at least "
+                             f"{MIN_RANGE_TICKS} needed): move the joint through its whole "
+                             "range while calibrating")
+        if (self.lower_deg is None) != (self.upper_deg is None):
+            raise ValueError("give both joint limits or neither")
+        lo, hi = self.angle_range_deg
+        if lo > hi:
+            raise ValueError(
+                f"the joint limits {self.lower_deg:g}..{self.upper_deg:g}° and the calibrated "
+                f"range ({self._range_angles()[0]:.1f}..{self._range_angles()[1]:.1f}°) do not "
+                "overlap: check zero_tick and direction")
+
+    # -- the map ------------------------------------------------------------------------
+
+    @property
+    def ticks_per_deg(self) -> float:
+        return self.spec.positions / self.spec.range_deg
+
+    def _range_angles(self) -> tuple[float, float]:
+        a = self.ticks_to_angle(self.min_tick)
+        b = self.ticks_to_angle(self.max_tick)
+        return (a, b) if a <= b else (b, a)
+
+    @property
+    def angle_range_deg(self) -> tuple[float, float]:
+        """The angles the joint may be commanded to: joint limits ∩ calibrated range."""
+        lo, hi = self._range_angles()
+        if self.lower_deg is not None:
+            lo, hi = max(lo, self.lower_deg), min(hi, self.upper_deg)
+        return lo, hi
+
+    def ticks_to_angle(self, ticks: float) -> float:
+        """Joint angle in degrees for a tick reading (no clamping: a reading is a fact)."""
+        return self.direction * (ticks - self.zero_tick) / self.ticks_per_deg
+
+    def angle_to_ticks(self, angle_deg: float) -> TickGoal:
+        """The tick to command for ``angle_deg``; always inside ``min_tick..max_tick``."""
+        angle = float(angle_deg)
+        if not math.isfinite(angle):
+            raise InvalidTargetError(f"joint {self.joint}: angle {angle_deg!r} is not a finite "
+                                     "number; no goal was sent")
+        lo, hi = self.angle_range_deg
+        clamped = angle < lo - ANGLE_EPS_DEG or angle > hi + ANGLE_EPS_DEG
+        angle = min(max(angle, lo), hi)
+        ticks = round(self.zero_tick + self.direction * angle * self.ticks_per_deg)
+        # The clamp above already keeps the tick in range up to round-off; this makes it a
+        # guarantee rather than a consequence of floating point.
+        ticks = min(max(ticks, self.min_tick), self.max_tick)
+        return TickGoal(ticks=ticks, clamped=clamped, angle_deg=self.ticks_to_angle(ticks))
+
+    def with_limits(self, lower_deg: float, upper_deg: float) -> "JointCalibration":
+        return replace(self, lower_deg=float(lower_deg), upper_deg=float(upper_deg))
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """The calibration of a whole arm: one :class:`JointCalibration` per joint, in the arm's
+    joint order, plus the bus settings."""
+
+    joints: tuple[JointCalibration, ...]
+    protocol: str
+    baud: int
+    arm: str | None = None
+    path: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.protocol not in PROTOCOLS:
+            raise ValueError(f"protocol must be one of {', '.join(PROTOCOLS)}, "
+                             f"not {self.protocol!r}")
+        seen: dict[int, str] = {}
+        for joint in self.joints:
+            if joint.servo_id in seen:
+                raise ValueError(f"servo id {joint.servo_id} is used by both "
+                                 f"{seen[joint.servo_id]} and {joint.joint}")
+            seen[joint.servo_id] = joint.joint
+            if joint.spec.protocol != self.protocol:
+                raise ValueError(f"joint {joint.joint}: a {joint.model} speaks "
+                                 f"{joint.spec.protocol}, but the bus is {self.protocol}")
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.joint for j in self.joints)
+
+    @property
+    def ids(self) -> tuple[int, ...]:
+        return tuple(j.servo_id for j in self.joints)
+
+    def joint(self, name: str) -> JointCalibration:
+        for j in self.joints:
+            if j.joint == name:
+                return j
+        raise KeyError(f"no joint {name!r} in the calibration; it has {', '.join(self.joint_names)}")
+
+    def by_id(self, servo_id: int) -> JointCalibration:
+        for j in self.joints:
+            if j.servo_id == servo_id:
+                return j
+        raise KeyError(f"no servo id {servo_id} in the calibration; it has {self.ids}")
+
+    def angles_to_ticks(self, angles_deg: Sequence[float]) -> tuple[dict[int, int], tuple[str, ...]]:
+        """Goals for all joints: ``({servo_id: tick}, names of the joints that were clamped)``.
+        Every angle is checked before anything is returned, so a NaN anywhere means no goals."""
+        if len(angles_deg) != len(self.joints):
+            raise InvalidTargetError(f"{len(angles_deg)} angles given for "
+                                     f"{len(self.joints)} joints ({', '.join(self.joint_names)})")
+        goals = [j.angle_to_ticks(a) for j, a in zip(self.joints, angles_deg)]
+        return ({j.servo_id: g.ticks for j, g in zip(self.joints, goals)},
+                tuple(j.joint for j, g in zip(self.joints, goals) if g.clamped))
+
+    def ticks_to_angles(self, ticks: Mapping[int, float]) -> tuple[float, ...]:
+        """Joint angles (degrees, arm order) for a reading ``{servo_id: tick}``."""
+        return tuple(j.ticks_to_angle(ticks[j.servo_id]) for j in self.joints)
+
+    def bind(self, arm) -> "Calibration":
+        """This calibration with the arm's joint limits attached, checked against the arm:
+        every joint of the arm must be calibrated (order taken from the arm)."""
+        names = tuple(arm.joint_names)
+        missing = [n for n in names if n not in self.joint_names]
+        extra = [n for n in self.joint_names if n not in names]
+        if missing or extra:
+            parts = []
+            if missing:
+                parts.append("missing " + ", ".join(missing))
+            if extra:
+                parts.append("unknown to the arm: " + ", ".join(extra))
+            raise ConfigError(f"joints do not match the arm {getattr(arm, 'name', '')}: "
+                              + "; ".join(parts), path=self.path, field="joints")
+        joints = []
+        for name, (lo, hi) in zip(names, arm.limits_deg):
+            try:
+                joints.append(self.joint(name).with_limits(lo, hi))
+            except ValueError as error:
+                raise ConfigError(str(error), path=self.path, field=f"joints.{name}") from None
+        return replace(self, joints=tuple(joints))
+
+
+# -- files ------------------------------------------------------------------------------------
+
+_JOINT_KEYS = {"id": int, "model": str, "zero_tick": int, "direction": int,
+               "min_tick": int, "max_tick": int}
+
+
+def _check_type(value, kind, *, path, field):
+    if kind is int and (isinstance(value, bool) or not isinstance(value, int)):
+        raise ConfigError(f"must be an integer, not {value!r}", path=path, field=field)
+    if kind is str and not isinstance(value, str):
+        raise ConfigError(f"must be a string, not {value!r}", path=path, field=field)
+    return value
+
+
+def parse_calibration(data: Mapping, *, path: str | None = None) -> Calibration:
+    """A :class:`Calibration` from the parsed TOML mapping; errors name the file and field."""
+    unknown = set(data) - {"arm", "protocol", "baud", "joints"}
+    if unknown:
+        raise ConfigError(f"unknown key(s) {', '.join(sorted(unknown))}; expected arm, protocol, "
+                          "baud, [joints.NAME]", path=path, field=sorted(unknown)[0])
+    for key in ("protocol", "baud", "joints"):
+        if key not in data:
+            raise ConfigError("missing", path=path, field=key)
+    protocol = _check_type(data["protocol"], str, path=path, field="protocol")
+    if protocol not in PROTOCOLS:
+        raise ConfigError(f"{protocol!r} is not a protocol; use one of {', '.join(PROTOCOLS)}",
+                          path=path, field="protocol")
+    baud = _check_type(data["baud"], int, path=path, field="baud")
+    if baud <= 0:
+        raise ConfigError(f"{baud} is not a baud rate", path=path, field="baud")
+    arm = data.get("arm")
+    if arm is not None:
+        _check_type(arm, str, path=path, field="arm")
+    if not isinstance(data["joints"], Mapping) or not data["joints"]:
+        raise ConfigError("needs one [joints.NAME] table per joint", path=path, field="joints")
+    joints = []
+    for name, entry in data["joints"].items():
+        where = f"joints.{name}"
+        if not isinstance(entry, Mapping):
+            raise ConfigError("must be a table", path=path, field=where)
+        unknown = set(entry) - set(_JOINT_KEYS)
+        if unknown:
+            raise ConfigError(f"unknown key(s) {', '.join(sorted(unknown))}; expected "
+                              + ", ".join(_JOINT_KEYS), path=path, field=where)
+        for key, kind in _JOINT_KEYS.items():
+            if key not in entry:
+                raise ConfigError("missing", path=path, field=f"{where}.{key}")
+            _check_type(entry[key], kind, path=path, field=f"{where}.{key}")
+        try:
+            joints.append(JointCalibration(
+                joint=name, servo_id=entry["id"], model=entry["model"],
+                zero_tick=entry["zero_tick"], direction=entry["direction"],
+                min_tick=entry["min_tick"], max_tick=entry["max_tick"]))
+        except ValueError as error:
+            raise ConfigError(str(error), path=path, field=where) from None
+    try:
+        return Calibration(joints=tuple(joints), protocol=protocol, baud=baud, arm=arm, path=path)
+    except ValueError as error:
+        raise ConfigError(str(error), path=path, field="joints") from None
+
+
+def load_calibration(path: str | Path, arm=None) -> Calibration:
+    """Read and validate a calibration file; with ``arm``, also check it against the arm and
+    attach the joint limits (see :meth:`Calibration.bind`)."""
+    file = resolve(path, what="calibration file")
+    try:
+        data = tomllib.loads(file.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"not valid TOML ({error})", path=file) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"cannot be read ({error})", path=file) from None
+    calibration = parse_calibration(data, path=str(file))
+    return calibration.bind(arm) if arm is not None else calibration
+
+
+def dumps_calibration(calibration: Calibration, *, comment: str | None = None) -> str:
+    """The TOML text of a calibration (what :func:`save_calibration` writes)."""
+    lines = []
+    if comment:
+        lines += [f"# {line}".rstrip() for line in comment.splitlines()] + [""]
+    if calibration.arm:
+        lines.append(f"arm = {_toml_string(calibration.arm)}")
+    lines += [f"protocol = {_toml_string(calibration.protocol)}", f"baud = {calibration.baud}"]
+    for j in calibration.joints:
+        lines += ["", f"[joints.{_toml_key(j.joint)}]", f"id = {j.servo_id}",
+                  f"model = {_toml_string(j.model)}", f"zero_tick = {j.zero_tick}",
+                  f"direction = {j.direction}", f"min_tick = {j.min_tick}",
+                  f"max_tick = {j.max_tick}"]
+    return "\n".join(lines) + "\n"
+
+
+def save_calibration(calibration: Calibration, path: str | Path, *,
+                     comment: str | None = None) -> Path:
+    """Write atomically: temporary file in the same folder, fsync, rename over ``path``."""
+    target = Path(path)
+    text = dumps_calibration(calibration, comment=comment)
+    # Parse what we are about to write: a calibration that cannot be read back is never saved.
+    parse_calibration(tomllib.loads(text), path=str(target))
+    return atomic_write_text(target, text)
+
+
+def _toml_string(value: str) -> str:
+    escaped = value.replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{escaped}"'
+
+
+def _toml_key(name: str) -> str:
+    bare = name and all(c.isalnum() or c in "-_" for c in name)
+    return name if bare else _toml_string(name)
