@@ -550,7 +550,8 @@ AX_12A = ModelSpec(
 # real units, so make a variant when yours differs). Speed registers count steps/s
 # (50 steps/s = 0.732 rpm), acceleration 100 steps/s^2 per unit. No-load 45 rpm
 # (0.222 s/60 deg at 7.4 V). Baud codes: Feetech's table (LeRobot's differs from code 5 on).
-# Firmware major 3 chosen; default voltage limits 4.0..8.0 V (7.4 V version) are assumptions.
+# Firmware major 3 chosen. Default voltage limits 4.0..14.0 V are an assumption that covers both
+# the 7.4 V and the 12 V versions (the reference's sync-read example reports 12.1 V, no error).
 STS3215 = ModelSpec(
     name="STS3215", protocol="feetech", model_number=777, firmware=3, byteorder="little",
     positions=4096, range_deg=360.0, center_tick=2048, min_tick=0, max_tick=4095,
@@ -579,7 +580,7 @@ STS3215 = ModelSpec(
         ("Min_Position_Limit", 9, 2, "RW", 0, {"minimum": 0, "maximum": 4094}),
         ("Max_Position_Limit", 11, 2, "RW", 4095, {"minimum": 1, "maximum": 4095}),
         ("Temperature_Limit", 13, 1, "RW", 70, {"minimum": 0, "maximum": 100, "unit": "C"}),
-        ("Max_Voltage_Limit", 14, 1, "RW", 80, {"minimum": 0, "maximum": 254, "unit": "V",
+        ("Max_Voltage_Limit", 14, 1, "RW", 140, {"minimum": 0, "maximum": 254, "unit": "V",
                                                 "scale": 0.1}),
         ("Min_Voltage_Limit", 15, 1, "RW", 40, {"minimum": 0, "maximum": 254, "unit": "V",
                                                 "scale": 0.1}),

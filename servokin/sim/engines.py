@@ -1,0 +1,629 @@
+"""Protocol engines: what the servos on a simulated bus answer to each instruction packet.
+
+One engine per protocol, each with its own rules (replies in the order real servos send them,
+status return levels, broadcast rules, error codes); framing and checksums come from
+:mod:`servokin.sim.framing`, the servo behaviour from :class:`~servokin.sim.servo.SimServo`.
+``execute(packet, bus)`` returns the reply packets, in order, each already merged when
+several servos at one id answered at once (``bus.collide``).
+
+Protocol 2.0 (reference §1): ping, broadcast ping, read, write, reg write, action, reboot,
+factory reset, clear, sync read, sync write, bulk read, bulk write, fast sync read, fast bulk
+read. The error byte is the enumerated result (1 result fail, 2 instruction, 3 CRC, 4 data
+range, 5 data length, 6 data limit, 7 access) OR-ed with the alert bit 0x80 while a hardware
+error is set. Unicast Action is answered (status return level 2) although SDK 4.1.0 never
+reads that reply (reference §1.8): the simulator does what the servo does.
+
+Protocol 1.0 (reference §2): ping, read, write, reg write, action, factory reset, sync write;
+error flags (input voltage, angle limit, overheating, range, checksum, overload, instruction).
+No broadcast ping; bulk read is MX-only, so an AX ignores it.
+
+Feetech (reference §3): ping (answered even to the broadcast id: all servos at once),
+read, write, reg write, action, reboot, sync read, sync write. The status byte mirrors the
+servo status bits; a bad checksum or an unknown instruction gets no reply.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from .framing import BROADCAST_ID, Packet, extract_p1, extract_p2, p1_packet, p2_packet, crc16
+from .servo import Refused, SimServo
+
+# Protocol 2.0 error numbers
+P2_RESULT_FAIL = 0x01
+P2_INSTRUCTION = 0x02
+P2_CRC = 0x03
+P2_DATA_RANGE = 0x04
+P2_DATA_LENGTH = 0x05
+P2_DATA_LIMIT = 0x06
+P2_ACCESS = 0x07
+P2_ALERT = 0x80
+_P2_REFUSAL = {"access": P2_ACCESS, "length": P2_DATA_LENGTH, "range": P2_DATA_RANGE,
+               "limit": P2_DATA_LIMIT, "angle": P2_DATA_LIMIT, "locked": P2_ACCESS}
+
+# Protocol 1.0 error flags
+P1_ANGLE = 0x02
+P1_RANGE = 0x08
+P1_CHECKSUM = 0x10
+P1_INSTRUCTION = 0x40
+_P1_REFUSAL = {"access": P1_RANGE, "length": P1_RANGE, "range": P1_RANGE, "limit": P1_ANGLE,
+               "angle": P1_ANGLE, "locked": P1_RANGE}
+
+_CLEAR_MULTI_TURN = bytes((0x01, 0x44, 0x58, 0x4C, 0x22))
+
+
+def _u16(data: bytes, at: int) -> int:
+    return data[at] | data[at + 1] << 8
+
+
+class _Engine:
+    protocol = ""
+
+    def __init__(self) -> None:
+        self._handlers: dict[int, Callable[[Packet, object], list[bytes]]] = {}
+
+    @staticmethod
+    def extract(buffer: bytearray) -> list[Packet]:
+        raise NotImplementedError
+
+    def execute(self, packet: Packet, bus) -> list[bytes]:
+        raise NotImplementedError
+
+    @staticmethod
+    def _unicast(bus, servo_id: int, reply_of: Callable[[SimServo], bytes | None]) -> list[bytes]:
+        replies = []
+        for servo in bus.listeners(servo_id):
+            reply = reply_of(servo)
+            if reply is not None:
+                replies.append(reply)
+        return [bus.collide(replies)] if replies else []
+
+
+# --------------------------------------------------------------------------------------------
+# Protocol 2.0
+# --------------------------------------------------------------------------------------------
+
+class Dxl2Engine(_Engine):
+    protocol = "dxl2"
+    extract = staticmethod(extract_p2)
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._handlers = {
+            0x01: self._ping, 0x02: self._read, 0x03: self._write, 0x04: self._reg_write,
+            0x05: self._action, 0x06: self._factory_reset, 0x08: self._reboot,
+            0x10: self._clear, 0x82: self._sync_read, 0x83: self._sync_write,
+            0x8A: self._fast_sync_read, 0x92: self._bulk_read, 0x93: self._bulk_write,
+            0x9A: self._fast_bulk_read,
+        }
+
+    @staticmethod
+    def status(servo: SimServo, error: int = 0, params: bytes = b"",
+               servo_id: int | None = None) -> bytes:
+        if servo.fault_bits:
+            error |= P2_ALERT
+        return p2_packet(servo.id if servo_id is None else servo_id,
+                         bytes((0x55, error)) + params)
+
+    def execute(self, packet: Packet, bus) -> list[bytes]:
+        if packet.stuffing_anomaly:
+            bus.note("unstuffed FF FF FD in an instruction")
+        sid = packet.servo_id
+        if not packet.intact:
+            if sid == BROADCAST_ID:
+                return []
+            return self._unicast(bus, sid, lambda s: self.status(s, P2_CRC))
+        handler = self._handlers.get(packet.instruction)
+        if handler is None:
+            if sid == BROADCAST_ID:
+                return []
+            return self._unicast(bus, sid, lambda s: self.status(s, P2_INSTRUCTION))
+        return handler(packet, bus)
+
+    # -- single servo instructions -------------------------------------------------------------
+
+    def _ping(self, packet: Packet, bus) -> list[bytes]:
+        def pong(servo: SimServo) -> bytes:
+            memory = servo.memory
+            model = servo.spec.registers["Model_Number"]
+            firmware = servo.spec.registers["Firmware_Version"]
+            return self.status(servo, 0, bytes(memory[model.address:model.end])
+                               + bytes(memory[firmware.address:firmware.end]))
+
+        if packet.servo_id != BROADCAST_ID:
+            return self._unicast(bus, packet.servo_id, pong)
+        # every servo answers, in id order; servos sharing an id answer at the same moment
+        replies: list[bytes] = []
+        group: list[bytes] = []
+        last = None
+        for servo in bus.hearing():
+            if servo.id != last and group:
+                replies.append(bus.collide(group))
+                group = []
+            last = servo.id
+            group.append(pong(servo))
+        if group:
+            replies.append(bus.collide(group))
+        return replies
+
+    def _read(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            return []
+        params = packet.params
+        if len(params) != 4:
+            return self._unicast(bus, packet.servo_id,
+                                 lambda s: self.status(s, P2_DATA_LENGTH))
+        address, length = _u16(params, 0), _u16(params, 2)
+
+        def answer(servo: SimServo) -> bytes | None:
+            if servo.status_return_level < 1:
+                return None
+            try:
+                return self.status(servo, 0, servo.read_bytes(address, length))
+            except Refused as refused:
+                return self.status(servo, _P2_REFUSAL[refused.reason])
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _writer(self, packet: Packet, bus, apply: Callable[[SimServo, int, bytes], None]):
+        params = packet.params
+        if len(params) < 3:
+            if packet.servo_id == BROADCAST_ID:
+                return []
+            return self._unicast(bus, packet.servo_id, lambda s: self.status(s, P2_DATA_LENGTH))
+        address, data = _u16(params, 0), params[2:]
+        if packet.servo_id == BROADCAST_ID:
+            for servo in bus.hearing():
+                try:
+                    apply(servo, address, data)
+                except Refused:
+                    pass
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            old_id, level = servo.id, servo.status_return_level
+            try:
+                apply(servo, address, data)
+                error = 0
+            except Refused as refused:
+                error = _P2_REFUSAL[refused.reason]
+            # the status goes out before a new id or baud rate takes effect
+            return self.status(servo, error, servo_id=old_id) if level == 2 else None
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _write(self, packet: Packet, bus) -> list[bytes]:
+        return self._writer(packet, bus, lambda s, a, d: s.write_bytes(a, d))
+
+    def _reg_write(self, packet: Packet, bus) -> list[bytes]:
+        return self._writer(packet, bus, lambda s, a, d: s.reg_write(a, d))
+
+    def _action(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            for servo in bus.hearing():
+                servo.action()
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            done = servo.action()
+            if servo.status_return_level < 2:
+                return None
+            return self.status(servo, 0 if done else P2_INSTRUCTION)
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _reboot(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            for servo in bus.hearing():
+                servo.reboot()
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            reply = self.status(servo) if servo.status_return_level == 2 else None
+            servo.reboot()
+            return reply
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _factory_reset(self, packet: Packet, bus) -> list[bytes]:
+        option = packet.params[0] if packet.params else 0xFF
+        keep = {"keep_id": option in (0x01, 0x02), "keep_baud": option == 0x02}
+        if packet.servo_id == BROADCAST_ID:
+            if option != 0xFF:          # broadcast reset-everything is ignored (fw >= 42)
+                for servo in bus.hearing():
+                    servo.factory_reset(**keep)
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            reply = self.status(servo) if servo.status_return_level == 2 else None
+            servo.factory_reset(**keep)
+            return reply
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _clear(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            if packet.params == _CLEAR_MULTI_TURN:
+                for servo in bus.hearing():
+                    servo.clear_multi_turn()
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            if packet.params != _CLEAR_MULTI_TURN:
+                error = P2_DATA_RANGE
+            else:
+                error = 0 if servo.clear_multi_turn() else P2_RESULT_FAIL
+            return self.status(servo, error) if servo.status_return_level == 2 else None
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    # -- group instructions (broadcast id) -----------------------------------------------------
+
+    def _read_reply(self, servo: SimServo, address: int, length: int) -> tuple[int, bytes]:
+        try:
+            return 0, servo.read_bytes(address, length)
+        except Refused as refused:
+            return _P2_REFUSAL[refused.reason], b""
+
+    def _group_replies(self, bus, requests: list[tuple[int, int, int]]) -> list[bytes]:
+        replies = []
+        for servo_id, address, length in requests:
+            group = []
+            for servo in bus.listeners(servo_id):
+                if servo.status_return_level < 1:
+                    continue
+                error, data = self._read_reply(servo, address, length)
+                group.append(self.status(servo, error, data))
+            if group:
+                replies.append(bus.collide(group))
+        return replies
+
+    def _fast_reply(self, bus, requests: list[tuple[int, int, int]]) -> list[bytes]:
+        """One combined packet, ID FE: 55, then per servo [error, id, data, CRC], where each
+        CRC field holds the running CRC so far and the last one is the packet's CRC. The chain
+        breaks at the first servo that does not answer (the rest never comes)."""
+        length = 1 + sum(n + 4 for _, _, n in requests)
+        packet = bytearray(b"\xff\xff\xfd\x00\xfe") + bytes((length & 0xFF, length >> 8, 0x55))
+        complete = True
+        for servo_id, address, n in requests:
+            blocks = []
+            for servo in bus.listeners(servo_id):
+                if servo.status_return_level < 1:
+                    continue
+                error, data = self._read_reply(servo, address, n)
+                if servo.fault_bits:
+                    error |= P2_ALERT
+                blocks.append(bytes((error, servo.id)) + data.ljust(n, b"\x00"))
+            if not blocks:
+                complete = False
+                break
+            packet += bus.collide(blocks)
+            crc = crc16(packet)
+            packet += bytes((crc & 0xFF, crc >> 8))
+        if len(packet) == 8:
+            return []
+        return [bytes(packet)] if complete or len(packet) > 8 else []
+
+    @staticmethod
+    def _sync_requests(params: bytes) -> list[tuple[int, int, int]] | None:
+        if len(params) < 5:
+            return None
+        address, length = _u16(params, 0), _u16(params, 2)
+        return [(servo_id, address, length) for servo_id in params[4:]]
+
+    @staticmethod
+    def _bulk_requests(params: bytes) -> list[tuple[int, int, int]] | None:
+        if not params or len(params) % 5:
+            return None
+        return [(params[i], _u16(params, i + 1), _u16(params, i + 3))
+                for i in range(0, len(params), 5)]
+
+    def _sync_read(self, packet: Packet, bus) -> list[bytes]:
+        requests = self._sync_requests(packet.params)
+        if packet.servo_id != BROADCAST_ID or requests is None:
+            return []
+        return self._group_replies(bus, requests)
+
+    def _fast_sync_read(self, packet: Packet, bus) -> list[bytes]:
+        requests = self._sync_requests(packet.params)
+        if packet.servo_id != BROADCAST_ID or requests is None:
+            return []
+        return self._fast_reply(bus, requests)
+
+    def _bulk_read(self, packet: Packet, bus) -> list[bytes]:
+        requests = self._bulk_requests(packet.params)
+        if packet.servo_id != BROADCAST_ID or requests is None:
+            return []
+        return self._group_replies(bus, requests)
+
+    def _fast_bulk_read(self, packet: Packet, bus) -> list[bytes]:
+        requests = self._bulk_requests(packet.params)
+        if packet.servo_id != BROADCAST_ID or requests is None:
+            return []
+        return self._fast_reply(bus, requests)
+
+    @staticmethod
+    def _write_each(bus, writes) -> None:
+        for servo_id, address, data in writes:
+            for servo in bus.listeners(servo_id):
+                try:
+                    servo.write_bytes(address, data)
+                except Refused:
+                    pass
+
+    def _sync_write(self, packet: Packet, bus) -> list[bytes]:
+        params = packet.params
+        if packet.servo_id != BROADCAST_ID or len(params) < 4:
+            return []
+        address, length = _u16(params, 0), _u16(params, 2)
+        step = length + 1
+        body = params[4:]
+        if length == 0 or len(body) % step:
+            return []
+        self._write_each(bus, [(body[i], address, body[i + 1:i + step])
+                               for i in range(0, len(body), step)])
+        return []
+
+    def _bulk_write(self, packet: Packet, bus) -> list[bytes]:
+        params = packet.params
+        if packet.servo_id != BROADCAST_ID:
+            return []
+        writes = []
+        i = 0
+        while i + 5 <= len(params):
+            servo_id, address, length = params[i], _u16(params, i + 1), _u16(params, i + 3)
+            data = params[i + 5:i + 5 + length]
+            if len(data) != length:
+                return []
+            writes.append((servo_id, address, data))
+            i += 5 + length
+        self._write_each(bus, writes)
+        return []
+
+
+# --------------------------------------------------------------------------------------------
+# Protocol 1.0 (AX) and Feetech share the frame, not the rules
+# --------------------------------------------------------------------------------------------
+
+class Dxl1Engine(_Engine):
+    protocol = "dxl1"
+    extract = staticmethod(extract_p1)
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._handlers = {0x01: self._ping, 0x02: self._read, 0x03: self._write,
+                          0x04: self._reg_write, 0x05: self._action, 0x06: self._factory_reset,
+                          0x83: self._sync_write, 0x92: self._ignore}
+
+    @staticmethod
+    def status(servo: SimServo, flags: int = 0, params: bytes = b"",
+               servo_id: int | None = None) -> bytes:
+        return p1_packet(servo.id if servo_id is None else servo_id,
+                         (flags | servo.fault_bits) & 0x7F, params)
+
+    def execute(self, packet: Packet, bus) -> list[bytes]:
+        sid = packet.servo_id
+        if not packet.intact:
+            if sid == BROADCAST_ID:
+                return []
+            return self._unicast(bus, sid, lambda s: self.status(s, P1_CHECKSUM)
+                                 if s.status_return_level > 0 else None)
+        handler = self._handlers.get(packet.instruction)
+        if handler is None:
+            if sid == BROADCAST_ID:
+                return []
+            return self._unicast(bus, sid, lambda s: self.status(s, P1_INSTRUCTION)
+                                 if s.status_return_level == 2 else None)
+        return handler(packet, bus)
+
+    @staticmethod
+    def _ignore(packet: Packet, bus) -> list[bytes]:
+        return []
+
+    def _ping(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            return []                    # no broadcast ping in Protocol 1.0
+        return self._unicast(bus, packet.servo_id, lambda s: self.status(s))
+
+    def _read(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            return []
+        params = packet.params
+
+        def answer(servo: SimServo) -> bytes | None:
+            if servo.status_return_level < 1:
+                return None
+            if len(params) != 2:
+                return self.status(servo, P1_RANGE)
+            try:
+                return self.status(servo, 0, servo.read_bytes(params[0], params[1]))
+            except Refused:
+                return self.status(servo, P1_RANGE)
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _writer(self, packet: Packet, bus, apply) -> list[bytes]:
+        params = packet.params
+        if packet.servo_id == BROADCAST_ID:
+            if len(params) >= 2:
+                for servo in bus.hearing():
+                    try:
+                        apply(servo, params[0], params[1:])
+                    except Refused:
+                        pass
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            old_id, level = servo.id, servo.status_return_level
+            flags = 0
+            if len(params) < 2:
+                flags = P1_RANGE
+            else:
+                try:
+                    apply(servo, params[0], params[1:])
+                except Refused as refused:
+                    flags = _P1_REFUSAL[refused.reason]
+            return self.status(servo, flags, servo_id=old_id) if level == 2 else None
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _write(self, packet: Packet, bus) -> list[bytes]:
+        return self._writer(packet, bus, lambda s, a, d: s.write_bytes(a, d))
+
+    def _reg_write(self, packet: Packet, bus) -> list[bytes]:
+        return self._writer(packet, bus, lambda s, a, d: s.reg_write(a, d))
+
+    def _action(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            for servo in bus.hearing():
+                servo.action()
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            done = servo.action()
+            if servo.status_return_level < 2:
+                return None
+            return self.status(servo, 0 if done else P1_INSTRUCTION)
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _factory_reset(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            for servo in bus.hearing():
+                servo.factory_reset()
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            reply = self.status(servo) if servo.status_return_level == 2 else None
+            servo.factory_reset()
+            return reply
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _sync_write(self, packet: Packet, bus) -> list[bytes]:
+        params = packet.params
+        if packet.servo_id != BROADCAST_ID or len(params) < 2:
+            return []
+        address, length = params[0], params[1]
+        step = length + 1
+        body = params[2:]
+        if length == 0 or len(body) % step:
+            return []
+        for i in range(0, len(body), step):
+            for servo in bus.listeners(body[i]):
+                try:
+                    servo.write_bytes(address, body[i + 1:i + step])
+                except Refused:
+                    pass
+        return []
+
+
+class FeetechEngine(Dxl1Engine):
+    """Feetech SCS/STS: the Protocol 1.0 frame with Feetech's rules (see the module text)."""
+
+    protocol = "feetech"
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._handlers = {0x01: self._ping, 0x02: self._read, 0x03: self._write,
+                          0x04: self._reg_write, 0x05: self._action, 0x08: self._reboot,
+                          0x82: self._sync_read, 0x83: self._sync_write}
+
+    @staticmethod
+    def status(servo: SimServo, flags: int = 0, params: bytes = b"",
+               servo_id: int | None = None) -> bytes:
+        return p1_packet(servo.id if servo_id is None else servo_id,
+                         servo.fault_bits & 0x7F, params)
+
+    def execute(self, packet: Packet, bus) -> list[bytes]:
+        if not packet.intact:
+            return []
+        handler = self._handlers.get(packet.instruction)
+        return handler(packet, bus) if handler is not None else []
+
+    def _ping(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            replies = [self.status(servo) for servo in bus.hearing()]
+            return [bus.collide(replies)] if replies else []
+        return self._unicast(bus, packet.servo_id, lambda s: self.status(s))
+
+    def _read_data(self, servo: SimServo, address: int, length: int) -> bytes:
+        end = min(address + length, len(servo.memory))
+        data = servo.read_bytes(address, max(0, end - address)) if address < end else b""
+        return data.ljust(length, b"\x00")
+
+    def _read(self, packet: Packet, bus) -> list[bytes]:
+        params = packet.params
+        if packet.servo_id == BROADCAST_ID or len(params) != 2:
+            return []
+        # reads are answered whatever the response status level
+        return self._unicast(bus, packet.servo_id,
+                             lambda s: self.status(s, 0, self._read_data(s, params[0], params[1])))
+
+    def _writer(self, packet: Packet, bus, apply) -> list[bytes]:
+        params = packet.params
+        if len(params) < 2:
+            return []
+        if packet.servo_id == BROADCAST_ID:
+            for servo in bus.hearing():
+                try:
+                    apply(servo, params[0], params[1:])
+                except Refused:
+                    pass
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            old_id, level = servo.id, servo.status_return_level
+            try:
+                apply(servo, params[0], params[1:])
+            except Refused:
+                pass                     # read-only or undefined: ignored, no error code
+            return self.status(servo, servo_id=old_id) if level >= 1 else None
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _action(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            for servo in bus.hearing():
+                servo.action()
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            servo.action()
+            return self.status(servo) if servo.status_return_level >= 1 else None
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _reboot(self, packet: Packet, bus) -> list[bytes]:
+        if packet.servo_id == BROADCAST_ID:
+            for servo in bus.hearing():
+                servo.reboot()
+            return []
+
+        def answer(servo: SimServo) -> bytes | None:
+            reply = self.status(servo) if servo.status_return_level >= 1 else None
+            servo.reboot()
+            return reply
+
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _sync_read(self, packet: Packet, bus) -> list[bytes]:
+        params = packet.params
+        if packet.servo_id != BROADCAST_ID or len(params) < 3:
+            return []
+        address, length = params[0], params[1]
+        replies = []
+        for servo_id in params[2:]:
+            group = [self.status(s, 0, self._read_data(s, address, length))
+                     for s in bus.listeners(servo_id)]
+            if group:
+                replies.append(bus.collide(group))
+        return replies
+
+
+def make_engine(protocol: str) -> _Engine:
+    engines = {"dxl2": Dxl2Engine, "dxl1": Dxl1Engine, "feetech": FeetechEngine}
+    try:
+        return engines[protocol]()
+    except KeyError:
+        raise ValueError(f"unknown protocol {protocol!r}; known: dxl2, dxl1, feetech") from None

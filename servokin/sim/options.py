@@ -1,0 +1,252 @@
+"""The options of a simulated bus, shared by the ``sim://`` URL and ``servokin sim-port`` (the
+same names, the same checks, the same defaults), and building the bus from them.
+
+Defaults: ids 1,2,3; the model XL430-W250 for ``dxl2``, AX-12A for ``dxl1``, STS3215 for
+``feetech``; every servo at 1,000,000 bps (the SDKs' default rate; ``factory`` gives a model's
+factory rate, e.g. 57600 for new X-series servos); no faults.
+
+Value forms: ``ids`` a comma list (repeats allowed: ``1,1,1`` are three new servos colliding);
+``model`` and ``baud`` one value for all servos or one per id; ``voltage`` and ``temperature``
+one value for all or ``ID:VALUE`` pairs; ``hw-error`` ``ID:KIND`` or ``ID:KIND@N`` (after N
+transactions), comma separated; probabilities 0..1; ``echo`` 0/1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..buses import tables
+from .faults import FaultConfig, HardwareErrorPlan
+
+OPTION_NAMES = ("protocol", "ids", "model", "baud", "drop", "corrupt", "late", "late-ms",
+                "unplug-after", "seed", "echo", "hw-error", "voltage", "temperature")
+
+DEFAULT_IDS = (1, 2, 3)
+DEFAULT_BAUD = 1_000_000
+FACTORY = "factory"
+
+
+class OptionError(ValueError):
+    """A bad option value; the message names the option."""
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    protocol: str = "dxl2"
+    ids: tuple[int, ...] = DEFAULT_IDS
+    models: tuple[str, ...] = ()                  # empty: the protocol's default model
+    bauds: tuple[int | str, ...] = (DEFAULT_BAUD,)
+    voltages: tuple[tuple[int | None, float], ...] = ()      # (id or None for all, volts)
+    temperatures: tuple[tuple[int | None, float], ...] = ()
+    faults: FaultConfig = field(default_factory=FaultConfig)
+
+    def __post_init__(self) -> None:
+        if self.protocol not in tables.PROTOCOLS:
+            raise OptionError(f"protocol must be one of {', '.join(tables.PROTOCOLS)}, "
+                              f"not {self.protocol!r}")
+        if not self.ids:
+            raise OptionError("ids: at least one servo id")
+        for servo_id in self.ids:
+            if not 0 <= servo_id <= 253:
+                raise OptionError(f"ids: {servo_id} is not a servo id (0..253)")
+        for name, values in (("model", self.models), ("baud", self.bauds)):
+            if len(values) not in (0, 1, len(self.ids)):
+                raise OptionError(f"{name}: give one value for all servos or one per id "
+                                  f"({len(self.ids)}), not {len(values)}")
+        for model_name in self.models:
+            spec = _model(model_name)
+            if spec.protocol != self.protocol:
+                raise OptionError(f"model: {spec.name} speaks {spec.protocol}, "
+                                  f"not {self.protocol}")
+        for i, servo_id in enumerate(self.ids):
+            spec = self.spec_for(i)
+            baud = self.baud_for(i)
+            if baud != FACTORY:
+                try:
+                    spec.baud_code(baud)
+                except ValueError as error:
+                    raise OptionError(f"baud: {error}") from None
+        known = set(self.ids)
+        for plan in self.faults.hw_errors:
+            if plan.servo_id not in known:
+                raise OptionError(f"hw-error: no servo at id {plan.servo_id}")
+            spec = self.spec_for(self.ids.index(plan.servo_id))
+            if plan.kind not in spec.fault_table:
+                raise OptionError(f"hw-error: {spec.name} has no fault {plan.kind!r}; it has "
+                                  + ", ".join(spec.fault_table))
+        for name, pairs in (("voltage", self.voltages), ("temperature", self.temperatures)):
+            for servo_id, _ in pairs:
+                if servo_id is not None and servo_id not in known:
+                    raise OptionError(f"{name}: no servo at id {servo_id}")
+
+    def spec_for(self, index: int) -> tables.ModelSpec:
+        if not self.models:
+            return tables.model(tables.DEFAULT_MODELS[self.protocol])
+        return _model(self.models[0] if len(self.models) == 1 else self.models[index])
+
+    def baud_for(self, index: int) -> int | str:
+        if not self.bauds:
+            return DEFAULT_BAUD
+        return self.bauds[0] if len(self.bauds) == 1 else self.bauds[index]
+
+    def describe(self) -> str:
+        """One line for people: what is on the bus."""
+        parts = []
+        for i, servo_id in enumerate(self.ids):
+            baud = self.baud_for(i)
+            parts.append(f"{servo_id}:{self.spec_for(i).name}@{baud}")
+        return f"{self.protocol} bus, servos " + ", ".join(parts)
+
+
+def _model(name: str) -> tables.ModelSpec:
+    try:
+        return tables.model(name)
+    except KeyError as error:
+        raise OptionError(f"model: {error.args[0]}") from None
+
+
+# -- parsing (the URL query and the command line use the same functions) ---------------------
+
+def parse_ids(text: str) -> tuple[int, ...]:
+    try:
+        ids = tuple(int(part) for part in text.split(",") if part.strip())
+    except ValueError:
+        raise OptionError(f"ids: expected a comma list of ids like 1,2,3, not {text!r}") from None
+    if not ids:
+        raise OptionError("ids: at least one servo id")
+    return ids
+
+
+def parse_models(text: str) -> tuple[str, ...]:
+    models = tuple(part.strip() for part in text.split(",") if part.strip())
+    for name in models:
+        _model(name)
+    return models
+
+
+def parse_bauds(text: str) -> tuple[int | str, ...]:
+    out: list[int | str] = []
+    for part in text.split(","):
+        part = part.strip().lower()
+        if part == FACTORY:
+            out.append(FACTORY)
+            continue
+        try:
+            out.append(int(part))
+        except ValueError:
+            raise OptionError(f"baud: expected bits per second (e.g. 1000000) or 'factory', "
+                              f"not {part!r}") from None
+    return tuple(out)
+
+
+def parse_probability(name: str, text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise OptionError(f"{name}: expected a probability 0..1, not {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise OptionError(f"{name}: expected a probability 0..1, not {text!r}")
+    return value
+
+
+def parse_number(name: str, text: str, kind=float, minimum: float = 0):
+    try:
+        value = kind(text)
+    except ValueError:
+        raise OptionError(f"{name}: expected a number, not {text!r}") from None
+    if value < minimum:
+        raise OptionError(f"{name}: must be at least {minimum}, not {text!r}")
+    return value
+
+
+def parse_flag(name: str, text: str) -> bool:
+    value = text.strip().lower()
+    if value in ("", "1", "true", "yes", "on"):
+        return True
+    if value in ("0", "false", "no", "off"):
+        return False
+    raise OptionError(f"{name}: expected 0 or 1, not {text!r}")
+
+
+def parse_hw_errors(text: str) -> tuple[HardwareErrorPlan, ...]:
+    plans = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        try:
+            servo_id, rest = part.split(":", 1)
+            kind, _, after = rest.partition("@")
+            plans.append(HardwareErrorPlan(int(servo_id), kind.strip().lower(),
+                                           int(after) if after else 0))
+        except ValueError:
+            raise OptionError(f"hw-error: expected ID:KIND or ID:KIND@N (e.g. 2:overload), "
+                              f"not {part!r}") from None
+    return tuple(plans)
+
+
+def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...]:
+    pairs: list[tuple[int | None, float]] = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        servo_id, sep, value = part.rpartition(":")
+        try:
+            pairs.append((int(servo_id) if sep else None, float(value)))
+        except ValueError:
+            raise OptionError(f"{name}: expected a number or ID:NUMBER pairs, "
+                              f"not {part!r}") from None
+    return tuple(pairs)
+
+
+def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") -> SimOptions:
+    """Options from name -> text (URL query or command line); unknown names are an error."""
+    unknown = [name for name in pairs if name not in OPTION_NAMES]
+    if unknown:
+        raise OptionError(f"unknown option {unknown[0]!r}; options: " + ", ".join(OPTION_NAMES))
+    get = pairs.get
+    protocol = get("protocol", protocol_default)
+    if protocol is None:
+        raise OptionError("protocol is required (dxl2, dxl1 or feetech)")
+    faults = FaultConfig(
+        drop=parse_probability("drop", get("drop", "0")),
+        corrupt=parse_probability("corrupt", get("corrupt", "0")),
+        late=parse_probability("late", get("late", "0")),
+        late_ms=parse_number("late-ms", get("late-ms", "50")),
+        unplug_after=(parse_number("unplug-after", get("unplug-after"), int)
+                      if get("unplug-after") not in (None, "") else None),
+        echo=parse_flag("echo", get("echo", "0")),
+        hw_errors=parse_hw_errors(get("hw-error", "")),
+        seed=parse_number("seed", get("seed"), int) if get("seed") not in (None, "") else None,
+    )
+    return SimOptions(
+        protocol=protocol.strip().lower(),
+        ids=parse_ids(get("ids", "1,2,3")),
+        models=parse_models(get("model", "")),
+        bauds=parse_bauds(get("baud", str(DEFAULT_BAUD))),
+        voltages=parse_per_servo("voltage", get("voltage", "")),
+        temperatures=parse_per_servo("temperature", get("temperature", "")),
+        faults=faults,
+    )
+
+
+def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
+    """A fresh :class:`~servokin.sim.bus.SimBus` as the options say."""
+    from .bus import SimBus
+    from .servo import SimServo
+
+    extra = {} if clock is None else {"clock": clock}
+    servos = []
+    for i, servo_id in enumerate(options.ids):
+        spec = options.spec_for(i)
+        baud = options.baud_for(i)
+        servo = SimServo(spec, servo_id, baud=None if baud == FACTORY else int(baud), **extra)
+        for target, volts in options.voltages:
+            if target in (None, servo_id):
+                servo.set_voltage(volts)
+        for target, celsius in options.temperatures:
+            if target in (None, servo_id):
+                servo.set_temperature(celsius)
+        servos.append(servo)
+    return SimBus(options.protocol, servos, faults=options.faults, name=name)

@@ -1,0 +1,245 @@
+"""The ``sim://`` pyserial URL handler: a serial port with simulated servos behind it.
+
+URL form::
+
+    sim://[NAME][?option=value[&option=value...]]
+
+options (the same names as the ``servokin sim-port`` flags; defaults in brackets):
+
+- ``protocol=dxl2|dxl1|feetech``   [dxl2]
+- ``ids=1,2,3``                    servo ids, repeats allowed (1,1,1: new servos colliding)
+- ``model=NAME[,NAME...]``         one for all or one per id [XL430-W250 / AX-12A / STS3215]
+- ``baud=B[,B...]``                the servos' rate, one for all or one per id; ``factory``
+                                   for the model's factory rate [1000000]
+- ``drop=P``                       drop a reply with probability P [0]
+- ``corrupt=P``                    change one byte of a reply with probability P [0]
+- ``late=P``, ``late-ms=N``        deliver a reply N ms late with probability P [0, 50]
+- ``unplug-after=N``               the port vanishes after N transactions [never]
+- ``seed=S``                       seed of the fault generator [random, see bus.faults.seed]
+- ``echo=0|1``                     echo every instruction first (half-duplex adapter) [0]
+- ``hw-error=ID:KIND[@N][,...]``   latch a hardware fault (overload, overheating, voltage,
+                                   ...) in servo ID from the start or after N transactions
+- ``voltage=V`` or ``ID:V,...``    input voltage in volts [the model's nominal]
+- ``temperature=C`` or ``ID:C,...``  temperature in degrees Celsius [25]
+
+Examples: ``sim://``; ``sim://?protocol=feetech&ids=1,2,3,4,5,6``;
+``sim://arm?protocol=dxl2&drop=0.05&seed=7``; ``sim://?ids=1,1,1&baud=factory``.
+
+A NAME makes the bus shared: see :mod:`servokin.sim.registry` (re-opening ``sim://NAME``
+reaches the same servos; ``BUSES.reset()`` forgets them). Without a name every open makes a
+new bus. Either way the open port carries it as ``port.sim_bus``, and closing and re-opening
+the same port object keeps it.
+
+Synchronous and in-process: the replies are ready when ``write`` returns (no threads). A late
+reply becomes readable once its delay has passed; ``reset_input_buffer`` discards only what
+has arrived, like a real adapter. The host's baud rate (``port.baudrate``) is what the servos
+are compared with. After ``unplug-after`` transactions, reading (once the buffer is empty),
+writing, flushing input and re-opening raise ``SerialException``, as an unplugged adapter does.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+import urllib.parse
+
+from serial.serialutil import PortNotOpenError, SerialBase, SerialException, Timeout, to_bytes
+
+from .bus import PortVanished, SimBus
+from .options import OptionError, from_pairs
+from .registry import BUSES
+
+URL_FORM = ("sim://[NAME][?protocol=dxl2|dxl1|feetech&ids=1,2,3&model=NAME&baud=B"
+            "&drop=P&corrupt=P&late=P&late-ms=N&unplug-after=N&seed=S&echo=0|1"
+            "&hw-error=ID:KIND[@N]&voltage=V&temperature=C]")
+
+_NAME = re.compile(r"^[A-Za-z0-9_.\-]*$")
+
+
+def parse_url(url: str):
+    """(name or None, options, whether any option was given) for a ``sim://`` URL; raises
+    :class:`~servokin.sim.options.OptionError` naming the problem and the expected form."""
+    parts = urllib.parse.urlsplit(url)
+    if parts.scheme.lower() != "sim":
+        raise OptionError(f"expected a URL in the form {URL_FORM}, not {url!r}")
+    name = parts.netloc
+    if parts.path not in ("", "/") or not _NAME.match(name):
+        raise OptionError(f"bad bus name {name + parts.path!r} in {url!r} (did you forget "
+                          f"the '?' before the options?); expected {URL_FORM}")
+    pairs: dict[str, str] = {}
+    for key, value in urllib.parse.parse_qsl(parts.query, keep_blank_values=True):
+        key = key.strip().lower()
+        pairs[key] = f"{pairs[key]},{value}" if key in pairs else value
+    try:
+        options = from_pairs(pairs)
+    except OptionError as error:
+        raise OptionError(f"{error}; expected {URL_FORM}") from None
+    return (name or None), options, bool(pairs)
+
+
+def bus_for_url(url: str) -> SimBus:
+    """The bus a ``sim://`` URL opens (fresh, or the named one from :data:`BUSES`)."""
+    from .options import build_bus
+
+    name, options, given = parse_url(url)
+    if name is None:
+        return build_bus(options)
+    return BUSES.open(name, options, options_given=given)
+
+
+class Serial(SerialBase):
+    """A serial port whose far end is a :class:`~servokin.sim.bus.SimBus`."""
+
+    BAUDRATES = (4800, 9600, 14400, 19200, 38400, 57600, 76800, 115200, 128000, 230400,
+                 250000, 460800, 500000, 576000, 921600, 1000000, 1152000, 2000000, 2500000,
+                 3000000, 3500000, 4000000, 4500000)
+
+    def __init__(self, *args, **kwargs) -> None:
+        self.sim_bus: SimBus | None = None
+        self._rx = bytearray()
+        self._later: list[tuple[float, bytes]] = []
+        super().__init__(*args, **kwargs)
+
+    # -- opening -------------------------------------------------------------------------
+
+    def open(self) -> None:
+        if self._port is None:
+            raise SerialException("Port must be configured before it can be used.")
+        if self.is_open:
+            raise SerialException("Port is already open.")
+        if self.sim_bus is None:
+            try:
+                self.sim_bus = bus_for_url(self._port)
+            except OptionError as error:
+                raise SerialException(str(error)) from None
+        if self.sim_bus.unplugged:
+            raise SerialException(f"could not open port {self._port}: the simulated adapter "
+                                  f"was unplugged")
+        self._rx.clear()
+        self._later.clear()
+        self.is_open = True
+        self._reconfigure_port()
+
+    def close(self) -> None:
+        # the bus stays attached: re-opening this port object reaches the same servos
+        self.is_open = False
+
+    def _reconfigure_port(self) -> None:
+        if self.sim_bus is not None:
+            self.sim_bus.host_baud = self._baudrate
+
+    # -- data ----------------------------------------------------------------------------
+
+    def _arrive(self) -> None:
+        """Move late replies whose time has come into the input buffer."""
+        now = time.monotonic()
+        later = self._later
+        while later and later[0][0] <= now:
+            self._rx += later.pop(0)[1]
+
+    def _check_plugged(self, what: str) -> None:
+        if self.sim_bus.unplugged:
+            self._later.clear()
+            raise SerialException(f"{what} failed: the simulated adapter was unplugged "
+                                  f"(device disconnected)")
+
+    @property
+    def in_waiting(self) -> int:
+        if not self.is_open:
+            raise PortNotOpenError()
+        if self._later:
+            self._arrive()
+        if not self._rx:
+            self._check_plugged("in_waiting")
+        return len(self._rx)
+
+    def read(self, size: int = 1) -> bytes:
+        if not self.is_open:
+            raise PortNotOpenError()
+        if self._later:
+            self._arrive()
+        rx = self._rx
+        if len(rx) < size and self._timeout != 0:
+            timeout = Timeout(self._timeout)
+            while len(rx) < size:
+                if not self._later:
+                    if timeout.is_infinite:
+                        break        # nothing more will ever come: do not hang forever
+                    time.sleep(timeout.time_left())
+                    break
+                wait = self._later[0][0] - time.monotonic()
+                left = timeout.time_left()
+                if left is not None and wait > left:
+                    time.sleep(left)
+                    break
+                time.sleep(max(0.0, wait))
+                self._arrive()
+        if not rx:
+            self._check_plugged("read")
+            return b""
+        data = bytes(rx[:size])
+        del rx[:size]
+        return data
+
+    def write(self, data) -> int:
+        if not self.is_open:
+            raise PortNotOpenError()
+        data = to_bytes(data)
+        try:
+            chunks = self.sim_bus.transact(data)
+        except PortVanished:
+            self._check_plugged("write")
+        if self._later:
+            self._arrive()
+        now = None
+        for delay, chunk in chunks:
+            if delay <= 0:
+                self._rx += chunk
+            else:
+                now = time.monotonic() if now is None else now
+                self._later.append((now + delay, chunk))
+                self._later.sort(key=lambda item: item[0])
+        return len(data)
+
+    def reset_input_buffer(self) -> None:
+        if not self.is_open:
+            raise PortNotOpenError()
+        self._check_plugged("reset_input_buffer")
+        if self._later:
+            self._arrive()
+        self._rx.clear()
+
+    def reset_output_buffer(self) -> None:
+        if not self.is_open:
+            raise PortNotOpenError()
+
+    def flush(self) -> None:
+        if not self.is_open:
+            raise PortNotOpenError()
+
+    # -- modem lines: nothing to do ------------------------------------------------------------
+
+    def _update_break_state(self) -> None:
+        pass
+
+    def _update_rts_state(self) -> None:
+        pass
+
+    def _update_dtr_state(self) -> None:
+        pass
+
+    @property
+    def cts(self) -> bool:
+        return True
+
+    @property
+    def dsr(self) -> bool:
+        return True
+
+    @property
+    def ri(self) -> bool:
+        return False
+
+    @property
+    def cd(self) -> bool:
+        return True

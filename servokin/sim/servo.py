@@ -1,0 +1,633 @@
+"""One simulated servo: a control-table image built from :mod:`servokin.buses.tables`, plus
+motion that follows a clock, plus the rules real servos enforce. No bytes on a wire here: the
+protocol engines (and the mock bus) call this API.
+
+    servo = SimServo(tables.XL430_W250, servo_id=1)
+    servo.write("Torque_Enable", 1)           # checked like a write from the host
+    servo.write("Goal_Position", 3000)
+    servo.read("Present_Position")            # moves with the clock
+    servo.write("ID", 5)                      # -> Refused("access"): EEPROM, torque is on
+    servo.poke("Temperature_Limit", 60)       # unchecked, for setting up a test
+    servo.set_position(1000)                  # a hand moving the arm (torque off only)
+    servo.inject_fault("overload")            # alert; torque cut when Shutdown says so
+    servo.reboot()                            # clears latched faults, RAM to defaults
+
+Rules by family (what the tables' ``protocol`` says the servo is):
+
+* Protocol 2.0 (X series): EEPROM (0..63) refused while torque is on (access); values outside
+  an item's range refused (range); a goal outside Min/Max_Position_Limit in position mode
+  refused (limit); writing part of an item refused (length); read-only items refused (access).
+* Protocol 1.0 (AX): no torque lock; Lock = 1 refuses EEPROM writes until a power cycle
+  (locked); a goal outside the angle limits refused (angle); other bad values (range).
+* Feetech (STS): no refusals with error codes exist; bad values are clamped into the item's
+  range and goals into the position limits. EEPROM writes made while Lock = 1 act at once but
+  are lost at :meth:`power_cycle`.
+
+Faults: :meth:`inject_fault` latches a fault bit until :meth:`reboot`; input voltage and
+temperature outside their limits set their bits while the condition lasts. A bit that is also
+set in the Shutdown item cuts the torque, latches, and keeps the torque off until a reboot
+(or power cycle) finds the condition gone.
+
+Motion: with torque on, the position moves toward the goal at the model's speed (profile
+velocity / Moving_Speed / Goal_Speed where set, capped at the model's no-load speed), with the
+profile acceleration where set; ``Moving`` is 1 while it moves. With torque off the servo holds
+still, and :meth:`set_position` moves it from outside. Velocity mode (X series mode 1, AX wheel
+mode, STS mode 1) turns at the goal velocity; the current and PWM modes hold still.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+from ..buses.tables import ModelSpec, Register
+
+Clock = Callable[[], float]
+
+# Reasons a write or read is refused; the engines turn them into their protocol's error codes.
+REFUSALS = ("access", "length", "range", "limit", "angle", "locked")
+
+_CHUNK_S = 0.002          # integration step while accelerating
+_ROOM_TEMPERATURE_C = 25.0
+
+
+class Refused(Exception):
+    """The servo refuses an instruction; ``reason`` is one of :data:`REFUSALS`.
+
+    Internal to the simulator and the mock bus (they turn it into a protocol error or a
+    servokin error); it never reaches a user as such.
+    """
+
+    def __init__(self, reason: str, detail: str = "") -> None:
+        assert reason in REFUSALS, reason
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason = reason
+        self.detail = detail
+
+
+class ManualClock:
+    """A clock for tests: time stands still until :meth:`advance` (seconds)."""
+
+    def __init__(self, start: float = 0.0) -> None:
+        self.now = float(start)
+
+    def __call__(self) -> float:
+        return self.now
+
+    def advance(self, seconds: float) -> float:
+        self.now += float(seconds)
+        return self.now
+
+
+class SimServo:
+    """A simulated servo of model ``spec`` at ``servo_id`` (any value 0..253, duplicates on a
+    bus allowed), answering at ``baud`` bits per second (``None``: the model's factory rate).
+    ``position`` is the present position at power-on (default: the centre tick); ``voltage``
+    (volts, default the model's nominal) and ``temperature`` (°C) can be changed later.
+    ``clock`` returns seconds (default ``time.monotonic``); inject a :class:`ManualClock` to
+    test moves over time.
+    """
+
+    def __init__(self, spec: ModelSpec, servo_id: int = 1, *, baud: int | None = None,
+                 position: float | None = None, voltage: float | None = None,
+                 temperature: float = _ROOM_TEMPERATURE_C, clock: Clock = time.monotonic) -> None:
+        self.spec = spec
+        self._clock = clock
+        self._regs = spec.registers
+        self._eeprom_size = spec.eeprom_size
+        self._family = spec.protocol
+        self.memory = bytearray(spec.memory_size)
+        self._load_defaults(range(spec.memory_size))
+        self._persisted = bytes(self.memory[:spec.eeprom_size])
+        self._raw = float(spec.center_tick if position is None else position)
+        self._vel = 0.0                        # ticks/s, signed
+        self._t = clock()
+        self._t0 = self._t
+        self._voltage = spec.nominal_voltage if voltage is None else float(voltage)
+        self._temperature = float(temperature)
+        self._latched = 0                      # fault bits kept until reboot
+        self._pending: tuple[int, bytes] | None = None
+        self._timed_speed: float | None = None
+        self._conditions = 0
+        self._configure()
+        self.poke("ID", servo_id)
+        if baud is not None:
+            self.poke("Baud_Rate", spec.baud_code(baud))
+        self._persist_eeprom(force=True)
+        self._power_on_ram()
+
+    # -- construction helpers ----------------------------------------------------------------
+
+    def _load_defaults(self, addresses) -> None:
+        wanted = set(addresses)
+        for reg in self.spec.table:
+            if reg.address in wanted and reg.default is not None:
+                self.memory[reg.address:reg.end] = reg.encode(reg.default, self.spec.byteorder)
+        # Identity comes from the spec's fields, so a variant's number/firmware is what pings.
+        for name, value in (("Model_Number", self.spec.model_number),
+                            ("Firmware_Version", self.spec.firmware)):
+            reg = self._regs[name]
+            if reg.address in wanted:
+                self.memory[reg.address:reg.end] = reg.encode(value, self.spec.byteorder)
+
+    def _power_on_ram(self) -> None:
+        """RAM to its power-on state: defaults, goal = present position, torque off."""
+        self._load_defaults(range(self._eeprom_size, self.spec.memory_size))
+        if "Max_Torque" in self._regs and "Torque_Limit" in self._regs:
+            self._set_raw("Torque_Limit", self._get("Max_Torque"))
+        self._pending = None
+        self._vel = 0.0
+        self._timed_speed = None
+        self._configure()
+        self._set_raw("Goal_Position", self._clamp_goal(round(self._present())))
+        self._configure()
+        self._refresh_faults()
+
+    # -- raw access to the image -----------------------------------------------------------
+
+    def _get(self, name: str) -> int:
+        reg = self._regs[name]
+        return reg.decode(self.memory[reg.address:reg.end], self.spec.byteorder)
+
+    def _set_raw(self, name: str, value: int) -> None:
+        reg = self._regs[name]
+        self.memory[reg.address:reg.end] = reg.encode(value, self.spec.byteorder)
+
+    def _has(self, name: str) -> bool:
+        return name in self._regs
+
+    # -- settings cached from the image (recomputed after every write) ----------------------
+
+    def _configure(self) -> None:
+        spec = self.spec
+        self._id = self._get("ID")
+        self._baud = spec.baud_rate(self._get("Baud_Rate"))
+        self._srl = self._get("Status_Return_Level")
+        self._torque_reg = self._get("Torque_Enable")
+        self._shutdown_mask = self._get("Shutdown") if self._has("Shutdown") else 0
+        self._offset = self._get("Homing_Offset") if self._has("Homing_Offset") else 0
+        if self._family == "feetech":
+            self._offset = -self._offset       # present = actual - offset on Feetech
+        self._min_limit = self._get("Min_Position_Limit")
+        self._max_limit = self._get("Max_Position_Limit")
+        self._goal = self._get("Goal_Position")
+        self._mode = self._operating_mode()
+        # speed cap and acceleration in ticks/s and ticks/s^2 (inf: no profile)
+        max_speed = spec.max_speed_ticks_s
+        accel = math.inf
+        if self._family == "dxl2":
+            limit = self._get("Velocity_Limit") or None
+            cap = max_speed if limit is None else min(max_speed, spec.velocity_to_ticks_s(limit))
+            time_based = bool(self._get("Drive_Mode") & 0x04)
+            velocity = self._get("Profile_Velocity")
+            acceleration = self._get("Profile_Acceleration")
+            if time_based:
+                speed = cap if self._timed_speed is None else min(cap, self._timed_speed)
+                if acceleration and velocity:
+                    accel = speed / (acceleration / 1000.0)
+            else:
+                speed = cap if velocity == 0 else min(cap, spec.velocity_to_ticks_s(velocity))
+                if acceleration:
+                    accel = acceleration * spec.acceleration_unit_deg_s2 * spec.ticks_per_rev / 360
+            self._goal_velocity = spec.velocity_to_ticks_s(self._get("Goal_Velocity"))
+        elif self._family == "dxl1":
+            units = self._get("Moving_Speed")
+            speed = max_speed if units == 0 else min(max_speed, spec.velocity_to_ticks_s(units))
+            # wheel mode: Moving_Speed bit 10 is the direction (1 = CW, decreasing)
+            magnitude = spec.velocity_to_ticks_s(units & 0x3FF)
+            self._goal_velocity = -magnitude if units & 0x400 else magnitude
+        else:
+            units = abs(self._get("Goal_Speed"))
+            speed = max_speed if units == 0 else min(max_speed, spec.velocity_to_ticks_s(units))
+            if self._get("Acceleration"):
+                accel = (self._get("Acceleration") * spec.acceleration_unit_deg_s2
+                         * spec.ticks_per_rev / 360)
+            self._goal_velocity = spec.velocity_to_ticks_s(self._get("Goal_Speed"))
+        self._speed = max(speed, 1e-9)
+        self._accel = accel
+
+    def _operating_mode(self) -> str:
+        if self._family == "dxl2":
+            return {3: "position", 4: "extended", 1: "velocity"}.get(
+                self._get("Operating_Mode"), "hold")
+        if self._family == "dxl1":
+            wheel = self._min_limit == 0 and self._max_limit == 0
+            return "velocity" if wheel else "position"
+        return {0: "position", 1: "velocity"}.get(self._get("Operating_Mode"), "hold")
+
+    # -- motion ----------------------------------------------------------------------------
+
+    def _present(self) -> float:
+        return self._raw + self._offset
+
+    @property
+    def torque(self) -> bool:
+        """Torque on (Feetech damping mode 2 counts as off: the shaft can be moved)."""
+        return self._torque_reg == 1
+
+    def _advance(self) -> None:
+        now = self._clock()
+        dt = now - self._t
+        if dt <= 0:
+            return
+        self._t = now
+        if not self.torque or self._mode == "hold":
+            self._vel = 0.0
+            return
+        if self._mode == "velocity":
+            self._vel = self._goal_velocity
+            self._raw += self._vel * dt
+            return
+        target = self._goal - self._offset
+        if self._raw == target and self._vel == 0.0:
+            return
+        if self._accel == math.inf:
+            distance = target - self._raw
+            step = self._speed * dt
+            if abs(distance) <= step:
+                self._raw, self._vel = float(target), 0.0
+            else:
+                self._vel = math.copysign(self._speed, distance)
+                self._raw += self._vel * dt
+            return
+        # trapezoidal profile, integrated in small steps while it lasts
+        remaining = dt
+        while remaining > 0:
+            h = min(_CHUNK_S, remaining)
+            remaining -= h
+            distance = target - self._raw
+            if abs(distance) < 0.5 and abs(self._vel) <= self._accel * h:
+                self._raw, self._vel = float(target), 0.0
+                break
+            brake = math.sqrt(2.0 * self._accel * abs(distance))
+            wanted = math.copysign(min(self._speed, brake), distance)
+            change = max(-self._accel * h, min(self._accel * h, wanted - self._vel))
+            self._vel += change
+            moved = self._vel * h
+            if (distance > 0 and moved >= distance) or (distance < 0 and moved <= distance):
+                self._raw, self._vel = float(target), 0.0
+                break
+            self._raw += moved
+
+    def _refresh(self) -> None:
+        """Bring the motion up to now and write the dynamic items into the image."""
+        self._advance()
+        spec = self.spec
+        moving = 1 if self._is_moving() else 0
+        self._set_raw("Present_Position", self._clamp_raw("Present_Position",
+                                                          round(self._present())))
+        units = self._vel / (spec.velocity_unit_rpm / 60.0 * spec.ticks_per_rev)
+        self._set_raw("Present_Velocity", self._clamp_raw("Present_Velocity", round(units)))
+        # A plausible load: a little to hold, more to move, signed by the direction.
+        load = 0.0
+        if self.torque:
+            load = 20.0 + 180.0 * min(1.0, abs(self._vel) / spec.max_speed_ticks_s)
+            load = math.copysign(load, self._vel) if self._vel else load
+        if self._has("Present_Load"):
+            self._set_raw("Present_Load", self._clamp_raw("Present_Load", round(load)))
+        if self._has("Present_Current"):
+            self._set_raw("Present_Current", self._clamp_raw("Present_Current", round(load)))
+        if self._has("Present_PWM"):
+            self._set_raw("Present_PWM", self._clamp_raw("Present_PWM", round(load * 0.885)))
+        self._set_raw("Moving", moving)
+        if self._has("Moving_Status"):
+            self._set_raw("Moving_Status", (moving << 1) | (0 if moving else 1))
+        if self._has("Realtime_Tick"):
+            self._set_raw("Realtime_Tick", int((self._clock() - self._t0) * 1000) % 32768)
+        self._set_raw("Present_Voltage", self._clamp_raw("Present_Voltage",
+                                                         round(self._voltage * 10)))
+        self._set_raw("Present_Temperature", self._clamp_raw("Present_Temperature",
+                                                             round(self._temperature)))
+        if self._has("Registered_Instruction"):
+            self._set_raw("Registered_Instruction", 0 if self._pending is None else 1)
+        if self._has("Hardware_Error_Status"):
+            self._set_raw("Hardware_Error_Status", self.fault_bits)
+
+    def _clamp_raw(self, name: str, value: int) -> int:
+        low, high = self._regs[name].value_range
+        return max(low, min(high, value))
+
+    # -- faults ----------------------------------------------------------------------------
+
+    def _condition_bits(self) -> int:
+        bits = 0
+        table = self.spec.fault_table
+        low = self._get("Min_Voltage_Limit") / 10.0
+        high = self._get("Max_Voltage_Limit") / 10.0
+        if "voltage" in table and not low <= self._voltage <= high:
+            bits |= 1 << table["voltage"]
+        if "overheating" in table and self._temperature > self._get("Temperature_Limit"):
+            bits |= 1 << table["overheating"]
+        return bits
+
+    def _refresh_faults(self) -> None:
+        conditions = self._condition_bits()
+        self._latched |= conditions & self._shutdown_mask
+        self._conditions = conditions
+        if self.fault_bits & self._shutdown_mask and self._torque_reg == 1:
+            self._set_raw("Torque_Enable", 0)
+            self._torque_reg = 0
+            self._vel = 0.0
+
+    @property
+    def fault_bits(self) -> int:
+        """The hardware error bits now set (the model's layout: ``spec.fault_bits``)."""
+        return self._latched | self._conditions
+
+    @property
+    def faults(self) -> tuple[str, ...]:
+        return self.spec.fault_names(self.fault_bits)
+
+    @property
+    def shut_down(self) -> bool:
+        """A fault listed in Shutdown is set: the torque is cut until a reboot."""
+        return bool(self.fault_bits & self._shutdown_mask)
+
+    def inject_fault(self, name: str) -> None:
+        """Latch a hardware fault (``"overload"``, ``"overheating"``, ``"voltage"``, ...)."""
+        self._advance()
+        self._latched |= self.spec.fault_mask([name])
+        self._refresh_faults()
+
+    def set_voltage(self, volts: float) -> None:
+        self._voltage = float(volts)
+        self._refresh_faults()
+
+    def set_temperature(self, celsius: float) -> None:
+        self._temperature = float(celsius)
+        self._refresh_faults()
+
+    @property
+    def voltage(self) -> float:
+        return self._voltage
+
+    @property
+    def temperature(self) -> float:
+        return self._temperature
+
+    # -- identity and state ------------------------------------------------------------------
+
+    @property
+    def id(self) -> int:
+        return self._id
+
+    @property
+    def baud(self) -> int:
+        """Bits per second this servo listens and answers at."""
+        return self._baud
+
+    @property
+    def status_return_level(self) -> int:
+        return self._srl
+
+    @property
+    def position(self) -> int:
+        """Present position in ticks (what Present_Position reads)."""
+        self._advance()
+        return round(self._present())
+
+    @property
+    def velocity_ticks_s(self) -> float:
+        self._advance()
+        return self._vel
+
+    @property
+    def moving(self) -> bool:
+        self._advance()
+        return self._is_moving()
+
+    def _is_moving(self) -> bool:
+        if self._vel != 0.0:
+            return True
+        # a goal just written: moving before any time has passed
+        return (self.torque and self._mode in ("position", "extended")
+                and abs(self._goal - self._offset - self._raw) >= 0.5)
+
+    def clear_multi_turn(self) -> bool:
+        """Protocol 2.0 Clear: fold the position into one turn; False (refused) while moving."""
+        if self.moving:
+            return False
+        turn = self.spec.positions
+        folded = self._present() % turn
+        self._raw = folded - self._offset
+        self._set_raw("Goal_Position", round(folded))
+        self._configure()
+        return True
+
+    @property
+    def goal(self) -> int:
+        return self._goal
+
+    def set_position(self, ticks: float) -> None:
+        """Move the shaft from outside (a hand moving the arm). Only with torque off: a servo
+        holding its position does not give way."""
+        if self.torque:
+            raise RuntimeError(f"servo {self.id}: torque is on, it holds its position")
+        self._advance()
+        self._raw = float(ticks) - self._offset
+        self._vel = 0.0
+
+    # -- reading and writing as the host does ------------------------------------------------
+
+    def read_bytes(self, address: int, length: int) -> bytes:
+        """``length`` bytes of the image from ``address`` (unused bytes read 0)."""
+        if address < 0 or length < 0 or address + length > len(self.memory):
+            raise Refused("access", f"{address}+{length} outside the table")
+        self._refresh()
+        return bytes(self.memory[address:address + length])
+
+    def read(self, name: str) -> int:
+        """A register's value, decoded."""
+        reg = self.spec.register(name)
+        return reg.decode(self.read_bytes(reg.address, reg.size), self.spec.byteorder)
+
+    def write_bytes(self, address: int, data: bytes) -> None:
+        """Write as the host does; raises :class:`Refused` and changes nothing when the servo
+        would refuse (several items are written all or nothing)."""
+        self._advance()
+        plan = self._check_write(address, bytes(data))
+        self._apply(plan)
+
+    def write(self, name: str, value: int) -> None:
+        reg = self.spec.register(name)
+        self.write_bytes(reg.address, reg.encode(value, self.spec.byteorder))
+
+    def _check_write(self, address: int, data: bytes) -> list[tuple[Register, int]]:
+        spec = self.spec
+        end = address + len(data)
+        if not data or address < 0 or end > len(self.memory):
+            raise Refused("access", f"{address}+{len(data)} outside the table")
+        plan: list[tuple[Register, int]] = []
+        at = address
+        while at < end:
+            reg = spec.register_at(at)
+            if reg is None:
+                raise Refused("access", f"no item at address {at}")
+            if reg.end > end:
+                raise Refused("length", f"{reg.name} is {reg.size} bytes")
+            if not reg.writable:
+                raise Refused("access", f"{reg.name} is read-only")
+            if at < self._eeprom_size:
+                if self._family == "dxl2" and self._torque_reg:
+                    raise Refused("access", f"{reg.name} is EEPROM and torque is on")
+                if self._family == "dxl1" and self._get("Lock"):
+                    raise Refused("locked", "EEPROM is locked until a power cycle")
+            value = reg.decode(data[at - address:reg.end - address], spec.byteorder) \
+                if self._family != "feetech" else self._decode_lenient(reg, data, at - address)
+            plan.append((reg, self._check_value(reg, value)))
+            at = reg.end
+        return plan
+
+    def _decode_lenient(self, reg: Register, data: bytes, offset: int) -> int:
+        raw = int.from_bytes(data[offset:offset + reg.size], self.spec.byteorder)
+        if reg.encoding == "sign-magnitude":
+            # Feetech firmware ignores bits above the sign bit
+            raw &= (1 << (reg.sign_bit + 1)) - 1
+        return reg.from_raw(raw)
+
+    def _check_value(self, reg: Register, value: int) -> int:
+        family = self._family
+        if reg.name == "Goal_Position" and self._mode == "position":
+            low, high = self._min_limit, self._max_limit
+            if not low <= value <= high:
+                if family == "dxl2":
+                    raise Refused("limit", f"goal {value} outside {low}..{high}")
+                if family == "dxl1":
+                    raise Refused("angle", f"goal {value} outside {low}..{high}")
+                value = max(low, min(high, value))
+        if not reg.accepts(value):
+            if family == "feetech":
+                if reg.choices is not None:
+                    return self._get(reg.name)       # an unknown mode: ignored
+                low = reg.minimum if reg.minimum is not None else value
+                high = reg.maximum if reg.maximum is not None else value
+                return max(low, min(high, value))
+            raise Refused("range", f"{reg.name} = {value}")
+        return value
+
+    def _apply(self, plan: list[tuple[Register, int]]) -> None:
+        spec = self.spec
+        eeprom_touched = False
+        goal_written = False
+        for reg, value in plan:
+            name = reg.name
+            if name == "Torque_Enable":
+                if value == 128 and self._family == "feetech":
+                    # make the present position read 2048: present = actual - offset
+                    offset = round(self._raw) - spec.center_tick
+                    self._set_raw("Homing_Offset", max(-2047, min(2047, offset)))
+                    value = 0
+                    eeprom_touched = True
+                if value == 1 and self.shut_down:
+                    value = 0                        # forced off until a reboot
+                if value == 1 and not self.torque:
+                    # the servo drives to Goal_Position as it stands (a jump if the arm was moved)
+                    self._vel = 0.0
+            if name == "Operating_Mode" and value != self._get("Operating_Mode"):
+                # X series: a mode change resets the profile and the PWM goal
+                for item in ("Profile_Velocity", "Profile_Acceleration"):
+                    self._set_raw(item, 0)
+                self._set_raw("Goal_PWM", self._get("PWM_Limit"))
+            self.memory[reg.address:reg.end] = reg.encode(value, spec.byteorder)
+            if reg.address < self._eeprom_size:
+                eeprom_touched = True
+            if name == "Goal_Position":
+                goal_written = True
+        if eeprom_touched:
+            self._persist_eeprom()
+        if goal_written and self._family == "dxl2" and self._get("Drive_Mode") & 0x04:
+            total_ms = self._get("Profile_Velocity")
+            distance = abs(self._get("Goal_Position") - self._offset - self._raw)
+            self._timed_speed = distance / (total_ms / 1000.0) if total_ms else None
+        self._configure()
+        self._refresh_faults()
+
+    def poke(self, name: str, value: int) -> None:
+        """Set an item without the servo's rules (setting up a test); side effects apply."""
+        reg = self.spec.register(name)
+        self._advance()
+        self.memory[reg.address:reg.end] = reg.encode(value, self.spec.byteorder)
+        if reg.address < self._eeprom_size:
+            self._persist_eeprom()
+        self._configure()
+        self._refresh_faults()
+
+    def poke_bytes(self, address: int, data: bytes) -> None:
+        """Set raw bytes of the image without the servo's rules."""
+        self._advance()
+        self.memory[address:address + len(data)] = data
+        if address < self._eeprom_size:
+            self._persist_eeprom()
+        self._configure()
+        self._refresh_faults()
+
+    def _persist_eeprom(self, force: bool = False) -> None:
+        if force or self._family != "feetech" or self._get("Lock") == 0:
+            self._persisted = bytes(self.memory[:self._eeprom_size])
+
+    # -- registered writes ---------------------------------------------------------------------
+
+    def reg_write(self, address: int, data: bytes) -> None:
+        """Check and store a write for :meth:`action`."""
+        self._check_write(address, bytes(data))
+        self._pending = (address, bytes(data))
+
+    @property
+    def has_registered(self) -> bool:
+        return self._pending is not None
+
+    def action(self) -> bool:
+        """Carry out the registered write; False when there was none."""
+        if self._pending is None:
+            return False
+        address, data = self._pending
+        self._pending = None
+        try:
+            self.write_bytes(address, data)
+        except Refused:
+            pass                     # the state changed since it was registered
+        return True
+
+    # -- reboot, power, factory reset -----------------------------------------------------------
+
+    def reboot(self) -> None:
+        """Restart: latched faults cleared (kept when their condition persists), RAM to its
+        power-on state, torque off; EEPROM and position unchanged."""
+        self._advance()
+        self._latched = 0
+        self._power_on_ram()
+
+    def power_cycle(self) -> None:
+        """Power off and on: like a reboot, and EEPROM back to what was persisted (on Feetech,
+        writes made while Lock = 1 are lost)."""
+        self._advance()
+        self.memory[:self._eeprom_size] = self._persisted
+        self._load_defaults(reg.address for reg in self.spec.table if not reg.writable
+                            and reg.address < self._eeprom_size)
+        self._latched = 0
+        self._configure()
+        self._power_on_ram()
+
+    def factory_reset(self, *, keep_id: bool = False, keep_baud: bool = False) -> None:
+        """EEPROM to the factory values (optionally keeping ID and baud rate), then reboot."""
+        servo_id, baud = self._get("ID"), self._get("Baud_Rate")
+        self._load_defaults(range(self._eeprom_size))
+        if keep_id:
+            self._set_raw("ID", servo_id)
+        if keep_baud:
+            self._set_raw("Baud_Rate", baud)
+        self._persist_eeprom(force=True)
+        self._latched = 0
+        self._configure()
+        self._power_on_ram()
+
+    def _clamp_goal(self, value: int) -> int:
+        if self._mode != "position":
+            return value
+        return max(self._min_limit, min(self._max_limit, value))
+
+    def __repr__(self) -> str:
+        return (f"SimServo({self.spec.name}, id={self.id}, baud={self.baud}, "
+                f"torque={'on' if self.torque else 'off'}, position={self.position}, "
+                f"faults={list(self.faults)})")
