@@ -1,5 +1,258 @@
-"""Placeholder: this command group is being written (see the issue tracker)."""
+"""``servokin fk`` and ``servokin ik``: the kinematics on the command line (no servos involved).
+
+JSON contract (scripts rely on these keys; more may be added, none renamed):
+
+    fk: {"tip": [x, y, z], "joints": {name: [x, y, z], ...}, "tips": {...}, "units": "..."}
+    ik: {"target": [...], "angles_deg": [...], "tip": [...], "error": e, "iterations": n,
+         "converged": true|false, "solver": "...", "joint_names": [...], "tip_name": "...",
+         "restarts": n, "tolerance": t, "units": "...", "message": "..."}
+        an unreachable target (with --json) prints the closest pose with "converged": false,
+        "reachable": false and "nearest": [x, y, z], and the error line on stderr.
+
+Exit codes: 0 converged, 1 not converged or out of reach, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from ..errors import EXIT_NOT_REACHED, ConfigError, UnreachableError, UsageError
+from . import add_command
+
+FK_EXAMPLE = """\
+servokin fk 30 0 45
+servokin fk 0 20 90 --json
+servokin fk 10 20 30 0 0 0 --arm calibration/upper-body.toml"""
+
+IK_EXAMPLE = """\
+servokin ik 2.0 5.5 2.0
+servokin ik 2.0 5.5 2.0 --solver ccd --json
+servokin ik 2.0 5.5 2.0 --solver jacobian --gain 0.2 --start 0 0 60
+servokin ik 150 40 120 --arm calibration/so100-arm.toml
+servokin ik --from-file targets.csv --json       # one x,y,z per line"""
 
 
 def register(subparsers, common) -> None:
-    return None
+    from ..kinematics import SOLVERS
+
+    fk = add_command(
+        subparsers, common, "fk", help="joint angles (degrees) -> joint and tip positions",
+        description="Forward kinematics: where every joint and end effector is for the given "
+                    "joint angles, in degrees, one per joint of the arm in the file's order "
+                    "(a prismatic joint takes its value in the arm's units).",
+        example=FK_EXAMPLE)
+    fk.add_argument("angles", nargs="+", type=float, metavar="ANGLE",
+                    help="one angle in degrees per joint, in the arm file's order")
+    fk.set_defaults(run=run_fk)
+
+    ik = add_command(
+        subparsers, common, "ik", help="target point -> joint angles (inverse kinematics)",
+        description="Inverse kinematics: joint angles that put an end effector at X Y Z (in "
+                    "the arm's units). The default solver 'auto' uses the closed form where "
+                    "the arm allows it and damped least squares with seeded restarts "
+                    "elsewhere; the others run the named method (with restarts after "
+                    "stalls). Joint limits hold at every step. Exit code 0 when converged, "
+                    "1 when not converged or out of reach.",
+        example=IK_EXAMPLE)
+    ik.add_argument("target", nargs="*", type=float, metavar="X Y Z",
+                    help="target position (three numbers)")
+    ik.add_argument("--solver", choices=SOLVERS, default="auto",
+                    help="IK method (default auto)")
+    ik.add_argument("--gain", type=float, metavar="G",
+                    help="step gain; for 'jacobian' the study's convergence coefficient "
+                         "(default 0.1 there, 1 elsewhere)")
+    ik.add_argument("--tol", type=float, metavar="T",
+                    help="distance that counts as reached (default: the arm file's tolerance)")
+    ik.add_argument("--max-iter", type=int, metavar="N",
+                    help="iteration budget over all searches (1 = exactly one step)")
+    ik.add_argument("--start", nargs="+", type=float, metavar="A",
+                    help="start pose in degrees (default: the rest pose)")
+    ik.add_argument("--tip", metavar="NAME",
+                    help="end effector (default: the only one, or the arm that can reach)")
+    ik.add_argument("--best-effort", action="store_true",
+                    help="for a target out of reach, print the closest pose instead of an error")
+    ik.add_argument("--path", action="store_true",
+                    help="with --json, add 'path_deg': every intermediate pose")
+    ik.add_argument("--from-file", metavar="FILE",
+                    help="solve one 'x,y,z' per line (# comments and blank lines skipped)")
+    ik.set_defaults(run=run_ik)
+
+
+def _load(args):
+    from ..kinematics import load_arm
+
+    return load_arm(args.arm)
+
+
+def _vec(values) -> list[float]:
+    return [float(v) for v in values]
+
+
+def _fmt(point, digits: int = 4) -> str:
+    return "(" + ", ".join(f"{v:.{digits}f}" for v in point) + ")"
+
+
+# -- fk ----------------------------------------------------------------------------------------
+
+def run_fk(args) -> int:
+    arm = _load(args)
+    if len(args.angles) != len(arm.joint_names):
+        raise UsageError(f"fk needs {len(arm.joint_names)} joint values for {arm.name} "
+                         f"({', '.join(arm.joint_names)}), got {len(args.angles)}")
+    q = [math.radians(v) if revolute else v for v, revolute in zip(args.angles, arm.revolute)]
+    for value, name in zip(args.angles, arm.joint_names):
+        if not math.isfinite(value):
+            raise UsageError(f"joint {name}: {value} is not a finite number")
+    pose = arm.fk(q)
+    outside = [name for value, (lo, hi), name in zip(q, arm.limits_rad, arm.joint_names)
+               if not lo <= value <= hi]
+    if args.json:
+        out = {"tip": _vec(pose.tip), "joints": {n: _vec(p) for n, p in pose.joints.items()},
+               "tips": {n: _vec(p) for n, p in pose.tips.items()}, "units": arm.units,
+               "outside_limits": outside}
+        print(json.dumps(out))
+        return 0
+    angles = ", ".join(f"{n}={v:g}{'°' if r else ' ' + arm.units}"
+                       for n, v, r in zip(arm.joint_names, args.angles, arm.revolute))
+    print(f"{arm.name} at {angles}")
+    width = max(len(n) for n in (*arm.joint_names, *arm.tips))
+    for name, point in pose.tips.items():
+        print(f"  {name:<{width}}  {_fmt(point)} {arm.units}   (end effector)")
+    for name, point in pose.joints.items():
+        print(f"  {name:<{width}}  {_fmt(point)} {arm.units}")
+    if outside:
+        print(f"note: outside the joint limits: {', '.join(outside)}")
+    return 0
+
+
+# -- ik ----------------------------------------------------------------------------------------
+
+def _start_rad(arm, args):
+    if args.start is None:
+        return None
+    values = args.start
+    if len(values) == len(arm.joint_names):
+        flags = arm.revolute
+    else:
+        chain = arm.chain(args.tip)
+        if len(values) != chain.size:
+            raise UsageError(f"--start needs {chain.size} values in degrees "
+                             f"({', '.join(chain.joint_names)}), got {len(values)}")
+        flags = chain.revolute
+    return [math.radians(v) if revolute else v for v, revolute in zip(values, flags)]
+
+
+def _options(arm, args) -> dict:
+    if args.max_iter is not None and args.max_iter < 1:
+        raise UsageError(f"--max-iter must be at least 1, not {args.max_iter}")
+    return {"tip": args.tip, "start_rad": _start_rad(arm, args), "solver": args.solver,
+            "tol": args.tol, "max_iter": args.max_iter, "gain": args.gain,
+            "keep_path": args.path}
+
+
+def _solve_one(arm, target, args, options):
+    """(result, error): the solve, or for an out-of-reach target with --json or
+    --best-effort the closest pose plus the UnreachableError (None otherwise)."""
+    from ..kinematics import solve
+
+    try:
+        return solve(arm, target, best_effort=args.best_effort, **options), None
+    except UnreachableError as error:
+        if not (args.json or args.from_file):
+            raise
+        return solve(arm, target, best_effort=True, **options), error
+
+
+def _as_json(result, error, args) -> str:
+    out = result.as_dict(path=args.path)
+    if error is not None:
+        out["reachable"] = False
+        out["nearest"] = list(error.nearest)
+        out["message"] = str(error)
+    return json.dumps(out)
+
+
+def _print_text(arm, result) -> None:
+    units = arm.units
+    reached = "reached" if result.converged else "did NOT reach"
+    print(f"{result.tip_name} {reached} {_fmt(result.target, 3)}: error {result.error:.2g} "
+          f"{units} (tolerance {result.tolerance:g})")
+    print(f"solver {result.solver}: {result.message}")
+    width = max(len(n) for n in result.joint_names)
+    for name, value, revolute in zip(result.joint_names, result.angles_deg, result._revolute):
+        unit = "°" if revolute else f" {units}"
+        print(f"  {name:<{width}}  {value:9.3f}{unit}")
+    print(f"tip at {_fmt(result.tip_position)} {units}")
+
+
+def run_ik(args) -> int:
+    arm = _load(args)
+    options = _options(arm, args)
+    if args.from_file:
+        if args.target:
+            raise UsageError("give either X Y Z or --from-file, not both")
+        return _run_file(arm, Path(args.from_file), args, options)
+    if len(args.target) != 3:
+        raise UsageError(f"ik needs a target X Y Z (three numbers), got {len(args.target)}"
+                         + ("" if args.target else "; or use --from-file FILE"))
+    result, error = _solve_one(arm, args.target, args, options)
+    if args.json:
+        print(_as_json(result, error, args))
+    else:
+        if error is None and not result.converged and args.best_effort:
+            print("out of reach: best effort")
+        _print_text(arm, result)
+    if error is not None:
+        print(f"servokin: error: {error}", file=sys.stderr)
+        return error.exit_code
+    return 0 if result.converged else EXIT_NOT_REACHED
+
+
+def _read_targets(path: Path) -> list[tuple[int, tuple[float, float, float]]]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError("targets file not found", path=path) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"cannot read targets file: {error}", path=path) from None
+    targets = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = [p for p in line.replace(",", " ").split() if p]
+        try:
+            values = tuple(float(p) for p in parts)
+        except ValueError:
+            values = ()
+        if len(values) != 3 or not all(math.isfinite(v) for v in values):
+            raise ConfigError(f"expected 'x,y,z' (three finite numbers), got {line!r}",
+                              path=path, field=f"line {number}")
+        targets.append((number, values))
+    if not targets:
+        raise ConfigError("no targets in the file (one 'x,y,z' per line)", path=path)
+    return targets
+
+
+def _run_file(arm, path: Path, args, options) -> int:
+    targets = _read_targets(path)
+    failures = 0
+    for number, target in targets:
+        result, error = _solve_one(arm, target, args, options)
+        if error is not None or not result.converged:
+            failures += 1
+        if args.json:
+            print(_as_json(result, error, args), flush=True)
+            continue
+        angles = " ".join(f"{v:8.3f}" for v in result.angles_deg)
+        status = ("out of reach" if error is not None
+                  else "converged" if result.converged else "NOT converged")
+        print(f"{_fmt(target, 3)} -> [{angles}]  error {result.error:.2g}  "
+              f"{result.solver}, {result.iterations} it  {status}", flush=True)
+    if failures:
+        print(f"servokin: {failures} of {len(targets)} targets not reached", file=sys.stderr)
+        return EXIT_NOT_REACHED
+    return 0

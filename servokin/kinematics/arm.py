@@ -1,0 +1,244 @@
+"""The :class:`Arm`: an arm description with its maths (forward kinematics, Jacobian, workspace).
+
+Joint values are radians for revolute joints and the arm's units for prismatic ones; every
+position is in the arm's units, in the base frame of the file.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidTargetError, KinematicsError
+from . import iterative
+from .analytic import ClosedForm
+from .chain import BASE_FRAME, Chain, joint_frame, point_in_frame
+from .checks import check_angles, check_point, check_vector
+from .model import BASE, ArmSpec, read_arm_spec
+
+Point = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ForwardKinematics:
+    """Positions for one pose: ``joints`` every joint (for drawing), ``tips`` every end
+    effector, ``tip`` the first end effector's position."""
+
+    joints: dict[str, Point]
+    tips: dict[str, Point]
+    tip: Point
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """The shell a tip can reach before joint limits: ``r_min <= |p - center| <= r_max``.
+
+    For a shoulder-elbow chain the bounds are exact (|L1 − L2| and L1 + L2 for the study's
+    arm); for other chains ``r_max`` is the sum of the link lengths and ``r_min`` the bound the
+    triangle inequality gives, so a point outside is certainly out of reach and a point inside
+    may still be out of reach of the limits (``Arm.reachable`` decides that).
+    """
+
+    center: Point
+    r_min: float
+    r_max: float
+    exact: bool
+
+    def contains(self, point, slack: float = 0.0) -> bool:
+        r = math.dist(point, self.center)
+        return self.r_min - slack <= r <= self.r_max + slack
+
+
+class Arm:
+    """An arm: joints in a tree with named tips. Build one with :func:`load_arm`."""
+
+    def __init__(self, spec: ArmSpec) -> None:
+        self.spec = spec
+        self.name = spec.name
+        self.description = spec.description
+        self.units = spec.units
+        self.tolerance = spec.tolerance
+        self.path = spec.path
+        self.joints = spec.joints
+        self.joint_names = tuple(j.name for j in spec.joints)
+        self.tips = tuple(t.name for t in spec.tips)
+        self.revolute = tuple(j.revolute for j in spec.joints)
+        self.limits_rad = tuple((j.lower, j.upper) for j in spec.joints)
+        self.limits_deg = tuple(_to_deg(j.revolute, (j.lower, j.upper)) for j in spec.joints)
+        self.rest_rad = tuple(j.rest for j in spec.joints)
+        self.rest_deg = _to_deg(self.revolute, self.rest_rad)
+
+        index = {name: i for i, name in enumerate(self.joint_names)}
+        self._chains: dict[str, Chain] = {}
+        self._closed: dict[str, ClosedForm | None] = {}
+        self._workspaces: dict[str, Workspace] = {}
+        for tip in spec.tips:
+            names = []
+            parent = tip.parent
+            while parent != BASE:
+                names.append(parent)
+                parent = spec.joints[index[parent]].parent
+            indices = tuple(sorted(index[n] for n in names))
+            chain = Chain.build(tuple(spec.joints[i] for i in indices), indices, tip)
+            closed = ClosedForm.for_chain(chain)
+            self._chains[tip.name] = chain
+            self._closed[tip.name] = closed
+            self._workspaces[tip.name] = _workspace(chain, closed)
+        self._parts = {name: (self._chains[name], self._closed[name]) for name in self.tips}
+        self._tip_offsets = {t.name: (t.parent, t.origin) for t in spec.tips}
+
+    def __repr__(self) -> str:
+        return (f"Arm({self.name!r}, joints={list(self.joint_names)}, tips={list(self.tips)}, "
+                f"units={self.units!r})")
+
+    # -- structure ----------------------------------------------------------------------------
+
+    def _tip_name(self, tip: str | None) -> str:
+        if tip is None:
+            return self.tips[0]
+        if tip not in self._chains:
+            raise KinematicsError(f"arm {self.name!r} has no end effector {tip!r}",
+                                  hint="its end effectors: " + ", ".join(self.tips))
+        return tip
+
+    def chain(self, tip: str | None = None) -> Chain:
+        """The compiled chain from the root to ``tip`` (default: the first tip)."""
+        chain = self._chains.get(self.tips[0] if tip is None else tip)
+        return chain if chain is not None else self._chains[self._tip_name(tip)]
+
+    def closed_form(self, tip: str | None = None) -> ClosedForm | None:
+        """The closed-form solver for that tip's chain, or None when its geometry has none."""
+        return self._closed[self.chain(tip).tip_name]
+
+    def parts(self, tip: str) -> tuple[Chain, ClosedForm | None]:
+        """(chain, closed form or None) of a tip, in one look-up (the solver's hot path)."""
+        parts = self._parts.get(tip)
+        return parts if parts is not None else self._parts[self._tip_name(tip)]
+
+    def workspace(self, tip: str | None = None) -> Workspace:
+        return self._workspaces[self._tip_name(tip)]
+
+    def chain_pose(self, q_rad, tip: str | None = None, what: str = "joint angles") -> tuple:
+        """Joint values for a tip's chain, given either for that chain or for every joint."""
+        chain = self.chain(tip)
+        values = check_vector(q_rad, what)
+        if len(values) == chain.size:
+            return values
+        if len(values) == len(self.joint_names):
+            return tuple(values[i] for i in chain.indices)
+        raise InvalidTargetError(
+            f"{what} must be {chain.size} numbers (for {', '.join(chain.joint_names)})"
+            + (f" or {len(self.joint_names)} (every joint)" if len(self.joint_names) != chain.size
+               else "") + f", got {len(values)}")
+
+    # -- kinematics ---------------------------------------------------------------------------
+
+    def fk(self, q_rad) -> ForwardKinematics:
+        """Every joint's and every tip's position for joint values over all ``joint_names``."""
+        values = check_angles(q_rad, len(self.joint_names))
+        frames = {BASE: BASE_FRAME}
+        joints = {}
+        for joint, value in zip(self.joints, values):
+            frame = joint_frame(frames[joint.parent], joint, value)
+            frames[joint.name] = frame
+            joints[joint.name] = (frame[9], frame[10], frame[11])
+        tips = {name: point_in_frame(frames[parent], origin)
+                for name, (parent, origin) in self._tip_offsets.items()}
+        return ForwardKinematics(joints, tips, tips[self.tips[0]])
+
+    def jacobian(self, q_rad, tip: str | None = None) -> np.ndarray:
+        """The analytic geometric position Jacobian of a tip's chain.
+
+        Parameters
+        ----------
+        q_rad : sequence of float, shape (n,) or (len(joint_names),)
+            The chain's joint values, or every joint's.
+
+        Returns
+        -------
+        jacobian : array, shape (3, n)
+            d(tip)/d(q) for the chain's joints, root first.
+        """
+        chain = self.chain(tip)
+        _, jx, jy, jz = chain.tip_and_jacobian(self.chain_pose(q_rad, tip))
+        return np.array((jx, jy, jz), dtype=float)
+
+    # -- workspace ----------------------------------------------------------------------------
+
+    def reachable(self, point, tip: str | None = None) -> bool:
+        """Whether some pose within the joint limits puts a tip (that one, or any when None)
+        within the arm's tolerance of ``point``."""
+        point = check_point(point)
+        names = self.tips if tip is None else (self._tip_name(tip),)
+        return any(self._reachable_by(point, name) for name in names)
+
+    def nearest_reachable(self, point, tip: str | None = None) -> Point:
+        """The reachable point nearest ``point`` (over every tip when None).
+
+        Exact when the closed form has a solution; otherwise the best of a damped-least-squares
+        minimisation of the distance from several seeds (the closed form's clamped candidates
+        where there is one), so it is the nearest point found, a local search.
+        """
+        point = check_point(point)
+        names = self.tips if tip is None else (self._tip_name(tip),)
+        best = min((self.nearest_pose(point, name) for name in names), key=lambda r: r[2])
+        return best[1]
+
+    def _reachable_by(self, point: Point, tip: str) -> bool:
+        if not self._workspaces[tip].contains(point, self.tolerance):
+            return False
+        closed = self._closed[tip]
+        chain = self._chains[tip]
+        if closed is not None and closed.candidates(point, chain.rest):
+            return True
+        return self.nearest_pose(point, tip)[2] <= self.tolerance
+
+    def nearest_pose(self, point: Point, tip: str, start=None) -> tuple[tuple, Point, float]:
+        """(pose, tip position, distance) of the closest pose found to ``point``."""
+        chain = self._chains[tip]
+        closed = self._closed[tip]
+        start = chain.rest if start is None else tuple(start)
+        if closed is not None:
+            exact = closed.solve(point, start)
+            if exact is not None:
+                at = chain.tip_position(exact)
+                return exact, at, math.dist(at, point)
+        seeds = [start, chain.rest]
+        if closed is not None:
+            seeds += closed.candidates(point, start, pull=True)
+        seeds += chain.seeds[:16]
+        found = iterative.Search(None)
+        for seed in seeds:
+            iterative.search(chain, "dls", point, list(seed), self.tolerance * 1e-3, 60, 1.0,
+                             found)
+            if found.converged:
+                break
+        return tuple(found.q), found.tip, found.error
+
+
+def _to_deg(revolute, values):
+    if isinstance(revolute, bool):
+        return tuple(math.degrees(v) if revolute else v for v in values)
+    return tuple(math.degrees(v) if r else v for r, v in zip(revolute, values))
+
+
+def _workspace(chain: Chain, closed: ClosedForm | None) -> Workspace:
+    center = chain.root_position()
+    if closed is not None:
+        return Workspace(center, closed.r_min, closed.r_max, True)
+    lengths = [math.dist(j.origin, (0.0, 0.0, 0.0)) for j in chain.joints[1:]]
+    lengths.append(math.dist(chain.tip_offset, (0.0, 0.0, 0.0)))
+    has_slide = not all(chain.revolute)
+    r_min = 0.0 if has_slide else max(0.0, 2.0 * max(lengths) - sum(lengths))
+    return Workspace(center, r_min, chain.reach, False)
+
+
+def load_arm(path: str | Path) -> Arm:
+    """Read an arm description (a user file, or a shipped one such as ``thesis-arm.toml``).
+
+    Raises :class:`~servokin.errors.ConfigError` naming the file and the field of any error.
+    """
+    return Arm(read_arm_spec(path))

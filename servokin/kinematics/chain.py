@@ -1,0 +1,323 @@
+"""A serial chain (the joints from the root to one tip) compiled into flat per-joint constants.
+
+Solvers call forward kinematics and the Jacobian thousands of times per second on 3- to
+6-vectors. On such small vectors plain Python floats and ``math`` beat numpy by 10-20x (numpy
+pays ~1 µs per call whatever the size), so a chain is compiled once into one tuple of numbers
+per joint and evaluated in straight-line float code. Rotations about a principal axis (the
+common case: servos are mounted square) touch only two columns of the frame, which halves the
+work; any other axis takes the general Rodrigues path.
+
+Frames are row-major 3x3 rotations ``r00 .. r22`` and a position ``px, py, pz``; a joint's
+frame is ``parent · Trans(origin) · R_fixed · Motion(axis, q)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, RESTART_SEEDS
+from .model import IDENTITY, PRISMATIC, Joint, Tip
+
+# Per-joint motion codes.
+_ROT_X, _ROT_Y, _ROT_Z, _ROT_GENERAL, _SLIDE = range(5)
+
+_cos = math.cos
+_sin = math.sin
+
+
+def _record(joint: Joint) -> tuple:
+    """Flat constants of one joint: (code, sign, ox, oy, oz, fixed rotation or None, kx, ky, kz)."""
+    kx, ky, kz = joint.axis
+    fixed = None if joint.rotation == IDENTITY else joint.rotation
+    if joint.kind == PRISMATIC:
+        return (_SLIDE, 1.0, *joint.origin, fixed, kx, ky, kz)
+    for code, component in ((_ROT_X, kx), (_ROT_Y, ky), (_ROT_Z, kz)):
+        if abs(abs(component) - 1.0) < 1e-15:
+            sign = 1.0 if component > 0 else -1.0
+            return (code, sign, *joint.origin, fixed, kx, ky, kz)
+    return (_ROT_GENERAL, 1.0, *joint.origin, fixed, kx, ky, kz)
+
+
+def _step(frame: tuple, record: tuple, q: float) -> tuple:
+    """The frame of a joint at value ``q`` from its parent's frame (one generic step)."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz = frame
+    code, sign, ox, oy, oz, fixed, kx, ky, kz = record
+    px += r00 * ox + r01 * oy + r02 * oz
+    py += r10 * ox + r11 * oy + r12 * oz
+    pz += r20 * ox + r21 * oy + r22 * oz
+    if fixed is not None:
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_matrix(
+            (r00, r01, r02, r10, r11, r12, r20, r21, r22), fixed)
+    if code == _SLIDE:
+        px += (r00 * kx + r01 * ky + r02 * kz) * q
+        py += (r10 * kx + r11 * ky + r12 * kz) * q
+        pz += (r20 * kx + r21 * ky + r22 * kz) * q
+        return (r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz)
+    c = _cos(sign * q)
+    s = _sin(sign * q)
+    if code == _ROT_X:
+        r01, r02 = c * r01 + s * r02, c * r02 - s * r01
+        r11, r12 = c * r11 + s * r12, c * r12 - s * r11
+        r21, r22 = c * r21 + s * r22, c * r22 - s * r21
+    elif code == _ROT_Y:
+        r00, r02 = c * r00 - s * r02, c * r02 + s * r00
+        r10, r12 = c * r10 - s * r12, c * r12 + s * r10
+        r20, r22 = c * r20 - s * r22, c * r22 + s * r20
+    elif code == _ROT_Z:
+        r00, r01 = c * r00 + s * r01, c * r01 - s * r00
+        r10, r11 = c * r10 + s * r11, c * r11 - s * r10
+        r20, r21 = c * r20 + s * r21, c * r21 - s * r20
+    else:
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_rotation(
+            (r00, r01, r02, r10, r11, r12, r20, r21, r22), kx, ky, kz, c, s)
+    return (r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz)
+
+
+def _times_matrix(r: tuple, f: tuple) -> tuple:
+    """r · f for row-major 3x3 tuples."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    f00, f01, f02, f10, f11, f12, f20, f21, f22 = f
+    return (r00 * f00 + r01 * f10 + r02 * f20, r00 * f01 + r01 * f11 + r02 * f21,
+            r00 * f02 + r01 * f12 + r02 * f22,
+            r10 * f00 + r11 * f10 + r12 * f20, r10 * f01 + r11 * f11 + r12 * f21,
+            r10 * f02 + r11 * f12 + r12 * f22,
+            r20 * f00 + r21 * f10 + r22 * f20, r20 * f01 + r21 * f11 + r22 * f21,
+            r20 * f02 + r21 * f12 + r22 * f22)
+
+
+def _times_rotation(r: tuple, kx: float, ky: float, kz: float, c: float, s: float) -> tuple:
+    """r · Rot(k, θ) for a unit axis k, with c = cos θ and s = sin θ (Rodrigues)."""
+    t = 1.0 - c
+    m00, m01, m02 = t * kx * kx + c, t * kx * ky - s * kz, t * kx * kz + s * ky
+    m10, m11, m12 = t * kx * ky + s * kz, t * ky * ky + c, t * ky * kz - s * kx
+    m20, m21, m22 = t * kx * kz - s * ky, t * ky * kz + s * kx, t * kz * kz + c
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    return (r00 * m00 + r01 * m10 + r02 * m20, r00 * m01 + r01 * m11 + r02 * m21,
+            r00 * m02 + r01 * m12 + r02 * m22,
+            r10 * m00 + r11 * m10 + r12 * m20, r10 * m01 + r11 * m11 + r12 * m21,
+            r10 * m02 + r11 * m12 + r12 * m22,
+            r20 * m00 + r21 * m10 + r22 * m20, r20 * m01 + r21 * m11 + r22 * m21,
+            r20 * m02 + r21 * m12 + r22 * m22)
+
+
+_PRIMES = (2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37)
+
+
+def _halton(index: int, base: int) -> float:
+    """The index-th element of the van der Corput sequence in ``base`` (in (0, 1))."""
+    fraction, value = 1.0, 0.0
+    while index > 0:
+        fraction /= base
+        value += fraction * (index % base)
+        index //= base
+    return value
+
+
+BASE_FRAME = IDENTITY + (0.0, 0.0, 0.0)
+
+
+def joint_frame(parent_frame: tuple, joint: Joint, q: float) -> tuple:
+    """The frame (r00..r22, px, py, pz) of ``joint`` at value ``q`` (slow path, for drawing)."""
+    return _step(parent_frame, _record(joint), q)
+
+
+def point_in_frame(frame: tuple, offset: tuple[float, float, float]) -> tuple[float, float, float]:
+    r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz = frame
+    ox, oy, oz = offset
+    return (px + r00 * ox + r01 * oy + r02 * oz,
+            py + r10 * ox + r11 * oy + r12 * oz,
+            pz + r20 * ox + r21 * oy + r22 * oz)
+
+
+@dataclass(frozen=True, eq=False)
+class Chain:
+    """The joints from the root to one tip, compiled.
+
+    ``joint_names`` root first; ``indices`` their positions in the arm's joint order;
+    ``lower``/``upper``/``rest`` radians (revolute) or units (prismatic); ``revolute`` a flag per
+    joint; ``reach`` an upper bound of the distance from the root joint to the tip; ``step_caps``
+    the largest change per iterative step of each joint; ``seeds``
+    restart poses spread evenly inside the limits (a Halton sequence: deterministic, so every
+    solve of the same target does the same thing).
+    """
+
+    tip_name: str
+    joint_names: tuple[str, ...]
+    indices: tuple[int, ...]
+    joints: tuple[Joint, ...]
+    tip_offset: tuple[float, float, float]
+    records: tuple[tuple, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    rest: tuple[float, ...]
+    revolute: tuple[bool, ...]
+    reach: float
+    seeds: tuple[tuple[float, ...], ...]
+    step_caps: tuple[float, ...]
+
+    @classmethod
+    def build(cls, joints: tuple[Joint, ...], indices: tuple[int, ...], tip: Tip) -> Chain:
+        records = tuple(_record(j) for j in joints)
+        # Reach: the root joint's position is fixed; each later joint (and the tip) sits at a
+        # fixed offset from the previous frame, plus a prismatic joint's largest extension.
+        reach = 0.0
+        for j in joints[1:]:
+            reach += math.dist(j.origin, (0.0, 0.0, 0.0))
+        for j in joints:
+            if j.kind == PRISMATIC:
+                reach += max(abs(j.lower), abs(j.upper))
+        reach += math.dist(tip.origin, (0.0, 0.0, 0.0))
+        lower = tuple(j.lower for j in joints)
+        upper = tuple(j.upper for j in joints)
+        seeds = tuple(tuple(lo + (hi - lo) * _halton(k, _PRIMES[i % len(_PRIMES)])
+                            for i, (lo, hi) in enumerate(zip(lower, upper)))
+                      for k in range(1, RESTART_SEEDS + 1))
+        step_caps = tuple(MAX_STEP_RAD if j.revolute else MAX_STEP_REACH_FRACTION * reach
+                          for j in joints)
+        return cls(tip.name, tuple(j.name for j in joints), indices, joints, tip.origin, records,
+                   lower, upper, tuple(j.rest for j in joints),
+                   tuple(j.revolute for j in joints), reach, seeds, step_caps)
+
+    @property
+    def size(self) -> int:
+        return len(self.records)
+
+    def root_position(self) -> tuple[float, float, float]:
+        """Where the first joint sits (it does not move with any joint of the chain)."""
+        return point_in_frame(BASE_FRAME, self.records[0][2:5])
+
+    def clamp(self, q) -> list[float]:
+        return [lo if v < lo else hi if v > hi else v for v, lo, hi in zip(q, self.lower, self.upper)]
+
+    # -- forward kinematics -------------------------------------------------------------------
+
+    def frames(self, q) -> list[tuple]:
+        """Every joint's frame, root first (slow path)."""
+        frame = BASE_FRAME
+        out = []
+        for record, value in zip(self.records, q):
+            frame = _step(frame, record, value)
+            out.append(frame)
+        return out
+
+    def tip_position(self, q) -> tuple[float, float, float]:
+        """Tip position only: the cheapest forward kinematics (``_step`` written out)."""
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = IDENTITY
+        px = py = pz = 0.0
+        for (code, sign, ox, oy, oz, fixed, kx, ky, kz), value in zip(self.records, q):
+            px += r00 * ox + r01 * oy + r02 * oz
+            py += r10 * ox + r11 * oy + r12 * oz
+            pz += r20 * ox + r21 * oy + r22 * oz
+            if fixed is not None:
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_matrix(
+                    (r00, r01, r02, r10, r11, r12, r20, r21, r22), fixed)
+            if code == _ROT_X:
+                c = _cos(sign * value)
+                s = _sin(sign * value)
+                r01, r02 = c * r01 + s * r02, c * r02 - s * r01
+                r11, r12 = c * r11 + s * r12, c * r12 - s * r11
+                r21, r22 = c * r21 + s * r22, c * r22 - s * r21
+            elif code == _ROT_Y:
+                c = _cos(sign * value)
+                s = _sin(sign * value)
+                r00, r02 = c * r00 - s * r02, c * r02 + s * r00
+                r10, r12 = c * r10 - s * r12, c * r12 + s * r10
+                r20, r22 = c * r20 - s * r22, c * r22 + s * r20
+            elif code == _ROT_Z:
+                c = _cos(sign * value)
+                s = _sin(sign * value)
+                r00, r01 = c * r00 + s * r01, c * r01 - s * r00
+                r10, r11 = c * r10 + s * r11, c * r11 - s * r10
+                r20, r21 = c * r20 + s * r21, c * r21 - s * r20
+            elif code == _SLIDE:
+                px += (r00 * kx + r01 * ky + r02 * kz) * value
+                py += (r10 * kx + r11 * ky + r12 * kz) * value
+                pz += (r20 * kx + r21 * ky + r22 * kz) * value
+            else:
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_rotation(
+                    (r00, r01, r02, r10, r11, r12, r20, r21, r22), kx, ky, kz,
+                    _cos(value), _sin(value))
+        ox, oy, oz = self.tip_offset
+        return (px + r00 * ox + r01 * oy + r02 * oz,
+                py + r10 * ox + r11 * oy + r12 * oz,
+                pz + r20 * ox + r21 * oy + r22 * oz)
+
+    def tip_and_axes(self, q):
+        """Tip position and, per joint, (wx, wy, wz, px, py, pz, revolute): world axis, point.
+
+        Everything the Jacobian and CCD need from one pass along the chain.
+        """
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = IDENTITY
+        px = py = pz = 0.0
+        axes = []
+        append = axes.append
+        for (code, sign, ox, oy, oz, fixed, kx, ky, kz), value in zip(self.records, q):
+            px += r00 * ox + r01 * oy + r02 * oz
+            py += r10 * ox + r11 * oy + r12 * oz
+            pz += r20 * ox + r21 * oy + r22 * oz
+            if fixed is not None:
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_matrix(
+                    (r00, r01, r02, r10, r11, r12, r20, r21, r22), fixed)
+            if code == _ROT_X:
+                append((sign * r00, sign * r10, sign * r20, px, py, pz, True))
+                c = _cos(sign * value)
+                s = _sin(sign * value)
+                r01, r02 = c * r01 + s * r02, c * r02 - s * r01
+                r11, r12 = c * r11 + s * r12, c * r12 - s * r11
+                r21, r22 = c * r21 + s * r22, c * r22 - s * r21
+            elif code == _ROT_Y:
+                append((sign * r01, sign * r11, sign * r21, px, py, pz, True))
+                c = _cos(sign * value)
+                s = _sin(sign * value)
+                r00, r02 = c * r00 - s * r02, c * r02 + s * r00
+                r10, r12 = c * r10 - s * r12, c * r12 + s * r10
+                r20, r22 = c * r20 - s * r22, c * r22 + s * r20
+            elif code == _ROT_Z:
+                append((sign * r02, sign * r12, sign * r22, px, py, pz, True))
+                c = _cos(sign * value)
+                s = _sin(sign * value)
+                r00, r01 = c * r00 + s * r01, c * r01 - s * r00
+                r10, r11 = c * r10 + s * r11, c * r11 - s * r10
+                r20, r21 = c * r20 + s * r21, c * r21 - s * r20
+            else:
+                wx = r00 * kx + r01 * ky + r02 * kz
+                wy = r10 * kx + r11 * ky + r12 * kz
+                wz = r20 * kx + r21 * ky + r22 * kz
+                if code == _SLIDE:
+                    append((wx, wy, wz, px, py, pz, False))
+                    px += wx * value
+                    py += wy * value
+                    pz += wz * value
+                else:
+                    append((wx, wy, wz, px, py, pz, True))
+                    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_rotation(
+                        (r00, r01, r02, r10, r11, r12, r20, r21, r22), kx, ky, kz,
+                        _cos(value), _sin(value))
+        ox, oy, oz = self.tip_offset
+        return ((px + r00 * ox + r01 * oy + r02 * oz,
+                 py + r10 * ox + r11 * oy + r12 * oz,
+                 pz + r20 * ox + r21 * oy + r22 * oz), axes)
+
+    def tip_and_jacobian(self, q):
+        """Tip position and the geometric position Jacobian as three rows (jx, jy, jz).
+
+        Column i is w_i × (tip − p_i) for a revolute joint and w_i for a prismatic one.
+        """
+        (tx, ty, tz), axes = self.tip_and_axes(q)
+        jx = []
+        jy = []
+        jz = []
+        for wx, wy, wz, px, py, pz, revolute in axes:
+            if revolute:
+                dx = tx - px
+                dy = ty - py
+                dz = tz - pz
+                jx.append(wy * dz - wz * dy)
+                jy.append(wz * dx - wx * dz)
+                jz.append(wx * dy - wy * dx)
+            else:
+                jx.append(wx)
+                jy.append(wy)
+                jz.append(wz)
+        return (tx, ty, tz), jx, jy, jz

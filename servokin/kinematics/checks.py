@@ -1,0 +1,74 @@
+"""Validators in the pytransform3d style: return clean float tuples or raise, naming the value.
+
+Targets and poses come from users, files and sensors; every public entry point of the
+kinematics layer passes them through here, so the same bad value gets the same error
+whichever path it took.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import InvalidTargetError, UsageError
+
+_isfinite = math.isfinite
+
+
+def check_point(point, what: str = "target") -> tuple[float, float, float]:
+    """A finite 3-vector as a float tuple, or :class:`InvalidTargetError`."""
+    try:
+        x, y, z = point
+        values = (float(x), float(y), float(z))
+    except (TypeError, ValueError):
+        raise InvalidTargetError(f"{what} must be three numbers x, y, z, not {point!r}") from None
+    if not (_isfinite(values[0]) and _isfinite(values[1]) and _isfinite(values[2])):
+        raise InvalidTargetError(f"{what} {_fmt(values)} is not finite (NaN or inf)")
+    return values
+
+
+def check_vector(values, what: str = "joint angles") -> tuple[float, ...]:
+    """A finite vector of floats (any length), or :class:`InvalidTargetError`."""
+    try:
+        out = tuple(float(v) for v in values)
+    except (TypeError, ValueError):
+        raise InvalidTargetError(f"{what} must be numbers, not {values!r}") from None
+    for v in out:
+        if not math.isfinite(v):
+            raise InvalidTargetError(f"{what} {_fmt(out)} are not all finite (NaN or inf)")
+    return out
+
+
+def check_angles(values, size: int, what: str = "joint angles") -> tuple[float, ...]:
+    """A finite vector of ``size`` floats, or :class:`InvalidTargetError`."""
+    try:
+        out = tuple(float(v) for v in values)
+    except (TypeError, ValueError):
+        raise InvalidTargetError(f"{what} must be {size} numbers, not {values!r}") from None
+    if len(out) != size:
+        raise InvalidTargetError(f"{what} must be {size} numbers, got {len(out)}")
+    for v in out:
+        if not math.isfinite(v):
+            raise InvalidTargetError(f"{what} {_fmt(out)} are not all finite (NaN or inf)")
+    return out
+
+
+def check_positive(value, what: str) -> float:
+    """A finite positive float, or :class:`UsageError` (a bad solver parameter)."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise UsageError(f"{what} must be a number, not {value!r}") from None
+    if not math.isfinite(number) or number <= 0.0:
+        raise UsageError(f"{what} must be a positive finite number, not {value!r}")
+    return number
+
+
+def check_count(value, what: str) -> int:
+    """A positive int, or :class:`UsageError`."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise UsageError(f"{what} must be a whole number of at least 1, not {value!r}")
+    return value
+
+
+def _fmt(values) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in values) + ")"

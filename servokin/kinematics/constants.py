@@ -1,0 +1,51 @@
+"""Named tolerances and solver defaults of the kinematics layer, in one place.
+
+Lengths are in the arm's own units (whatever its file says), angles in radians.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: A candidate joint value may sit this far outside its limits (rounding in the closed form)
+#: and is then clamped onto the limit instead of being rejected.
+LIMIT_SLACK_RAD = 1e-9
+
+#: Below this |sin| two axes count as parallel, and a point this close to an axis counts as
+#: lying on it (the closed form then picks the start pose's value for the free angle).
+DEGENERATE_EPS = 1e-12
+
+#: Relative size of a rounding error in a squared length (a few ulps of float64, with margin).
+ROUNDING_REL = 1e-10
+
+#: Singular values (square roots of eigenvalues of J Jᵀ) below this fraction of the largest
+#: one are dropped by the pseudo-inverse, and make the Jacobian method leave J⁻¹ for J⁺.
+PINV_RCOND = 1e-6
+
+#: The Jacobian method uses J⁻¹ only while |det J| exceeds this fraction of the product of
+#: the column norms (a scale-free measure of how square-and-invertible J is).
+INVERSE_MIN_CONDITION = 1e-3
+
+#: Damped least squares: damping λ = DLS_DAMPING_SCALE · reach · (1 − w/w₀) while the
+#: manipulability w is under w₀ = DLS_MANIPULABILITY_FRACTION · w_max, plus a term growing with
+#: the error so that long first steps stay short (Sugihara's rule in spirit).
+DLS_DAMPING_SCALE = 0.05
+DLS_MANIPULABILITY_FRACTION = 0.05
+DLS_ERROR_DAMPING = 0.05
+DLS_SINGULAR_FADE = 0.1
+
+#: Largest change of any revolute joint in one iterative step (prismatic: fraction of reach).
+MAX_STEP_RAD = math.radians(60.0)
+MAX_STEP_REACH_FRACTION = 0.25
+
+#: Stall detection: a search whose error did not shrink by STALL_IMPROVEMENT (relative) over
+#: the last STALL_WINDOW iterations is abandoned for the next seeded restart.
+STALL_WINDOW = 12
+STALL_IMPROVEMENT = 0.02
+#: ... and one that gained less than STALL_FLAT (relative) on each of STALL_FLAT_STEPS
+#: consecutive steps is caught on a limit or in a local minimum.
+STALL_FLAT = 1e-3
+STALL_FLAT_STEPS = 3
+
+#: Number of restart seeds prepared per chain (a Halton sequence inside the limits).
+RESTART_SEEDS = 64

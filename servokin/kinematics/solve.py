@@ -1,0 +1,321 @@
+"""One call for every IK method: :func:`solve` returns a :class:`SolveResult`.
+
+Which pose comes back:
+
+* converged: the pose within tolerance;
+* the budget ran out during the first search (e.g. ``max_iter=1``, the jog UI's single step):
+  the pose the method reached, even if it is worse than the start, because the method runs
+  as itself;
+* otherwise (several searches, none converged): the best pose of all searches.
+
+Reachability: a target outside the chain's workspace shell, or (for a shoulder-elbow chain,
+where the closed form decides it exactly) outside what the limits allow, raises
+:class:`~servokin.errors.UnreachableError` with the nearest reachable point, whatever the
+solver, unless ``best_effort`` (then the closest pose comes back with ``converged=False``).
+On other chains ``auto`` also raises it when its full search finds no pose within tolerance;
+a named iterative method that fails there reports ``converged=False`` instead.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import KinematicsError, UnreachableError, UsageError
+from . import iterative
+from .arm import Arm
+from .checks import check_count, check_point, check_positive
+
+SOLVERS = ("auto", "analytic", "ccd", "jacobian", "pinv", "transpose", "dls")
+_SOLVER_SET = frozenset(SOLVERS)
+
+#: The iterative method ``auto`` uses where there is no closed form, and its budget.
+AUTO_ITERATIVE = "dls"
+AUTO_MAX_ITER = 3000
+
+
+class SolveResult:
+    """What a solve did. ``angles_rad`` are over ``joint_names`` (the chain's joints, root
+    first; for a single-chain arm exactly ``arm.joint_names``); prismatic joints are in the
+    arm's units in both ``angles_rad`` and ``angles_deg``. ``restarts`` is the number of seeded
+    restarts (``searches`` = restarts + 1); ``path`` is None unless asked for, else the start
+    pose followed by every pose the solver visited, each within the limits (a restart shows as
+    a jump to its seed pose), ending with the returned pose."""
+
+    __slots__ = ("angles_rad", "joint_names", "tip_name", "tip_position", "target",
+                 "iterations", "error", "converged", "solver", "restarts", "path", "tolerance",
+                 "units", "_revolute", "_note")
+
+    def __init__(self, angles_rad, joint_names, tip_name, tip_position, target, iterations,
+                 error, converged, solver, restarts, path, tolerance, units, revolute, note):
+        self.angles_rad = angles_rad
+        self.joint_names = joint_names
+        self.tip_name = tip_name
+        self.tip_position = tip_position
+        self.target = target
+        self.iterations = iterations
+        self.error = error
+        self.converged = converged
+        self.solver = solver
+        self.restarts = restarts
+        self.path = path
+        self.tolerance = tolerance
+        self.units = units
+        self._revolute = revolute
+        self._note = note
+
+    @property
+    def angles_deg(self) -> tuple[float, ...]:
+        return tuple(math.degrees(v) if r else v for v, r in zip(self.angles_rad, self._revolute))
+
+    @property
+    def searches(self) -> int:
+        return self.restarts + 1
+
+    @property
+    def message(self) -> str:
+        """One line: what happened."""
+        if self._note:
+            return self._note
+        what = "closed form" if self.solver == "analytic" else self.solver
+        if self.converged:
+            if self.solver == "analytic":
+                return ("closed form: exact solution within the joint limits, "
+                        "the one nearest the start pose")
+            text = f"{what} converged in {self.iterations} iteration" + (
+                "s" if self.iterations != 1 else "")
+            if self.restarts:
+                text += f" ({self.searches} searches: {self.restarts} seeded restart" + (
+                    "s" if self.restarts != 1 else "") + " after stalls)"
+            return text
+        return (f"{what} did not converge: {self.iterations} iteration"
+                f"{'s' if self.iterations != 1 else ''} in {self.searches} "
+                f"search{'es' if self.searches != 1 else ''}, error {self.error:.3g} "
+                f"{self.units} > tolerance {self.tolerance:g}")
+
+    def as_dict(self, *, path: bool = False) -> dict:
+        """The JSON form the command line prints (``servokin ik --json``)."""
+        out = {"target": list(self.target), "angles_deg": list(self.angles_deg),
+               "tip": list(self.tip_position), "error": self.error,
+               "iterations": self.iterations, "converged": self.converged, "solver": self.solver,
+               "joint_names": list(self.joint_names), "tip_name": self.tip_name,
+               "restarts": self.restarts, "tolerance": self.tolerance, "units": self.units,
+               "message": self.message}
+        if path and self.path is not None:
+            out["path_deg"] = [[math.degrees(v) if r else v for v, r in zip(q, self._revolute)]
+                               for q in self.path]
+        return out
+
+    def __repr__(self) -> str:
+        angles = ", ".join(f"{n}={v:.4g}" for n, v in zip(self.joint_names, self.angles_deg))
+        return (f"SolveResult({self.solver}, converged={self.converged}, error={self.error:.3g}, "
+                f"iterations={self.iterations}, {angles})")
+
+
+def _start_pose(arm: Arm, chain, start_rad) -> tuple[list[float], bool]:
+    if start_rad is None:
+        return list(chain.rest), False
+    values = arm.chain_pose(start_rad, chain.tip_name, "start pose")
+    clamped = chain.clamp(values)
+    return clamped, clamped != list(values)
+
+
+def _pick_tip(arm: Arm, target, tip: str | None) -> str | None:
+    """The tip to solve for: the named one; else the only one; else, nearest chain root
+    first, the first whose workspace holds the target (the study's two-arm behaviour);
+    None when no tip can reach it."""
+    if tip is not None or len(arm.tips) == 1:
+        return arm._tip_name(tip)
+    order = sorted(arm.tips, key=lambda name: math.dist(arm.workspace(name).center, target))
+    for name in order:
+        if arm._reachable_by(target, name):
+            return name
+    return None
+
+
+def _unreachable(arm: Arm, target, tips, start, best_effort: bool, solver: str, tol: float,
+                 keep_path: bool):
+    """The nearest pose over ``tips``: as a best-effort result, or as an UnreachableError."""
+    best = None
+    for name in tips:
+        pose, at, distance = arm.nearest_pose(target, name, start if len(tips) == 1 else None)
+        if best is None or distance < best[3]:
+            best = (name, pose, at, distance)
+    name, pose, at, distance = best
+    if distance <= tol:
+        return name, pose, at, distance
+    units = arm.units
+    where = "of " + (f"{name!r}" if len(tips) == 1 else "every end effector")
+    message = (f"target {_fmt(target)} is out of reach {where}: the nearest reachable point is "
+               f"{_fmt(at)}, {distance:.3g} {units} away")
+    if not best_effort:
+        space = arm.workspace(name)
+        hint = (f"{name} reaches {space.r_min:.3g} to {space.r_max:.3g} {units} from "
+                f"{_fmt(space.center)}" + ("" if space.exact else " at most")
+                + ", within the joint limits")
+        raise UnreachableError(message, target=target, nearest=at, distance=distance, hint=hint)
+    chain = arm.chain(name)
+    path = [tuple(chain.rest if start is None else start), tuple(pose)] if keep_path else None
+    return SolveResult(tuple(pose), chain.joint_names, name, at, target, 0, distance, False,
+                       solver, 0, path, tol, units, chain.revolute,
+                       f"best effort: target out of reach; closest pose found is {distance:.3g} "
+                       f"{units} away")
+
+
+def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: str = "auto",
+          tol: float | None = None, max_iter: int | None = None, gain: float | None = None,
+          best_effort: bool = False, keep_path: bool = False) -> SolveResult:
+    """Joint angles that put a tip at ``target``.
+
+    Parameters
+    ----------
+    arm : Arm
+    target : sequence of 3 floats
+        In the arm's units and base frame.
+    tip : str, optional
+        End effector; default the only one, or on a multi-tip arm the one whose workspace holds
+        the target (nearest chain root first).
+    start_rad : sequence of float, optional
+        Start pose, over the chain's joints or over every joint; default the rest pose.
+        Values outside the limits are clamped onto them (and the message says so).
+    solver : one of SOLVERS
+        ``auto``: the closed form where the chain has one, else ``dls`` with restarts.
+    tol : float, optional
+        Tip-to-target distance that counts as reached; default ``arm.tolerance``.
+    max_iter : int, optional
+        Iteration budget over all searches; ``max_iter=1`` is exactly one step from the start.
+    gain : float, optional
+        Step gain (the study's convergence coefficient for ``jacobian``; default 0.1 there).
+    best_effort : bool
+        For an unreachable target return the closest pose (``converged=False``) instead of
+        raising UnreachableError.
+    keep_path : bool
+        Record every intermediate pose in ``SolveResult.path``.
+
+    Raises
+    ------
+    InvalidTargetError
+        NaN, inf or not three numbers (also for a bad start pose).
+    UnreachableError
+        See the module docstring; carries ``nearest``.
+    UsageError
+        Unknown solver or a bad tol/gain/max_iter.
+    KinematicsError
+        ``analytic`` on a chain without a closed form, or an unknown tip.
+    """
+    target = check_point(target)
+    if solver not in _SOLVER_SET:
+        raise UsageError(f"unknown solver {solver!r}", hint="one of " + ", ".join(SOLVERS))
+    tol = arm.tolerance if tol is None else check_positive(tol, "tolerance")
+    if tip is None and len(arm.tips) == 1:
+        tip_name = arm.tips[0]
+    else:
+        tip_name = _pick_tip(arm, target, tip)
+        if tip_name is None:
+            found = _unreachable(arm, target, arm.tips, None, best_effort, solver, tol,
+                                 keep_path)
+            if isinstance(found, SolveResult):
+                return found
+            tip_name = found[0]
+    chain, closed = arm.parts(tip_name)
+    if start_rad is None:
+        start, clamped = chain.rest, False
+    else:
+        start, clamped = _start_pose(arm, chain, start_rad)
+    method = solver
+    if solver == "auto":
+        method = "analytic" if closed is not None else AUTO_ITERATIVE
+    elif solver == "analytic" and closed is None:
+        raise KinematicsError(
+            f"the closed form needs a two-axis shoulder and an elbow; the chain to "
+            f"{tip_name!r} ({', '.join(chain.joint_names)}) is not one",
+            hint="use --solver auto or an iterative solver (ccd, jacobian, pinv, transpose, dls)")
+    if method != "analytic":
+        # Check the parameters before any work, so a bad one fails the same way everywhere.
+        gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
+        if max_iter is None:
+            max_iter = AUTO_MAX_ITER if solver == "auto" else iterative.DEFAULT_MAX_ITER[method]
+        else:
+            max_iter = check_count(max_iter, "max_iter")
+    note = "start pose clamped into the joint limits; " if clamped else ""
+
+    # Reachability first: a target nobody can reach gets the same answer from every solver.
+    exact = closed.solve(target, start) if closed is not None else None
+    if exact is None and (closed is not None
+                          or not arm.workspace(tip_name).contains(target, tol)):
+        found = _unreachable(arm, target, (tip_name,), start, best_effort, solver, tol,
+                             keep_path)
+        if isinstance(found, SolveResult):
+            return found
+        if method == "analytic":
+            # Within tolerance of the workspace edge: the nearest pose is the answer.
+            _, pose, at, distance = found
+            path = [tuple(start), tuple(pose)] if keep_path else None
+            return SolveResult(tuple(pose), chain.joint_names, tip_name, at, target, 1,
+                               distance, True, "analytic", 0, path, tol, arm.units,
+                               chain.revolute, note + "closed form: the target is on the "
+                               "workspace edge; nearest pose, within tolerance")
+
+    if method == "analytic":
+        at = chain.tip_position(exact)
+        error = math.dist(at, target)
+        path = [tuple(start), exact] if keep_path else None
+        return SolveResult(exact, chain.joint_names, tip_name, at, target, 1, error,
+                           error <= tol, "analytic", 0, path, tol, arm.units, chain.revolute,
+                           note or None)
+
+    run = iterative.run(chain, method, target, start, tol, max_iter, gain, keep_path=keep_path)
+    if run.converged or run.searches > 1:
+        q, at, error = tuple(run.q), run.tip, run.error
+    else:
+        q, at, error = tuple(run.last_q), run.last_tip, run.last_error
+    path = run.path
+    if path is not None and path[-1] != q:
+        path.append(q)
+    if not run.converged and solver == "auto":
+        found = _unreachable(arm, target, (tip_name,), q, best_effort, solver, tol, keep_path)
+        if isinstance(found, SolveResult):
+            return found
+        _, pose, at, error = found
+        q = tuple(pose)
+        if path is not None:
+            path.append(q)
+        note += "converged only in the nearest-point search; "
+    result = SolveResult(q, chain.joint_names, tip_name, at, target, run.iterations, error,
+                         error <= tol, method, run.searches - 1, path, tol, arm.units,
+                         chain.revolute, None)
+    if note:
+        result._note = note + result.message
+    return result
+
+
+def analytic_batch(arm: Arm, targets, start_rad=None, tip: str | None = None):
+    """The closed form for many targets at once (numpy; millions per second).
+
+    Parameters
+    ----------
+    targets : array_like, shape (N, 3)
+    start_rad : array_like, shape (n,) or (N, n), optional
+        Start pose(s) (default rest): the valid solution nearest it is chosen per target.
+
+    Returns
+    -------
+    angles_rad : array, shape (N, 3)
+        NaN rows where the target is out of reach of the limits.
+    converged : array of bool, shape (N,)
+    """
+    name = arm._tip_name(tip)
+    closed = arm.closed_form(name)
+    if closed is None:
+        raise KinematicsError(f"the chain to {name!r} has no closed form")
+    targets = np.asarray(targets, dtype=float)
+    if targets.ndim != 2 or targets.shape[1] != 3:
+        raise UsageError(f"targets must have shape (N, 3), not {targets.shape}")
+    start = np.asarray(arm.chain(name).rest if start_rad is None else start_rad, dtype=float)
+    angles, found = closed.solve_batch(targets, start)
+    return angles, found & np.isfinite(targets).all(axis=1)
+
+
+def _fmt(point) -> str:
+    return "(" + ", ".join(f"{v:.4g}" for v in point) + ")"
