@@ -21,7 +21,13 @@ from ..resources import DEFAULT_ARM
 
 # Command-group modules, in the order their commands appear in --help.
 COMMAND_MODULES = (
+    "servokin.cli.demo",
     "servokin.cli.kin",
+    "servokin.cli.arm",
+    "servokin.cli.jog",
+    "servokin.cli.calibrate",
+    "servokin.cli.poses",
+    "servokin.cli.plot",
     "servokin.cli.simport",
 )
 

@@ -1,0 +1,430 @@
+"""The arm controller: a target point -> inverse kinematics -> calibration -> servo goals.
+
+This is the one layer that knows both the kinematics and the servos. Its safety rules, on
+every path:
+
+* Every goal written goes through :meth:`Calibration.angles_to_ticks`, so it is inside the
+  calibrated range whatever the input; each tick is checked once more right before it is
+  written (a broken invariant is a :class:`SafetyError`, never a wild servo).
+* Moves are interpolated in joint space so that no joint moves faster than ``speed_deg_s``;
+  goals are sent at ``rate_hz``.
+* Torque is enabled with the goal set to the present position first, so nothing jumps; a
+  joint found outside its calibrated range refuses torque instead (moving it back would be
+  a jump the user did not ask for).
+* A Cartesian target that cannot be reached moves nothing.
+* :meth:`close` (also on Ctrl-C, through ``with``) stops sending, leaves the arm holding
+  where it is (torque on, goal = present position) or, when asked, with torque off, and
+  closes the port. Nothing is ever written to the arm or calibration files here.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Callable, Iterable, Mapping, Sequence
+
+from .buses.base import Bus, open_bus
+from .calibration import Calibration
+from .errors import (ConfigError, InvalidTargetError, ModelMismatchError, NoReplyError, SafetyError,
+                     ServokinError, UnreachableError)
+
+DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
+MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
+DEFAULT_RATE_HZ = 50.0          # goal updates per second while moving
+DEFAULT_SETTLE_TICKS = 3        # a joint this close to its goal has arrived
+SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may take
+OUT_OF_RANGE_SLACK_TICKS = 3    # a joint this far outside its range is only round-off
+
+# What the controller tells its observers (the live plot); callbacks must not block.
+Observer = Callable[["Sample"], None]
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One instant of a move, for plots and logs."""
+
+    time_s: float
+    goal_deg: tuple[float, ...]
+    present_deg: tuple[float, ...] | None
+    target: tuple[float, float, float] | None
+    tip: tuple[float, float, float] | None
+
+
+@dataclass(frozen=True)
+class MoveReport:
+    """What a move asked for, what was commanded and what was achieved."""
+
+    target: tuple[float, float, float] | None  # None for a move to joint angles
+    requested_deg: tuple[float, ...]
+    commanded_deg: tuple[float, ...]           # after clamping and quantisation to ticks
+    commanded_ticks: dict[int, int]
+    clamped: tuple[str, ...]                   # joints whose request was outside their range
+    achieved_deg: tuple[float, ...]
+    achieved_ticks: dict[int, int]
+    achieved_tip: tuple[float, float, float]
+    error: float | None                        # distance from target to achieved tip
+    reached: bool                              # all joints arrived before the timeout
+    converged: bool                            # the solver converged (True for joint moves)
+    solver: str | None = None
+    iterations: int | None = None
+    duration_s: float = 0.0
+    goals_sent: int = 0
+
+    def to_json(self) -> dict:
+        """The ``servokin move --json`` object (fields relied on by scripts)."""
+        data = {
+            "target": list(self.target) if self.target is not None else None,
+            "angles_deg": list(self.commanded_deg),
+            "ticks": {str(i): t for i, t in self.commanded_ticks.items()},
+            "achieved": list(self.achieved_tip),
+            "error": self.error,
+            "converged": self.converged,
+        }
+        data.update(reached=self.reached, achieved_deg=list(self.achieved_deg),
+                    requested_deg=list(self.requested_deg), clamped=list(self.clamped),
+                    solver=self.solver, iterations=self.iterations,
+                    duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent)
+        return data
+
+
+def _distance(a: Sequence[float], b: Sequence[float]) -> float:
+    return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
+
+
+class ArmController:
+    """Joins an :class:`~servokin.kinematics.Arm`, its :class:`Calibration` (bound to the
+    arm) and an open :class:`Bus`.
+
+    ``clock`` and ``sleep`` are injectable so that tests run moves in simulated time.
+    ``torque_off_on_exit`` chooses the state :meth:`close` leaves the arm in.
+    """
+
+    def __init__(self, arm, calibration: Calibration, bus: Bus, *,
+                 speed_deg_s: float = DEFAULT_SPEED_DEG_S, rate_hz: float = DEFAULT_RATE_HZ,
+                 settle_ticks: int = DEFAULT_SETTLE_TICKS, torque_off_on_exit: bool = False,
+                 clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], object] = time.sleep) -> None:
+        if not all(getattr(arm, "revolute", ())):
+            raise ConfigError("servokin drives revolute joints only; the arm has a prismatic "
+                              "joint", path=getattr(arm, "path", None), field="joints")
+        if tuple(calibration.joint_names) != tuple(arm.joint_names) or any(
+                j.lower_deg is None for j in calibration.joints):
+            calibration = calibration.bind(arm)
+        self.arm = arm
+        self.calibration = calibration
+        self.bus = bus
+        self.speed_deg_s = self._check_speed(speed_deg_s)
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise InvalidTargetError(f"rate must be a positive number of Hz, not {rate_hz!r}")
+        self.rate_hz = float(rate_hz)
+        self.settle_ticks = int(settle_ticks)
+        self.torque_off_on_exit = torque_off_on_exit
+        self.clock = clock
+        self.sleep = sleep
+        self.observers: list[Observer] = []
+        self.connected = False
+        self.torque_on = False
+        self._goal_deg: tuple[float, ...] | None = None  # the last goal written
+        self._closed = False
+
+    # -- opening -----------------------------------------------------------------------------
+
+    @classmethod
+    def open(cls, port: str, arm, calibration: Calibration, *, retries: int | None = None,
+             bus_options: Mapping | None = None, **options) -> "ArmController":
+        """Open the bus the calibration describes on ``port``, and connect."""
+        calibration = calibration.bind(arm)
+        kwargs = dict(bus_options or {})
+        if retries is not None:
+            kwargs["retries"] = retries
+        bus = open_bus(port, calibration.protocol, baud=calibration.baud,
+                       models={j.servo_id: j.model for j in calibration.joints}, **kwargs)
+        controller = cls(arm, calibration, bus, **options)
+        try:
+            controller.connect()
+        except BaseException:
+            bus.close()
+            raise
+        return controller
+
+    def connect(self) -> tuple[float, ...]:
+        """Ping every servo of the arm, check its model and health; returns the present pose
+        in degrees."""
+        for joint in self.calibration.joints:
+            info = self.bus.ping(joint.servo_id)
+            if info is None:
+                raise NoReplyError(
+                    servo_id=joint.servo_id, port=self.bus.port, instruction="ping",
+                    cause=f"no reply from the servo of joint {joint.joint}",
+                    hint=f"check its power and cable, and that it is at id {joint.servo_id} "
+                         f"and {self.bus.baud} bps (`servokin scan --baud all`)")
+            if info.model_number != joint.spec.model_number:
+                found = info.model or f"an unknown model (number {info.model_number})"
+                raise ModelMismatchError(
+                    f"servo {joint.servo_id} on {self.bus.port} is {found}, but the "
+                    f"calibration says joint {joint.joint} is a {joint.model}",
+                    hint="fix the model in the calibration file, or connect the right servo")
+            self.bus.set_model(joint.servo_id, joint.spec)
+            self.bus.check_healthy(joint.servo_id)
+        self.torque_on = all(self.bus.read(i, "Torque_Enable") == 1 for i in self.calibration.ids)
+        self.connected = True
+        pose = self.present_deg()
+        self._goal_deg = pose if self.torque_on else None
+        return pose
+
+    @staticmethod
+    def _check_speed(speed_deg_s) -> float:
+        speed = float(speed_deg_s)
+        if not (math.isfinite(speed) and 0 < speed <= MAX_SPEED_DEG_S):
+            raise InvalidTargetError(f"speed must be above 0 and at most {MAX_SPEED_DEG_S:g} "
+                                     f"degrees per second, not {speed_deg_s!r}")
+        return speed
+
+    # -- reading -----------------------------------------------------------------------------
+
+    def present_ticks(self) -> dict[int, int]:
+        return self.bus.read_positions(self.calibration.ids)
+
+    def present_deg(self) -> tuple[float, ...]:
+        return self.calibration.ticks_to_angles(self.present_ticks())
+
+    def tip_at(self, angles_deg: Sequence[float]) -> tuple[float, float, float]:
+        return tuple(self.arm.fk([math.radians(a) for a in angles_deg]).tip)
+
+    # -- torque ------------------------------------------------------------------------------
+
+    def enable(self) -> tuple[float, ...]:
+        """Torque on without a jump: the goal is set to the present position first."""
+        ticks = self.present_ticks()
+        goals = {}
+        for joint in self.calibration.joints:
+            tick = ticks[joint.servo_id]
+            if not (joint.min_tick - OUT_OF_RANGE_SLACK_TICKS <= tick
+                    <= joint.max_tick + OUT_OF_RANGE_SLACK_TICKS):
+                raise SafetyError(
+                    f"joint {joint.joint} (servo {joint.servo_id}) is at tick {tick}, outside "
+                    f"its calibrated range {joint.min_tick}..{joint.max_tick}; torque stays off",
+                    hint="move the joint back into its range by hand, or recalibrate")
+            goals[joint.servo_id] = min(max(tick, joint.min_tick), joint.max_tick)
+        self._write_goals(goals)
+        self.bus.set_torque(self.calibration.ids, True)
+        self.torque_on = True
+        self._goal_deg = self.calibration.ticks_to_angles(goals)
+        return self._goal_deg
+
+    def disable(self) -> None:
+        self.bus.set_torque(self.calibration.ids, False)
+        self.torque_on = False
+        self._goal_deg = None
+
+    # -- moving ------------------------------------------------------------------------------
+
+    def move_joints(self, angles_deg: Sequence[float], *, speed_deg_s: float | None = None,
+                    wait: bool = True, timeout_s: float | None = None,
+                    target: Sequence[float] | None = None) -> MoveReport:
+        """Move to joint angles (degrees, arm order), clamped into each joint's range."""
+        requested = self._check_angles(angles_deg)
+        goal, clamped = self._clamp(requested)
+        return self._run([goal], requested=requested, clamped=clamped, speed=speed_deg_s,
+                         wait=wait, timeout_s=timeout_s, target=target)
+
+    def move_to(self, target: Sequence[float], *, solver: str = "auto", tip: str | None = None,
+                speed_deg_s: float | None = None, wait: bool = True,
+                timeout_s: float | None = None, stream: bool = False,
+                stream_rate_hz: float | None = None, **solve_options) -> MoveReport:
+        """Move the tip to ``target`` through the named solver. An unreachable target raises
+        :class:`UnreachableError` and moves nothing. With ``stream``, every solver iteration
+        is sent as a goal (at ``stream_rate_hz``, default the controller's rate), like the
+        study's animation of the iterations."""
+        from .kinematics import solve
+
+        start = self._start_rad()
+        result = solve(self.arm, target, tip=tip, start_rad=start, solver=solver,
+                       keep_path=stream, **solve_options)
+        if not result.converged:
+            raise UnreachableError(
+                f"the {result.solver} solver did not reach {tuple(result.target)}: "
+                f"{result.message}; the arm did not move",
+                target=result.target, nearest=result.tip_position, distance=result.error)
+        waypoints = []
+        if stream and result.path:
+            waypoints = [self._full_pose(start, result.joint_names, pose) for pose in result.path]
+        final = self._full_pose(start, result.joint_names, result.angles_rad)
+        waypoints.append(final)
+        requested = waypoints[-1]
+        plan = []
+        clamped: set[str] = set()
+        for pose in waypoints:
+            goal, hit = self._clamp(pose)
+            plan.append(goal)
+            clamped.update(hit)
+        report = self._run(plan, requested=requested, clamped=tuple(sorted(clamped)),
+                           speed=speed_deg_s, wait=wait, timeout_s=timeout_s,
+                           target=result.target, rate_hz=stream_rate_hz if stream else None,
+                           tip=tip)
+        return _with_solver(report, result.solver, result.iterations)
+
+    def _start_rad(self) -> list[float]:
+        current = self._goal_deg if self._goal_deg is not None else self.present_deg()
+        return [math.radians(a) for a in current]
+
+    def _full_pose(self, start_rad, joint_names, pose_rad) -> tuple[float, ...]:
+        """A pose over all arm joints (degrees) from a chain pose (radians)."""
+        names = list(self.arm.joint_names)
+        full = [math.degrees(a) for a in start_rad]
+        for name, angle in zip(joint_names, pose_rad):
+            full[names.index(name)] = math.degrees(angle)
+        return tuple(full)
+
+    def _check_angles(self, angles_deg) -> tuple[float, ...]:
+        try:
+            values = tuple(float(a) for a in angles_deg)
+        except (TypeError, ValueError):
+            raise InvalidTargetError(f"joint angles must be numbers, not {angles_deg!r}") from None
+        if len(values) != len(self.calibration.joints):
+            raise InvalidTargetError(
+                f"{len(values)} angles given; the arm has {len(self.calibration.joints)} joints "
+                f"({', '.join(self.calibration.joint_names)})")
+        bad = [n for n, a in zip(self.calibration.joint_names, values) if not math.isfinite(a)]
+        if bad:
+            raise InvalidTargetError(f"joint angle of {', '.join(bad)} is not a finite number; "
+                                     "the arm did not move")
+        return values
+
+    def _clamp(self, angles_deg: Sequence[float]) -> tuple[tuple[float, ...], tuple[str, ...]]:
+        goal, clamped = [], []
+        for joint, angle in zip(self.calibration.joints, angles_deg):
+            lo, hi = joint.angle_range_deg
+            inside = min(max(angle, lo), hi)
+            if abs(inside - angle) > 1e-9:
+                clamped.append(joint.joint)
+            goal.append(inside)
+        return tuple(goal), tuple(clamped)
+
+    def _run(self, plan: list[tuple[float, ...]], *, requested, clamped, speed, wait,
+             timeout_s, target, rate_hz=None, tip=None) -> MoveReport:
+        speed = self.speed_deg_s if speed is None else self._check_speed(speed)
+        rate = self.rate_hz if rate_hz is None else float(rate_hz)
+        t0 = self.clock()
+        if not self.torque_on:
+            self.enable()
+        sent = self._drive(plan, speed, rate, target)
+        goal_deg = self._goal_deg
+        goal_ticks, _ = self.calibration.angles_to_ticks(goal_deg)
+        planned = self.clock() - t0
+        reached = True
+        if wait:
+            limit = planned + SETTLE_MARGIN_S if timeout_s is None else float(timeout_s)
+            reached = self._settle(goal_ticks, t0, limit, target)
+        achieved_ticks = self.present_ticks()
+        achieved_deg = self.calibration.ticks_to_angles(achieved_ticks)
+        tip_now = self.tip_at(achieved_deg) if tip is None else tuple(
+            self.arm.fk([math.radians(a) for a in achieved_deg]).tips[tip])
+        return MoveReport(
+            target=None if target is None else tuple(float(v) for v in target),
+            requested_deg=tuple(requested), commanded_deg=goal_deg,
+            commanded_ticks=goal_ticks, clamped=tuple(clamped),
+            achieved_deg=achieved_deg, achieved_ticks=achieved_ticks, achieved_tip=tip_now,
+            error=None if target is None else _distance(tip_now, target),
+            reached=reached, converged=True, duration_s=self.clock() - t0, goals_sent=sent)
+
+    def _drive(self, plan: Iterable[tuple[float, ...]], speed: float, rate: float,
+               target) -> int:
+        """Send interpolated goals along ``plan`` (joint poses, degrees, already clamped);
+        returns the number of goal packets sent."""
+        sent = 0
+        period = 1.0 / rate
+        max_step = speed * period
+        next_time = self.clock()
+        for waypoint in plan:
+            start = self._goal_deg
+            delta = [b - a for a, b in zip(start, waypoint)]
+            steps = max(1, math.ceil(max(abs(d) for d in delta) / max_step - 1e-9))
+            for k in range(1, steps + 1):
+                pose = tuple(a + d * k / steps for a, d in zip(start, delta))
+                goals, _ = self.calibration.angles_to_ticks(pose)
+                self._write_goals(goals)
+                self._goal_deg = pose
+                sent += 1
+                self._notify(pose, None, target)
+                next_time += period
+                pause = next_time - self.clock()
+                if pause > 0:
+                    self.sleep(pause)
+        return sent
+
+    def _settle(self, goal_ticks: Mapping[int, int], t0: float, limit_s: float,
+                target) -> bool:
+        period = 1.0 / self.rate_hz
+        while True:
+            ticks = self.present_ticks()
+            if all(abs(ticks[i] - t) <= self.settle_ticks for i, t in goal_ticks.items()):
+                self._notify(self._goal_deg, self.calibration.ticks_to_angles(ticks), target)
+                return True
+            if self.clock() - t0 > limit_s:
+                return False
+            self._notify(self._goal_deg, self.calibration.ticks_to_angles(ticks), target)
+            self.sleep(period)
+
+    def _write_goals(self, goals: Mapping[int, int]) -> None:
+        for joint in self.calibration.joints:
+            tick = goals[joint.servo_id]
+            if not joint.min_tick <= tick <= joint.max_tick:  # cannot happen; never trust it
+                raise SafetyError(f"refused goal {tick} for servo {joint.servo_id}: outside "
+                                  f"{joint.min_tick}..{joint.max_tick}")
+        self.bus.write_goals(goals)
+
+    def _notify(self, goal_deg, present_deg, target) -> None:
+        if not self.observers:
+            return
+        sample = Sample(time_s=self.clock(), goal_deg=tuple(goal_deg),
+                        present_deg=None if present_deg is None else tuple(present_deg),
+                        target=None if target is None else tuple(target),
+                        tip=None if present_deg is None else self.tip_at(present_deg))
+        for observer in self.observers:
+            observer(sample)
+
+    # -- stopping ----------------------------------------------------------------------------
+
+    def hold(self) -> None:
+        """Stop where the arm is now: goal = present position (inside the range)."""
+        ticks = self.present_ticks()
+        goals = {j.servo_id: min(max(ticks[j.servo_id], j.min_tick), j.max_tick)
+                 for j in self.calibration.joints}
+        self._write_goals(goals)
+        self._goal_deg = self.calibration.ticks_to_angles(goals)
+
+    def close(self, *, torque_off: bool | None = None) -> str:
+        """Leave the arm in a defined state and close the port; returns that state in words.
+        Safe to call twice; a bus that already failed is just closed."""
+        if self._closed:
+            return "closed"
+        self._closed = True
+        torque_off = self.torque_off_on_exit if torque_off is None else torque_off
+        state = "closed"
+        try:
+            if self.connected and self.bus.is_open:
+                if torque_off:
+                    self.disable()
+                    state = "torque off"
+                elif self.torque_on:
+                    self.hold()
+                    state = "holding its position"
+                else:
+                    state = "torque off"
+        except ServokinError as error:
+            state = f"unknown ({error})"
+        finally:
+            self.bus.close()
+        return state
+
+    def __enter__(self) -> "ArmController":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _with_solver(report: MoveReport, solver: str, iterations: int) -> MoveReport:
+    return replace(report, solver=solver, iterations=iterations)

@@ -1,0 +1,126 @@
+"""The mock bus: the simulated servos of :mod:`servokin.sim`, reached without bytes.
+
+``mock://`` is servokin's default port: a simulated arm in memory, fast, for trying every
+command without hardware and for tests of whole control loops. The servos are the same model
+as behind ``sim://`` (:class:`~servokin.sim.servo.SimServo`: control table, motion over time,
+EEPROM lock, faults); only the wire is skipped. A servo is reachable when it is at the id
+asked for and at the bus's baud rate (:meth:`SimBus.listeners`); two servos at one id answer
+together and their replies collide, which the mock reports as a garbled reply.
+
+Each ``mock://`` bus starts afresh: nothing is kept between two runs of servokin.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, Mapping
+
+from ..errors import PortError
+from ..sim.bus import SimBus
+from ..sim.servo import Refused as SimRefused
+from ..sim.servo import SimServo
+from . import tables
+from .base import DEFAULT_BAUD, DEFAULT_RETRIES, Bus, Refused, TransientFault
+
+# What a refusal means, in words (the simulator's reasons).
+_REFUSAL_WORDS = {
+    "access": "access error",
+    "length": "data length error",
+    "range": "value out of range",
+    "limit": "goal outside the position limits",
+    "angle": "goal outside the angle limits",
+    "locked": "EEPROM is locked",
+}
+
+
+class MockBus(Bus):
+    """A bus of simulated servos, in memory.
+
+    Without ``sim_bus``, one servo is created for each id of ``models`` (default: ids 1, 2, 3
+    of the protocol's default model; ``{}``: none), answering at ``sim_baud`` (default: the
+    bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick). Pass ``sim_bus`` to share a simulated bus with a test
+    (to move servos by hand, inject faults, or use a manual clock).
+    """
+
+    def __init__(self, port: str = "mock://", *, protocol: str, baud: int = DEFAULT_BAUD,
+                 retries: int = DEFAULT_RETRIES,
+                 models: Mapping[int, str | tables.ModelSpec] | None = None,
+                 sim_bus: SimBus | None = None, positions: Mapping[int, float] | None = None,
+                 sim_baud: int | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
+        if sim_bus is None:
+            wanted = models if models is not None else {
+                i: tables.DEFAULT_MODELS[protocol] for i in (1, 2, 3)}
+            servos = []
+            for servo_id, spec in wanted.items():
+                spec = tables.model(spec) if isinstance(spec, str) else spec
+                servos.append(SimServo(spec, servo_id, baud=sim_baud or baud, clock=clock,
+                                       position=(positions or {}).get(servo_id)))
+            sim_bus = SimBus(protocol, servos, host_baud=baud)
+        elif sim_bus.protocol != protocol:
+            raise ValueError(f"the simulated bus speaks {sim_bus.protocol}, not {protocol}")
+        self.sim = sim_bus
+
+    # -- primitives -------------------------------------------------------------------------
+
+    def _open(self) -> None:
+        if self.sim.unplugged:
+            raise PortError(f"cannot open {self.port}: the simulated adapter is unplugged",
+                            port=self.port)
+        self.sim.host_baud = self.baud
+
+    def _close(self) -> None:
+        pass
+
+    def _one(self, servo_id: int) -> SimServo:
+        if self.sim.unplugged:
+            raise PortError(f"{self.port} vanished (the simulated adapter was unplugged)",
+                            port=self.port, hint="plug it back in and run the command again")
+        servos = self.sim.listeners(servo_id)
+        if not servos:
+            raise TransientFault("no reply (there is no status packet)")
+        if len(servos) > 1:
+            self.sim.collisions += 1
+            raise TransientFault(f"garbled reply: {len(servos)} servos answer at id {servo_id}")
+        return servos[0]
+
+    def _ping(self, servo_id: int) -> tuple[int, int | None]:
+        servo = self._one(servo_id)
+        return servo.read("Model_Number"), servo.read("Firmware_Version")
+
+    def _read(self, servo_id: int, reg: tables.Register) -> int:
+        servo = self._one(servo_id)
+        try:
+            return servo.read(reg.name)
+        except SimRefused as refusal:
+            raise Refused(_REFUSAL_WORDS[refusal.reason]) from None
+
+    def _write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        servo = self._one(servo_id)
+        try:
+            servo.write(reg.name, value)
+        except SimRefused as refusal:
+            detail = f" ({refusal.detail})" if refusal.detail else ""
+            raise Refused(_REFUSAL_WORDS[refusal.reason] + detail) from None
+
+    def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
+        # A broadcast: servos that are missing or refuse stay silent, as on a real bus.
+        for servo_id, value in values.items():
+            for servo in self.sim.listeners(servo_id):
+                try:
+                    servo.write(reg.name, value)
+                except SimRefused:
+                    pass
+
+    @property
+    def can_reboot(self) -> bool:
+        return self.protocol == "dxl2"  # as on the real buses: only Protocol 2.0 has Reboot
+
+    def _reboot(self, servo_id: int) -> None:
+        if not self.can_reboot:
+            super()._reboot(servo_id)
+        self._one(servo_id).reboot()
+
+    def _last_error_flags(self, servo_id: int) -> int:
+        return self._one(servo_id).fault_bits

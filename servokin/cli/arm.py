@@ -1,0 +1,320 @@
+"""Commands that talk to servos: scan, status, move, joints, torque."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from ..errors import EXIT_NOT_REACHED, UnreachableError, UsageError
+from . import add_command
+from .output import emit_json, fmt_angles, fmt_point, progress, table
+from .session import (is_mock, load_arm_and_calibration, open_controller, open_plain_bus)
+
+PROTOCOL_CHOICES = ("dxl1", "dxl2", "feetech", "all")
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    return value
+
+
+def _speed(text: str) -> float:
+    value = _number(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"speed must be a positive number of degrees per "
+                                         f"second, not {text!r}")
+    return value
+
+
+def parse_ids(text: str) -> list[int]:
+    """``"1-5,7,10-12"`` -> [1, 2, 3, 4, 5, 7, 10, 11, 12]."""
+    ids: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        try:
+            if "-" in part:
+                lo, hi = (int(v) for v in part.split("-", 1))
+                if lo > hi:
+                    raise ValueError
+                ids.extend(range(lo, hi + 1))
+            else:
+                ids.append(int(part))
+        except ValueError:
+            raise UsageError(f"--ids: {part!r} is not an id or a range like 1-20") from None
+    if not ids or any(not 0 <= i <= 253 for i in ids):
+        raise UsageError(f"--ids: ids run from 0 to 253; got {text!r}")
+    return sorted(set(ids))
+
+
+def _motion_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
+                        help="top joint speed in degrees per second (default 30)")
+    parser.add_argument("--timeout", type=_number, metavar="S", default=None,
+                        help="seconds to wait for the arm to arrive (default: the move's "
+                             "planned time + 2 s)")
+    parser.add_argument("--torque-off", action="store_true",
+                        help="turn torque off when done (the arm goes limp); default: hold")
+
+
+def register(subparsers, common) -> None:
+    p = add_command(
+        subparsers, common, "scan", help="find the servos on a port",
+        description="Ping every id on the port and list the servos that answer: id, model, "
+                    "firmware, protocol and baud rate. A servo at an unknown baud rate or "
+                    "protocol is found with --baud all --protocol all (slow: every missing id "
+                    "costs a timeout).",
+        example="servokin scan --port /dev/ttyUSB0 --protocol dxl2 --baud all --ids 1-20")
+    p.add_argument("--protocol", choices=PROTOCOL_CHOICES, default=None,
+                   help="protocol to try (default: the calibration's)")
+    p.add_argument("--baud", default=None, metavar="B|all",
+                   help="baud rate to try, or 'all' (default: the calibration's)")
+    p.add_argument("--ids", default=None, metavar="RANGE",
+                   help="ids to ping, e.g. 1-20 or 1,2,5-7 (default: every id)")
+    p.set_defaults(run=run_scan)
+
+    p = add_command(
+        subparsers, common, "status", help="position, temperature, voltage, load, errors",
+        description="For each servo of the arm: position in ticks and joint degrees, "
+                    "temperature, input voltage, load, torque, and hardware errors in words.",
+        example="servokin status --port /dev/ttyUSB0 --calibration my-arm.toml")
+    p.set_defaults(run=run_status)
+
+    p = add_command(
+        subparsers, common, "move", help="move the hand to a point (inverse kinematics)",
+        description="Solve for joint angles that put the hand at X Y Z (the arm's units) and "
+                    "move there at a safe speed. A target out of reach moves nothing and "
+                    "exits with code 1.",
+        example="servokin move 2.0 5.5 2.0\nservokin move 2.0 5.5 2.0 --solver ccd --stream "
+                "--json")
+    for axis in "XYZ":
+        p.add_argument(axis, type=_number, help=f"target {axis.lower()}")
+    p.add_argument("--solver", default="auto",
+                   help="auto, ccd, jacobian, pinv, transpose, dls or analytic (default auto)")
+    p.add_argument("--stream", action="store_true",
+                   help="send every solver iteration to the servos, like the study's "
+                        "animation of the iterations")
+    p.add_argument("--tip", default=None, help="end effector to move (default: the arm's "
+                                               "first, or the one whose workspace holds "
+                                               "the target)")
+    _motion_options(p)
+    p.set_defaults(run=run_move)
+
+    p = add_command(
+        subparsers, common, "joints", help="move to joint angles (degrees)",
+        description="Move every joint to the given angle in degrees, in the arm's joint "
+                    "order. Angles beyond a joint's range are clamped to it (and reported).",
+        example="servokin joints 30 0 45 --speed 20")
+    p.add_argument("angles", nargs="+", type=_number, metavar="ANGLE",
+                   help="one angle per joint, degrees")
+    _motion_options(p)
+    p.set_defaults(run=run_joints)
+
+    p = add_command(
+        subparsers, common, "torque", help="torque on (hold) or off (limp)",
+        description="Torque on holds every joint where it is (no jump); off lets the arm go "
+                    "limp so it can be moved by hand. Support the arm before turning it off.",
+        example="servokin torque off --port /dev/ttyUSB0")
+    p.add_argument("state", choices=("on", "off"))
+    p.set_defaults(run=run_torque)
+
+
+# -- scan ---------------------------------------------------------------------------------
+
+def _bauds_for(protocol: str, choice: str | None, default: int) -> list[int]:
+    from ..buses import tables
+
+    if choice is None:
+        return [default]
+    if choice == "all":
+        rates = {bps for spec in tables.models_for(protocol) for _, bps in spec.baud_codes}
+        # the most common rates first: they are where a servo is most likely to be found
+        return sorted(rates, key=lambda b: (b not in (1_000_000, 57_600), -b))
+    try:
+        value = int(choice)
+    except ValueError:
+        raise UsageError(f"--baud: {choice!r} is not a baud rate or 'all'") from None
+    if value <= 0:
+        raise UsageError(f"--baud: {choice!r} is not a baud rate")
+    return [value]
+
+
+def run_scan(args) -> int:
+    arm, calibration = load_arm_and_calibration(args)
+    protocols = ([calibration.protocol] if args.protocol is None else
+                 ["dxl2", "dxl1", "feetech"] if args.protocol == "all" else [args.protocol])
+    plan = []
+    for protocol in protocols:
+        ids = parse_ids(args.ids) if args.ids else list(range(0, 253 if protocol == "dxl2"
+                                                               else 254))
+        for baud in _bauds_for(protocol, args.baud, calibration.baud):
+            plan.append((protocol, baud, ids))
+    total = sum(len(ids) for _, _, ids in plan)
+    found, skipped = [], []
+    done_before = 0
+    with progress(f"scanning {args.port}", total) as update:
+        for protocol, baud, ids in plan:
+            try:
+                bus = open_plain_bus(args, protocol, baud, calibration, arm)
+            except UsageError as error:  # e.g. a rate the SDK cannot open
+                skipped.append(f"{protocol} at {baud}: {error}")
+                done_before += len(ids)
+                continue
+            try:
+                found += bus.scan(ids, progress=lambda d, t: update(done_before + d, total))
+            finally:
+                bus.close()
+            done_before += len(ids)
+    if args.json:
+        emit_json({"port": args.port, "servos": [
+            {"id": s.servo_id, "model": s.model, "model_number": s.model_number,
+             "firmware": s.firmware, "protocol": s.protocol, "baud": s.baud} for s in found],
+            "skipped": skipped})
+        return 0
+    from .output import console
+
+    out = console()
+    for note in skipped:
+        out.print(f"skipped {note}")
+    if not found:
+        out.print(f"No servo answered on {args.port} ({len(plan)} protocol/baud "
+                  f"combination(s), {total} pings). Check power and cable; try "
+                  "--baud all --protocol all.")
+        return EXIT_NOT_REACHED
+    t = table("id>", "model", "model number>", "firmware>", "protocol", "baud>")
+    for s in found:
+        t.add_row(str(s.servo_id), s.model or "unknown", str(s.model_number),
+                  "" if s.firmware is None else str(s.firmware), s.protocol, str(s.baud))
+    out.print(t)
+    out.print(f"{len(found)} servo(s) on {args.port}")
+    return 0
+
+
+# -- status -------------------------------------------------------------------------------
+
+def run_status(args) -> int:
+    from ..errors import CommunicationError
+
+    arm, calibration = load_arm_and_calibration(args)
+    bus = open_plain_bus(args, calibration.protocol, calibration.baud, calibration, arm)
+    rows = []
+    try:
+        for joint in calibration.joints:
+            try:
+                s = bus.status(joint.servo_id)
+            except CommunicationError as error:
+                rows.append({"id": joint.servo_id, "joint": joint.joint, "model": joint.model,
+                             "error": str(error)})
+                continue
+            rows.append({
+                "id": s.servo_id, "joint": joint.joint, "model": s.model,
+                "position_ticks": s.position_ticks,
+                "position_deg": round(joint.ticks_to_angle(s.position_ticks), 3),
+                "temperature_c": s.temperature_c, "voltage_v": round(s.voltage_v, 2),
+                "load_pct": None if s.load_pct is None else round(s.load_pct, 1),
+                "torque": s.torque_on, "moving": s.moving, "faults": list(s.faults)})
+    finally:
+        bus.close()
+    failed = sum(1 for r in rows if "error" in r or r["faults"])
+    if args.json:
+        emit_json({"port": args.port, "servos": rows})
+        return 3 if failed else 0
+    from .output import console
+
+    t = table("id>", "joint", "model", "ticks>", "degrees>", "°C>", "volts>", "load %>",
+              "torque", "errors")
+    for r in rows:
+        if "error" in r:
+            t.add_row(str(r["id"]), r["joint"], r["model"], "", "", "", "", "", "",
+                      r["error"])
+            continue
+        t.add_row(str(r["id"]), r["joint"], r["model"], str(r["position_ticks"]),
+                  f"{r['position_deg']:.1f}", f"{r['temperature_c']:.0f}",
+                  f"{r['voltage_v']:.1f}", "" if r["load_pct"] is None else f"{r['load_pct']:.1f}",
+                  "on" if r["torque"] else "off", ", ".join(r["faults"]) or "none")
+    console().print(t)
+    return 3 if failed else 0
+
+
+# -- moving -------------------------------------------------------------------------------
+
+def _controller(args):
+    return open_controller(args, torque_off_on_exit=getattr(args, "torque_off", False),
+                           **({"speed_deg_s": args.speed} if getattr(args, "speed", None)
+                              else {}))
+
+
+def _print_report(args, controller, report, state: str) -> None:
+    if args.json:
+        data = report.to_json()
+        data["left"] = state
+        emit_json(data)
+        return
+    names = controller.calibration.joint_names
+    lines = []
+    if report.target is not None:
+        lines.append(f"target    {fmt_point(report.target)}  ({report.solver}, "
+                     f"{report.iterations} iteration(s))")
+    lines.append(f"commanded {fmt_angles(names, report.commanded_deg)}")
+    lines.append("ticks     " + ", ".join(f"id {i}: {t}" for i, t in
+                                         report.commanded_ticks.items()))
+    lines.append(f"achieved  {fmt_angles(names, report.achieved_deg)}")
+    tip = f"tip       {fmt_point(report.achieved_tip)}"
+    if report.error is not None:
+        tip += f"  error {report.error:.4f} {controller.arm.units}"
+    lines.append(tip)
+    if report.clamped:
+        lines.append("clamped   " + ", ".join(report.clamped) + " (outside the joint's range)")
+    verdict = "arrived" if report.reached else "did NOT arrive before the timeout"
+    lines.append(f"{verdict} in {report.duration_s:.2f} s; the arm is left {state}")
+    print("\n".join(lines))
+
+
+def run_move(args) -> int:
+    target = (args.X, args.Y, args.Z)
+    with _controller(args) as controller:
+        try:
+            report = controller.move_to(target, solver=args.solver, tip=args.tip,
+                                        stream=args.stream, timeout_s=args.timeout)
+        except UnreachableError as error:
+            if not args.json:
+                raise
+            present = controller.present_deg()
+            emit_json({"target": list(target), "angles_deg": None, "ticks": None,
+                       "achieved": list(controller.tip_at(present)), "error": error.distance,
+                       "converged": False, "nearest": list(error.nearest or ()) or None,
+                       "message": str(error)})
+            return error.exit_code
+        state = controller.close()
+    _print_report(args, controller, report, state)
+    return 0 if report.reached else EXIT_NOT_REACHED
+
+
+def run_joints(args) -> int:
+    with _controller(args) as controller:
+        report = controller.move_joints(args.angles, timeout_s=args.timeout)
+        state = controller.close()
+    _print_report(args, controller, report, state)
+    return 0 if report.reached else EXIT_NOT_REACHED
+
+
+def run_torque(args) -> int:
+    with open_controller(args, torque_off_on_exit=args.state == "off") as controller:
+        if args.state == "on":
+            pose = controller.enable()
+        else:
+            controller.disable()
+            pose = controller.present_deg()
+        state = controller.close()
+    if args.json:
+        emit_json({"torque": args.state, "angles_deg": list(pose), "left": state,
+                   "port": args.port})
+    else:
+        print(f"torque {args.state} on {len(controller.calibration.ids)} servo(s); "
+              f"pose {fmt_angles(controller.calibration.joint_names, pose)}"
+              + ("; on mock:// nothing is kept after this run" if is_mock(args.port) else ""))
+    return 0

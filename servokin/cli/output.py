@@ -1,0 +1,73 @@
+"""Output shared by the commands: JSON for scripts, tables and progress bars for people.
+
+Progress bars and colours appear only on a terminal: piped or redirected output stays plain,
+and progress goes to standard error so it never mixes with data on standard output.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import sys
+from typing import Callable, Iterator
+
+
+def _clean(value):
+    """JSON has no NaN or infinity: write them as null rather than emit invalid JSON."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def emit_json(data) -> None:
+    """One JSON object on one line of standard output."""
+    print(json.dumps(_clean(data), separators=(", ", ": ")), flush=True)
+
+
+def console(stderr: bool = False):
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False, soft_wrap=True)
+
+
+def table(*columns: str, title: str | None = None):
+    """A borderless table; a column name ending in ">" is right-aligned (numbers)."""
+    from rich.table import Table
+
+    t = Table(title=title, box=None, pad_edge=False, header_style="bold")
+    for column in columns:
+        right = column.endswith(">")
+        t.add_column(column.rstrip(">"), justify="right" if right else "left")
+    return t
+
+
+@contextlib.contextmanager
+def progress(description: str, total: int) -> Iterator[Callable[[int, int], None]]:
+    """A progress bar on standard error (on a terminal only); yields ``update(done, total)``."""
+    if not sys.stderr.isatty():
+        yield lambda done, total: None
+        return
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeRemainingColumn)
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeRemainingColumn(), console=console(stderr=True), transient=True) as bar:
+        task = bar.add_task(description, total=total)
+
+        def update(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        yield update
+
+
+def fmt_point(point, digits: int = 3) -> str:
+    return "(" + ", ".join(f"{v:.{digits}f}" for v in point) + ")"
+
+
+def fmt_angles(names, angles_deg, digits: int = 2) -> str:
+    return ", ".join(f"{n} {a:.{digits}f}°" for n, a in zip(names, angles_deg))
