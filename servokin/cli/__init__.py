@@ -28,6 +28,7 @@ COMMAND_MODULES = (
     "servokin.cli.calibrate",
     "servokin.cli.poses",
     "servokin.cli.plot",
+    "servokin.cli.hardware",
     "servokin.cli.simport",
 )
 
