@@ -1,0 +1,130 @@
+"""Opening serial ports by URL, for the drivers and the tests.
+
+The vendor SDKs' ``PortHandler.setupPort`` calls ``serial.Serial(port=...)``, which on POSIX
+opens a device path only: ``sim://``, ``socket://``, ``spy://`` and ``loop://`` fail with
+ENOENT (reference §4.1). This module gives three ways around it, from the cleanest:
+
+``open_port(url, baudrate)``
+    A pyserial port for any URL or device path (``serial.serial_for_url``), opened with the
+    SDKs' settings (8N1, ``timeout=0``). ``sim://`` URLs work without importing the simulator
+    first.
+
+``dynamixel_port_handler(url_or_port)`` / ``feetech_port_handler(url_or_port)``
+    A ``PortHandler`` of the SDK, subclassed so that its port comes from ``open_port``, or
+    is the already-open port object you pass in. ``setBaudRate`` changes the rate of the port
+    it has (``port.baudrate = ...``) instead of creating a new ``Serial``, and ``openPort``
+    after ``closePort`` re-opens the same object, so whatever sits behind the port (a simulated
+    bus, a TCP connection) survives both. Everything else is the SDK's own code.
+
+``url_serial_module()``
+    A stand-in for the ``serial`` module inside an SDK's ``port_handler`` whose
+    ``Serial(port=...)`` goes through ``serial_for_url``, for code that creates the stock
+    ``PortHandler`` itself (reference §4.7 b′). In a test::
+
+        monkeypatch.setattr(dynamixel_sdk.port_handler, "serial", ports.url_serial_module())
+
+    The stock ``setBaudRate`` then opens a new port object each time; a simulated bus survives
+    that only when it is named (``sim://NAME?...``, see :mod:`servokin.sim.registry`).
+
+Nothing here imports an SDK until a port handler is asked for.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import SimpleNamespace
+
+import serial
+
+SDK_SETTINGS = {"bytesize": serial.EIGHTBITS, "parity": serial.PARITY_NONE,
+                "stopbits": serial.STOPBITS_ONE, "timeout": 0}
+
+
+def _needs_simulator(url: str) -> bool:
+    return isinstance(url, str) and url.lower().startswith("sim://")
+
+
+def open_port(url: str, baudrate: int = 1_000_000, **settings) -> serial.SerialBase:
+    """An open pyserial port for ``url`` (a device path or any pyserial URL).
+
+    Settings default to what the SDKs use (8N1, non-blocking reads); pass others as keywords.
+    """
+    if _needs_simulator(url):
+        importlib.import_module("servokin.sim")      # registers the sim:// handler
+    return serial.serial_for_url(url, baudrate=baudrate, **{**SDK_SETTINGS, **settings})
+
+
+def _url_setup_port(self, cflag_baud) -> bool:
+    # The SDK's setupPort, with the port taken from open_port (or given) and kept.
+    ser = self.ser
+    if ser is None:
+        self.ser = open_port(self.port_name, self.baudrate)
+    else:
+        if ser.baudrate != self.baudrate:
+            ser.baudrate = self.baudrate
+        if not ser.is_open:
+            ser.open()
+    self.is_open = True
+    self.ser.reset_input_buffer()
+    self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
+    return True
+
+
+def _make_handler_class(module_name: str, class_name: str) -> type:
+    base = importlib.import_module(module_name).PortHandler
+
+    class UrlPortHandler(base):
+        __doc__ = (f"{module_name}.PortHandler that opens URLs through serial_for_url and "
+                   f"keeps its port object across setBaudRate and close/open.")
+
+        def __init__(self, port) -> None:
+            if isinstance(port, str):
+                base.__init__(self, port)
+                return
+            if not hasattr(port, "read") or not hasattr(port, "write"):
+                raise TypeError(f"expected a URL, a device path or an open serial port, "
+                                f"not {port!r}")
+            base.__init__(self, getattr(port, "port", None) or repr(port))
+            self.ser = port
+            self.baudrate = port.baudrate
+            self.is_open = bool(port.is_open)
+            self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
+
+        setupPort = _url_setup_port
+
+    UrlPortHandler.__name__ = UrlPortHandler.__qualname__ = class_name
+    return UrlPortHandler
+
+
+# Classes are made on first use (so importing this module imports no SDK); they hold no state.
+_CLASSES: dict[str, type] = {}
+
+
+def _handler_class(sdk: str) -> type:
+    if sdk not in _CLASSES:
+        module, name = {"dynamixel": ("dynamixel_sdk", "DynamixelUrlPortHandler"),
+                        "feetech": ("scservo_sdk", "FeetechUrlPortHandler")}[sdk]
+        _CLASSES[sdk] = _make_handler_class(module, name)
+    return _CLASSES[sdk]
+
+
+def dynamixel_port_handler(port) -> object:
+    """A ``dynamixel_sdk.PortHandler`` for a URL, a device path or an open port object.
+    Call ``openPort()`` (or ``setBaudRate(b)``) as usual; a port object passed in open stays
+    as it is."""
+    return _handler_class("dynamixel")(port)
+
+
+def feetech_port_handler(port) -> object:
+    """A ``scservo_sdk.PortHandler`` for a URL, a device path or an open port object."""
+    return _handler_class("feetech")(port)
+
+
+def url_serial_module() -> SimpleNamespace:
+    """A stand-in for the ``serial`` module whose ``Serial(port=...)`` opens URLs."""
+
+    def url_serial(port=None, **settings):
+        return open_port(port, **settings)
+
+    names = {name: getattr(serial, name) for name in dir(serial) if not name.startswith("_")}
+    return SimpleNamespace(**{**names, "Serial": url_serial})
