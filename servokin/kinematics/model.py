@@ -134,8 +134,16 @@ class _Reader:
         return tuple(self.number(v, f"{field}[{i}]") for i, v in enumerate(value))
 
 
+def _field(group: str, index: int, raw) -> str:
+    """``joints.elbow`` when the entry has a usable name, else ``joints[2]``."""
+    name = raw.get("name") if isinstance(raw, dict) else None
+    if isinstance(name, str) and name.strip():
+        return f"{group}.{name.strip()}"
+    return f"{group}[{index}]"
+
+
 def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
-    field = f"joints[{index}]"
+    field = _field("joints", index, raw)
     table = reader.table(raw, field, _JOINT_KEYS)
     if "name" not in table:
         reader.fail(f"{field}.name", "missing")
@@ -185,7 +193,7 @@ def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
 
 
 def _read_tip(reader: _Reader, raw, index: int, joints: set[str], tips: set[str]) -> Tip:
-    field = f"tips[{index}]"
+    field = _field("tips", index, raw)
     table = reader.table(raw, field, _TIP_KEYS)
     if "name" not in table:
         reader.fail(f"{field}.name", "missing")

@@ -1,0 +1,146 @@
+"""Forward kinematics and the Jacobian against independent references."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from servokin.kinematics import Arm, parse_arm
+
+from .conftest import random_pose, study_tip
+
+
+def reference_fk(arm: Arm, q) -> dict[str, np.ndarray]:
+    """Homogeneous 4x4 transforms with numpy, straight from the spec (no shared code)."""
+
+    def rot(axis, angle):
+        k = np.asarray(axis, dtype=float)
+        kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        return np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * kx @ kx
+
+    frames = {"base": np.eye(4)}
+    points = {}
+    for joint, value in zip(arm.joints, q):
+        t = np.eye(4)
+        t[:3, 3] = joint.origin
+        t[:3, :3] = np.array(joint.rotation).reshape(3, 3)
+        motion = np.eye(4)
+        if joint.revolute:
+            motion[:3, :3] = rot(joint.axis, value)
+        else:
+            motion[:3, 3] = np.asarray(joint.axis) * value
+        frames[joint.name] = frames[joint.parent] @ t @ motion
+        points[joint.name] = frames[joint.name][:3, 3]
+    for tip in arm.spec.tips:
+        points[tip.name] = (frames[tip.parent] @ np.append(tip.origin, 1.0))[:3]
+    return points
+
+
+ODD_ARM = {
+    "units": "cm", "tolerance": 0.01,
+    "joints": [
+        {"name": "yaw", "axis": [0, 0, 1], "origin": [1, 2, 3], "limits_deg": [-170, 170]},
+        {"name": "tilted", "parent": "yaw", "axis": [1, 2, 2], "origin": [0, 1, 4],
+         "rpy_deg": [10, -20, 30], "limits_deg": [-120, 120]},
+        {"name": "slide", "parent": "tilted", "kind": "prismatic", "axis": [0, 0, -1],
+         "origin": [2, 0, 0], "limits": [0, 5]},
+        {"name": "wrist", "parent": "slide", "axis": [0, -1, 0], "origin": [0, 0, 3],
+         "rpy_deg": [0, 90, 0], "limits_deg": [-90, 90]},
+    ],
+    "tips": [{"name": "tool", "parent": "wrist", "origin": [1, 1, 2]}],
+}
+
+
+@pytest.fixture(scope="module")
+def odd():
+    return Arm(parse_arm(ODD_ARM, "odd.toml"))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-math.pi / 2, math.pi / 2), st.floats(-math.pi / 2, math.pi / 2),
+       st.floats(0, math.radians(150)))
+def test_thesis_tip_matches_the_study_closed_forms(thesis, alpha, beta, gamma):
+    tip = thesis.fk((alpha, beta, gamma)).tip
+    assert tip == pytest.approx(study_tip(alpha, beta, gamma), abs=1e-9)
+    # The chain's fast paths agree with the drawing path.
+    chain = thesis.chain()
+    assert chain.tip_position((alpha, beta, gamma)) == pytest.approx(tip, abs=1e-12)
+    assert chain.tip_and_jacobian((alpha, beta, gamma))[0] == pytest.approx(tip, abs=1e-12)
+
+
+def test_thesis_joint_positions_for_drawing(thesis):
+    pose = thesis.fk((0.0, 0.0, 0.0))
+    assert pose.joints["shoulder_ud"] == pytest.approx((1.2, 6.4, 0.0))
+    assert pose.joints["elbow"] == pytest.approx((1.2, 6.4, 1.5))
+    assert pose.tip == pytest.approx((1.2, 6.4, 3.0)) and pose.tips == {"hand": pose.tip}
+
+
+@pytest.mark.parametrize("name", ["so100", "upper_body", "odd"])
+def test_fk_matches_an_independent_reference(name, request):
+    arm = request.getfixturevalue(name)
+    rng = random.Random(11)
+    for _ in range(50):
+        q = [rng.uniform(lo, hi) for lo, hi in arm.limits_rad]
+        ref = reference_fk(arm, q)
+        pose = arm.fk(q)
+        for joint, point in pose.joints.items():
+            assert point == pytest.approx(tuple(ref[joint]), abs=1e-9)
+        for tip, point in pose.tips.items():
+            assert point == pytest.approx(tuple(ref[tip]), abs=1e-9)
+            chain = arm.chain(tip)
+            sub = [q[i] for i in chain.indices]
+            assert chain.tip_position(sub) == pytest.approx(point, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["thesis", "so100", "upper_body", "odd"])
+def test_jacobian_matches_finite_differences(name, request):
+    arm = request.getfixturevalue(name)
+    rng = random.Random(5)
+    for tip in arm.tips:
+        chain = arm.chain(tip)
+        for _ in range(30):
+            q = random_pose(chain, rng)
+            jac = arm.jacobian(q, tip)
+            assert jac.shape == (3, chain.size)
+            h = 1e-6
+            for i in range(chain.size):
+                plus, minus = list(q), list(q)
+                plus[i] += h
+                minus[i] -= h
+                column = (np.array(chain.tip_position(plus))
+                          - np.array(chain.tip_position(minus))) / (2 * h)
+                assert jac[:, i] == pytest.approx(column, abs=1e-6 * max(1.0, chain.reach))
+
+
+def test_jacobian_at_rest_is_singular(thesis):
+    jac = thesis.jacobian((0.0, 0.0, 0.0))
+    assert np.linalg.matrix_rank(jac, tol=1e-9) == 2
+
+
+def test_workspace_shell(thesis, so100):
+    space = thesis.workspace()
+    assert space.exact and space.center == pytest.approx((1.2, 6.4, 0.0))
+    assert (space.r_min, space.r_max) == pytest.approx((0.0, 3.0))   # |L1 - L2|, L1 + L2
+    five = so100.workspace()
+    assert not five.exact
+    rng = random.Random(3)
+    for _ in range(200):
+        q = random_pose(so100.chain(), rng)
+        assert five.contains(so100.fk(q).tip)
+
+
+def test_reachable_and_nearest(thesis):
+    assert thesis.reachable((2.0, 5.5, 2.0))
+    assert not thesis.reachable((1.2, 6.4, 3.5))                 # beyond L1 + L2
+    assert thesis.nearest_reachable((1.2, 6.4, 3.5)) == pytest.approx((1.2, 6.4, 3.0), abs=1e-6)
+    # Inside the shell but behind the shoulder, which the limits forbid (beta in ±90°).
+    behind = (1.2, 6.4, -2.0)
+    assert not thesis.reachable(behind)
+    near = thesis.nearest_reachable(behind)
+    assert thesis.reachable(near)
+    assert math.dist(near, behind) > 0.5
