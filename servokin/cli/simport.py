@@ -1,5 +1,137 @@
-"""Placeholder: this command group is being written (see the issue tracker)."""
+"""``servokin sim-port``: a simulated servo bus on a pseudo-terminal.
+
+Prints the device path as the first line of standard output, then serves until SIGINT or
+SIGTERM and exits with 0; what it serves and, at the end, the fault counters go to standard
+error. Options have the names and defaults of the ``sim://`` URL options
+(:mod:`servokin.sim.protocol_sim`); the values are checked by the same code.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+from ..errors import PortError, UsageError
+from . import add_command
+
+DESCRIPTION = """\
+Serve simulated servos on a pseudo-terminal. Any program opens the printed device path like
+a real USB adapter: the unmodified dynamixel-sdk or scservo_sdk, servokin --port PATH, a
+terminal program. Prints the path as the first line, serves until Ctrl-C (SIGINT) or SIGTERM.
+
+Defaults: ids 1,2,3; models XL430-W250 (dxl2), AX-12A (dxl1), STS3215 (feetech); servos at
+1000000 bps ('--baud factory': each model's factory rate). Faults are seeded with --seed
+(otherwise a random seed, printed) and counted; the counts are printed at exit."""
+
+EXAMPLE = """\
+servokin sim-port --protocol dxl2
+servokin sim-port --protocol feetech --ids 1,2,3,4,5,6 --drop 0.02 --seed 7
+servokin sim-port --protocol dxl2 --ids 1,1,1 --baud factory     # three new servos"""
 
 
 def register(subparsers, common) -> None:
-    return None
+    parser = add_command(subparsers, common, "sim-port", help="serve simulated servos on a pty",
+                         description=DESCRIPTION, example=EXAMPLE)
+    bus = parser.add_argument_group("the simulated bus")
+    bus.add_argument("--protocol", required=True, choices=("dxl2", "dxl1", "feetech"),
+                     help="the protocol the servos speak")
+    bus.add_argument("--ids", metavar="1,2,3", default=None,
+                     help="servo ids, repeats allowed (1,1,1: new servos colliding); "
+                          "default 1,2,3")
+    bus.add_argument("--model", metavar="NAME", default=None,
+                     help="servo model, or one per id separated by commas: XL430-W250, "
+                          "XL330-M288, AX-12A, STS3215")
+    bus.add_argument("--baud", metavar="B", default=None,
+                     help="the servos' baud rate, or one per id, or 'factory'; "
+                          "default 1000000")
+    bus.add_argument("--voltage", metavar="V", default=None,
+                     help="input voltage, for all (7.0) or per id (2:6.0,3:12.1)")
+    bus.add_argument("--temperature", metavar="C", default=None,
+                     help="temperature in degrees C, for all or per id (2:80)")
+    faults = parser.add_argument_group("faults (seeded, counted)")
+    faults.add_argument("--drop", metavar="P", default=None,
+                        help="drop a reply with probability P")
+    faults.add_argument("--corrupt", metavar="P", default=None,
+                        help="change one byte of a reply with probability P")
+    faults.add_argument("--late", metavar="P", default=None,
+                        help="deliver a reply late with probability P")
+    faults.add_argument("--late-ms", metavar="N", default=None,
+                        help="how late a late reply is, in ms; default 50")
+    faults.add_argument("--unplug-after", metavar="N", default=None,
+                        help="the adapter vanishes after N transactions")
+    faults.add_argument("--seed", metavar="S", default=None,
+                        help="seed of the fault generator")
+    faults.add_argument("--echo", action="store_true",
+                        help="echo every instruction (a half-duplex adapter without "
+                             "echo cancellation)")
+    faults.add_argument("--hw-error", metavar="ID:KIND[@N]", action="append", default=None,
+                        help="latch a hardware fault (overload, overheating, voltage, ...) in "
+                             "servo ID, from the start or after N transactions; repeatable")
+    parser.set_defaults(run=run)
+
+
+_FLAG_TO_OPTION = {"ids": "ids", "model": "model", "baud": "baud", "voltage": "voltage",
+                   "temperature": "temperature", "drop": "drop", "corrupt": "corrupt",
+                   "late": "late", "late_ms": "late-ms", "unplug_after": "unplug-after",
+                   "seed": "seed"}
+
+
+def options_from_args(args):
+    """The :class:`~servokin.sim.options.SimOptions` the flags describe."""
+    from ..sim.options import OPTION_NAMES, OptionError, from_pairs
+
+    pairs = {"protocol": args.protocol}
+    for attribute, option in _FLAG_TO_OPTION.items():
+        value = getattr(args, attribute)
+        if value is not None:
+            pairs[option] = value
+    if args.echo:
+        pairs["echo"] = "1"
+    if args.hw_error:
+        pairs["hw-error"] = ",".join(args.hw_error)
+    try:
+        return from_pairs(pairs, protocol_default=None)
+    except OptionError as error:
+        message = str(error)
+        if message.split(":", 1)[0] in OPTION_NAMES:
+            message = "--" + message            # "ids: ..." -> "--ids: ..."
+        raise UsageError(message) from None
+
+
+def run(args) -> int:
+    if not sys.platform.startswith(("linux", "darwin", "freebsd")):
+        raise PortError("sim-port needs pseudo-terminals (Linux, macOS); "
+                        "use a sim:// URL instead", port="pty")
+    options = options_from_args(args)
+
+    from ..sim.options import build_bus
+    from ..sim.ptybridge import PtyBridge
+
+    bus = build_bus(options)
+    stop = []
+
+    def on_signal(signum, frame):
+        stop.append(signum)
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with PtyBridge(bus) as bridge:
+            print(bridge.path, flush=True)
+            print(f"servokin sim-port: {options.describe()}; fault seed {bus.faults.seed}; "
+                  f"serving {bridge.path} until Ctrl-C", file=sys.stderr, flush=True)
+            was_plugged = True
+            while not stop:
+                bridge.serve_once(0.05)
+                if was_plugged and bus.unplugged:
+                    was_plugged = False
+                    print(f"servokin sim-port: unplugged after {bus.transactions} "
+                          f"transactions ({bridge.path} is gone)", file=sys.stderr, flush=True)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    counts = bus.counts
+    faults = ", ".join(f"{name} {counts[name]}" for name in
+                       ("drop", "corrupt", "late", "echo", "hw-error", "unplug", "collision"))
+    print(f"servokin sim-port: stopped; {counts['transactions']} transactions; "
+          f"injected: {faults}", file=sys.stderr, flush=True)
+    return 0
