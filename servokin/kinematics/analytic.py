@@ -216,15 +216,91 @@ class ClosedForm:
                 out.append((q1, q2, q3))
         return out
 
+    def __post_init__(self) -> None:
+        # Everything solve() reads, in one tuple: one attribute look-up per call.
+        object.__setattr__(self, "_hot", (
+            *self.shoulder, self.u_perp * self.u_perp + self.v_perp * self.v_perp,
+            self.axial_sq, 2.0 * self.u_perp * self.v_perp, self.theta0, *self.lower,
+            *self.upper, *self.w1, *self.w2, *self.n12, self.w12, self.dots,
+            self.w12 * self.w12 - 1.0, self.n12_sq,
+            # Whether an elbow angle in (-pi, pi] outside the limits can still be taken: by
+            # the rounding slack, or by ±2π when the limits reach beyond ±pi.
+            True))
+
     def solve(self, target, start) -> tuple[float, float, float] | None:
-        """The exact solution inside the limits nearest ``start``, or None."""
-        found = self.candidates(target, start)
-        if not found:
+        """The exact solution inside the limits nearest ``start``, or None.
+
+        The same maths as :meth:`candidates` (the tests hold them equal), written for speed:
+        it is the default solver's whole cost.
+        """
+        (sx, sy, sz, uv_sq, axial_sq, uv2, theta0, lo1, lo2, lo3, hi1, hi2, hi3,
+         w1x, w1y, w1z, w2x, w2y, w2z, nx, ny, nz, w12, dots, den, n12_sq, near3) = self._hot
+        vx = target[0] - sx
+        vy = target[1] - sy
+        vz = target[2] - sz
+        dist_sq = vx * vx + vy * vy + vz * vz
+        cos_phi = (uv_sq - dist_sq + axial_sq) / uv2
+        if not -1.0 <= cos_phi <= 1.0:
             return None
-        if len(found) == 1:
-            return found[0]
+        phi = math.acos(cos_phi)
+        w1v = w1x * vx + w1y * vy + w1z * vz
+        w2v = w2x * vx + w2y * vy + w2z * vz
+        nv = nx * vx + ny * vy + nz * vz
+        k1e, k1b, k1c, k2e, k2b, k2c, kne, knb, knc = dots
+        b1 = w2v - w12 * w1v
+        a1 = w12 * w1v - w2v
+        tiny = DEGENERATE_EPS * dist_sq * dist_sq
         s1, s2, s3 = start
-        return min(found, key=lambda q: (q[0] - s1) ** 2 + (q[1] - s2) ** 2 + (q[2] - s3) ** 2)
+        pi = math.pi
+        best = None
+        best_d = math.inf
+        for elbow in (theta0 + phi, theta0 - phi):
+            q3 = elbow
+            if not lo3 <= q3 <= hi3:
+                if q3 > pi:
+                    q3 -= _TAU
+                elif q3 < -pi:
+                    q3 += _TAU
+                if not lo3 <= q3 <= hi3:
+                    q3 = _into_limits(q3, lo3, hi3) if near3 else None
+                    if q3 is None:
+                        continue
+            c = math.cos(elbow)
+            s = math.sin(elbow)
+            w1u = k1e + k1b * c + k1c * s
+            w2u = k2e + k2b * c + k2c * s
+            nu = kne + knb * c + knc * s
+            al = (w12 * w2u - w1v) / den
+            be = (w12 * w1v - w2u) / den
+            g_sq = (dist_sq - al * al - be * be - 2.0 * al * be * w12) / n12_sq
+            if g_sq < 0.0:
+                if g_sq < -ROUNDING_REL * dist_sq:
+                    continue
+                g_sq = 0.0
+            g = math.sqrt(g_sq)
+            a2 = w1u - w12 * w2u
+            d3 = (q3 - s3) * (q3 - s3)
+            for sg in (g, -g):
+                cos2 = al * a2 + sg * nu
+                sin2 = al * nu - sg * a2
+                q2 = s2 if cos2 * cos2 + sin2 * sin2 < tiny else math.atan2(sin2, cos2)
+                if not lo2 <= q2 <= hi2:
+                    q2 = _into_limits(q2, lo2, hi2)
+                    if q2 is None:
+                        continue
+                cos1 = be * b1 + sg * nv
+                sin1 = be * nv + sg * a1
+                q1 = s1 if cos1 * cos1 + sin1 * sin1 < tiny else math.atan2(sin1, cos1)
+                if not lo1 <= q1 <= hi1:
+                    q1 = _into_limits(q1, lo1, hi1)
+                    if q1 is None:
+                        continue
+                d = (q1 - s1) * (q1 - s1) + (q2 - s2) * (q2 - s2) + d3
+                if d < best_d:
+                    best, best_d = (q1, q2, q3), d
+                if g == 0.0:
+                    break
+        return best
 
     # -- vectorised path ----------------------------------------------------------------------
 

@@ -1,4 +1,4 @@
-"""A serial chain (the joints from the root to one tip) compiled into flat per-joint constants.
+"""A serial chain (the joints from the root to one tip), compiled for the solvers.
 
 Solvers call forward kinematics and the Jacobian thousands of times per second on 3- to
 6-vectors. On such small vectors plain Python floats and ``math`` beat numpy by 10-20x (numpy
@@ -7,6 +7,11 @@ per joint and evaluated in straight-line float code. Rotations about a principal
 common case: servos are mounted square) touch only two columns of the frame, which halves the
 work; any other axis takes the general Rodrigues path.
 
+The solvers call ``tip_position``, ``tip_and_axes`` and ``tip_and_jacobian``, which
+:mod:`~servokin.kinematics.codegen` generates from the same constants with the zeros and ones
+folded away (about 3x faster again); the interpreted ``reference_*`` methods define what they
+compute and the tests hold the two equal.
+
 Frames are row-major 3x3 rotations ``r00 .. r22`` and a position ``px, py, pz``; a joint's
 frame is ``parent · Trans(origin) · R_fixed · Motion(axis, q)``.
 """
@@ -14,8 +19,10 @@ frame is ``parent · Trans(origin) · R_fixed · Motion(axis, q)``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
+from .codegen import compile_chain
 from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, RESTART_SEEDS
 from .model import IDENTITY, PRISMATIC, Joint, Tip
 
@@ -155,6 +162,11 @@ class Chain:
     reach: float
     seeds: tuple[tuple[float, ...], ...]
     step_caps: tuple[float, ...]
+    # The compiled fast paths (see codegen): same results as the reference_* methods.
+    tip_position: Callable = field(repr=False)
+    tip_and_axes: Callable = field(repr=False)
+    tip_and_jacobian: Callable = field(repr=False)
+    source: str = field(repr=False)
 
     @classmethod
     def build(cls, joints: tuple[Joint, ...], indices: tuple[int, ...], tip: Tip) -> Chain:
@@ -175,9 +187,12 @@ class Chain:
                       for k in range(1, RESTART_SEEDS + 1))
         step_caps = tuple(MAX_STEP_RAD if j.revolute else MAX_STEP_REACH_FRACTION * reach
                           for j in joints)
+        compiled, source = compile_chain(joints, tip.origin)
         return cls(tip.name, tuple(j.name for j in joints), indices, joints, tip.origin, records,
                    lower, upper, tuple(j.rest for j in joints),
-                   tuple(j.revolute for j in joints), reach, seeds, step_caps)
+                   tuple(j.revolute for j in joints), reach, seeds, step_caps,
+                   compiled["tip_position"], compiled["tip_and_axes"],
+                   compiled["tip_and_jacobian"], source)
 
     @property
     def size(self) -> int:
@@ -201,8 +216,10 @@ class Chain:
             out.append(frame)
         return out
 
-    def tip_position(self, q) -> tuple[float, float, float]:
-        """Tip position only: the cheapest forward kinematics (``_step`` written out)."""
+    def reference_tip_position(self, q) -> tuple[float, float, float]:
+        """Tip position only (``_step`` written out). The reference for ``tip_position``."""
+        # Locals, not globals, in the per-joint loop.
+        rot_x, rot_y, rot_z, slide, cos, sin = _ROT_X, _ROT_Y, _ROT_Z, _SLIDE, _cos, _sin
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = IDENTITY
         px = py = pz = 0.0
         for (code, sign, ox, oy, oz, fixed, kx, ky, kz), value in zip(self.records, q):
@@ -212,42 +229,45 @@ class Chain:
             if fixed is not None:
                 r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_matrix(
                     (r00, r01, r02, r10, r11, r12, r20, r21, r22), fixed)
-            if code == _ROT_X:
-                c = _cos(sign * value)
-                s = _sin(sign * value)
+            if code == rot_x:
+                c = cos(sign * value)
+                s = sin(sign * value)
                 r01, r02 = c * r01 + s * r02, c * r02 - s * r01
                 r11, r12 = c * r11 + s * r12, c * r12 - s * r11
                 r21, r22 = c * r21 + s * r22, c * r22 - s * r21
-            elif code == _ROT_Y:
-                c = _cos(sign * value)
-                s = _sin(sign * value)
+            elif code == rot_y:
+                c = cos(sign * value)
+                s = sin(sign * value)
                 r00, r02 = c * r00 - s * r02, c * r02 + s * r00
                 r10, r12 = c * r10 - s * r12, c * r12 + s * r10
                 r20, r22 = c * r20 - s * r22, c * r22 + s * r20
-            elif code == _ROT_Z:
-                c = _cos(sign * value)
-                s = _sin(sign * value)
+            elif code == rot_z:
+                c = cos(sign * value)
+                s = sin(sign * value)
                 r00, r01 = c * r00 + s * r01, c * r01 - s * r00
                 r10, r11 = c * r10 + s * r11, c * r11 - s * r10
                 r20, r21 = c * r20 + s * r21, c * r21 - s * r20
-            elif code == _SLIDE:
+            elif code == slide:
                 px += (r00 * kx + r01 * ky + r02 * kz) * value
                 py += (r10 * kx + r11 * ky + r12 * kz) * value
                 pz += (r20 * kx + r21 * ky + r22 * kz) * value
             else:
                 r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_rotation(
                     (r00, r01, r02, r10, r11, r12, r20, r21, r22), kx, ky, kz,
-                    _cos(value), _sin(value))
+                    cos(value), sin(value))
         ox, oy, oz = self.tip_offset
         return (px + r00 * ox + r01 * oy + r02 * oz,
                 py + r10 * ox + r11 * oy + r12 * oz,
                 pz + r20 * ox + r21 * oy + r22 * oz)
 
-    def tip_and_axes(self, q):
+    def reference_tip_and_axes(self, q):
         """Tip position and, per joint, (wx, wy, wz, px, py, pz, revolute): world axis, point.
 
-        Everything the Jacobian and CCD need from one pass along the chain.
+        Everything the Jacobian and CCD need from one pass along the chain. The reference for
+        ``tip_and_axes``.
         """
+        # Locals, not globals, in the per-joint loop.
+        rot_x, rot_y, rot_z, slide, cos, sin = _ROT_X, _ROT_Y, _ROT_Z, _SLIDE, _cos, _sin
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = IDENTITY
         px = py = pz = 0.0
         axes = []
@@ -259,24 +279,24 @@ class Chain:
             if fixed is not None:
                 r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_matrix(
                     (r00, r01, r02, r10, r11, r12, r20, r21, r22), fixed)
-            if code == _ROT_X:
+            if code == rot_x:
                 append((sign * r00, sign * r10, sign * r20, px, py, pz, True))
-                c = _cos(sign * value)
-                s = _sin(sign * value)
+                c = cos(sign * value)
+                s = sin(sign * value)
                 r01, r02 = c * r01 + s * r02, c * r02 - s * r01
                 r11, r12 = c * r11 + s * r12, c * r12 - s * r11
                 r21, r22 = c * r21 + s * r22, c * r22 - s * r21
-            elif code == _ROT_Y:
+            elif code == rot_y:
                 append((sign * r01, sign * r11, sign * r21, px, py, pz, True))
-                c = _cos(sign * value)
-                s = _sin(sign * value)
+                c = cos(sign * value)
+                s = sin(sign * value)
                 r00, r02 = c * r00 - s * r02, c * r02 + s * r00
                 r10, r12 = c * r10 - s * r12, c * r12 + s * r10
                 r20, r22 = c * r20 - s * r22, c * r22 + s * r20
-            elif code == _ROT_Z:
+            elif code == rot_z:
                 append((sign * r02, sign * r12, sign * r22, px, py, pz, True))
-                c = _cos(sign * value)
-                s = _sin(sign * value)
+                c = cos(sign * value)
+                s = sin(sign * value)
                 r00, r01 = c * r00 + s * r01, c * r01 - s * r00
                 r10, r11 = c * r10 + s * r11, c * r11 - s * r10
                 r20, r21 = c * r20 + s * r21, c * r21 - s * r20
@@ -284,7 +304,7 @@ class Chain:
                 wx = r00 * kx + r01 * ky + r02 * kz
                 wy = r10 * kx + r11 * ky + r12 * kz
                 wz = r20 * kx + r21 * ky + r22 * kz
-                if code == _SLIDE:
+                if code == slide:
                     append((wx, wy, wz, px, py, pz, False))
                     px += wx * value
                     py += wy * value
@@ -293,18 +313,19 @@ class Chain:
                     append((wx, wy, wz, px, py, pz, True))
                     r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_rotation(
                         (r00, r01, r02, r10, r11, r12, r20, r21, r22), kx, ky, kz,
-                        _cos(value), _sin(value))
+                        cos(value), sin(value))
         ox, oy, oz = self.tip_offset
         return ((px + r00 * ox + r01 * oy + r02 * oz,
                  py + r10 * ox + r11 * oy + r12 * oz,
                  pz + r20 * ox + r21 * oy + r22 * oz), axes)
 
-    def tip_and_jacobian(self, q):
+    def reference_tip_and_jacobian(self, q):
         """Tip position and the geometric position Jacobian as three rows (jx, jy, jz).
 
-        Column i is w_i × (tip − p_i) for a revolute joint and w_i for a prismatic one.
+        Column i is w_i × (tip − p_i) for a revolute joint and w_i for a prismatic one. The
+        reference for ``tip_and_jacobian``.
         """
-        (tx, ty, tz), axes = self.tip_and_axes(q)
+        (tx, ty, tz), axes = self.reference_tip_and_axes(q)
         jx = []
         jy = []
         jz = []

@@ -144,3 +144,24 @@ def test_reachable_and_nearest(thesis):
     near = thesis.nearest_reachable(behind)
     assert thesis.reachable(near)
     assert math.dist(near, behind) > 0.5
+
+
+@pytest.mark.parametrize("name", ["thesis", "so100", "upper_body", "odd"])
+def test_compiled_fast_paths_equal_the_interpreted_reference(name, request):
+    arm = request.getfixturevalue(name)
+    rng = random.Random(9)
+    for tip in arm.tips:
+        chain = arm.chain(tip)
+        for _ in range(40):
+            q = random_pose(chain, rng)
+            assert chain.tip_position(q) == pytest.approx(chain.reference_tip_position(q),
+                                                          abs=1e-12)
+            fast_tip, fast_axes = chain.tip_and_axes(q)
+            ref_tip, ref_axes = chain.reference_tip_and_axes(q)
+            assert fast_tip == pytest.approx(ref_tip, abs=1e-12)
+            for fast, ref in zip(fast_axes, ref_axes):
+                assert fast[:6] == pytest.approx(ref[:6], abs=1e-12) and fast[6] == ref[6]
+            fast_j = chain.tip_and_jacobian(q)
+            ref_j = chain.reference_tip_and_jacobian(q)
+            for fast, ref in zip(fast_j, ref_j):
+                assert list(fast) == pytest.approx(list(ref), abs=1e-12)

@@ -1,0 +1,192 @@
+"""Compile a chain's forward kinematics and Jacobian into straight-line Python.
+
+Solvers evaluate FK and the Jacobian of the same chain thousands of times per second, on
+3-vectors where numpy's per-call cost dominates. The interpreted loop in
+:mod:`~servokin.kinematics.chain` spends most of its time multiplying by the zeros and ones of
+a square-mounted arm (identity base frame, principal axes, offsets along one axis). Here the
+chain is unrolled once, symbolically, with those constants folded away, and the remaining
+arithmetic is written out as a small function and compiled. For the study's arm the tip comes
+down to a few dozen multiplications.
+
+The generated code is plain arithmetic on floats (``cos``/``sin`` of the joint values, sums of
+products with the file's constants): no loops, no calls besides the two trig functions. The
+tests hold it equal to the interpreted loop and to an independent numpy reference, for arms
+with tilted axes, fixed rotations and prismatic joints. ``source`` keeps the text for reading.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from .model import IDENTITY, PRISMATIC
+
+Value = float | str     # a folded constant, or the name of a variable in the generated code
+
+
+class _Writer:
+    """Emits ``name = expression`` lines, folding constant zeros and ones as it goes."""
+
+    def __init__(self) -> None:
+        self.lines: list[tuple[str, str]] = []
+        self.count = 0
+        self.seen: dict[str, str] = {}
+
+    def var(self, expression: str, prefix: str = "t") -> str:
+        if expression in self.seen:            # the same sum twice: compute it once
+            return self.seen[expression]
+        name = f"{prefix}{self.count}"
+        self.count += 1
+        self.lines.append((name, expression))
+        self.seen[expression] = name
+        return name
+
+    def combo(self, terms, constant: float = 0.0) -> Value:
+        """Σ coef·a·b + constant, for terms (coef, a, b) with a, b Values; folded."""
+        const = constant
+        parts: list[tuple[float, str]] = []
+        for coef, a, b in terms:
+            if isinstance(a, float):
+                coef *= a
+                a = None
+            elif a.startswith("-"):
+                coef, a = -coef, a[1:]
+            if isinstance(b, float):
+                coef *= b
+                b = None
+            elif b.startswith("-"):
+                coef, b = -coef, b[1:]
+            if coef == 0.0:
+                continue
+            symbols = [s for s in (a, b) if s is not None]
+            if not symbols:
+                const += coef
+                continue
+            parts.append((coef, "*".join(symbols)))
+        if not parts:
+            return const
+        if const == 0.0 and len(parts) == 1 and abs(parts[0][0]) == 1.0 \
+                and "*" not in parts[0][1]:
+            # A lone variable, or its negation: no new line; a later sum absorbs the sign.
+            return parts[0][1] if parts[0][0] == 1.0 else "-" + parts[0][1]
+        text = ""
+        for coef, product in parts:
+            if coef == 1.0:
+                piece = product
+                sign = "+"
+            elif coef == -1.0:
+                piece = product
+                sign = "-"
+            elif coef < 0.0:
+                piece = f"{-coef!r}*{product}"
+                sign = "-"
+            else:
+                piece = f"{coef!r}*{product}"
+                sign = "+"
+            text = (f"-{piece}" if sign == "-" else piece) if not text else f"{text} {sign} {piece}"
+        if const != 0.0:
+            text = f"{text} {'-' if const < 0 else '+'} {abs(const)!r}"
+        return self.var(text)
+
+
+def _matmul(w: _Writer, r: list[Value], m: list[Value]) -> list[Value]:
+    """r · m for row-major 3x3 lists of Values."""
+    return [w.combo([(1.0, r[3 * i + k], m[3 * k + j]) for k in range(3)])
+            for i in range(3) for j in range(3)]
+
+
+def _literal(value: Value) -> str:
+    return repr(value) if isinstance(value, float) else value
+
+
+def _forward(w: _Writer, joints, tip_offset):
+    """Unroll the chain: per joint (axis, point) Values, and the tip."""
+    r: list[Value] = [float(v) for v in IDENTITY]
+    p: list[Value] = [0.0, 0.0, 0.0]
+    axes = []
+    for i, joint in enumerate(joints):
+        ox, oy, oz = joint.origin
+        p = [w.combo([(1.0, p[k], 1.0), (ox, r[3 * k], 1.0), (oy, r[3 * k + 1], 1.0),
+                      (oz, r[3 * k + 2], 1.0)]) for k in range(3)]
+        if joint.rotation != IDENTITY:
+            r = _matmul(w, r, [float(v) for v in joint.rotation])
+        kx, ky, kz = joint.axis
+        axis = [w.combo([(kx, r[3 * k], 1.0), (ky, r[3 * k + 1], 1.0), (kz, r[3 * k + 2], 1.0)])
+                for k in range(3)]
+        axes.append((axis, p, joint.kind != PRISMATIC))
+        if joint.kind == PRISMATIC:
+            p = [w.combo([(1.0, p[k], 1.0), (1.0, axis[k], f"q{i}")]) for k in range(3)]
+            continue
+        c = w.var(f"cos(q{i})", "c")
+        s = w.var(f"sin(q{i})", "s")
+        # Rodrigues: Rot(k, q) = k kᵀ (1 − c) + c I + s [k]×, entries linear in c and s.
+        k = (kx, ky, kz)
+        cross = ((0.0, -kz, ky), (kz, 0.0, -kx), (-ky, kx, 0.0))
+        m = [w.combo([((1.0 if a == b else 0.0) - k[a] * k[b], c, 1.0),
+                      (cross[a][b], s, 1.0)], k[a] * k[b])
+             for a in range(3) for b in range(3)]
+        r = _matmul(w, r, m)
+    ox, oy, oz = tip_offset
+    tip = [w.combo([(1.0, p[k], 1.0), (ox, r[3 * k], 1.0), (oy, r[3 * k + 1], 1.0),
+                    (oz, r[3 * k + 2], 1.0)]) for k in range(3)]
+    return axes, tip
+
+
+def _function(name: str, size: int, w: _Writer, result: str) -> str:
+    """Source of ``def name(q)``, keeping only the lines the result needs."""
+    needed = set(re.findall(r"[A-Za-z_]\w*", result))
+    kept = []
+    for var, expression in reversed(w.lines):
+        if var in needed:
+            kept.append((var, expression))
+            needed.update(re.findall(r"[A-Za-z_]\w*", expression))
+    body = [f"    {var} = {expression}" for var, expression in reversed(kept)]
+    unpack = ", ".join(f"q{i}" for i in range(size))
+    return "\n".join([f"def {name}(q):", f"    {unpack}{',' if size == 1 else ''} = q",
+                      *body, f"    return {result}", ""])
+
+
+def compile_chain(joints, tip_offset) -> tuple[dict, str]:
+    """Generated ``tip_position``, ``tip_and_axes`` and ``tip_and_jacobian`` for a chain.
+
+    Same contracts as the interpreted methods of :class:`~servokin.kinematics.chain.Chain`.
+    Returns the functions by name and their source.
+    """
+    size = len(joints)
+    sources = []
+
+    w = _Writer()
+    _, tip = _forward(w, joints, tip_offset)
+    tip_text = "(" + ", ".join(_literal(v) for v in tip) + ")"
+    sources.append(_function("tip_position", size, w, tip_text))
+
+    w = _Writer()
+    axes, tip = _forward(w, joints, tip_offset)
+    entries = []
+    for axis, point, revolute in axes:
+        entries.append("(" + ", ".join(_literal(v) for v in (*axis, *point)) + f", {revolute})")
+    tip_text = "(" + ", ".join(_literal(v) for v in tip) + ")"
+    sources.append(_function("tip_and_axes", size, w, f"{tip_text}, [{', '.join(entries)}]"))
+
+    w = _Writer()
+    axes, tip = _forward(w, joints, tip_offset)
+    rows = ([], [], [])
+    for axis, point, revolute in axes:
+        if revolute:
+            d = [w.combo([(1.0, tip[k], 1.0), (-1.0, point[k], 1.0)]) for k in range(3)]
+            column = (w.combo([(1.0, axis[1], d[2]), (-1.0, axis[2], d[1])]),
+                      w.combo([(1.0, axis[2], d[0]), (-1.0, axis[0], d[2])]),
+                      w.combo([(1.0, axis[0], d[1]), (-1.0, axis[1], d[0])]))
+        else:
+            column = tuple(axis)
+        for row, value in zip(rows, column):
+            row.append(_literal(value))
+    tip_text = "(" + ", ".join(_literal(v) for v in tip) + ")"
+    result = f"{tip_text}, " + ", ".join("[" + ", ".join(row) + "]" for row in rows)
+    sources.append(_function("tip_and_jacobian", size, w, result))
+
+    source = "\n".join(sources)
+    namespace = {"cos": math.cos, "sin": math.sin}
+    exec(compile(source, "<servokin chain>", "exec"), namespace)  # noqa: S102 - our own text
+    return {name: namespace[name] for name in
+            ("tip_position", "tip_and_axes", "tip_and_jacobian")}, source
