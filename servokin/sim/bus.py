@@ -111,6 +111,12 @@ class SimBus:
 
     # -- the wire --------------------------------------------------------------------------
 
+    @property
+    def return_delay_s(self) -> float:
+        """The longest Return Delay Time of the servos, in seconds (how long a reply takes
+        to start after its instruction)."""
+        return max((servo.return_delay_s for servo in self.servos), default=0.0)
+
     def collide(self, replies: list[bytes]) -> bytes:
         """What the host receives when ``replies`` go out at the same moment."""
         if len(replies) == 1:

@@ -31,8 +31,10 @@ new bus. Either way the open port carries it as ``port.sim_bus``, and closing an
 the same port object keeps it.
 
 Synchronous and in-process: the replies are ready when ``write`` returns (no threads). A late
-reply becomes readable once its delay has passed; ``reset_input_buffer`` discards only what
-has arrived, like a real adapter. The host's baud rate (``port.baudrate``) is what the servos
+reply becomes readable once its delay has passed. ``reset_input_buffer`` discards only what
+has physically arrived (after the servo's Return Delay Time and the bytes' time on the wire at
+the port's rate), like a real adapter: a reply nobody read is still on its way when the next
+transaction flushes, and is taken as that transaction's answer, as with real servos. The host's baud rate (``port.baudrate``) is what the servos
 are compared with. After ``unplug-after`` transactions, reading (once the buffer is empty),
 writing, flushing input and re-opening raise ``SerialException``, as an unplugged adapter does.
 """
@@ -96,7 +98,7 @@ class Serial(SerialBase):
 
     def __init__(self, *args, **kwargs) -> None:
         self.sim_bus: SimBus | None = None
-        self._rx = bytearray()
+        self._rx: list[list] = []
         self._later: list[tuple[float, bytes]] = []
         super().__init__(*args, **kwargs)
 
@@ -129,19 +131,31 @@ class Serial(SerialBase):
             self.sim_bus.host_baud = self._baudrate
 
     # -- data ----------------------------------------------------------------------------
+    #
+    # ``_rx`` holds the readable replies as [bytes, arrival time] in order. A reply is readable
+    # at once (the simulator is synchronous: a host that reads has in effect waited for it), but
+    # it only *arrives* on the physical wire after the servo's return delay and the bytes' time
+    # at the host's rate; ``reset_input_buffer`` discards what has arrived, not what is still on
+    # its way. So a reply the host never reads (the SDK's unicast Action, a TxOnly write to one
+    # id) lands after the next flush and is taken as the next answer, as on real hardware
+    # (reference §1.8), while a late reply that came during a timeout is flushed (§4.6).
 
     def _arrive(self) -> None:
         """Move late replies whose time has come into the input buffer."""
         now = time.monotonic()
         later = self._later
         while later and later[0][0] <= now:
-            self._rx += later.pop(0)[1]
+            due, data = later.pop(0)
+            self._rx.append([data, due])
 
     def _check_plugged(self, what: str) -> None:
         if self.sim_bus.unplugged:
             self._later.clear()
             raise SerialException(f"{what} failed: the simulated adapter was unplugged "
                                   f"(device disconnected)")
+
+    def _waiting(self) -> int:
+        return sum(len(item[0]) for item in self._rx)
 
     @property
     def in_waiting(self) -> int:
@@ -151,7 +165,7 @@ class Serial(SerialBase):
             self._arrive()
         if not self._rx:
             self._check_plugged("in_waiting")
-        return len(self._rx)
+        return self._waiting()
 
     def read(self, size: int = 1) -> bytes:
         if not self.is_open:
@@ -159,9 +173,9 @@ class Serial(SerialBase):
         if self._later:
             self._arrive()
         rx = self._rx
-        if len(rx) < size and self._timeout != 0:
+        if self._timeout != 0 and self._waiting() < size:
             timeout = Timeout(self._timeout)
-            while len(rx) < size:
+            while self._waiting() < size:
                 if not self._later:
                     if timeout.is_infinite:
                         break        # nothing more will ever come: do not hang forever
@@ -171,34 +185,55 @@ class Serial(SerialBase):
                 left = timeout.time_left()
                 if left is not None and wait > left:
                     time.sleep(left)
+                    self._arrive()
                     break
                 time.sleep(max(0.0, wait))
                 self._arrive()
         if not rx:
             self._check_plugged("read")
             return b""
-        data = bytes(rx[:size])
-        del rx[:size]
-        return data
+        first = rx[0][0]
+        if len(first) >= size and len(rx) == 1 or len(first) > size:
+            if len(first) == size:
+                rx.pop(0)
+                return first
+            rx[0][0] = first[size:]
+            return first[:size]
+        out = bytearray()
+        while rx and len(out) < size:
+            data = rx[0][0]
+            take = size - len(out)
+            if len(data) <= take:
+                out += data
+                rx.pop(0)
+            else:
+                out += data[:take]
+                rx[0][0] = data[take:]
+        return bytes(out)
 
     def write(self, data) -> int:
         if not self.is_open:
             raise PortNotOpenError()
         data = to_bytes(data)
+        bus = self.sim_bus
         try:
-            chunks = self.sim_bus.transact(data)
+            chunks = bus.transact(data)
         except PortVanished:
             self._check_plugged("write")
         if self._later:
             self._arrive()
-        now = None
-        for delay, chunk in chunks:
-            if delay <= 0:
-                self._rx += chunk
-            else:
-                now = time.monotonic() if now is None else now
-                self._later.append((now + delay, chunk))
-                self._later.sort(key=lambda item: item[0])
+        if chunks:
+            now = time.monotonic()
+            seconds_per_byte = 10.0 / self._baudrate
+            on_wire = len(data)
+            return_delay = bus.return_delay_s
+            for delay, chunk in chunks:
+                on_wire += len(chunk)
+                if delay <= 0:
+                    self._rx.append([chunk, now + return_delay + on_wire * seconds_per_byte])
+                else:
+                    self._later.append((now + delay, chunk))
+                    self._later.sort(key=lambda item: item[0])
         return len(data)
 
     def reset_input_buffer(self) -> None:
@@ -207,7 +242,9 @@ class Serial(SerialBase):
         self._check_plugged("reset_input_buffer")
         if self._later:
             self._arrive()
-        self._rx.clear()
+        if self._rx:
+            now = time.monotonic()
+            self._rx = [item for item in self._rx if item[1] > now]
 
     def reset_output_buffer(self) -> None:
         if not self.is_open:

@@ -110,6 +110,7 @@ class SimServo:
         self._pending: tuple[int, bytes] | None = None
         self._timed_speed: float | None = None
         self._conditions = 0
+        self._dynamic = self._dynamic_items()
         self._configure()
         self.poke("ID", servo_id)
         if baud is not None:
@@ -164,6 +165,7 @@ class SimServo:
         self._id = self._get("ID")
         self._baud = spec.baud_rate(self._get("Baud_Rate"))
         self._srl = self._get("Status_Return_Level")
+        self._return_delay_s = self._get("Return_Delay_Time") * 2e-6
         self._torque_reg = self._get("Torque_Enable")
         self._shutdown_mask = self._get("Shutdown") if self._has("Shutdown") else 0
         self._offset = self._get("Homing_Offset") if self._has("Homing_Offset") else 0
@@ -270,39 +272,50 @@ class SimServo:
                 break
             self._raw += moved
 
-    def _refresh(self) -> None:
-        """Bring the motion up to now and write the dynamic items into the image."""
-        self._advance()
+    def _load(self) -> float:
+        """A plausible load in 0.1 % (or mA): a little to hold, more to move, signed."""
+        if not self.torque:
+            return 0.0
+        load = 20.0 + 180.0 * min(1.0, abs(self._vel) / self.spec.max_speed_ticks_s)
+        return math.copysign(load, self._vel) if self._vel else load
+
+    def _dynamic_items(self) -> list[tuple[Register, int, int, Callable[[], float]]]:
+        """The items the servo itself updates, with how to compute each one."""
         spec = self.spec
-        moving = 1 if self._is_moving() else 0
-        self._set_raw("Present_Position", self._clamp_raw("Present_Position",
-                                                          round(self._present())))
-        units = self._vel / (spec.velocity_unit_rpm / 60.0 * spec.ticks_per_rev)
-        self._set_raw("Present_Velocity", self._clamp_raw("Present_Velocity", round(units)))
-        # A plausible load: a little to hold, more to move, signed by the direction.
-        load = 0.0
-        if self.torque:
-            load = 20.0 + 180.0 * min(1.0, abs(self._vel) / spec.max_speed_ticks_s)
-            load = math.copysign(load, self._vel) if self._vel else load
-        if self._has("Present_Load"):
-            self._set_raw("Present_Load", self._clamp_raw("Present_Load", round(load)))
-        if self._has("Present_Current"):
-            self._set_raw("Present_Current", self._clamp_raw("Present_Current", round(load)))
-        if self._has("Present_PWM"):
-            self._set_raw("Present_PWM", self._clamp_raw("Present_PWM", round(load * 0.885)))
-        self._set_raw("Moving", moving)
-        if self._has("Moving_Status"):
-            self._set_raw("Moving_Status", (moving << 1) | (0 if moving else 1))
-        if self._has("Realtime_Tick"):
-            self._set_raw("Realtime_Tick", int((self._clock() - self._t0) * 1000) % 32768)
-        self._set_raw("Present_Voltage", self._clamp_raw("Present_Voltage",
-                                                         round(self._voltage * 10)))
-        self._set_raw("Present_Temperature", self._clamp_raw("Present_Temperature",
-                                                             round(self._temperature)))
-        if self._has("Registered_Instruction"):
-            self._set_raw("Registered_Instruction", 0 if self._pending is None else 1)
-        if self._has("Hardware_Error_Status"):
-            self._set_raw("Hardware_Error_Status", self.fault_bits)
+        per_unit = spec.velocity_unit_rpm / 60.0 * spec.ticks_per_rev
+        compute: dict[str, Callable[[], float]] = {
+            "Present_Position": self._present,
+            "Present_Velocity": lambda: self._vel / per_unit,
+            "Present_Load": self._load,
+            "Present_Current": self._load,
+            "Present_PWM": lambda: self._load() * 0.885,
+            "Moving": lambda: 1 if self._is_moving() else 0,
+            "Moving_Status": lambda: 2 if self._is_moving() else 1,
+            "Realtime_Tick": lambda: int((self._clock() - self._t0) * 1000) % 32768,
+            "Present_Voltage": lambda: self._voltage * 10,
+            "Present_Temperature": lambda: self._temperature,
+            "Registered_Instruction": lambda: 0 if self._pending is None else 1,
+            "Hardware_Error_Status": lambda: self.fault_bits,
+        }
+        items = []
+        for name, value_of in compute.items():
+            if name in self._regs:
+                reg = self._regs[name]
+                low, high = reg.value_range
+                items.append((reg, low, high, value_of))
+        return items
+
+    def _refresh(self, start: int = 0, end: int | None = None) -> None:
+        """Bring the motion up to now and write the dynamic items that overlap
+        ``start..end`` into the image."""
+        self._advance()
+        memory, order = self.memory, self.spec.byteorder
+        if end is None:
+            end = len(memory)
+        for reg, low, high, value_of in self._dynamic:
+            if reg.address < end and reg.end > start:
+                value = max(low, min(high, round(value_of())))
+                memory[reg.address:reg.end] = reg.encode(value, order)
 
     def _clamp_raw(self, name: str, value: int) -> int:
         low, high = self._regs[name].value_range
@@ -378,6 +391,11 @@ class SimServo:
         return self._baud
 
     @property
+    def return_delay_s(self) -> float:
+        """Return Delay Time in seconds (2 us per unit)."""
+        return self._return_delay_s
+
+    @property
     def status_return_level(self) -> int:
         return self._srl
 
@@ -434,7 +452,7 @@ class SimServo:
         """``length`` bytes of the image from ``address`` (unused bytes read 0)."""
         if address < 0 or length < 0 or address + length > len(self.memory):
             raise Refused("access", f"{address}+{length} outside the table")
-        self._refresh()
+        self._refresh(address, address + length)
         return bytes(self.memory[address:address + length])
 
     def read(self, name: str) -> int:

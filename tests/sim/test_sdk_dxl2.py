@@ -205,12 +205,26 @@ def test_reg_write_and_action(bus_port):
     assert packet.read1ByteTxRx(port, 1, ADDR["LED"]) == (1, OK, 0)
 
 
-def test_unicast_action_is_answered_though_the_sdk_does_not_read_it(bus_port):
+def test_unicast_action_reply_lands_after_the_next_flush(bus_port):
+    # reference §1.8: SDK 4.1.0 never reads the status of a unicast Action; it is still on its
+    # way when the next transaction flushes, and read1ByteTxRx returns its CRC byte
     bus, port, packet = bus_port
     bus.servo(1).reg_write(ADDR["LED"], b"\x01")
     assert packet.action(port, 1) == OK
-    assert port.ser.in_waiting == 11                     # the stray status is there
-    assert packet.read1ByteTxRx(port, 1, ADDR["LED"]) == (1, OK, 0)   # flushed first
+    assert bus.servo(1).read("LED") == 1
+    assert port.ser.in_waiting == 11                     # the stray status
+    assert packet.read1ByteTxRx(port, 1, ADDR["LED"]) == (0xA1, OK, 0)
+    # that read's own reply is now the stray one; waiting longer than a reply takes
+    # (return delay 500 us + bytes) lets the flush discard it
+    time.sleep(0.005)
+    assert packet.read1ByteTxRx(port, 1, ADDR["LED"]) == (1, OK, 0)
+
+
+def test_a_reply_that_has_arrived_is_flushed(bus_port):
+    bus, port, packet = bus_port
+    port.ser.write(p2_packet(1, b"\x01"))               # a ping nobody reads
+    time.sleep(0.005)
+    assert packet.read4ByteTxRx(port, 1, ADDR["Present_Position"]) == (2048, OK, 0)
 
 
 def test_clear_multi_turn(bus_port):
