@@ -48,6 +48,9 @@ def register(subparsers, common) -> None:
                      help="input voltage, for all (7.0) or per id (2:6.0,3:12.1)")
     bus.add_argument("--temperature", metavar="C", default=None,
                      help="temperature in degrees C, for all or per id (2:80)")
+    bus.add_argument("--latency-ms", metavar="N", default=None,
+                     help="every reply N ms after its request, like a USB adapter's latency "
+                          "timer (16 emulates an FTDI default); default 0")
     faults = parser.add_argument_group("faults (seeded, counted)")
     faults.add_argument("--drop", metavar="P", default=None,
                         help="drop a reply with probability P")
@@ -73,7 +76,7 @@ def register(subparsers, common) -> None:
 _FLAG_TO_OPTION = {"ids": "ids", "model": "model", "baud": "baud", "voltage": "voltage",
                    "temperature": "temperature", "drop": "drop", "corrupt": "corrupt",
                    "late": "late", "late_ms": "late-ms", "unplug_after": "unplug-after",
-                   "seed": "seed"}
+                   "seed": "seed", "latency_ms": "latency-ms"}
 
 
 def options_from_args(args):

@@ -8,6 +8,10 @@ bytes first, as half-duplex adapters without echo cancellation do). Per bus: ``u
 (the port vanishes after that many transactions) and ``hw_errors`` (a hardware fault latched in
 a servo at the start, or after a number of transactions).
 
+Not a fault but the adapter's nature: ``latency_ms`` delays every reply (a USB adapter whose
+latency timer is 16 ms, the FTDI default, makes every read take about that long); it is not
+counted.
+
 Counters (:attr:`FaultInjector.counts`): ``drop``, ``corrupt``, ``late``, ``echo``,
 ``hw-error``, ``unplug``.
 """
@@ -41,6 +45,7 @@ class FaultConfig:
     echo: bool = False
     hw_errors: tuple[HardwareErrorPlan, ...] = ()
     seed: int | None = None
+    latency_ms: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("drop", "corrupt", "late"):
@@ -49,6 +54,8 @@ class FaultConfig:
                 raise ValueError(f"{name} is a probability between 0 and 1, not {value}")
         if self.late_ms < 0:
             raise ValueError(f"late-ms must not be negative, not {self.late_ms}")
+        if self.latency_ms < 0:
+            raise ValueError(f"latency-ms must not be negative, not {self.latency_ms}")
         if self.unplug_after is not None and self.unplug_after < 0:
             raise ValueError(f"unplug-after must not be negative, not {self.unplug_after}")
 
@@ -67,7 +74,7 @@ class FaultInjector:
         self.counts = {name: 0 for name in FAULT_COUNTERS}
         self._hw_pending = sorted(self.config.hw_errors, key=lambda plan: plan.after)
         c = self.config
-        self._per_reply = c.drop > 0 or c.corrupt > 0 or c.late > 0
+        self._per_reply = c.drop > 0 or c.corrupt > 0 or c.late > 0 or c.latency_ms > 0
         self._unplug_after = c.unplug_after
 
     def due_hw_errors(self, transactions: int) -> list[HardwareErrorPlan]:
@@ -99,8 +106,8 @@ class FaultInjector:
             data = bytearray(reply)
             data[rng.randrange(len(data))] ^= rng.randrange(1, 256)
             reply = bytes(data)
-        delay = 0.0
+        delay = c.latency_ms / 1000.0
         if c.late and rng.random() < c.late:
             self.counts["late"] += 1
-            delay = c.late_ms / 1000.0
+            delay += c.late_ms / 1000.0
         return delay, reply

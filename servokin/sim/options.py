@@ -8,7 +8,8 @@ factory rate, e.g. 57600 for new X-series servos); no faults.
 Value forms: ``ids`` a comma list (repeats allowed: ``1,1,1`` are three new servos colliding);
 ``model`` and ``baud`` one value for all servos or one per id; ``voltage`` and ``temperature``
 one value for all or ``ID:VALUE`` pairs; ``hw-error`` ``ID:KIND`` or ``ID:KIND@N`` (after N
-transactions), comma separated; probabilities 0..1; ``echo`` 0/1.
+transactions), comma separated; probabilities 0..1; ``echo`` 0/1; ``latency-ms`` the
+adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer).
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from ..buses import tables
 from .faults import FaultConfig, HardwareErrorPlan
 
 OPTION_NAMES = ("protocol", "ids", "model", "baud", "drop", "corrupt", "late", "late-ms",
-                "unplug-after", "seed", "echo", "hw-error", "voltage", "temperature")
+                "unplug-after", "seed", "echo", "hw-error", "voltage", "temperature",
+                "latency-ms")
 
 DEFAULT_IDS = (1, 2, 3)
 DEFAULT_BAUD = 1_000_000
@@ -219,6 +221,7 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         echo=parse_flag("echo", get("echo", "0")),
         hw_errors=parse_hw_errors(get("hw-error", "")),
         seed=parse_number("seed", get("seed"), int) if get("seed") not in (None, "") else None,
+        latency_ms=parse_number("latency-ms", get("latency-ms", "0")),
     )
     return SimOptions(
         protocol=protocol.strip().lower(),

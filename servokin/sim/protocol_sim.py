@@ -21,6 +21,8 @@ options (the same names as the ``servokin sim-port`` flags; defaults in brackets
                                    ...) in servo ID from the start or after N transactions
 - ``voltage=V`` or ``ID:V,...``    input voltage in volts [the model's nominal]
 - ``temperature=C`` or ``ID:C,...``  temperature in degrees Celsius [25]
+- ``latency-ms=N``                 every reply N ms after its request, like a USB adapter's
+                                   latency timer (16 on FTDI by default); not a fault [0]
 
 Examples: ``sim://``; ``sim://?protocol=feetech&ids=1,2,3,4,5,6``;
 ``sim://arm?protocol=dxl2&drop=0.05&seed=7``; ``sim://?ids=1,1,1&baud=factory``.
@@ -53,7 +55,7 @@ from .registry import BUSES
 
 URL_FORM = ("sim://[NAME][?protocol=dxl2|dxl1|feetech&ids=1,2,3&model=NAME&baud=B"
             "&drop=P&corrupt=P&late=P&late-ms=N&unplug-after=N&seed=S&echo=0|1"
-            "&hw-error=ID:KIND[@N]&voltage=V&temperature=C]")
+            "&hw-error=ID:KIND[@N]&voltage=V&temperature=C&latency-ms=N]")
 
 _NAME = re.compile(r"^[A-Za-z0-9_.\-]*$")
 

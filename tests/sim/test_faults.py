@@ -126,3 +126,13 @@ def test_counts_name_every_kind():
     for kind in ("drop", "corrupt", "late", "echo", "hw-error", "unplug", "collision",
                  "transactions"):
         assert counts[kind] >= 0
+
+
+def test_adapter_latency_slows_every_reply_without_counting_a_fault():
+    port, packet = dxl("sim://?protocol=dxl2&latency-ms=16")
+    started = time.monotonic()
+    for _ in range(3):
+        assert packet.read4ByteTxRx(port, 1, PRESENT) == (2048, dsdk.COMM_SUCCESS, 0)
+    assert time.monotonic() - started >= 3 * 0.016
+    counts = port.ser.sim_bus.counts
+    assert counts["late"] == 0 and counts["drop"] == 0

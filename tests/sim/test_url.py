@@ -28,13 +28,14 @@ def test_every_option_is_understood():
     url = ("sim://?protocol=dxl2&ids=1,2,2&model=XL430-W250,XL330-M288,XL330-M288"
            "&baud=1000000,factory,57600&drop=0.1&corrupt=0.2&late=0.3&late-ms=7"
            "&unplug-after=9&seed=5&echo=1&hw-error=1:overload@4&voltage=2:4.5"
-           "&temperature=30")
+           "&temperature=30&latency-ms=3")
     _, options, given = parse_url(url)
     f = options.faults
     assert given
     assert (f.drop, f.corrupt, f.late, f.late_ms, f.unplug_after, f.seed, f.echo) == \
         (0.1, 0.2, 0.3, 7.0, 9, 5, True)
     assert [(p.servo_id, p.kind, p.after) for p in f.hw_errors] == [(1, "overload", 4)]
+    assert f.latency_ms == 3.0
     port = serial.serial_for_url(url)
     bus = port.sim_bus
     assert [(s.id, s.spec.name, s.baud) for s in bus.servos] == [
