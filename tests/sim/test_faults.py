@@ -120,12 +120,15 @@ def test_hardware_error_option_now_and_later():
     assert bus.counts["hw-error"] == 2
 
 
-def test_counts_name_every_kind():
-    port, _ = dxl("sim://?protocol=dxl2")
+def test_counts_name_every_kind_and_count_transactions():
+    port, packet = dxl("sim://?protocol=dxl2")
+    packet.ping(port, 1)
+    packet.read4ByteTxRx(port, 1, PRESENT)
     counts = port.ser.sim_bus.counts
-    for kind in ("drop", "corrupt", "late", "echo", "hw-error", "unplug", "collision",
-                 "transactions"):
-        assert counts[kind] >= 0
+    assert set(counts) == {"drop", "corrupt", "late", "echo", "hw-error", "unplug",
+                           "collision", "transactions", "bytes-in", "bytes-out"}
+    assert counts["transactions"] == 2
+    assert (counts["bytes-in"], counts["bytes-out"]) == (10 + 14, 14 + 15)
 
 
 def test_adapter_latency_slows_every_reply_without_counting_a_fault():

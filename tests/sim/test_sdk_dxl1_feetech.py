@@ -75,11 +75,16 @@ def test_p1_reg_write_and_unicast_action_answered(ax):
 def test_p1_motion(ax):
     bus, port, packet = ax
     packet.write1ByteTxRx(port, 1, AX["Torque_Enable"], 1)
+    start = time.monotonic()
     packet.write2ByteTxRx(port, 1, AX["Goal_Position"], 800)
     time.sleep(0.1)
-    position = packet.read2ByteTxRx(port, 1, AX["Present_Position"])[0]
-    assert 512 < position <= 800
-    assert packet.read1ByteTxRx(port, 1, AX["Moving"])[0] in (0, 1)
+    # one read from Present_Position to Moving, so both describe the same instant
+    data, result, _ = packet.readTxRx(port, 1, AX["Present_Position"], 11)
+    position, moving = data[0] | data[1] << 8, data[AX["Moving"] - AX["Present_Position"]]
+    elapsed = time.monotonic() - start
+    speed = tables.AX_12A.max_speed_ticks_s               # Moving_Speed 0: full speed
+    assert min(800, 512 + speed * 0.1 - 2) <= position <= min(800, 512 + speed * elapsed + 2)
+    assert moving == (1 if position < 800 else 0)
 
 
 def test_p1_echo_fools_the_sdk():
