@@ -211,7 +211,7 @@ def run_ik(args) -> int:
     return 0 if result.converged else EXIT_NOT_REACHED
 
 
-def _read_targets(path: Path) -> list[tuple[int, tuple[float, float, float]]]:
+def _read_targets(path: Path) -> list[tuple[float, float, float]]:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -231,7 +231,7 @@ def _read_targets(path: Path) -> list[tuple[int, tuple[float, float, float]]]:
         if len(values) != 3 or not all(math.isfinite(v) for v in values):
             raise ConfigError(f"expected 'x,y,z' (three finite numbers), got {line!r}",
                               path=path, field=f"line {number}")
-        targets.append((number, values))
+        targets.append(values)
     if not targets:
         raise ConfigError("no targets in the file (one 'x,y,z' per line)", path=path)
     return targets
@@ -240,7 +240,7 @@ def _read_targets(path: Path) -> list[tuple[int, tuple[float, float, float]]]:
 def _run_file(arm, path: Path, args, options) -> int:
     targets = _read_targets(path)
     failures = 0
-    for number, target in targets:
+    for target in targets:
         result, error = _solve_one(arm, target, args, options)
         if error is not None or not result.converged:
             failures += 1

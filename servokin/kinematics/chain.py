@@ -203,7 +203,8 @@ class Chain:
         return point_in_frame(BASE_FRAME, self.records[0][2:5])
 
     def clamp(self, q) -> list[float]:
-        return [lo if v < lo else hi if v > hi else v for v, lo, hi in zip(q, self.lower, self.upper)]
+        return [lo if v < lo else hi if v > hi else v
+                for v, lo, hi in zip(q, self.lower, self.upper)]
 
     # -- forward kinematics -------------------------------------------------------------------
 

@@ -376,6 +376,12 @@ def search(chain: Chain, method: str, target, q: list[float], tol: float, budget
     flat = 0
     best_err = result.error
     best_q = best_tip = None
+    # The study's scheme shrinks the error by (1 - g) per step while it works; a search going
+    # at under a quarter of that pace is caught on a limit (a generic floor for the others).
+    floor = STALL_IMPROVEMENT
+    if method == "jacobian":
+        floor = max(floor, 1.0 - (1.0 - min(gain, 1.0) / 4.0) ** STALL_WINDOW)
+    keep = 1.0 - floor
     while True:
         if steps >= budget:
             tx, ty, tz = chain.tip_position(q)   # no step follows: the tip is enough
@@ -401,7 +407,7 @@ def search(chain: Chain, method: str, target, q: list[float], tol: float, budget
             flat = flat + 1 if err > (1.0 - STALL_FLAT) * history[-1] else 0
             if flat >= STALL_FLAT_STEPS or (
                     steps >= STALL_WINDOW
-                    and err > (1.0 - STALL_IMPROVEMENT) * history[-STALL_WINDOW]):
+                    and err > keep * history[-STALL_WINDOW]):
                 result.stalls += 1
                 break
         history.append(err)
@@ -434,7 +440,16 @@ def run(chain: Chain, method: str, target, start: list[float], tol: float, max_i
     search(chain, method, target, list(start), tol, max_iter, gain, result)
     if result.converged or not restarts:
         return result
+    # Restart from the seed poses whose tips lie nearest the target first: the Jacobian
+    # methods move the tip roughly straight at the target, so a near start is a short path
+    # with less room to run into a limit on the way.
+    gx, gy, gz = target
+    ranked = []
     for seed in chain.seeds:
+        x, y, z = chain.tip_position(seed)
+        ranked.append(((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2, seed))
+    ranked.sort(key=lambda item: item[0])
+    for _, seed in ranked:
         if result.iterations >= max_iter:
             break
         if result.path is not None:

@@ -251,6 +251,6 @@ def test_two_arms_pick_the_arm_that_reaches(upper_body):
 
 
 def test_jacobian_iteration_law_matches_the_study_table(thesis):
-    for coef, move, e0, _, _, paper, ours, law in thesis_table.table(thesis):
+    for coef, move, _, _, _, paper, ours, law in thesis_table.table(thesis):
         assert abs(ours - paper) <= 2, (coef, move, ours, paper)
         assert abs(ours - law) <= 2, (coef, move, ours, law)
