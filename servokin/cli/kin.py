@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+import textwrap
 from pathlib import Path
 
 from ..errors import EXIT_NOT_REACHED, ConfigError, UnreachableError, UsageError
@@ -40,9 +41,10 @@ def register(subparsers, common) -> None:
 
     fk = add_command(
         subparsers, common, "fk", help="joint angles (degrees) -> joint and tip positions",
-        description="Forward kinematics: where every joint and end effector is for the given "
-                    "joint angles, in degrees, one per joint of the arm in the file's order "
-                    "(a prismatic joint takes its value in the arm's units).",
+        description=_wrap("Forward kinematics: where every joint and end effector is for "
+                          "the given joint angles, in degrees, one per joint of the arm in the "
+                          "file's order (a prismatic joint takes its value in the arm's "
+                          "units)."),
         example=FK_EXAMPLE)
     fk.add_argument("angles", nargs="+", type=float, metavar="ANGLE",
                     help="one angle in degrees per joint, in the arm file's order")
@@ -50,12 +52,13 @@ def register(subparsers, common) -> None:
 
     ik = add_command(
         subparsers, common, "ik", help="target point -> joint angles (inverse kinematics)",
-        description="Inverse kinematics: joint angles that put an end effector at X Y Z (in "
-                    "the arm's units). The default solver 'auto' uses the closed form where "
-                    "the arm allows it and damped least squares with seeded restarts "
-                    "elsewhere; the others run the named method (with restarts after "
-                    "stalls). Joint limits hold at every step. Exit code 0 when converged, "
-                    "1 when not converged or out of reach.",
+        description=_wrap("Inverse kinematics: joint angles that put an end effector at "
+                          "X Y Z (in the arm's units). The default solver 'auto' uses the "
+                          "closed form where the arm allows it and damped least squares with "
+                          "seeded restarts elsewhere; the others run the named method (with "
+                          "restarts after stalls). Joint limits hold at every step. Give the "
+                          "target before options that take several values (--start). Exit "
+                          "code 0 when converged, 1 when not converged or out of reach."),
         example=IK_EXAMPLE)
     ik.add_argument("target", nargs="*", type=float, metavar="X Y Z",
                     help="target position (three numbers)")
@@ -79,6 +82,10 @@ def register(subparsers, common) -> None:
     ik.add_argument("--from-file", metavar="FILE",
                     help="solve one 'x,y,z' per line (# comments and blank lines skipped)")
     ik.set_defaults(run=run_ik)
+
+
+def _wrap(text: str) -> str:
+    return textwrap.fill(text, width=88)
 
 
 def _load(args):

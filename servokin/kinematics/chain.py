@@ -198,6 +198,13 @@ class Chain:
     def size(self) -> int:
         return len(self.records)
 
+    def __len__(self) -> int:
+        return len(self.records)
+
+    def __iter__(self):
+        """The joint names, root first (``list(arm.chain())``)."""
+        return iter(self.joint_names)
+
     def root_position(self) -> tuple[float, float, float]:
         """Where the first joint sits (it does not move with any joint of the chain)."""
         return point_in_frame(BASE_FRAME, self.records[0][2:5])
