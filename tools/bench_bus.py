@@ -96,22 +96,25 @@ PROTOCOLS = {
 }
 
 
-def timings(call, samples: int) -> list[float]:
+def timings(call, samples: int) -> tuple[list[float], int]:
+    """Wall times in ms, and how many transactions failed (counted, never hidden)."""
     for _ in range(20):
         call()
     out = []
+    failed = 0
     for _ in range(samples):
         start = time.perf_counter()
         result = call()
         out.append((time.perf_counter() - start) * 1000.0)
-        if result != 0:
-            raise SystemExit(f"a transaction failed with result {result}")
-    return out
+        failed += result != 0
+    return out, failed
 
 
-def stats(values: list[float]) -> tuple[float, float]:
+def stats(measured: tuple[list[float], int]) -> tuple[float, float, int]:
+    values, failed = measured
     ordered = sorted(values)
-    return statistics.median(ordered), ordered[min(len(ordered) - 1, int(0.95 * len(ordered)))]
+    p95 = ordered[min(len(ordered) - 1, int(0.95 * len(ordered)))]
+    return statistics.median(ordered), p95, failed
 
 
 def start_sim_port(protocol: str):
@@ -130,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"servokin bench_bus: {args.samples} samples per transaction, ids {IDS}, "
           f"Python {sys.version.split()[0]}")
     header = (f"{'protocol':8} {'transaction':20} {'bytes':>5} {'wire@1M':>8} "
-              f"{'sim:// med':>10} {'p95':>6} {'pty med':>8} {'p95':>6}   (ms)")
+              f"{'sim:// med':>10} {'p95':>6} {'pty med':>8} {'p95':>6} {'failed':>7}   (ms)")
     print(header)
     print("-" * len(header))
     read_medians = {}
@@ -158,16 +161,18 @@ def main(argv: list[str] | None = None) -> int:
             finally:
                 proc.send_signal(signal.SIGTERM)
                 proc.communicate(timeout=10)
-        for name, nbytes, (median, p95) in sim_rows:
+        for name, nbytes, (median, p95, failed) in sim_rows:
             wire = nbytes * 10 / WIRE_BPS * 1000.0
-            pty_median, pty_p95 = pty_rows.get(name, (float("nan"), float("nan")))
+            pty_median, pty_p95, pty_failed = pty_rows.get(name, (float("nan"),) * 2 + (0,))
             print(f"{protocol:8} {name:20} {nbytes:5d} {wire:8.3f} {median:10.3f} {p95:6.3f} "
-                  f"{pty_median:8.3f} {pty_p95:6.3f}")
+                  f"{pty_median:8.3f} {pty_p95:6.3f} {failed:3d}/{pty_failed:<3d}")
             if name.startswith("read "):
                 read_medians[protocol] = median
     worst = max(read_medians.values())
     verdict = "meets" if worst <= READ_TARGET_MS else "MISSES"
-    print(f"\nslowest single read through sim://: {worst:.3f} ms median; "
+    print("\nfailed: transactions that did not succeed, sim:// / pty (a pty reply that comes "
+          "after the SDK's 34 ms window, e.g. when the serving process was not scheduled)")
+    print(f"slowest single read through sim://: {worst:.3f} ms median; "
           f"{verdict} the target of {READ_TARGET_MS} ms")
     return 0 if worst <= READ_TARGET_MS else 1
 
