@@ -1,0 +1,68 @@
+"""How the controller's process talks to the plot process (no Qt here).
+
+Down the plot process's standard input go length-prefixed pickles, one message each:
+
+    ("samples", [(time_s, goal_deg, present_deg, target, tip), ...])
+    ("turn", d_azimuth_deg, d_elevation_deg)
+    ("zoom", factor)
+    ("save", token, path)        answered by a "saved" event
+    ("close_window",)            as if the user had closed it (tests, scripts)
+    ("quit",)
+
+Back up its standard output come JSON lines, one event each: ``{"event": "ready", ...}``,
+``"stats"`` (once a second), ``"saved"``, ``"window_closed"``. Pickle is safe here: only the
+parent that started the plot process writes to its standard input.
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+import struct
+from typing import BinaryIO
+
+HEADER = struct.Struct("<I")
+MAX_MESSAGE_BYTES = 64 << 20     # far above any real batch: a bigger length is a broken stream
+
+
+def encode(message) -> bytes:
+    body = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    return HEADER.pack(len(body)) + body
+
+
+def _read_exactly(stream: BinaryIO, size: int) -> bytes | None:
+    chunks = []
+    left = size
+    while left:
+        chunk = stream.read(left)
+        if not chunk:
+            return None
+        chunks.append(chunk)
+        left -= len(chunk)
+    return b"".join(chunks)
+
+
+def read_message(stream: BinaryIO):
+    """The next message, or None at the end of the stream (or on a broken one)."""
+    header = _read_exactly(stream, HEADER.size)
+    if header is None:
+        return None
+    (size,) = HEADER.unpack(header)
+    if size > MAX_MESSAGE_BYTES:
+        return None
+    body = _read_exactly(stream, size)
+    if body is None:
+        return None
+    return pickle.loads(body)
+
+
+def sample_tuple(sample) -> tuple:
+    """A :class:`servokin.arm.Sample` (or anything with its fields, or already a tuple) as
+    the plain tuple that crosses the pipe."""
+    if isinstance(sample, tuple) and len(sample) == 5:
+        return sample
+    return (sample.time_s, sample.goal_deg, sample.present_deg, sample.target, sample.tip)
+
+
+def event_line(event: str, **fields) -> str:
+    return json.dumps({"event": event, **fields}) + "\n"

@@ -1,0 +1,419 @@
+"""The live plot's window (pyqtgraph on PySide6). Imported only inside the plot process (and by
+the plot's tests): nothing in the core imports this module.
+
+One :class:`PlotView` holds, over a rolling time window:
+
+* ``joints``: each joint's goal (dashed) and present angle (solid), one colour per joint;
+* ``tip``: the tip's target (dashed) and achieved (solid) x, y, z;
+* ``side`` and ``top``: the arm as a stick figure (present pose, dark), the goal pose (dashed,
+  orange), the tip and the target (a magenta cross), in the arm's up/forward/side axes;
+* ``turn``: the same in a view that turns and zooms (:meth:`PlotView.turn`,
+  :meth:`PlotView.zoom`; keys w a s d, z u in the window).
+
+Drawing is driven by a timer (``fps``); a frame is redrawn only when a sample or the camera
+changed, and frames are counted when they are really painted.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import pyqtgraph as pg
+from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
+
+from .geometry import Bounds, Camera, Skeleton, ViewAxes
+from .history import History
+
+BACKGROUND = "#ffffff"
+FOREGROUND = "#202020"
+JOINT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+                 "#bcbd22", "#7f7f7f")
+TIP_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")     # x, y, z
+ARM_COLOUR = "#303030"
+BODY_COLOUR = "#b0b0b0"
+GOAL_ARM_COLOUR = "#f0a030"
+TARGET_COLOUR = "#e0007a"
+TIP_MARK_COLOUR = "#00a0a0"
+GRID_COLOUR = "#d8d8d8"
+
+PANELS = ("joints", "tip", "side", "top", "turn")
+TURN_STEP_DEG = 5.0
+ZOOM_STEP = 1.25
+DEFAULT_SIZE = (1400, 820)
+
+
+def configure() -> None:
+    """pyqtgraph's look for servokin (a white background prints and reads well in a README)."""
+    pg.setConfigOptions(background=BACKGROUND, foreground=FOREGROUND, antialias=False)
+
+
+def _pen(colour: str, width: float = 2.0, dashed: bool = False):
+    pen = pg.mkPen(colour, width=width)
+    if dashed:
+        pen.setStyle(QtCore.Qt.PenStyle.DashLine)
+    return pen
+
+
+class PlotView(pg.GraphicsLayoutWidget):
+    """The plot of one arm. Feed it with :meth:`add_samples` (sample tuples, see
+    :mod:`servokin.plot.history`); :meth:`refresh` draws what changed (the timer calls it)."""
+
+    window_closed = QtCore.Signal()
+
+    def __init__(self, arm, *, joint_names=None, title: str = "servokin", window_s: float = 10.0,
+                 tip: str | None = None, fps: float = 60.0, size=DEFAULT_SIZE) -> None:
+        configure()
+        super().__init__(show=False, title=title)
+        self.arm = arm
+        self.title = title
+        self.joint_names = tuple(joint_names) if joint_names else tuple(arm.joint_names)
+        if len(self.joint_names) != len(arm.joint_names):
+            raise ValueError(f"{len(self.joint_names)} joint names for an arm of "
+                             f"{len(arm.joint_names)} joints")
+        self.history = History(arm, tip=tip, window_s=window_s)
+        self.skeleton = Skeleton.of(arm)
+        self.axes = ViewAxes.infer(arm)
+        self.bounds = Bounds.of(arm)
+        self.basis = self.axes.basis()
+        self.camera = Camera()
+        self.units = arm.units
+        self.frames = 0               # frames painted
+        self.paint_s = 0.0            # time spent painting them
+        self.update_s = 0.0           # time spent preparing them (setData)
+        self.updates = 0
+        self._drawn_version = -1
+        self._camera_dirty = True
+        self.live = True              # False: take samples in, draw only when forced (saves)
+        self._pending: deque = deque()
+        self._y_ranges: dict[str, tuple[float, float]] = {}
+        self.resize(*size)
+        self._build()
+        self._timer = QtCore.QTimer(self)
+        self._timer.setTimerType(QtCore.Qt.TimerType.PreciseTimer)
+        self._timer.timeout.connect(self.refresh)
+        self.set_fps(fps)
+
+    # -- layout ------------------------------------------------------------------------------
+
+    def _build(self) -> None:
+        self.status = self.addLabel(self.title, row=0, col=0, colspan=3)
+        units = self.units
+        self.plots = {}
+
+        joints = self.addPlot(row=1, col=0, title="joint angles: target (dashed), achieved")
+        joints.setLabel("left", "angle", units="°")
+        joints.setLabel("bottom", "time (0 = newest sample)", units="s")
+        self._time_plot(joints)
+        legend = joints.addLegend(offset=(5, 5), labelTextSize="8pt")
+        self.goal_curves, self.present_curves = [], []
+        for k, name in enumerate(self.joint_names):
+            colour = JOINT_COLOURS[k % len(JOINT_COLOURS)]
+            self.goal_curves.append(self._curve(joints, colour, dashed=True))
+            self.present_curves.append(self._curve(joints, colour, name=name))
+        legend.setBrush(pg.mkBrush(255, 255, 255, 200))
+        self.plots["joints"] = joints
+
+        tip = self.addPlot(row=2, col=0, title=f"tip {self.history.tip}: target (dashed), "
+                                                "achieved")
+        tip.setLabel("left", "position", units=units if units not in ("unit", "") else None)
+        tip.setLabel("bottom", "time (0 = newest sample)", units="s")
+        self._time_plot(tip)
+        tip_legend = tip.addLegend(offset=(5, 5), labelTextSize="8pt")
+        tip_legend.setBrush(pg.mkBrush(255, 255, 255, 200))
+        self.target_curves, self.achieved_curves = [], []
+        for k, axis in enumerate("xyz"):
+            self.target_curves.append(self._curve(tip, TIP_COLOURS[k], dashed=True))
+            self.achieved_curves.append(self._curve(tip, TIP_COLOURS[k], name=axis))
+        self.plots["tip"] = tip
+
+        up, forward, side = self.axes.up, self.axes.forward, self.axes.side
+        side_view = self.addPlot(row=1, col=1, title="side view")
+        side_view.setLabel("bottom", self.axes.label(forward))
+        side_view.setLabel("left", self.axes.label(up))
+        self._arm_view(side_view, self.bounds.span(forward), self.bounds.span(up))
+        self.plots["side"] = side_view
+
+        top_view = self.addPlot(row=2, col=1, title="top view")
+        top_view.setLabel("bottom", self.axes.label(side))
+        top_view.setLabel("left", self.axes.label(forward))
+        # seen from above with forward up the screen, the side axis runs right to left
+        top_view.invertX(True)
+        self._arm_view(top_view, self.bounds.span(side), self.bounds.span(forward))
+        self.plots["top"] = top_view
+
+        turn_view = self.addPlot(row=1, col=2, rowspan=2, title="turn: w a s d, zoom: z u")
+        turn_view.hideAxis("left")
+        turn_view.hideAxis("bottom")
+        turn_view.setMouseEnabled(x=False, y=False)
+        self._arm_view(turn_view, None, None)
+        self.grid_item = pg.PlotDataItem(pen=_pen(GRID_COLOUR, 1), connect="pairs")
+        turn_view.addItem(self.grid_item)
+        self.grid_item.setZValue(-10)
+        self.axis_items = []
+        for k in range(3):
+            item = pg.PlotDataItem(pen=_pen(TIP_COLOURS[k], 2))
+            item.setZValue(-5)
+            turn_view.addItem(item)
+            self.axis_items.append(item)
+        self.plots["turn"] = turn_view
+
+        self.ci.layout.setColumnStretchFactor(0, 5)
+        self.ci.layout.setColumnStretchFactor(1, 3)
+        self.ci.layout.setColumnStretchFactor(2, 4)
+
+        self.view_items = {name: self._arm_items(self.plots[name])
+                           for name in ("side", "top", "turn")}
+        self._grid = self._floor_grid()
+
+    def _time_plot(self, plot) -> None:
+        plot.showGrid(x=True, y=True, alpha=0.25)
+        plot.setMenuEnabled(False)
+        plot.hideButtons()
+        plot.setMouseEnabled(x=False, y=False)
+        plot.disableAutoRange()
+        # Time runs to 0 at the newest sample, so the x axis never moves: re-laying out the
+        # axis ticks on every frame would cost more than drawing the curves.
+        plot.setXRange(-self.history.window_s, 0.0, padding=0)
+        plot.setYRange(-1.0, 1.0, padding=0)
+
+    def _curve(self, plot, colour: str, *, dashed: bool = False, name: str | None = None):
+        curve = plot.plot(pen=_pen(colour, 1.5 if dashed else 2.0, dashed), name=name,
+                          connect="finite")
+        curve.setClipToView(True)
+        curve.setDownsampling(auto=True, method="peak")
+        return curve
+
+    def _arm_view(self, plot, x_span, y_span) -> None:
+        plot.setAspectLocked(True)
+        plot.setMenuEnabled(False)
+        plot.hideButtons()
+        plot.showGrid(x=x_span is not None, y=y_span is not None, alpha=0.2)
+        if x_span is not None:
+            plot.setRange(xRange=x_span, yRange=y_span, padding=0)
+
+    def _arm_items(self, plot) -> dict:
+        items = {
+            "body": pg.PlotDataItem(pen=_pen(BODY_COLOUR, 2), connect="pairs"),
+            "goal": pg.PlotDataItem(pen=_pen(GOAL_ARM_COLOUR, 2, dashed=True), connect="pairs"),
+            "arm": pg.PlotDataItem(pen=_pen(ARM_COLOUR, 4), connect="pairs"),
+            "joints": pg.ScatterPlotItem(size=9, pen=_pen(ARM_COLOUR, 1),
+                                         brush=pg.mkBrush(BACKGROUND)),
+            "tip": pg.ScatterPlotItem(size=11, pen=_pen(TIP_MARK_COLOUR, 1),
+                                      brush=pg.mkBrush(TIP_MARK_COLOUR)),
+            "target": pg.ScatterPlotItem(size=16, symbol="x", pen=_pen(TARGET_COLOUR, 1),
+                                         brush=pg.mkBrush(TARGET_COLOUR)),
+        }
+        for z, item in enumerate(items.values()):
+            item.setZValue(z)
+            plot.addItem(item)
+        return items
+
+    def _floor_grid(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lines of a floor under the arm (pairs of 3D points) and an axis triad at the base,
+        so the turnable view shows which way it is turned."""
+        low, high = self.bounds.low, self.bounds.high
+        up, forward, side = self.axes.up, self.axes.forward, self.axes.side
+        rows = []
+        for axis_a, axis_b in ((forward, side), (side, forward)):
+            for value in np.linspace(low[axis_a], high[axis_a], 7):
+                start = np.zeros(3)
+                start[up] = low[up]
+                start[axis_a] = value
+                end = start.copy()
+                start[axis_b] = low[axis_b]
+                end[axis_b] = high[axis_b]
+                rows += [start, end]
+        length = 0.25 * self.bounds.radius
+        triad = np.array([[0, 0, 0], [length, 0, 0], [0, 0, 0], [0, length, 0],
+                          [0, 0, 0], [0, 0, length]], dtype=float)
+        return np.array(rows), triad
+
+    # -- feeding and drawing -----------------------------------------------------------------
+
+    def set_fps(self, fps: float) -> None:
+        fps = float(fps)
+        if not (math.isfinite(fps) and fps > 0):
+            raise ValueError(f"fps must be a positive number, not {fps!r}")
+        self.fps = fps
+        self._timer.start(max(1, int(round(1000.0 / fps))))
+
+    def add_samples(self, samples) -> int:
+        """Add sample tuples now (the caller's thread must be this widget's)."""
+        return self.history.extend(samples)
+
+    def queue_samples(self, samples) -> None:
+        """Hand over samples from any thread; the next frame takes them."""
+        self._pending.append(samples)
+
+    def turn(self, d_azimuth_deg: float, d_elevation_deg: float = 0.0) -> None:
+        self.camera.turn(float(d_azimuth_deg), float(d_elevation_deg))
+        self._camera_dirty = True
+
+    def zoom(self, factor: float) -> None:
+        self.camera.scale(float(factor))
+        self._camera_dirty = True
+
+    def refresh(self, force: bool = False) -> bool:
+        """Take queued samples and redraw what changed; returns whether anything was redrawn."""
+        while self._pending:
+            self.history.extend(self._pending.popleft())
+        if not force and not self.live:
+            return False
+        if not force and self.history.version == self._drawn_version and not self._camera_dirty:
+            return False
+        started = time.perf_counter()
+        if force or self.history.version != self._drawn_version:
+            self._draw_curves()
+            self._draw_arm(("side", "top"))
+        self._draw_arm(("turn",))
+        self._drawn_version = self.history.version
+        self._camera_dirty = False
+        self.update_s += time.perf_counter() - started
+        self.updates += 1
+        return True
+
+    def _draw_curves(self) -> None:
+        h = self.history
+        rows = h.visible()
+        t = h.time[rows] - h.latest_time
+        for k in range(h.joint_count):
+            self.goal_curves[k].setData(t, h.goal[rows, k])
+            self.present_curves[k].setData(t, h.present[rows, k])
+        for k in range(3):
+            self.target_curves[k].setData(t, h.target_tip[rows, k])
+            self.achieved_curves[k].setData(t, h.achieved_tip[rows, k])
+        self._fit_y("joints", (h.goal[rows], h.present[rows]))
+        self._fit_y("tip", (h.target_tip[rows], h.achieved_tip[rows]))
+
+    def _fit_y(self, name: str, arrays) -> None:
+        """Keep the data inside the y range; change the range only when the data leave it or
+        shrink to under a third of it (a range that changed every frame would re-lay out the
+        axis every frame)."""
+        low = high = None
+        for data in arrays:
+            finite = data[np.isfinite(data)]
+            if finite.size:
+                low = finite.min() if low is None else min(low, finite.min())
+                high = finite.max() if high is None else max(high, finite.max())
+        if low is None:
+            return
+        current = self._y_ranges.get(name)
+        span = max(high - low, 1e-6 * max(abs(high), abs(low), 1.0), 1e-9)
+        if current is not None:
+            c_low, c_high = current
+            if c_low <= low and high <= c_high and span > (c_high - c_low) / 3:
+                return
+        pad = 0.15 * span
+        self._y_ranges[name] = (low - pad, high + pad)
+        self.plots[name].setYRange(low - pad, high + pad, padding=0)
+
+    def _screen(self, view: str, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Screen x and y of 3D points in one of the arm views."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        if view == "side":
+            return points[:, self.axes.forward], points[:, self.axes.up]
+        if view == "top":
+            return points[:, self.axes.side], points[:, self.axes.forward]
+        xy = self.camera.project(points, self.basis, self.bounds.center)
+        return xy[:, 0], xy[:, 1]
+
+    def _draw_arm(self, views) -> None:
+        h = self.history
+        present = h.pose_rad("present")
+        goal = h.pose_rad("goal")
+        if present is None:
+            present = goal if goal is not None else list(self.arm.rest_rad)
+        fk = self.arm.fk(present)
+        arm_links = self.skeleton.link_array(fk)
+        body_links = self.skeleton.body_array(fk)
+        joints = self.skeleton.joint_array(fk)
+        tips = np.array(list(fk.tips.values()), dtype=float).reshape(-1, 3)
+        goal_links = None
+        if goal is not None and (h.last_present is None or
+                                 np.max(np.abs(h.last_goal - h.last_present)) > 0.05):
+            goal_links = self.skeleton.link_array(self.arm.fk(goal))
+        target = h.last_target
+        for view in views:
+            items = self.view_items[view]
+            items["arm"].setData(*self._screen(view, arm_links))
+            items["body"].setData(*self._screen(view, body_links))
+            x, y = self._screen(view, joints)
+            items["joints"].setData(x=x, y=y)
+            x, y = self._screen(view, tips)
+            items["tip"].setData(x=x, y=y)
+            if goal_links is None:
+                items["goal"].setData([], [])
+            else:
+                items["goal"].setData(*self._screen(view, goal_links))
+            if target is None:
+                items["target"].setData(x=[], y=[])
+            else:
+                x, y = self._screen(view, target)
+                items["target"].setData(x=x, y=y)
+        if "turn" in views:
+            self._draw_turn_frame()
+
+    def _draw_turn_frame(self) -> None:
+        grid, triad = self._grid
+        self.grid_item.setData(*self._screen("turn", grid))
+        for k, item in enumerate(self.axis_items):
+            item.setData(*self._screen("turn", triad[2 * k: 2 * k + 2]))
+        half = self.bounds.radius / self.camera.zoom
+        self.plots["turn"].setRange(xRange=(-half, half), yRange=(-half, half), padding=0)
+
+    # -- what the tests and the stats read ---------------------------------------------------
+
+    def panel_rect(self, name: str) -> QtCore.QRect:
+        """Where a panel's data area (its view box) is, in this widget's pixels."""
+        plot = self.plots[name]
+        rect = plot.vb.sceneBoundingRect()
+        return self.mapFromScene(rect).boundingRect()
+
+    def image(self) -> QtGui.QImage:
+        """The window as it is drawn now (works offscreen and when hidden)."""
+        self.refresh(force=True)
+        QtWidgets.QApplication.processEvents()
+        return self.grab().toImage()
+
+    def save_png(self, path) -> None:
+        """Write the plot to a PNG, atomically (a temporary file beside it, then renamed)."""
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.{id(self):x}.tmp")
+        image = self.image()
+        if not image.save(str(tmp), "PNG"):
+            tmp.unlink(missing_ok=True)
+            raise OSError(f"Qt could not write a PNG to {tmp}")
+        tmp.replace(path)
+
+    def set_status(self, text: str) -> None:
+        self.status.setText(text)
+
+    # -- Qt events ---------------------------------------------------------------------------
+
+    def paintEvent(self, event) -> None:
+        started = time.perf_counter()
+        super().paintEvent(event)
+        self.paint_s += time.perf_counter() - started
+        self.frames += 1
+
+    def keyPressEvent(self, event) -> None:
+        key = event.text().lower()
+        actions = {"a": (self.turn, -TURN_STEP_DEG, 0.0), "d": (self.turn, TURN_STEP_DEG, 0.0),
+                   "w": (self.turn, 0.0, TURN_STEP_DEG), "s": (self.turn, 0.0, -TURN_STEP_DEG),
+                   "z": (self.zoom, ZOOM_STEP), "u": (self.zoom, 1.0 / ZOOM_STEP)}
+        if key in actions:
+            action, *values = actions[key]
+            action(*values)
+            return
+        if key == "q" or event.key() == QtCore.Qt.Key.Key_Escape:
+            self.close()
+            return
+        super().keyPressEvent(event)
+
+    def closeEvent(self, event) -> None:
+        self.window_closed.emit()
+        super().closeEvent(event)
