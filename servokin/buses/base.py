@@ -17,6 +17,17 @@ Failures of one transaction are reported by the primitives as
   Not retried: the same request would be refused again.
 * :class:`~servokin.errors.PortError`: the port is gone (adapter unplugged). Not retried; the
   bus is marked closed so that later calls fail at once instead of hanging.
+
+Hardware faults a servo reports *in its status packets* (the Protocol 2.0 alert bit, the
+Protocol 1.0 error flags for voltage, heat and load, the Feetech status byte) do not make a
+transaction fail: the driver records them with :meth:`Bus._note_faults`, :meth:`reported_faults`
+gives them back in words, and :meth:`hardware_error` / :meth:`status` / :meth:`check_healthy`
+report them (reading the servo's error register where the model has one).
+
+:class:`SdkBus` is the common ground of the two drivers over the vendor SDKs (whose port
+handlers are the same code): opening through :mod:`servokin.buses.ports`, the SDK's
+``LATENCY_TIMER``, and the guard around every SDK call (a vanished port becomes a
+:class:`~servokin.errors.PortError`, the SDK's sticky busy flag is reset). It imports no SDK.
 """
 
 from __future__ import annotations
@@ -36,11 +47,14 @@ Progress = Callable[[int, int], None]  # (done, total)
 
 
 class TransientFault(Exception):
-    """A transaction failed in a way worth retrying; ``cause`` says how, in words."""
+    """A transaction failed in a way worth retrying; ``cause`` says how, in words.
+    ``servo_id`` names the servo that failed when the transaction addressed several (a sync
+    read), so that the final error can name it."""
 
-    def __init__(self, cause: str) -> None:
+    def __init__(self, cause: str, *, servo_id: int | None = None) -> None:
         super().__init__(cause)
         self.cause = cause
+        self.servo_id = servo_id
 
 
 class Refused(Exception):
@@ -116,8 +130,13 @@ class Bus(abc.ABC):
         for servo_id, spec in (models or {}).items():
             self.set_model(servo_id, spec)
         self._open_now = False
-        # Counters for campaigns and `status`: transactions, retries, failures.
-        self.stats = {"transactions": 0, "retried": 0, "failed": 0}
+        # Hardware faults seen in the latest status packet of each servo (see _note_faults).
+        self._reported: dict[int, tuple[str, ...]] = {}
+        # Counters for campaigns and `status`: transactions (attempts), retried (attempts
+        # after the first), recovered (transactions that succeeded after a transient fault),
+        # transient (transient faults seen), failed (transactions that ended in an error).
+        self.stats = {"transactions": 0, "retried": 0, "recovered": 0, "transient": 0,
+                      "failed": 0}
 
     # -- lifecycle ----------------------------------------------------------------------
 
@@ -133,6 +152,16 @@ class Bus(abc.ABC):
             self._open_now = False
             self._close()
 
+    def reopen(self, *, baud: int | None = None) -> "Bus":
+        """Close and open again, at ``baud`` when given (after :meth:`change_baud`, or after
+        the adapter was plugged back in)."""
+        if baud is not None:
+            self._check_baud(int(baud))
+        self.close()
+        if baud is not None:
+            self.baud = int(baud)
+        return self.open()
+
     @property
     def is_open(self) -> bool:
         return self._open_now
@@ -145,6 +174,14 @@ class Bus(abc.ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.port!r}, protocol={self.protocol}, baud={self.baud})"
+
+    #: Bit rates the bus can be opened at (None: any the servos have).
+    supported_bauds: ClassVar[tuple[int, ...] | None] = None
+
+    def _check_baud(self, bps: int) -> None:
+        if self.supported_bauds is not None and bps not in self.supported_bauds:
+            raise UsageError(f"{type(self).__name__} cannot open a port at {bps} bps; it can: "
+                             + ", ".join(str(b) for b in self.supported_bauds))
 
     # -- models -------------------------------------------------------------------------
 
@@ -179,29 +216,40 @@ class Bus(abc.ABC):
         """Run one transaction with the retry policy; returns what ``call`` returns."""
         self._check_open()
         attempts = 1 + (self.retries if retries is None else retries)
-        causes: list[str] = []
+        faults: list[TransientFault] = []
+        stats = self.stats
         for attempt in range(attempts):
-            self.stats["transactions"] += 1
+            stats["transactions"] += 1
             if attempt:
-                self.stats["retried"] += 1
+                stats["retried"] += 1
             try:
-                return call()
+                result = call()
             except TransientFault as fault:
-                causes.append(fault.cause)
+                stats["transient"] += 1
+                faults.append(fault)
+                continue
             except Refused as refusal:
-                self.stats["failed"] += 1
+                stats["failed"] += 1
                 raise CommunicationError(servo_id=servo_id, port=self.port,
                                          instruction=instruction,
                                          cause=f"the servo refused: {refusal.cause}") from None
             except PortError:
-                self.stats["failed"] += 1
+                stats["failed"] += 1
                 self._open_now = False
                 try:
                     self._close()
                 except Exception:  # noqa: BLE001 - the port is already gone; closing is best effort
                     pass
                 raise
-        self.stats["failed"] += 1
+            if faults:
+                stats["recovered"] += 1
+            return result
+        stats["failed"] += 1
+        # A group transaction names the servo that failed, when it was always the same one.
+        culprits = {fault.servo_id for fault in faults}
+        if servo_id is None and len(culprits) == 1:
+            servo_id = culprits.pop()
+        causes = [fault.cause for fault in faults]
         tries = f" ({attempts} tries)" if attempts > 1 else ""
         if all(c == causes[0] for c in causes) and causes[0].startswith("no reply"):
             raise NoReplyError(servo_id=servo_id, port=self.port, instruction=instruction,
@@ -210,7 +258,30 @@ class Bus(abc.ABC):
                                else None)
         raise CommunicationError(servo_id=servo_id, port=self.port, instruction=instruction,
                                  cause="; ".join(dict.fromkeys(causes)) + tries,
-                                 hint="a noisy or loose cable, or two servos at the same id")
+                                 hint="a noisy or loose cable, two servos at the same id, or "
+                                      "a return delay too long for the timeout")
+
+    # -- hardware faults reported in status packets ---------------------------------------
+
+    def _note_faults(self, servo_id: int, words: tuple[str, ...]) -> None:
+        """Record the hardware faults the latest status packet of ``servo_id`` reported
+        (empty: none). Drivers call this for every status packet they decode."""
+        if words:
+            self._reported[servo_id] = tuple(words)
+        elif servo_id in self._reported:
+            del self._reported[servo_id]
+
+    def reported_faults(self, servo_id: int) -> tuple[str, ...]:
+        """The hardware faults, in words, that the latest status packet from ``servo_id``
+        reported (the alert bit on Protocol 2.0 says only that there is one: read
+        :meth:`hardware_error` for which)."""
+        return self._reported.get(servo_id, ())
+
+    @property
+    def alerted_ids(self) -> tuple[int, ...]:
+        """The servos whose latest status packet reported a hardware fault: a cheap check
+        for a control loop, with no transaction."""
+        return tuple(sorted(self._reported))
 
     # -- discovery ------------------------------------------------------------------------
 
@@ -222,6 +293,9 @@ class Bus(abc.ABC):
                 servo_id, "ping", lambda: self._ping(servo_id), retries=retries)
         except NoReplyError:
             return None
+        return self._info(servo_id, model_number, firmware)
+
+    def _info(self, servo_id: int, model_number: int, firmware: int | None) -> ServoInfo:
         try:
             spec = tables.model_by_number(model_number, self.protocol)
         except KeyError:
@@ -234,11 +308,16 @@ class Bus(abc.ABC):
 
     def scan(self, ids: Iterable[int], *, progress: Progress | None = None,
              retries: int = 0) -> list[ServoInfo]:
-        """Ping each id once (no retries by default: a scan is many pings of empty ids)."""
+        """Ping each id once (no retries by default: a scan is many pings of empty ids).
+        A garbled answer means somebody is there: that id is pinged again with the bus's
+        retries before the scan gives up on it (and then raises, naming the id)."""
         ids = list(ids)
         found = []
         for done, servo_id in enumerate(ids, 1):
-            info = self.ping(servo_id, retries=retries)
+            try:
+                info = self.ping(servo_id, retries=retries)
+            except CommunicationError:
+                info = self.ping(servo_id)
             if info is not None:
                 found.append(info)
             if progress:
@@ -277,6 +356,21 @@ class Bus(abc.ABC):
         self._transact(None, f"sync write {name}", lambda: self._sync_write(reg, values),
                        retries=0)
 
+    def reg_write(self, servo_id: int, name: str, value: int) -> None:
+        """Store a write in the servo without carrying it out (Reg Write); :meth:`action`
+        carries it out. The servo confirms the stored write as it does a write."""
+        reg = self.register(servo_id, name)
+        self._check_value(servo_id, reg, value)
+        self._transact(servo_id, f"reg write {name}={value}",
+                       lambda: self._reg_write(servo_id, reg, int(value)))
+
+    def action(self, servo_id: int | None = None) -> None:
+        """Carry out the registered writes: of one servo, or (``None``) of every servo at
+        once, with a broadcast that nobody answers. Not retried: a lost confirmation of an
+        Action that was carried out would make the retry fail."""
+        what = "action" if servo_id is None else f"action (servo {servo_id})"
+        self._transact(servo_id, what, lambda: self._action(servo_id), retries=0)
+
     def _group_register(self, name: str, ids: list[int]) -> tables.Register:
         regs = {self.register(i, name) for i in ids}
         if len(regs) > 1:
@@ -287,7 +381,9 @@ class Bus(abc.ABC):
     def _check_value(self, servo_id: int, reg: tables.Register, value: int) -> None:
         if not reg.writable:
             raise UsageError(f"{reg.name} is read-only on servo {servo_id}")
-        if isinstance(value, bool) or int(value) != value or not reg.accepts(int(value)):
+        low, high = reg.value_range
+        if (isinstance(value, bool) or int(value) != value or not reg.accepts(int(value))
+                or not low <= int(value) <= high):
             raise UsageError(f"{value!r} is not a valid {reg.name} for servo {servo_id} "
                              f"({self.spec(servo_id).name})")
 
@@ -327,9 +423,10 @@ class Bus(abc.ABC):
         return ServoStatus(
             servo_id=servo_id, model=spec.name,
             position_ticks=self.read(servo_id, "Present_Position"),
-            temperature_c=temp.to_physical(self.read(servo_id, "Present_Temperature")),
-            voltage_v=volts.to_physical(self.read(servo_id, "Present_Voltage")),
-            load_pct=None if raw_load is None else load_reg.to_physical(raw_load),
+            temperature_c=round(temp.to_physical(self.read(servo_id, "Present_Temperature")),
+                                3),
+            voltage_v=round(volts.to_physical(self.read(servo_id, "Present_Voltage")), 3),
+            load_pct=None if raw_load is None else round(load_reg.to_physical(raw_load), 3),
             torque_on=bool(self.read(servo_id, "Torque_Enable")),
             moving=bool(self.read(servo_id, "Moving")),
             hardware_error=errors, faults=spec.fault_words(errors))
@@ -375,6 +472,8 @@ class Bus(abc.ABC):
             code = spec.baud_code(bps)
         except ValueError as error:
             raise UsageError(str(error)) from None
+        # A rate this bus cannot open would leave the servo unreachable from here.
+        self._check_baud(int(bps))
         self.set_torque([servo_id], False)
         # No reply is expected to be reliable at the old rate once the servo switched.
         self._transact(servo_id, f"write Baud_Rate={code}",
@@ -413,6 +512,196 @@ class Bus(abc.ABC):
         raise BusError(f"{self.protocol} servos cannot be rebooted over the bus: "
                        "power-cycle them instead")
 
+    def _reg_write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        raise BusError(f"{type(self).__name__} has no Reg Write")
+
+    def _action(self, servo_id: int | None) -> None:
+        raise BusError(f"{type(self).__name__} has no Action")
+
+
+
+# -- the common ground of the SDK drivers ---------------------------------------------------
+
+#: The SDKs' own LATENCY_TIMER (ms): their timeout per reply is 2 x this + 2 ms + the bytes.
+SDK_LATENCY_MS = 16
+#: What sim:// gets: the in-process simulator answers before ``write`` returns, so a reply
+#: that is not there after a few ms never comes (a dropped reply then costs ~6 ms, not 34).
+SIM_LATENCY_MS = 2
+
+#: The SDK defects of reference §5 that :class:`SdkBus` subclasses work around. Each can be
+#: switched off (``workarounds=...``) only so that a test can show the defect it prevents.
+WORKAROUNDS = {
+    "flush-input": "discard stale input before every transaction (the Feetech SDK's "
+                   "clearPort only flushes output, so a late reply is taken as the next answer)",
+    "busy-flag": "reset the SDK's is_using flag after every transaction (an exception "
+                 "inside one leaves it set: 'port is in use' for ever after)",
+    "sync-read-check": "a sync read raises unless every servo answered with all its bytes "
+                       "(GroupSyncRead reports 0 for a servo it never heard)",
+    "byte-order": "set the Feetech SDK's process-wide byte order (SCS_END) before every "
+                  "transaction (any PacketHandler created elsewhere flips it)",
+    "error-decoding": "decode the whole status error byte (getRxPacketError names only the "
+                      "first bit, and on Protocol 2.0 hides the error number behind the "
+                      "alert bit)",
+    "action-status": "read the status of a unicast Protocol 2.0 Action (the SDK never does, "
+                     "and the reply is then taken as the answer to the next request)",
+}
+
+
+def _port_errors() -> tuple[type[BaseException], ...]:
+    """The exceptions that mean the port itself failed (not a servo)."""
+    import serial
+
+    errors: list[type[BaseException]] = [serial.SerialException, OSError]
+    try:
+        import termios
+    except ImportError:  # Windows
+        pass
+    else:
+        errors.append(termios.error)  # tcflush on a pty whose other side is gone
+    return tuple(errors)
+
+
+def usb_latency_ms(port: str) -> int | None:
+    """The kernel's latency timer of a Linux USB serial adapter (FTDI, U2D2: ``ttyUSB*``),
+    in ms, or None when the port is not one (or it cannot be read)."""
+    import os
+
+    if not port.startswith("/dev/"):
+        return None
+    name = os.path.basename(os.path.realpath(port))
+    try:
+        with open(f"/sys/bus/usb-serial/devices/{name}/latency_timer") as handle:
+            return int(handle.read().strip())
+    except (OSError, ValueError):
+        return None
+
+
+def default_latency_ms(port: str) -> float:
+    """What ``latency_ms`` a bus on ``port`` gets when nobody says: the adapter's own latency
+    timer when the kernel tells it (1..16 ms), :data:`SIM_LATENCY_MS` for ``sim://``, else
+    the SDKs' 16 ms."""
+    if port.lower().startswith("sim://"):
+        return SIM_LATENCY_MS
+    usb = usb_latency_ms(port)
+    if usb is not None:
+        return float(max(1, min(SDK_LATENCY_MS, usb)))
+    return float(SDK_LATENCY_MS)
+
+
+def open_hint(port: str) -> str:
+    if port.lower().startswith(("sim://", "socket://", "rfc2217://", "loop://")):
+        return "check the URL"
+    return ("check that the adapter is plugged in and the path is right (ls /dev/ttyUSB* "
+            "/dev/ttyACM* on Linux; COM ports in the Device Manager on Windows), that you may "
+            "use it (Linux: the dialout group), and that no other program (brltty grabs CH340 "
+            "adapters) has it open")
+
+
+class SdkBus(Bus):
+    """A bus over a vendor SDK (``dynamixel_sdk``, ``scservo_sdk``): the parts both drivers
+    share. Their ``PortHandler`` is the same code in both SDKs.
+
+    ``latency_ms`` is what the SDK's module-global ``LATENCY_TIMER`` is set to before every
+    transaction of this bus (it is read at call time; the SDK waits 2 x it + 2 ms + the bytes'
+    time for a reply; default :func:`default_latency_ms`). ``workarounds`` are the names of
+    :data:`WORKAROUNDS` to apply (default: all that concern the subclass's SDK).
+
+    Subclasses set ``WORKAROUNDS`` and ``supported_bauds`` and provide ``_make_port_handler``
+    and ``_sdk_port_module``; every exchange with the SDK goes through :meth:`_guarded`.
+    """
+
+    WORKAROUNDS: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, port: str, *, protocol: str, baud: int = DEFAULT_BAUD,
+                 retries: int = DEFAULT_RETRIES,
+                 models: Mapping[int, str | tables.ModelSpec] | None = None,
+                 latency_ms: float | None = None,
+                 workarounds: Iterable[str] | None = None) -> None:
+        super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
+        if latency_ms is None:
+            latency_ms = default_latency_ms(self.port)
+        try:
+            latency_ms = float(latency_ms)
+        except (TypeError, ValueError):
+            raise UsageError(f"latency_ms must be a number of milliseconds, "
+                             f"not {latency_ms!r}") from None
+        if not 0 <= latency_ms <= 1000:
+            raise UsageError(f"latency_ms must be 0..1000 ms, not {latency_ms}")
+        self.latency_ms = latency_ms
+        wanted = set(self.WORKAROUNDS if workarounds is None else workarounds)
+        unknown = wanted - set(self.WORKAROUNDS)
+        if unknown:
+            raise UsageError(f"{type(self).__name__} has no workaround "
+                             f"{', '.join(sorted(unknown))}; it has: {', '.join(self.WORKAROUNDS)}")
+        self.workarounds = frozenset(wanted)
+        self._reset_busy = "busy-flag" in self.workarounds
+        self._port_failures = _port_errors()
+        self._handler = None
+
+    # -- for subclasses -------------------------------------------------------------------
+
+    def _make_port_handler(self, port: str):
+        """A ``PortHandler`` of the SDK for ``port`` (through :mod:`servokin.buses.ports`)."""
+        raise NotImplementedError
+
+    _sdk_port_module = None  # the SDK's port_handler module (it holds LATENCY_TIMER)
+
+    def _before(self, handler, servo_id: int | None) -> None:
+        """Hook run right before each transaction (Feetech: byte order, stale input)."""
+
+    # -- opening --------------------------------------------------------------------------
+
+    def _open(self) -> None:
+        self._check_baud(self.baud)
+        failures = self._port_failures + (ValueError,)
+        if self._handler is None:
+            self._handler = self._make_port_handler(self.port)
+        handler = self._handler
+        if self._reset_busy:
+            handler.is_using = False
+        try:
+            opened = handler.setBaudRate(self.baud)
+        except failures as error:
+            raise PortError(f"cannot open {self.port}: {error}", port=self.port,
+                            hint=open_hint(self.port)) from None
+        if not opened:
+            raise UsageError(f"the SDK cannot open {self.port} at {self.baud} bps")
+
+    def _close(self) -> None:
+        handler = self._handler
+        if handler is None or getattr(handler, "ser", None) is None:
+            return
+        try:
+            handler.closePort()
+        except self._port_failures:
+            pass  # the port is gone already
+
+    # -- every exchange with the SDK ---------------------------------------------------------
+
+    def _guarded(self, servo_id: int | None, exchange: Callable[[object], object]):
+        """Run ``exchange(port_handler)`` (one transaction: one or a few SDK calls) with the
+        SDK's latency timer set for this bus, and the failures of the port turned into
+        :class:`~servokin.errors.PortError`."""
+        handler = self._handler
+        if handler is None:
+            raise PortError(f"{self.port} is not open", port=self.port)
+        self._sdk_port_module.LATENCY_TIMER = self.latency_ms
+        try:
+            self._before(handler, servo_id)
+            return exchange(handler)
+        except self._port_failures as error:
+            raise PortError(f"lost the port {self.port}: {error}", port=self.port,
+                            hint="the adapter was unplugged, lost power or was taken by "
+                                 "another program; plug it back in and run the command "
+                                 "again") from None
+        except IndexError:
+            # The SDKs index into a status packet without checking its length (reference
+            # §1.8): a reply shorter than the request (e.g. another transaction's) lands here.
+            raise TransientFault("malformed reply (a status packet too short for the "
+                                 "request)", servo_id=servo_id) from None
+        finally:
+            if self._reset_busy:
+                handler.is_using = False
 
 def open_bus(port: str, protocol: str, *, baud: int = DEFAULT_BAUD,
              retries: int = DEFAULT_RETRIES,
@@ -433,3 +722,35 @@ def open_bus(port: str, protocol: str, *, baud: int = DEFAULT_BAUD,
         from .feetech import FeetechBus as cls
     bus = cls(port, protocol=protocol, baud=baud, retries=retries, models=models, **options)
     return bus.open()
+
+
+class _CommWords:
+    """An SDK's communication result codes, in words (both SDKs: 0 is success)."""
+
+    def __init__(self, sdk) -> None:
+        self.transient = {
+            sdk.COMM_RX_TIMEOUT: "no reply (there is no status packet)",
+            sdk.COMM_RX_CORRUPT: "corrupt reply (bad checksum, or cut short)",
+            sdk.COMM_RX_FAIL: "no complete status packet",
+            sdk.COMM_RX_WAITING: "no complete status packet",
+            sdk.COMM_TX_FAIL: "the adapter did not take the whole instruction packet",
+            sdk.COMM_PORT_BUSY: "the port is in use (the SDK's busy flag is set)",
+        }
+        self.too_long = sdk.COMM_TX_ERROR
+        self.not_available = sdk.COMM_NOT_AVAILABLE
+
+    def check(self, result: int, servo_id: int | None, what: str = "") -> None:
+        """Raise what an unsuccessful ``result`` means; return for success."""
+        if result == 0:
+            return
+        words = self.transient.get(result)
+        if words is not None:
+            if servo_id is not None and what:
+                words = f"{words} from servo {servo_id} {what}"
+            raise TransientFault(words, servo_id=servo_id)
+        if result == self.too_long:
+            raise UsageError("the instruction packet is too long for the SDK: address fewer "
+                             "servos at once")
+        if result == self.not_available:
+            raise BusError("the SDK does not offer this instruction for this protocol")
+        raise TransientFault(f"unknown SDK result {result}", servo_id=servo_id)

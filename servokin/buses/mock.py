@@ -38,8 +38,9 @@ class MockBus(Bus):
 
     Without ``sim_bus``, one servo is created for each id of ``models`` (default: ids 1, 2, 3
     of the protocol's default model; ``{}``: none), answering at ``sim_baud`` (default: the
-    bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick). Pass ``sim_bus`` to share a simulated bus with a test
-    (to move servos by hand, inject faults, or use a manual clock).
+    bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick). Pass
+    ``sim_bus`` to share a simulated bus with a test (to move servos by hand, inject faults,
+    or use a manual clock).
     """
 
     def __init__(self, port: str = "mock://", *, protocol: str, baud: int = DEFAULT_BAUD,
@@ -83,7 +84,17 @@ class MockBus(Bus):
         if len(servos) > 1:
             self.sim.collisions += 1
             raise TransientFault(f"garbled reply: {len(servos)} servos answer at id {servo_id}")
-        return servos[0]
+        servo = servos[0]
+        # What the servo's status packet would report (as the drivers record it).
+        bits = servo.fault_bits
+        if not bits:
+            self._note_faults(servo_id, ())
+        elif self.protocol == "dxl2":
+            self._note_faults(servo_id, ("hardware error (alert bit set; Hardware_Error_Status "
+                                         "says which)",))
+        else:
+            self._note_faults(servo_id, servo.spec.fault_words(bits))
+        return servo
 
     def _ping(self, servo_id: int) -> tuple[int, int | None]:
         servo = self._one(servo_id)
@@ -113,9 +124,25 @@ class MockBus(Bus):
                 except SimRefused:
                     pass
 
+    def _reg_write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        servo = self._one(servo_id)
+        try:
+            servo.reg_write(reg.address, reg.encode(value, servo.spec.byteorder))
+        except SimRefused as refusal:
+            raise Refused(_REFUSAL_WORDS[refusal.reason]) from None
+
+    def _action(self, servo_id: int | None) -> None:
+        if servo_id is None:
+            for servo in self.sim.hearing():
+                servo.action()
+            return
+        if not self._one(servo_id).action() and self.protocol != "feetech":
+            raise Refused("instruction error (Action without a Reg Write)")
+
     @property
     def can_reboot(self) -> bool:
-        return self.protocol == "dxl2"  # as on the real buses: only Protocol 2.0 has Reboot
+        # as the drivers: Protocol 2.0 and Feetech have Reboot, Protocol 1.0 has not
+        return self.protocol in ("dxl2", "feetech")
 
     def _reboot(self, servo_id: int) -> None:
         if not self.can_reboot:

@@ -1,0 +1,379 @@
+"""DYNAMIXEL servos over ``dynamixel-sdk`` (4.x): Protocol 2.0 (X series) and 1.0 (AX).
+
+    bus = DynamixelBus("/dev/ttyUSB0", protocol="dxl2").open()    # or sim://..., socket://...
+    bus.read(1, "Present_Position"); bus.write_goals({1: 2048, 2: 1024})
+
+The port is opened through :mod:`servokin.buses.ports`, so a device path and any pyserial URL
+work the same way. Register values are encoded and decoded here, from the typed tables
+(:mod:`servokin.buses.tables`); the SDK frames packets and checks CRCs/checksums.
+
+What this driver does around the SDK (reference §4, §5):
+
+* Timeouts: before every transaction the SDK's module-global ``LATENCY_TIMER`` is set to this
+  bus's ``latency_ms`` (see :func:`~servokin.buses.base.default_latency_ms`: the adapter's
+  kernel latency timer for a USB adapter, 2 ms for ``sim://``, else the SDK's 16 ms). The SDK
+  waits 2 x that + 2 ms + the bytes' time for a reply, so a missing servo costs ~34 ms at 16.
+* Status error byte (Protocol 2.0): bit 7 is the alert bit (a hardware error is latched:
+  recorded, see :meth:`Bus.reported_faults`; :meth:`Bus.hardware_error` reads which), bits 0-6
+  an error *number* (result fail, instruction, CRC, data range, data length, data limit,
+  access). Decoded here in full: ``getRxPacketError`` reports "hardware error" alone when the
+  alert bit is set and hides the number (0x87: an EEPROM write with torque on, on a servo in
+  alert). A CRC error (the servo got a garbled instruction) is retried; the others are refusals.
+* Error flags (Protocol 1.0): voltage, overheating and overload are hardware conditions
+  (recorded; the instruction was carried out); angle limit, range and instruction errors are
+  refusals; a checksum error is retried. All flags are decoded (the SDK names only the first).
+* Sync read (Protocol 2.0): driven with the packet handler's ``syncReadTx``/``readRx`` so that
+  every servo's status is checked (its error byte too, which ``GroupSyncRead`` throws away);
+  unless every listed servo answered with all its bytes, it raises. ``GroupSyncRead``
+  returns 0 (a valid position) for a servo that did not answer and keeps the previous cycle's
+  data for the servos after it. Protocol 1.0 has no sync read (and the SDK's P1
+  ``GroupBulkRead`` raises ``TypeError``): it reads each servo in turn.
+* Unicast Action (Protocol 2.0): the SDK sends it and never reads the servo's status, which
+  then arrives after the next transaction's input flush and is taken as that transaction's
+  answer. This driver reads that status itself; ``action()`` with no id is a broadcast that
+  nobody answers.
+* The SDK's ``is_using`` flag is reset after every transaction (an exception inside one, e.g.
+  Ctrl-C during its busy wait, leaves it set and every later call fails with "port is in use").
+* The SDK does not byte-stuff instruction packets (reference §1.3): a Protocol 2.0 write whose
+  bytes contain ``FF FF FD`` is refused before it is sent instead of reaching the servo mangled.
+* Scan (Protocol 2.0): one broadcast ping (which always waits ~0.8 s at 1 Mbps) when that is
+  faster than pinging each id in turn.
+
+Each workaround can be switched off (``workarounds=...``, names in
+:data:`~servokin.buses.base.WORKAROUNDS`) for the tests that show the defect it prevents.
+"""
+
+from __future__ import annotations
+
+import dynamixel_sdk as sdk
+from dynamixel_sdk import port_handler as sdk_port
+
+from ..errors import UsageError
+from . import ports, tables
+from .base import (DEFAULT_BAUD, DEFAULT_RETRIES, Refused, SdkBus, ServoInfo, TransientFault,
+                   _CommWords)
+
+BROADCAST_ID = 0xFE
+_INST_ACTION = 0x05
+_P1_HEADER_SIZE = 6          # FF FF ID LEN INST/ERR ... CHK
+
+# Protocol 2.0 status error numbers (bits 0-6), in words.
+P2_ALERT = 0x80
+P2_CRC_ERROR = 0x03
+P2_ERRORS = {
+    0x01: "result fail (the servo could not carry out the instruction)",
+    0x02: "instruction error (an unknown instruction, or Action without a Reg Write)",
+    0x03: "CRC error (the servo received a garbled instruction)",
+    0x04: "data range error (the value is outside the item's range)",
+    0x05: "data length error (fewer bytes than the item is wide)",
+    0x06: "data limit error (the value is beyond a limit, e.g. a goal outside the position "
+          "limits)",
+    0x07: "access error (a read-only or undefined address, or an EEPROM item written while "
+          "torque is on)",
+}
+P2_ALERT_WORDS = "hardware error (alert bit set; Hardware_Error_Status says which)"
+
+# Protocol 1.0 error flags: which are hardware conditions, which mean "not done".
+P1_HARDWARE = 0x01 | 0x04 | 0x20      # input voltage, overheating, overload
+P1_CHECKSUM = 0x10
+
+# dynamixel-sdk 4.1 PortHandler.getCFlagBaud
+DXL_SDK_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
+                 1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
+
+_COMM = _CommWords(sdk)
+
+
+def _sdk_words(text: str) -> str:
+    return text.replace("[RxPacketError] ", "").strip()
+
+
+class DynamixelBus(SdkBus):
+    """DYNAMIXEL servos through ``dynamixel_sdk``; ``protocol`` is ``"dxl2"`` or ``"dxl1"``.
+
+    Options beyond :class:`~servokin.buses.base.Bus`: ``latency_ms`` and ``workarounds``
+    (see :class:`~servokin.buses.base.SdkBus`).
+    """
+
+    protocols = ("dxl1", "dxl2")
+    supported_bauds = DXL_SDK_BAUDS
+    WORKAROUNDS = ("busy-flag", "sync-read-check", "error-decoding", "action-status")
+    _sdk_port_module = sdk_port
+
+    def __init__(self, port: str, *, protocol: str, baud: int = DEFAULT_BAUD,
+                 retries: int = DEFAULT_RETRIES, models=None, latency_ms: float | None = None,
+                 workarounds=None) -> None:
+        super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models,
+                         latency_ms=latency_ms, workarounds=workarounds)
+        self._p2 = protocol == "dxl2"
+        self.packets = sdk.PacketHandler(2.0 if self._p2 else 1.0)
+        self._decode_all = "error-decoding" in self.workarounds
+        self._p1_flags: dict[int, int] = {}
+
+    def _make_port_handler(self, port: str):
+        return ports.dynamixel_port_handler(port)
+
+    # -- status error byte --------------------------------------------------------------------
+
+    def _status(self, servo_id: int, error: int) -> None:
+        """Decode the error byte of a status packet from ``servo_id``: record hardware faults,
+        raise :class:`Refused` / :class:`TransientFault` for an instruction not carried out."""
+        if not error:
+            if self._reported or self._p1_flags:
+                self._note_faults(servo_id, ())
+                self._p1_flags.pop(servo_id, None)
+            return
+        if not self._decode_all:
+            self._status_as_the_sdk_says(servo_id, error)
+            return
+        if self._p2:
+            self._note_faults(servo_id, (P2_ALERT_WORDS,) if error & P2_ALERT else ())
+            number = error & 0x7F
+            if not number:
+                return
+            words = P2_ERRORS.get(number, f"unknown error number {number}")
+            if error & P2_ALERT:
+                words += "; the alert bit is set too: a hardware error is latched"
+            if number == P2_CRC_ERROR:
+                raise TransientFault(words, servo_id=servo_id)
+            raise Refused(words)
+        spec = self.spec(servo_id)
+        hardware = error & P1_HARDWARE
+        self._p1_flags[servo_id] = hardware
+        self._note_faults(servo_id, spec.fault_words(hardware))
+        if error & P1_CHECKSUM:
+            raise TransientFault("the servo received a garbled instruction (checksum error)",
+                                 servo_id=servo_id)
+        other = error & ~P1_HARDWARE & 0x7F
+        if other:
+            words = ", ".join(spec.fault_words(other))
+            if hardware:
+                words += "; and it reports " + ", ".join(spec.fault_words(hardware))
+            raise Refused(words)
+
+    def _status_as_the_sdk_says(self, servo_id: int, error: int) -> None:
+        # The unpatched path (workaround "error-decoding" off): only what getRxPacketError
+        # says, which is the first flag on Protocol 1.0 and "hardware error" alone on 2.0
+        # whenever the alert bit is set.
+        words = _sdk_words(self.packets.getRxPacketError(error))
+        if self._p2:
+            self._note_faults(servo_id, (words,) if error & P2_ALERT else ())
+            if error & 0x7F:
+                raise Refused(words)
+            return
+        first = error & -error
+        hardware = first & P1_HARDWARE
+        self._p1_flags[servo_id] = hardware
+        self._note_faults(servo_id, (words,) if hardware else ())
+        if not hardware:
+            raise Refused(words)
+
+    # -- primitives -----------------------------------------------------------------------------
+
+    def _ping(self, servo_id: int) -> tuple[int, int | None]:
+        def exchange(port):
+            model_number, result, error = self.packets.ping(port, servo_id)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+            return model_number
+
+        model_number = self._guarded(servo_id, exchange)
+        try:
+            spec = tables.model_by_number(model_number, self.protocol)
+        except KeyError:
+            return model_number, None
+        return model_number, self._read_with(servo_id, spec, spec.register("Firmware_Version"))
+
+    def _read(self, servo_id: int, reg: tables.Register) -> int:
+        return self._read_with(servo_id, self.spec(servo_id), reg)
+
+    def _read_with(self, servo_id: int, spec: tables.ModelSpec, reg: tables.Register) -> int:
+        def exchange(port):
+            data, result, error = self.packets.readTxRx(port, servo_id, reg.address, reg.size)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+            return data
+
+        data = self._guarded(servo_id, exchange)
+        if len(data) != reg.size:
+            raise TransientFault(f"short reply ({len(data)} of {reg.size} bytes)",
+                                 servo_id=servo_id)
+        return reg.decode(data, spec.byteorder)
+
+    def _encode(self, servo_id: int, reg: tables.Register, value: int) -> list[int]:
+        try:
+            return list(reg.encode(value, self.spec(servo_id).byteorder))
+        except ValueError as error:
+            raise UsageError(f"servo {servo_id}: {error}") from None
+
+    def _check_stuffing(self, body: list[int]) -> None:
+        if self._p2 and b"\xff\xff\xfd" in bytes(body):
+            raise Refused("the packet would need byte stuffing (it holds FF FF FD), which "
+                          "dynamixel-sdk does not do for instruction packets; send another "
+                          "value")
+
+    def _write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        data = self._encode(servo_id, reg, value)
+        self._check_stuffing([reg.address & 0xFF, reg.address >> 8, *data])
+
+        def exchange(port):
+            result, error = self.packets.writeTxRx(port, servo_id, reg.address, reg.size, data)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def _reg_write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        data = self._encode(servo_id, reg, value)
+        self._check_stuffing([reg.address & 0xFF, reg.address >> 8, *data])
+
+        def exchange(port):
+            result, error = self.packets.regWriteTxRx(port, servo_id, reg.address, reg.size,
+                                                      data)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def _action(self, servo_id: int | None) -> None:
+        target = BROADCAST_ID if servo_id is None else servo_id
+
+        def exchange(port):
+            if not self._p2 and servo_id is not None:
+                # P1 action() waits for the status but drops its error byte: keep it.
+                packet = [0, 0, target, 2, _INST_ACTION, 0]
+                _, result, error = self.packets.txRxPacket(port, packet)
+                _COMM.check(result, servo_id)
+                self._status(servo_id, error)
+                return
+            _COMM.check(self.packets.action(port, target), servo_id)
+            if self._p2 and servo_id is not None and "action-status" in self.workarounds:
+                port.setPacketTimeout(11)     # an empty status packet
+                _, result, error = self.packets.readRx(port, servo_id, 0)
+                _COMM.check(result, servo_id, "to the Action")
+                self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
+        params: list[int] = []
+        for servo_id, value in values.items():
+            params.append(servo_id)
+            params += self._encode(servo_id, reg, value)
+        self._check_stuffing([reg.address & 0xFF, reg.address >> 8, reg.size, 0, *params])
+
+        def exchange(port):
+            _COMM.check(self.packets.syncWriteTxOnly(port, reg.address, reg.size, params,
+                                                     len(params)), None)
+
+        self._guarded(None, exchange)
+
+    def _sync_read(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
+        if not self._p2:
+            return super()._sync_read(reg, ids)     # one read per servo
+        if "sync-read-check" not in self.workarounds:
+            return self._sync_read_trusting_the_sdk(reg, ids)
+        packets = self.packets
+        size = reg.size
+
+        def exchange(port):
+            _COMM.check(packets.syncReadTx(port, reg.address, size, ids, len(ids), False), None)
+            replies = []
+            for servo_id in ids:
+                data, result, error = packets.readRx(port, servo_id, size)
+                _COMM.check(result, servo_id, "to the sync read")
+                replies.append((servo_id, data, error))
+            return replies
+
+        values = {}
+        for servo_id, data, error in self._guarded(None, exchange):
+            self._status(servo_id, error)
+            if len(data) != size:
+                raise TransientFault(f"short reply from servo {servo_id} to the sync read "
+                                     f"({len(data)} of {size} bytes)", servo_id=servo_id)
+            values[servo_id] = reg.decode(data, self.spec(servo_id).byteorder)
+        return values
+
+    def _sync_read_trusting_the_sdk(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
+        # The unpatched path (workaround "sync-read-check" off): GroupSyncRead as its
+        # examples use it, the result printed and the data taken.
+        def exchange(port):
+            group = sdk.GroupSyncRead(port, self.packets, reg.address, reg.size)
+            for servo_id in ids:
+                group.addParam(servo_id)
+            group.txRxPacket()
+            return {i: group.getData(i, reg.address, reg.size) for i in ids}
+
+        raw = self._guarded(None, exchange)
+        return {i: reg.from_raw(value) for i, value in raw.items()}
+
+    # -- rebooting and scanning -------------------------------------------------------------------
+
+    @property
+    def can_reboot(self) -> bool:
+        return self._p2
+
+    def _reboot(self, servo_id: int) -> None:
+        if not self._p2:
+            super()._reboot(servo_id)
+
+        def exchange(port):
+            result, error = self.packets.reboot(port, servo_id)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def broadcast_ping_ms(self) -> float:
+        """How long the SDK's broadcast ping takes (it always waits its whole window)."""
+        byte_ms = 10000.0 / self.baud
+        return 3528 * byte_ms + 3.0 * 252 + 16.0
+
+    def unicast_ping_ms(self) -> float:
+        """How long a ping of an empty id takes (the SDK's timeout window)."""
+        byte_ms = 10000.0 / self.baud
+        return 2 * 11 * byte_ms + 2.0 * self.latency_ms + 2.0
+
+    def scan(self, ids, *, progress=None, retries: int = 0) -> list[ServoInfo]:
+        """Protocol 2.0: one broadcast ping when that is faster than pinging each id (more
+        than ~24 ids at the SDK's 16 ms latency), else (and on Protocol 1.0) one ping per id.
+        A broadcast whose replies came back garbled is repeated once; if it is garbled again,
+        the ids not found are pinged one by one."""
+        ids = list(ids)
+        if not self._p2 or len(ids) * self.unicast_ping_ms() <= self.broadcast_ping_ms():
+            return super().scan(ids, progress=progress, retries=retries)
+        wanted = set(ids)
+        heard: dict[int, tuple[int, int]] = {}
+        clean = False
+        for _ in range(2):
+            answers, clean = self._transact(None, "broadcast ping", self._broadcast_ping,
+                                            retries=0)
+            heard.update({i: a for i, a in answers.items() if i in wanted})
+            if clean:
+                break
+        if progress:
+            progress(len(ids), len(ids))
+        found = [self._info(i, model, firmware) for i, (model, firmware) in sorted(heard.items())]
+        if not clean:
+            rest = [i for i in ids if i not in heard]
+            found += super().scan(rest, retries=retries)
+            found.sort(key=lambda info: info.servo_id)
+        return found
+
+    def _broadcast_ping(self) -> tuple[dict[int, tuple[int, int]], bool]:
+        def exchange(port):
+            return self.packets.broadcastPing(port)
+
+        answers, result = self._guarded(None, exchange)
+        if result == sdk.COMM_RX_TIMEOUT:
+            return {}, True                       # nobody there: not a fault
+        if result not in (sdk.COMM_SUCCESS, sdk.COMM_RX_CORRUPT):
+            _COMM.check(result, None)
+        return ({i: (model, firmware) for i, (model, firmware) in answers.items()},
+                result == sdk.COMM_SUCCESS)
+
+    def _last_error_flags(self, servo_id: int) -> int:
+        """Protocol 1.0: the hardware flags of a fresh status packet (a read of the
+        temperature, which every AX answers)."""
+        self.read(servo_id, "Present_Temperature")
+        return self._p1_flags.get(servo_id, 0)

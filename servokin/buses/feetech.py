@@ -1,0 +1,271 @@
+"""Feetech servos over ``feetech-servo-sdk`` 1.0 (module ``scservo_sdk``): STS/SMS (STS3215),
+and SCS where it differs.
+
+    bus = FeetechBus("/dev/ttyUSB0", protocol="feetech").open()
+    bus.read(1, "Present_Position"); bus.write_goals({1: 2048, 2: 1024})
+
+The port is opened through :mod:`servokin.buses.ports` (device paths and pyserial URLs alike).
+Register values are encoded and decoded here from the typed tables, sign-magnitude included
+(Goal/Present_Position carry their sign in bit 15, Present_Load in bit 10, Homing_Offset in
+bit 11); the SDK frames packets and checks checksums.
+
+**Byte order is process-wide in this SDK, and this driver owns it.** ``scservo_sdk`` keeps the
+byte order of 2-byte items in the module global ``SCS_END`` (0: little-endian STS/SMS,
+1: big-endian SCS), and every ``PacketHandler(end)`` created anywhere in the process sets it
+for every bus. This driver sets ``SCS_END`` to the byte order of the servo it addresses before
+*every* transaction (the SDK's ping decodes the model number with it), and encodes and decodes
+register values itself from the model's byte order, so another handler in the process (another
+bus, another library) cannot flip what it reads or writes. Code that uses ``scservo_sdk``
+directly in the same process must not rely on ``SCS_END`` staying where it put it.
+
+The other SDK defects it works around (reference §5):
+
+* Stale replies: the SDK's ``clearPort`` only flushes output, so a reply that came after the
+  SDK gave up waiting is taken as the answer to the next request. This driver discards the
+  input before every transaction (``reset_input_buffer``).
+* ``GroupSyncRead`` stops at the first missing reply and ``getData`` then gives 0 for the
+  servos it did not hear (and the previous cycle's bytes for those after): the sync read is
+  driven with the packet handler's ``syncReadTx``/``readRx`` and raises unless every servo
+  answered with all its bytes. Sync read exists for STS/SMS only; SCS models read each servo.
+* The status byte is the servo's status bits (voltage, angle sensor, overheating,
+  over-current, overload): never a refusal (Feetech servos have no error codes; they clamp), it
+  is recorded for :meth:`~servokin.buses.base.Bus.reported_faults`, all of its bits
+  (``getRxPacketError`` names only the first).
+* The ``is_using`` busy flag is reset after every transaction (an exception inside one leaves
+  it set: "port is in use" for ever after).
+* Timeouts: the SDK's ``LATENCY_TIMER`` is set to this bus's ``latency_ms`` before every
+  transaction (2 x it + 2 ms + the bytes is how long the SDK waits; a timed-out read busy-waits
+  on one core for that long).
+
+Also: EEPROM writes made while Lock (55) = 1 act at once but are lost at power-off, so
+:meth:`FeetechBus.change_id` and :meth:`FeetechBus.change_baud` clear Lock first. Reboot
+(instruction 0x08) is in Feetech's protocol documentation but not wrapped by the SDK; it is
+sent with the SDK's ``txRxPacket`` (not verified on real servos).
+"""
+
+from __future__ import annotations
+
+import scservo_sdk as sdk
+from scservo_sdk import port_handler as sdk_port
+from scservo_sdk import scservo_def
+
+from ..errors import UsageError
+from . import ports, tables
+from .base import DEFAULT_BAUD, DEFAULT_RETRIES, SdkBus, TransientFault, _CommWords
+
+BROADCAST_ID = 0xFE
+_INST_REBOOT = 0x08
+
+# scservo_sdk 1.0 PortHandler.getCFlagBaud
+FEETECH_SDK_BAUDS = (4800, 9600, 14400, 19200, 38400, 57600, 115200, 128000, 250000, 500000,
+                     1000000)
+
+_COMM = _CommWords(sdk)
+_END = {"little": 0, "big": 1}
+
+
+class FeetechBus(SdkBus):
+    """Feetech servos through ``scservo_sdk`` (``protocol="feetech"``).
+
+    Options beyond :class:`~servokin.buses.base.Bus`: ``latency_ms`` and ``workarounds``
+    (see :class:`~servokin.buses.base.SdkBus`).
+    """
+
+    protocols = ("feetech",)
+    supported_bauds = FEETECH_SDK_BAUDS
+    WORKAROUNDS = ("flush-input", "busy-flag", "sync-read-check", "byte-order",
+                   "error-decoding")
+    _sdk_port_module = sdk_port
+
+    def __init__(self, port: str, *, protocol: str = "feetech", baud: int = DEFAULT_BAUD,
+                 retries: int = DEFAULT_RETRIES, models=None, latency_ms: float | None = None,
+                 workarounds=None) -> None:
+        super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models,
+                         latency_ms=latency_ms, workarounds=workarounds)
+        self._flush = "flush-input" in self.workarounds
+        self._own_byte_order = "byte-order" in self.workarounds
+        self._decode_all = "error-decoding" in self.workarounds
+        # PacketHandler(end) sets the process-wide SCS_END, as the SDK always does.
+        self.packets = sdk.PacketHandler(self._end(None))
+
+    def _make_port_handler(self, port: str):
+        return ports.feetech_port_handler(port)
+
+    def _end(self, servo_id: int | None) -> int:
+        spec = self.spec(servo_id) if servo_id is not None else self._default_spec()
+        return _END[spec.byteorder]
+
+    def _default_spec(self) -> tables.ModelSpec:
+        specs = list(self._models.values())
+        return specs[0] if specs else tables.model(tables.DEFAULT_MODELS["feetech"])
+
+    def _before(self, handler, servo_id: int | None) -> None:
+        if self._own_byte_order:
+            scservo_def.SCS_SETEND(self._end(servo_id))
+        if self._flush:
+            handler.ser.reset_input_buffer()
+
+    # -- status byte ------------------------------------------------------------------------
+
+    def _status(self, servo_id: int, error: int) -> None:
+        if not error:
+            if self._reported:
+                self._note_faults(servo_id, ())
+            return
+        if self._decode_all:
+            self._note_faults(servo_id, self.spec(servo_id).fault_words(error & 0x7F))
+        else:
+            words = self.packets.getRxPacketError(error).replace("[RxPacketError] ", "")
+            self._note_faults(servo_id, (words.strip(),))
+
+    # -- primitives ---------------------------------------------------------------------------
+
+    def _ping(self, servo_id: int) -> tuple[int, int | None]:
+        def exchange(port):
+            model_number, result, error = self.packets.ping(port, servo_id)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+            return model_number
+
+        model_number = self._guarded(servo_id, exchange)
+        try:
+            spec = tables.model_by_number(model_number, self.protocol)
+        except KeyError:
+            return model_number, None
+        return model_number, self._read_with(servo_id, spec, spec.register("Firmware_Version"))
+
+    def _read(self, servo_id: int, reg: tables.Register) -> int:
+        return self._read_with(servo_id, self.spec(servo_id), reg)
+
+    def _read_with(self, servo_id: int, spec: tables.ModelSpec, reg: tables.Register) -> int:
+        def exchange(port):
+            data, result, error = self.packets.readTxRx(port, servo_id, reg.address, reg.size)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+            return data
+
+        data = self._guarded(servo_id, exchange)
+        if len(data) != reg.size:
+            raise TransientFault(f"short reply ({len(data)} of {reg.size} bytes)",
+                                 servo_id=servo_id)
+        return reg.decode(data, spec.byteorder)
+
+    def _encode(self, servo_id: int, reg: tables.Register, value: int) -> list[int]:
+        try:
+            return list(reg.encode(value, self.spec(servo_id).byteorder))
+        except ValueError as error:
+            raise UsageError(f"servo {servo_id}: {error}") from None
+
+    def _write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        data = self._encode(servo_id, reg, value)
+
+        def exchange(port):
+            result, error = self.packets.writeTxRx(port, servo_id, reg.address, reg.size, data)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def _reg_write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        data = self._encode(servo_id, reg, value)
+
+        def exchange(port):
+            result, error = self.packets.regWriteTxRx(port, servo_id, reg.address, reg.size,
+                                                      data)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def _action(self, servo_id: int | None) -> None:
+        target = BROADCAST_ID if servo_id is None else servo_id
+        self._guarded(servo_id, lambda port: _COMM.check(self.packets.action(port, target),
+                                                         servo_id))
+
+    def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
+        params: list[int] = []
+        for servo_id, value in values.items():
+            params.append(servo_id)
+            params += self._encode(servo_id, reg, value)
+        first = next(iter(values))
+
+        def exchange(port):
+            _COMM.check(self.packets.syncWriteTxOnly(port, reg.address, reg.size, params,
+                                                     len(params)), None)
+
+        self._guarded(first, exchange)
+
+    def _sync_read(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
+        if any(self.spec(i).byteorder != "little" for i in ids):
+            return super()._sync_read(reg, ids)     # SCS: no sync read, one read per servo
+        if "sync-read-check" not in self.workarounds:
+            return self._sync_read_trusting_the_sdk(reg, ids)
+        packets = self.packets
+        size = reg.size
+
+        def exchange(port):
+            _COMM.check(packets.syncReadTx(port, reg.address, size, ids, len(ids)), None)
+            replies = []
+            for servo_id in ids:
+                data, result, error = packets.readRx(port, servo_id, size)
+                _COMM.check(result, servo_id, "to the sync read")
+                replies.append((servo_id, data, error))
+            return replies
+
+        values = {}
+        for servo_id, data, error in self._guarded(ids[0], exchange):
+            self._status(servo_id, error)
+            if len(data) != size:
+                raise TransientFault(f"short reply from servo {servo_id} to the sync read "
+                                     f"({len(data)} of {size} bytes)", servo_id=servo_id)
+            values[servo_id] = reg.decode(data, "little")
+        return values
+
+    def _sync_read_trusting_the_sdk(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
+        # The unpatched path (workaround "sync-read-check" off): GroupSyncRead as its
+        # examples use it, the result printed and the data taken.
+        def exchange(port):
+            group = sdk.GroupSyncRead(port, self.packets, reg.address, reg.size)
+            for servo_id in ids:
+                group.addParam(servo_id)
+            group.txRxPacket()
+            return {i: group.getData(i, reg.address, reg.size) for i in ids}
+
+        raw = self._guarded(ids[0], exchange)
+        return {i: reg.from_raw(value) for i, value in raw.items()}
+
+    # -- reboot, and EEPROM writes that last ---------------------------------------------------
+
+    @property
+    def can_reboot(self) -> bool:
+        return True
+
+    def _reboot(self, servo_id: int) -> None:
+        def exchange(port):
+            packet = [0, 0, servo_id, 2, _INST_REBOOT, 0]
+            _, result, error = self.packets.txRxPacket(port, packet)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def change_id(self, servo_id: int, new_id: int) -> None:
+        """Give the servo at ``servo_id`` the id ``new_id``, kept over power-off (Lock is
+        cleared for the write and set again at the new id)."""
+        self.write(servo_id, "Lock", 0)
+        try:
+            super().change_id(servo_id, new_id)
+        except BaseException:
+            try:
+                self.write(servo_id, "Lock", 1)
+            except Exception:  # noqa: BLE001 - the first error is the one to report
+                pass
+            raise
+        self.write(new_id, "Lock", 1)
+
+    def change_baud(self, servo_id: int, bps: int) -> None:
+        """Set the servo's baud rate, kept over power-off. Lock stays 0 (EEPROM writes
+        persist) because the servo no longer hears this rate; reopen the bus at ``bps``."""
+        self._check_baud(int(bps))
+        self.write(servo_id, "Lock", 0)
+        super().change_baud(servo_id, bps)
