@@ -6,7 +6,13 @@ it those tests are skipped and everything runs against the simulator.
 
 from __future__ import annotations
 
+import os
+
 import pytest
+
+# Qt (the live plot's process, and its tests) draws without a screen; the plot's child
+# processes inherit this. CI machines have no display.
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
