@@ -1,5 +1,152 @@
-"""Placeholder: this command group is being written (see the issue tracker)."""
+"""``servokin jog``: move the arm's hand with the keyboard, in a full-screen terminal UI.
+
+The screen is :mod:`servokin.tui.jog` (Textual, imported only when the command runs); the
+logic is :class:`servokin.tui.session.JogSession`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from ..errors import ServokinError, UsageError
+from . import add_command
+from .output import emit_json, fmt_angles, fmt_point
+from .session import open_controller
+
+DESCRIPTION = """\
+A full-screen terminal UI that moves the hand with the keyboard, with the study's keys:
+
+  arrows              move the target up, down, left, right (one step)
+  Page Up / Page Down move the target forward / back (the study's next / previous)
+  2                   switch the solver between CCD and the Jacobian method
+  e                   one step of the solver from the current pose, and move there
+  1                   show / hide the forward-kinematics pose (positions, side and top view)
+  + - (or ] [)        bigger / smaller step (1-2-5 ladder)
+  t                   tracking on/off: off, target keys only move the target and e steps
+  w a s d, z u        turn and zoom the live plot's view (with --plot)
+  Esc or q            quit (Ctrl-C too)
+
+Each target key solves (with the selected solver, from the current pose) and moves the
+servos at --speed; a new key press takes over from a move in progress. A target out of reach
+is shown with the nearest reachable point, and the arm does not move. Directions are the
+arm's own (--axes): for the thesis arm up is +y, left is +x (the arm's left), forward +z.
+On exit the arm is left holding where it is (or limp with --torque-off) and the port closed."""
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    return value
+
+
+def _positive(text: str) -> float:
+    value = _number(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, not {text!r}")
+    return value
 
 
 def register(subparsers, common) -> None:
-    return None
+    p = add_command(
+        subparsers, common, "jog", help="move the hand with the keyboard (full-screen UI)",
+        description=DESCRIPTION,
+        example="servokin jog\nservokin jog --port /dev/ttyUSB0 --calibration my-arm.toml "
+                "--speed 20 --plot")
+    p.add_argument("--solver", choices=("ccd", "jacobian"), default="ccd",
+                   help="solver at start (2 switches; default ccd)")
+    p.add_argument("--step", type=_positive, default=None, metavar="S",
+                   help="target step in the arm's units (default about 1/30 of its reach: "
+                        "0.1 for the thesis arm)")
+    p.add_argument("--axes", default="+y,+x,+z", metavar="UP,LEFT,FORWARD",
+                   help="the arm-frame axes the keys move along: up, left, forward "
+                        "(default +y,+x,+z, the thesis arm; +z,+y,+x for so100-arm.toml)")
+    p.add_argument("--speed", type=_positive, metavar="DEG_S", default=None,
+                   help="top joint speed in degrees per second (default 30)")
+    p.add_argument("--torque-off", action="store_true",
+                   help="turn torque off on exit (the arm goes limp); default: hold")
+    p.add_argument("--plot", action="store_true",
+                   help="open the live plot beside the jog (w a s d, z u turn and zoom it)")
+    p.set_defaults(run=run_jog)
+
+
+def _start_plot(controller):
+    try:
+        from ..plot import LivePlot
+    except ImportError as error:
+        raise UsageError(f"--plot: the live plot is not available ({error})",
+                         hint="install the plot extra (pip install 'servokin[plot]'), or jog "
+                              "without --plot") from None
+    try:
+        return LivePlot.start(arm_file=str(controller.arm.path),
+                              joint_names=list(controller.calibration.joint_names),
+                              title="servokin jog", save_path=None, show=True)
+    except ServokinError:
+        raise
+    except Exception as error:
+        raise UsageError(f"--plot: the live plot did not start ({type(error).__name__}: "
+                         f"{error})", hint="jog without --plot") from None
+
+
+def run_jog(args) -> int:
+    from ..tui.session import Axes, JogSession
+
+    axes = Axes.parse(args.axes)
+    if not (sys.stdin.isatty() and sys.stdout.isatty()):
+        raise UsageError("jog is a full-screen program and needs a terminal; standard input "
+                         "or output is not one", hint="run it in a terminal window, without "
+                                                       "pipes or redirection")
+    try:
+        from ..tui.jog import JogApp
+    except ImportError as error:
+        raise UsageError(f"jog needs the Textual package ({error})",
+                         hint="pip install 'textual>=8'") from None
+
+    options = {"torque_off_on_exit": args.torque_off}
+    if args.speed is not None:
+        options["speed_deg_s"] = args.speed
+    controller = open_controller(args, **options)
+    plot = None
+    try:
+        if args.plot:
+            plot = _start_plot(controller)
+        session = JogSession(controller, step=args.step, solver=args.solver, axes=axes,
+                             plot=plot)
+    except BaseException:
+        try:
+            if plot is not None:
+                plot.close()
+        finally:
+            controller.close()
+        raise
+    app = None
+    with session:
+        app = JogApp(session)
+        app.run()
+    state = session.left_state
+    if app.failure is not None:
+        error = app.failure
+        raise ServokinError(f"the jog stopped on an unexpected error ({type(error).__name__}: "
+                            f"{error}); the arm is left {state} and {args.port} is closed",
+                            hint="please report this with the command you ran")
+    code = app.return_code or 0
+    _print_summary(args, session, state)
+    return code
+
+
+def _print_summary(args, session, state: str) -> None:
+    snap = session.snapshot()
+    if args.json:
+        emit_json({"target": list(snap.target), "tip": list(snap.tip),
+                   "angles_deg": list(snap.bus.present_deg),
+                   "ticks": {str(i): t for i, t in snap.bus.present_ticks.items()},
+                   "solver": snap.solver, "step": snap.step, "moves": snap.bus.moves,
+                   "bus_errors": snap.bus.errors, "left": state, "port": args.port})
+        return
+    names = session.controller.calibration.joint_names
+    print(f"jog ended: hand at {fmt_point(snap.tip)}, "
+          f"{fmt_angles(names, snap.bus.present_deg)}; {snap.bus.moves} move(s); the arm is "
+          f"left {state}; {args.port} closed")

@@ -1,0 +1,233 @@
+"""The jog's logic and motion thread, without a screen."""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import pytest
+
+from servokin.errors import UsageError
+from servokin.tui.mover import Mover
+from servokin.tui.session import THESIS_AXES, Axes, JogSession, default_step, step_ladder
+from servokin.tui.sketch import side_and_top
+
+from .conftest import make_controller, make_sim
+
+
+def test_thesis_axes_are_the_documented_directions():
+    assert THESIS_AXES.unit("up") == (0.0, 1.0, 0.0)
+    assert THESIS_AXES.unit("down") == (0.0, -1.0, 0.0)
+    assert THESIS_AXES.unit("left") == (1.0, 0.0, 0.0)    # the arm's left: +x
+    assert THESIS_AXES.unit("right") == (-1.0, 0.0, 0.0)
+    assert THESIS_AXES.unit("forward") == (0.0, 0.0, 1.0)
+    assert THESIS_AXES.unit("back") == (0.0, 0.0, -1.0)
+    assert str(THESIS_AXES) == "+y,+x,+z"
+
+
+def test_axes_parse_for_another_frame_and_refuse_nonsense():
+    so100 = Axes.parse("+z,+y,+x")
+    assert so100.unit("up") == (0.0, 0.0, 1.0) and so100.unit("forward") == (1.0, 0.0, 0.0)
+    assert Axes.parse("y,-x,z").unit("left") == (-1.0, 0.0, 0.0)
+    for bad in ("+y,+y,+z", "+y,+x", "up,left,forward", "+y,+x,+z,+x", ""):
+        with pytest.raises(UsageError, match="three different axes"):
+            Axes.parse(bad)
+    with pytest.raises(UsageError, match="unknown direction"):
+        THESIS_AXES.unit("sideways")
+
+
+def test_default_step_is_about_a_thirtieth_of_the_reach_on_the_ladder():
+    assert default_step(3.0) == pytest.approx(0.1)        # the thesis arm
+    assert default_step(400.0) == pytest.approx(10.0)     # a desktop arm in mm
+    ladder = step_ladder()
+    assert ladder == sorted(ladder)
+    assert all(ladder[i + 1] / ladder[i] <= 2.5 + 1e-9 for i in range(len(ladder) - 1))
+
+
+def test_step_changes_walk_the_ladder_and_stop_at_its_ends(controller):
+    session = JogSession(controller, step=0.1)
+    session.change_step(+1)
+    assert session.step == pytest.approx(0.2)
+    session.change_step(+1)
+    assert session.step == pytest.approx(0.5)
+    session.change_step(-1)
+    session.change_step(-1)
+    session.change_step(-1)
+    assert session.step == pytest.approx(0.05)
+    odd = JogSession(controller, step=0.3)                # off the ladder: to the next rung
+    odd.change_step(+1)
+    assert odd.step == pytest.approx(0.5)
+    tiny = JogSession(controller, step=1e-4)
+    tiny.change_step(-1)
+    assert tiny.step == pytest.approx(1e-4)
+    for bad in (0, -1, float("nan"), "x"):
+        with pytest.raises(UsageError, match="--step"):
+            JogSession(controller, step=bad)
+
+
+def test_a_full_solve_that_does_not_converge_moves_nothing(controller, monkeypatch):
+    """A named method that gives up (here: forced by a budget of 2 iterations, as if it had
+    stalled) leaves the arm where it is and says so; e steps on from there."""
+    import servokin.kinematics as kin
+
+    real = kin.solve
+
+    def stingy(arm, target, **kw):
+        if kw.get("max_iter") is None:
+            kw["max_iter"] = 2
+        return real(arm, target, **kw)
+
+    monkeypatch.setattr(kin, "solve", stingy)
+    with JogSession(controller, solver="jacobian") as session:
+        session.toggle_track()
+        for _ in range(4):
+            session.nudge("up")
+        session.toggle_track()
+        session.nudge("up")
+        assert session.last.reachable and not session.last.converged
+        assert session.last.angles_deg is None and "did not move" in session.message
+        assert session.mover.wait_idle() and session.snapshot().bus.moves == 0
+
+
+def test_e_steps_from_the_commanded_pose_not_from_where_the_servos_are_yet(controller):
+    """Three quick presses are three iterations, whatever the servos have reached."""
+    from servokin.kinematics import solve
+
+    with JogSession(controller, solver="ccd") as session:
+        session.toggle_track()
+        for _ in range(3):
+            session.nudge("up")
+        q = [math.radians(a) for a in session.current_pose_deg()]
+        expected = []
+        for _ in range(3):
+            r = solve(controller.arm, session.target, solver="ccd", start_rad=q, max_iter=1)
+            q = list(r.angles_rad)
+            expected.append(r.error)
+        got = []
+        for _ in range(3):
+            session.single_step()
+            got.append(session.last.error)
+        assert got == pytest.approx(expected, rel=1e-6, abs=1e-9)
+
+
+def test_a_new_request_supersedes_the_move_in_progress(thesis, calibration, clock):
+    """The first move is cut off at its next control period; the arm then goes to the
+    second goal from wherever the first had got, without a jump."""
+    sim = make_sim(calibration, clock, start_deg=(0.0, 0.0, 60.0))
+    started, proceed = threading.Event(), threading.Event()
+    calls = {"n": 0}
+
+    def slow_sleep(seconds):
+        calls["n"] += 1
+        clock.advance(seconds)
+        if calls["n"] == 5:           # a few goals into the first move
+            started.set()
+            proceed.wait(5.0)
+
+    ctl = make_controller(thesis, calibration, sim, clock, speed_deg_s=30.0)
+    ctl.sleep = slow_sleep
+    goals = []
+    ctl.observers.append(lambda s: goals.append(s.goal_deg))
+    mover = Mover(ctl).start()
+    try:
+        mover.request((0.0, 0.0, 120.0))          # 60° at 30°/s: 2 s, 100 periods
+        assert started.wait(5.0)
+        mover.request((0.0, 0.0, 50.0))
+        proceed.set()
+        assert mover.wait_idle(10.0)
+        view = mover.view
+        assert view.move == "arrived" and view.moves == 1   # only the second one finished
+        assert view.present_deg[2] == pytest.approx(50.0, abs=0.3)
+        elbow = [g[2] for g in goals]
+        # The new request came in during the 5th pause, after the 5th goal (60 + 5 x 0.6°):
+        # the first move sent nothing more; the 6th goal already heads for 50°.
+        per_period = 30.0 / ctl.rate_hz
+        assert max(elbow) == elbow[4] == pytest.approx(60.0 + 5 * per_period, abs=0.1)
+        assert elbow[5] < elbow[4]
+        steps = [abs(b - a) for a, b in zip(elbow, elbow[1:])]
+        assert max(steps) <= 30.0 / ctl.rate_hz + 1e-6   # never faster than the speed limit
+    finally:
+        mover.stop()
+        ctl.close()
+    assert ctl.sleep is slow_sleep                 # the controller's sleep is given back
+
+
+def _wait_for(condition, seconds=5.0):
+    done = threading.Event()
+    for _ in range(int(seconds / 0.01)):
+        if condition():
+            return True
+        done.wait(0.01)
+    return condition()
+
+
+def test_mover_polls_pose_torque_and_faults_between_moves(thesis, calibration, clock):
+    from servokin.tui.render import render_status
+
+    sim = make_sim(calibration, clock)
+    ctl = make_controller(thesis, calibration, sim, clock)
+    mover = Mover(ctl, poll_s=0.01, health_s=0.01).start()
+    try:
+        assert _wait_for(lambda: mover.view.torque_by_id is not None)
+        assert mover.view.torque_words == "torque off" and not mover.view.fault_words
+        servo = sim.servos[0]
+        before = mover.view.present_ticks[servo.id]
+        servo.set_position(before + 100)                  # moved by hand, torque off
+        assert _wait_for(lambda: mover.view.present_ticks[servo.id] == before + 100)
+        mover.request((0.0, 0.0, 30.0))
+        assert mover.wait_idle()
+        assert _wait_for(lambda: mover.view.torque_by_id is not None)
+        assert mover.view.torque_words == "torque on" and mover.view.holding
+        sim.servos[1].inject_fault("overload")            # the servo cuts its torque
+        assert _wait_for(lambda: mover.view.fault_words)
+        view = mover.view
+        assert "servo 2" in view.fault_words and "overload" in view.fault_words.lower()
+        assert view.torque_words == "torque OFF at servo 2" and not view.holding
+        with JogSession(ctl, mover=mover) as session:
+            text = render_status(session.snapshot()).plain
+            assert "torque OFF at servo 2" in text and "errors: servo 2" in text
+            # the arm may give way now: the next solve starts from the pose read back
+            assert session.current_pose_deg() == mover.view.present_deg
+    finally:
+        mover.stop()
+        ctl.close()
+
+
+def test_close_stops_the_thread_closes_plot_and_controller_once(controller):
+    class Plot:
+        closed = 0
+
+        def observe(self, sample):
+            pass
+
+        def close(self):
+            Plot.closed += 1
+            raise RuntimeError("the plot process is gone")
+
+    session = JogSession(controller, plot=Plot()).start()
+    session.nudge("up")
+    state = session.close()
+    assert state == "holding its position" and session.close() == state
+    assert Plot.closed == 1 and not controller.bus.is_open
+    assert not session.mover._thread.is_alive()
+
+
+def test_sketch_draws_the_pose_where_it_is(thesis):
+    """Side view: at rest the arm lies on the shoulder's row; with the shoulder raised 90°
+    (up/down joint about x) the hand is straight above or below it."""
+    def views(angles_deg):
+        fk = thesis.fk([math.radians(a) for a in angles_deg])
+        return side_and_top(thesis, fk.joints, fk.tips, fk.tip, THESIS_AXES)
+
+    side, top = views((0, 0, 0))
+    middle = len(side) // 2
+    assert "@" in side[middle] and "o" in side[middle]
+    assert side[middle].index("o") < side[middle].index("@")      # forward is to the right
+    side_up, _ = views((-90, 0, 0))
+    rows = [i for i, line in enumerate(side_up) if "@" in line]
+    assert rows and rows[0] != middle
+    fk = thesis.fk([math.radians(-90), 0, 0])
+    assert (rows[0] < middle) == (fk.tip[1] > 6.4)                  # up is up
+    _, top_left = views((0, 90, 0))                                 # beta +90°: towards +x
+    rows = [i for i, line in enumerate(top_left) if "@" in line]
+    assert rows and rows[0] < middle                                 # left is up in the top view
