@@ -178,8 +178,13 @@ def run_scan(args) -> int:
     from .output import console
 
     out = console()
-    for note in skipped:
-        out.print(f"skipped {note}")
+    if args.baud == "all" and skipped:
+        # Rates of the servos' tables that this driver or adapter cannot open: say so once.
+        out.print("not tried (the driver cannot open these rates): "
+                  + ", ".join(note.split(":")[0] for note in skipped))
+    else:
+        for note in skipped:
+            out.print(f"skipped {note}")
     if not found:
         out.print(f"No servo answered on {args.port} ({len(plan)} protocol/baud "
                   f"combination(s), {total} pings). Check power and cable; try "

@@ -82,7 +82,10 @@ def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibrati
     servos."""
     from ..buses.base import open_bus
 
-    models = {j.servo_id: j.model for j in calibration.joints} if calibration else None
+    # The calibration's models are what the servos should be; on another protocol than the
+    # calibration's (scan --protocol all) nothing is known about what answers.
+    models = ({j.servo_id: j.model for j in calibration.joints}
+              if calibration is not None and calibration.protocol == protocol else None)
     options = {}
     if is_mock(args.port) and calibration is not None and calibration.protocol == protocol:
         options = mock_options(arm, calibration) if arm is not None else {}
