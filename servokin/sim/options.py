@@ -7,7 +7,10 @@ factory rate, e.g. 57600 for new X-series servos); no faults.
 
 Value forms: ``ids`` a comma list (repeats allowed: ``1,1,1`` are three new servos colliding);
 ``model`` and ``baud`` one value for all servos or one per id; ``voltage`` and ``temperature``
-one value for all or ``ID:VALUE`` pairs; ``hw-error`` ``ID:KIND`` or ``ID:KIND@N`` (after N
+one value for all or ``ID:VALUE`` pairs; ``position`` the present position in ticks at power-on,
+one value for all servos or one per servo in the order of ``ids`` (default the centre tick; two
+servos at one id with different positions give colliding, garbled position reads, as real
+ones do); ``hw-error`` ``ID:KIND`` or ``ID:KIND@N`` (after N
 transactions), comma separated; probabilities 0..1; ``echo`` 0/1; ``latency-ms`` the
 adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer).
 """
@@ -21,7 +24,7 @@ from .faults import FaultConfig, HardwareErrorPlan
 
 OPTION_NAMES = ("protocol", "ids", "model", "baud", "drop", "corrupt", "late", "late-ms",
                 "unplug-after", "seed", "echo", "hw-error", "voltage", "temperature",
-                "latency-ms")
+                "latency-ms", "position")
 
 DEFAULT_IDS = (1, 2, 3)
 DEFAULT_BAUD = 1_000_000
@@ -40,6 +43,7 @@ class SimOptions:
     bauds: tuple[int | str, ...] = (DEFAULT_BAUD,)
     voltages: tuple[tuple[int | None, float], ...] = ()      # (id or None for all, volts)
     temperatures: tuple[tuple[int | None, float], ...] = ()
+    positions: tuple[float, ...] = ()                          # empty: every servo at centre
     faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
@@ -51,7 +55,8 @@ class SimOptions:
         for servo_id in self.ids:
             if not 0 <= servo_id <= 253:
                 raise OptionError(f"ids: {servo_id} is not a servo id (0..253)")
-        for name, values in (("model", self.models), ("baud", self.bauds)):
+        for name, values in (("model", self.models), ("baud", self.bauds),
+                             ("position", self.positions)):
             if len(values) not in (0, 1, len(self.ids)):
                 raise OptionError(f"{name}: give one value for all servos or one per id "
                                   f"({len(self.ids)}), not {len(values)}")
@@ -68,6 +73,12 @@ class SimOptions:
                     spec.baud_code(baud)
                 except ValueError as error:
                     raise OptionError(f"baud: {error}") from None
+        for i, _ in enumerate(self.ids):
+            ticks = self.position_for(i)
+            spec = self.spec_for(i)
+            if ticks is not None and not spec.min_tick <= ticks <= spec.max_tick:
+                raise OptionError(f"position: {ticks:g} is outside {spec.name}'s ticks "
+                                  f"{spec.min_tick}..{spec.max_tick}")
         known = set(self.ids)
         for plan in self.faults.hw_errors:
             if plan.servo_id not in known:
@@ -90,6 +101,11 @@ class SimOptions:
         if not self.bauds:
             return DEFAULT_BAUD
         return self.bauds[0] if len(self.bauds) == 1 else self.bauds[index]
+
+    def position_for(self, index: int) -> float | None:
+        if not self.positions:
+            return None
+        return self.positions[0] if len(self.positions) == 1 else self.positions[index]
 
     def describe(self) -> str:
         """One line for people: what is on the bus."""
@@ -161,6 +177,14 @@ def parse_number(name: str, text: str, kind=float, minimum: float = 0):
     return value
 
 
+def parse_positions(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(part) for part in text.split(",") if part.strip())
+    except ValueError:
+        raise OptionError(f"position: expected ticks, one for all servos or a comma list with "
+                          f"one per servo (e.g. 2048,2100), not {text!r}") from None
+
+
 def parse_flag(name: str, text: str) -> bool:
     value = text.strip().lower()
     if value in ("", "1", "true", "yes", "on"):
@@ -230,6 +254,7 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         bauds=parse_bauds(get("baud", str(DEFAULT_BAUD))),
         voltages=parse_per_servo("voltage", get("voltage", "")),
         temperatures=parse_per_servo("temperature", get("temperature", "")),
+        positions=parse_positions(get("position", "")),
         faults=faults,
     )
 
@@ -244,7 +269,8 @@ def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
     for i, servo_id in enumerate(options.ids):
         spec = options.spec_for(i)
         baud = options.baud_for(i)
-        servo = SimServo(spec, servo_id, baud=None if baud == FACTORY else int(baud), **extra)
+        servo = SimServo(spec, servo_id, baud=None if baud == FACTORY else int(baud),
+                         position=options.position_for(i), **extra)
         for target, volts in options.voltages:
             if target in (None, servo_id):
                 servo.set_voltage(volts)

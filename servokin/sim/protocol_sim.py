@@ -21,6 +21,8 @@ options (the same names as the ``servokin sim-port`` flags; defaults in brackets
                                    ...) in servo ID from the start or after N transactions
 - ``voltage=V`` or ``ID:V,...``    input voltage in volts [the model's nominal]
 - ``temperature=C`` or ``ID:C,...``  temperature in degrees Celsius [25]
+- ``position=T[,T...]``            present position in ticks at power-on, one for all or one
+                                   per servo in the order of ``ids`` [the centre tick]
 - ``latency-ms=N``                 every reply N ms after its request, like a USB adapter's
                                    latency timer (16 on FTDI by default); not a fault [0]
 
@@ -55,7 +57,7 @@ from .registry import BUSES
 
 URL_FORM = ("sim://[NAME][?protocol=dxl2|dxl1|feetech&ids=1,2,3&model=NAME&baud=B"
             "&drop=P&corrupt=P&late=P&late-ms=N&unplug-after=N&seed=S&echo=0|1"
-            "&hw-error=ID:KIND[@N]&voltage=V&temperature=C&latency-ms=N]")
+            "&hw-error=ID:KIND[@N]&voltage=V&temperature=C&latency-ms=N&position=T]")
 
 _NAME = re.compile(r"^[A-Za-z0-9_.\-]*$")
 
