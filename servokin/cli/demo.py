@@ -1,5 +1,217 @@
-"""Placeholder: this command group is being written (see the issue tracker)."""
+"""``servokin demo``: the study's ball floats along a loop and the arm reaches for it, each
+target solved with CCD and with the Jacobian method in turn, moving the (simulated) servos."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+from ..demo import DEFAULT_TARGETS
+from ..errors import EXIT_NOT_REACHED, UsageError
+from . import add_command
+from .liveplot import add_plot_options, check_plot_options, live_plot
+from .output import emit_json, fmt_point, table
+from .session import is_mock, open_controller
+
+# A real arm moves gently by default; the simulated one (mock://, sim://) faster, so that the
+# README's first command shows the whole loop in about three seconds.
+DEMO_SPEED_DEG_S = 30.0
+SIM_DEMO_SPEED_DEG_S = 90.0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
+    return value
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, not {text!r}")
+    return value
 
 
 def register(subparsers, common) -> None:
-    return None
+    p = add_command(
+        subparsers, common, "demo", help="the arm reaches for a floating ball (start here)",
+        description="The study's ball floats along a closed loop in front of the arm; each "
+                    "target is solved with CCD and with the Jacobian method in turn (both from "
+                    "where the arm was), and the servos move to each answer. One row per solve "
+                    "(solver, iterations, error, time, achieved tip), then a comparison per "
+                    "solver. Runs on the simulated arm unless --port names a real one. Exit "
+                    "code 1 when a solver failed to converge or the arm did not arrive.",
+        example="servokin demo\nservokin demo --targets 12 --solvers ccd,jacobian,dls --json\n"
+                "servokin demo --save-plot demo.png")
+    p.add_argument("--targets", type=_positive_int, default=DEFAULT_TARGETS, metavar="N",
+                   help=f"targets per lap around the loop (default {DEFAULT_TARGETS}; at least "
+                        "3)")
+    p.add_argument("--laps", type=_positive_int, default=1, metavar="N",
+                   help="times round the loop (default 1)")
+    p.add_argument("--speed", type=_positive, default=None, metavar="DEG_S",
+                   help=f"top joint speed in degrees per second (default {DEMO_SPEED_DEG_S:g} "
+                        f"on a real arm, {SIM_DEMO_SPEED_DEG_S:g} on mock:// and sim://)")
+    p.add_argument("--solvers", default="ccd,jacobian", metavar="LIST",
+                   help="comma-separated solvers to compare, in turn (default ccd,jacobian; "
+                        "also auto, analytic, pinv, transpose, dls)")
+    p.add_argument("--tol", type=_positive, default=None, metavar="T",
+                   help="tip-to-target distance that counts as reached (default: the arm's)")
+    p.add_argument("--gain", type=_positive, default=None, metavar="G",
+                   help="step gain for every solver (the study's convergence coefficient for "
+                        "jacobian; default: each solver's own)")
+    p.add_argument("--max-iter", type=_positive_int, default=None, metavar="N",
+                   help="iteration budget per solve (default: each solver's own)")
+    p.add_argument("--tip", default=None, help="end effector (default: the arm's first)")
+    p.add_argument("--torque-off", action="store_true",
+                   help="turn torque off when done (the arm goes limp); default: hold")
+    add_plot_options(p)
+    p.set_defaults(run=run_demo)
+
+
+def _solvers(text: str) -> list[str]:
+    from ..kinematics import SOLVERS
+
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in names if s not in SOLVERS]
+    if not names or bad:
+        raise UsageError(f"--solvers: {', '.join(bad) or repr(text)} is not a solver",
+                         hint="choose from " + ", ".join(SOLVERS))
+    if len(set(names)) != len(names):
+        raise UsageError(f"--solvers: {text!r} names a solver twice")
+    return names
+
+
+def _row_cells(row, units_digits: int = 3) -> list[str]:
+    status = "" if row.converged else "not converged, arm stays"
+    if row.converged and not row.reached:
+        status = "did not arrive"
+    if row.clamped:
+        status = (status + "; " if status else "") + "clamped " + ", ".join(row.clamped)
+    return [str(row.index), row.solver, str(row.iterations), f"{row.error:.4f}",
+            f"{row.solve_s * 1e3:.2f}", fmt_point(row.achieved, units_digits),
+            f"{row.achieved_error:.4f}", status]
+
+
+ROW_COLUMNS = ("#>", "solver", "iter>", "error>", "ms>", "achieved tip>", "tip error>", "")
+_WIDTHS = (4, 8, 5, 7, 7, 23, 9)
+
+
+def _line(cells) -> str:
+    """Fixed-width columns, so rows printed one by one line up under the header."""
+    parts = []
+    for name, cell, width in zip(ROW_COLUMNS, cells, _WIDTHS):
+        parts.append(f"{cell:>{width}}" if name.endswith(">") else f"{cell:<{width}}")
+    line = "  ".join(parts)
+    if len(cells) > len(_WIDTHS) and cells[-1]:
+        line += "  " + cells[-1]
+    return line.rstrip()
+
+
+def _print_header(arm, port: str, n: int, solvers, speed: float, path) -> None:
+    xs = [p[0] for p in path]
+    ys = [p[1] for p in path]
+    zs = [p[2] for p in path]
+    where = "the simulated arm (mock://)" if is_mock(port) else port
+    print(f"servokin demo: {arm.name} on {where}; {n} targets along a closed loop "
+          f"x {min(xs):.2f}..{max(xs):.2f}, y {min(ys):.2f}..{max(ys):.2f}, "
+          f"z {min(zs):.2f}..{max(zs):.2f} {arm.units}; solvers {', '.join(solvers)} in turn, "
+          f"each from where the arm was; joints at up to {speed:g}°/s", flush=True)
+    print("error: the solver's residual; tip error: the servos' tip (after rounding to ticks) "
+          "to the target; ms: solve time", flush=True)
+
+
+def left_words(state: str) -> str:
+    """The controller's closing state after "the arm is left ..."."""
+    return "with its torque off" if state == "torque off" else state
+
+
+def _print_summary(summary: dict, units: str, duration_s: float, state: str) -> None:
+    t = table("solver", "converged>", "median iter>", "mean iter>", "median ms>",
+              "worst error>", "worst tip err>")
+    for solver, s in summary.items():
+        if not s["runs"]:
+            continue
+        t.add_row(solver, f"{s['converged']}/{s['runs']}", f"{s['median_iterations']:g}",
+                  f"{s['mean_iterations']:.1f}", f"{s['median_time_ms']:.3f}",
+                  f"{s['worst_error']:.4f}", f"{s['worst_achieved_error']:.4f}")
+    from .output import console
+
+    out = console()
+    out.print()
+    out.print(f"comparison (errors in {units})")
+    out.print(t)
+    ranked = [(s["median_iterations"], name) for name, s in summary.items() if s["runs"]]
+    if len(ranked) > 1:
+        ranked.sort()
+        (best_it, best), (next_it, second) = ranked[0], ranked[1]
+        if best_it < next_it:
+            out.print(f"{best} needed the fewest iterations (median {best_it:g} vs "
+                      f"{next_it:g} for {second}).")
+    out.print(f"done in {duration_s:.1f} s; the arm is left {left_words(state)}")
+
+
+def run_demo(args) -> int:
+    from ..demo import ball_path, run_demo as drive, summarise
+
+    solvers = _solvers(args.solvers)
+    if args.targets < 3:
+        raise UsageError(f"--targets: the loop needs at least 3 targets, not {args.targets}")
+    check_plot_options(args)
+    speed = args.speed
+    if speed is None:
+        simulated = is_mock(args.port) or str(args.port).startswith("sim://")
+        speed = SIM_DEMO_SPEED_DEG_S if simulated else DEMO_SPEED_DEG_S
+    rows = []
+    started = time.monotonic()
+    with open_controller(args, speed_deg_s=speed,
+                         torque_off_on_exit=args.torque_off) as controller:
+        arm = controller.arm
+        if args.tip is not None and args.tip not in arm.tips:
+            raise UsageError(f"--tip: arm {arm.name!r} has no end effector {args.tip!r}",
+                             hint="its end effectors: " + ", ".join(arm.tips))
+        path = ball_path(arm, args.targets, tip=args.tip, laps=args.laps,
+                         calibration=controller.calibration)
+        count = len(path)
+        if not args.json:
+            _print_header(arm, args.port, count, solvers, speed, path)
+            print(_line([c.rstrip(">") for c in ROW_COLUMNS]), flush=True)
+
+        def on_row(row) -> None:
+            rows.append(row)
+            if args.json:
+                emit_json(row.to_json())
+            else:
+                print(_line(_row_cells(row)), flush=True)
+
+        title = f"servokin demo: {arm.name}, {' vs '.join(solvers)}"
+        interrupted = False
+        with live_plot(args, controller, title=title, keep_open=True):
+            try:
+                drive(controller, path, solvers=solvers, tip=args.tip, on_row=on_row,
+                      tol=args.tol, max_iter=args.max_iter, gain=args.gain)
+            except KeyboardInterrupt:
+                interrupted = True
+        state = controller.close()
+    duration = time.monotonic() - started
+    summary = summarise(rows, solvers)
+    if args.json:
+        emit_json({"type": "summary", "arm": arm.name, "port": args.port,
+                   "targets": count, "rows": len(rows), "solvers": summary,
+                   "duration_s": round(duration, 3), "left": state,
+                   "interrupted": interrupted})
+    else:
+        if interrupted:
+            print(f"interrupted after {len(rows)} of {count * len(solvers)} solves")
+        _print_summary(summary, arm.units, duration, state)
+    if interrupted:
+        raise KeyboardInterrupt
+    failed = any(not r.converged or not r.reached for r in rows)
+    return EXIT_NOT_REACHED if failed else 0
