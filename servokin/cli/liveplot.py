@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import sys
-from pathlib import Path
 from typing import Iterator
 
 from ..errors import ServokinError, UsageError
@@ -25,14 +24,21 @@ def add_plot_options(parser) -> None:
 
 
 def check_plot_options(args) -> None:
-    """Bad plot options fail before anything moves."""
+    """Bad plot options fail before anything moves: the same check (and message) as the plot
+    itself applies to a save path, and, with ``--plot``, whether a window can be shown here."""
+    from ..plot import PlotError, check_save_path, display_problem
+
     save = getattr(args, "save_plot", None)
     if save is not None:
-        if not str(save).lower().endswith(".png"):
-            raise UsageError(f"--save-plot: {save!r} is not a .png file name")
-        folder = Path(save).expanduser().resolve().parent
-        if not folder.is_dir():
-            raise UsageError(f"--save-plot: folder {folder} does not exist")
+        try:
+            args.save_plot = str(check_save_path(save))
+        except PlotError as error:
+            raise PlotError(f"--save-plot: {error.message}", hint=error.hint) from None
+    if getattr(args, "plot", False):
+        problem = display_problem()
+        if problem:
+            raise PlotError(f"--plot: {problem}",
+                            hint="write the plot to an image instead with --save-plot FILE.png")
 
 
 def _plot_class():
@@ -61,7 +67,7 @@ def live_plot(args, controller, *, title: str, keep_open: bool = False) -> Itera
     try:
         plot = LivePlot.start(arm_file=str(arm.path) if arm.path else None,
                               joint_names=list(arm.joint_names), title=title,
-                              save_path=save, show=show)
+                              save_path=None, show=show)   # saved below, once
     except ServokinError:
         raise
     except Exception as error:  # another process and Qt: turn any failure into one line

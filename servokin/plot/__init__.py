@@ -177,7 +177,7 @@ class LivePlot:
                 raise PlotError(problem, hint="write the plot to an image instead with "
                                               "--save-plot FILE.png")
         arm_path = _arm_path(arm_file)
-        save = None if save_path is None else _check_save_path(save_path)
+        save = None if save_path is None else check_save_path(save_path)
         command = [sys.executable, "-m", "servokin.plot", "--arm", arm_path, "--title",
                    str(title), "--window", repr(window_s), "--fps", repr(fps),
                    "--size", f"{int(size[0])}x{int(size[1])}"]
@@ -353,7 +353,7 @@ class LivePlot:
     def save(self, path, *, timeout_s: float = SAVE_TIMEOUT_S) -> Path:
         """Write the plot as it is now (every sample observed so far) to a PNG; returns the
         path. Works with the window closed, or never shown."""
-        path = _check_save_path(path)
+        path = check_save_path(path)
         if self._dead.is_set() or self._process.poll() is not None:
             raise PlotError(f"cannot save the plot to {path}: the plot process has ended "
                             f"({self._last_error()})")
@@ -521,7 +521,9 @@ def _choose_writer(fd: int, writer: str) -> str:
     return "direct"
 
 
-def _check_save_path(path) -> Path:
+def check_save_path(path) -> Path:
+    """The absolute path a plot image will be written to; :class:`PlotError` when it cannot
+    be (a folder, a missing folder, not a .png name). The one check for every caller."""
     path = Path(path).expanduser().absolute()
     if path.is_dir():
         raise PlotError(f"cannot write the plot to {path}: it is a folder",
@@ -554,4 +556,4 @@ def render_png(samples, arm_file, path, **options) -> Path:
 
 
 __all__ = ["LivePlot", "PlotError", "PlotUnavailableError", "missing_plot_packages",
-           "render_png", "require_plot", "display_problem", "INSTALL_HINT"]
+           "render_png", "require_plot", "check_save_path", "display_problem", "INSTALL_HINT"]

@@ -119,7 +119,8 @@ class ViewAxes:
 
 @dataclass(frozen=True)
 class Bounds:
-    """An axis-aligned box around every point the arm can reach (joints and tips)."""
+    """An axis-aligned box around every point the arm can reach (joints and tips) and its
+    base (the origin), so the body from the base to the root joints is in view too."""
 
     low: np.ndarray
     high: np.ndarray
@@ -144,7 +145,7 @@ class Bounds:
         upper = np.where(np.isfinite(upper), upper, math.pi)
         poses = rng.uniform(lower, upper, size=(samples, len(lower)))
         poses = np.vstack([np.array(arm.rest_rad, dtype=float), lower, upper, poses])
-        points = []
+        points = [(0.0, 0.0, 0.0)]
         for pose in poses:
             fk = arm.fk(pose)
             points.extend(fk.joints.values())

@@ -373,6 +373,19 @@ class PlotView(pg.GraphicsLayoutWidget):
         rect = plot.vb.sceneBoundingRect()
         return self.mapFromScene(rect).boundingRect()
 
+    def to_pixel(self, name: str, x: float, y: float) -> tuple[int, int]:
+        """Where the data point (x, y) of a panel lands, in this widget's pixels (the
+        coordinates of :meth:`image`). For the arm views, x and y are screen coordinates as
+        :meth:`screen_xy` gives them."""
+        scene = self.plots[name].vb.mapViewToScene(QtCore.QPointF(float(x), float(y)))
+        point = self.mapFromScene(scene)
+        return point.x(), point.y()
+
+    def screen_xy(self, name: str, points) -> np.ndarray:
+        """Shape (n, 2): the panel coordinates of 3D points in an arm view (side, top, turn)."""
+        x, y = self._screen(name, points)
+        return np.column_stack([x, y])
+
     def image(self) -> QtGui.QImage:
         """The window as it is drawn now (works offscreen and when hidden)."""
         self.refresh(force=True)
