@@ -91,6 +91,8 @@ class Axes:
 
 
 THESIS_AXES = Axes()
+KEY_WORDS = {"up": "↑", "down": "↓", "left": "←", "right": "→", "forward": "Page Up",
+             "back": "Page Down"}
 DIRECTIONS = {"up": ("up", 1), "down": ("up", -1), "left": ("left", 1), "right": ("left", -1),
               "forward": ("forward", 1), "back": ("forward", -1)}
 
@@ -180,7 +182,7 @@ class JogSession:
         self.target = tuple(float(v) for v in controller.tip_at(present))
         self.commanded_deg: tuple[float, ...] | None = None
         self.last: SolveInfo | None = None
-        self.message = "ready: arrows, Page Up/Down move the target; q or Esc quits"
+        self.message = self._ready_message()
         self.left_state: str | None = None
 
     # -- life -------------------------------------------------------------------------------
@@ -294,6 +296,23 @@ class JogSession:
             message=self.message, fk_joints=dict(fk.joints), fk_tips=dict(fk.tips))
 
     # -- inside -----------------------------------------------------------------------------
+
+    def _ready_message(self) -> str:
+        """The first line of help; for a hand at the edge of its reach (the thesis arm at
+        rest is stretched straight out) it names the key that makes room, since a step any
+        other way would be out of reach at once."""
+        ready = "ready: arrows, Page Up/Down move the target; q or Esc quits"
+        space = self.arm.workspace()
+        if math.dist(self.target, space.center) < space.r_max - self.step:
+            return ready
+
+        def inwards(direction):
+            moved = [t + self.step * u for t, u in zip(self.target, self.axes.unit(direction))]
+            return math.dist(moved, space.center)
+
+        best = min(DIRECTIONS, key=inwards)
+        return (f"ready: the arm is stretched out to its full reach; press {KEY_WORDS[best]} "
+                f"({best}) first to give the other keys room. q or Esc quits")
 
     def current_pose_deg(self) -> tuple[float, ...]:
         """The pose a solve starts from (see the module docstring)."""

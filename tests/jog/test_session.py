@@ -231,3 +231,38 @@ def test_sketch_draws_the_pose_where_it_is(thesis):
     _, top_left = views((0, 90, 0))                                 # beta +90°: towards +x
     rows = [i for i, line in enumerate(top_left) if "@" in line]
     assert rows and rows[0] < middle                                 # left is up in the top view
+
+
+def test_the_jog_holds_from_its_start_so_quitting_at_once_leaves_it_holding(controller, sim):
+    assert all(s.read("Torque_Enable") == 0 for s in sim.servos)   # limp before the jog
+    ticks = {s.id: s.read("Present_Position") for s in sim.servos}
+    session = JogSession(controller).start()
+    assert session.snapshot().bus.torque_on                          # shown at once
+    for servo in sim.servos:                                          # held where it was
+        assert servo.read("Torque_Enable") == 1
+        assert servo.read("Goal_Position") == ticks[servo.id]
+    assert session.close() == "holding its position" and not controller.bus.is_open
+
+
+def test_a_joint_outside_its_range_refuses_torque_and_the_jog_does_not_start(controller, sim):
+    from servokin.errors import SafetyError
+
+    elbow = controller.calibration.joints[2]
+    sim.servos[2].set_position(elbow.min_tick - 200)                 # bent back by hand
+    session = JogSession(controller)
+    with pytest.raises(SafetyError, match="outside its calibrated range"):
+        with session:
+            pass
+    assert not controller.bus.is_open and session.left_state is not None
+    assert all(s.read("Torque_Enable") == 0 for s in sim.servos)
+
+
+def test_a_stretched_out_arm_is_told_which_key_makes_room(thesis, calibration, clock,
+                                                          controller):
+    straight = make_controller(thesis, calibration, make_sim(calibration, clock, (0, 0, 0)),
+                               clock)
+    try:
+        assert "press Page Down (back) first" in JogSession(straight).message
+    finally:
+        straight.close()
+    assert JogSession(controller).message.startswith("ready: arrows")   # elbow bent: room

@@ -1,0 +1,136 @@
+"""``servokin jog`` as a user runs it: the real command in a pseudo-terminal, keys typed."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import select
+import subprocess
+import sys
+import time
+
+import pytest
+
+pty = pytest.importorskip("pty")   # POSIX only
+import fcntl  # noqa: E402
+import struct  # noqa: E402
+import termios  # noqa: E402
+
+UP, LEFT, PAGE_DOWN, CTRL_C = b"\x1b[A", b"\x1b[D", b"\x1b[6~", b"\x03"
+_ESCAPES = re.compile(rb"\x1b\[[0-9;?<>=]*[A-Za-z~]|\x1b\][^\x07]*\x07|\x1b[()][A-Z0-9]|\x1b[=>]")
+
+
+class Terminal:
+    """``servokin ARGS`` on a 130x45 pseudo-terminal."""
+
+    def __init__(self, *args: str) -> None:
+        self.pid, self.fd = pty.fork()
+        if self.pid == 0:  # the child: become servokin
+            os.environ["TERM"] = "xterm-256color"
+            os.execv(sys.executable, [sys.executable, "-m", "servokin", *args])
+        fcntl.ioctl(self.fd, termios.TIOCSWINSZ, struct.pack("HHHH", 45, 130, 0, 0))
+        self.raw = b""
+        self.code: int | None = None
+
+    def text(self) -> str:
+        return _ESCAPES.sub(b"", self.raw).decode(errors="replace")
+
+    def read_until(self, words: str, timeout_s: float = 30.0) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while words not in self.text():
+            if time.monotonic() > deadline or not self._read(0.05):
+                return words in self.text()
+        return True
+
+    def _read(self, wait_s: float) -> bool:
+        ready, _, _ = select.select([self.fd], [], [], wait_s)
+        if ready:
+            try:
+                data = os.read(self.fd, 65536)
+            except OSError:      # the child ended and closed its side
+                return False
+            if not data:
+                return False
+            self.raw += data
+        return True
+
+    def type(self, *keys: bytes, pause_s: float = 0.3) -> None:
+        for key in keys:
+            os.write(self.fd, key)
+            time.sleep(pause_s)
+
+    def wait(self, timeout_s: float = 30.0) -> int:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            self._read(0.05)
+            done, status = os.waitpid(self.pid, os.WNOHANG)
+            if done:
+                while self._read(0.05):
+                    pass
+                self.code = os.waitstatus_to_exitcode(status)
+                return self.code
+        os.kill(self.pid, 9)
+        os.waitpid(self.pid, 0)
+        raise AssertionError("servokin jog did not exit:\n" + self.text()[-2000:])
+
+
+@pytest.fixture
+def terminal():
+    made = []
+
+    def start(*args):
+        made.append(Terminal(*args))
+        return made[-1]
+
+    yield start
+    for term in made:
+        if term.code is None:
+            os.kill(term.pid, 9)
+            os.waitpid(term.pid, 0)
+        os.close(term.fd)
+
+
+def _summary(text: str) -> dict:
+    # the one line after the full screen is gone (the screen's last line has no newline)
+    start = text.rfind('{"target"')
+    assert start >= 0, "no JSON summary after the jog:\n" + text[-2000:]
+    return json.loads(text[start:].splitlines()[0])
+
+
+def test_keys_then_q_move_the_arm_and_print_the_summary(terminal):
+    term = terminal("jog", "--json", "--speed", "120")
+    assert term.read_until("q or Esc quits"), term.text()[-2000:]
+    assert "torque on" in term.text() and "mock://" in term.text()
+    term.type(PAGE_DOWN, UP, LEFT)   # the arm starts straight out: back first, then room
+    term.type(b"q")
+    assert term.wait() == 0
+    summary = _summary(term.text())
+    assert summary["target"] == pytest.approx([1.3, 6.5, 2.9])
+    assert summary["tip"] == pytest.approx(summary["target"], abs=0.02)
+    assert summary["moves"] >= 1 and summary["bus_errors"] == 0
+    assert summary["left"] == "holding its position" and summary["port"] == "mock://"
+
+
+def test_ctrl_c_quits_with_130_and_leaves_the_arm_holding(terminal):
+    term = terminal("jog", "--speed", "120")
+    assert term.read_until("q or Esc quits"), term.text()[-2000:]
+    term.type(PAGE_DOWN)
+    term.type(CTRL_C)
+    assert term.wait() == 130
+    assert "the arm is left holding its position; mock:// closed" in term.text()
+
+
+def test_torque_off_leaves_it_limp(terminal):
+    term = terminal("jog", "--json", "--torque-off")
+    assert term.read_until("q or Esc quits"), term.text()[-2000:]
+    term.type(b"q")
+    assert term.wait() == 0
+    assert _summary(term.text())["left"] == "torque off"
+
+
+def test_without_a_terminal_it_says_so_and_exits_2():
+    done = subprocess.run([sys.executable, "-m", "servokin", "jog"], capture_output=True,
+                          text=True, stdin=subprocess.DEVNULL, timeout=60)
+    assert done.returncode == 2
+    assert "needs a terminal" in done.stderr and done.stderr.count("\n") == 1
