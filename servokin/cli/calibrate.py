@@ -1,5 +1,318 @@
-"""Placeholder: this command group is being written (see the issue tracker)."""
+"""``servokin calibrate``: the calibration wizard in a terminal (steps in ``servokin.wizard``)."""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from ..errors import UsageError
+from ..resources import DEFAULT_ARM, resolve
+from . import add_command
+from .lineinput import LineReader, check_output
+from .output import emit_json, table
+from .session import is_mock, load_arm_and_calibration, open_controller
+
+_SPINNER = "⠋⠙⠹⠸⠼⠴⠦⠧⠇⠏"
+_REDRAW_S = 0.1
 
 
 def register(subparsers, common) -> None:
-    return None
+    p = add_command(
+        subparsers, common, "calibrate", help="the calibration wizard (zero, range, direction)",
+        description="Measure a calibration by hand: torque goes off; you put the arm in its "
+                    "zero pose (Enter), move every joint through its whole range while a live "
+                    "table shows each joint's minimum, present and maximum tick (Enter), and "
+                    "turn each joint the positive way so the wizard can see its direction "
+                    "(Enter). The servo ids, models, protocol and baud rate come from "
+                    "--calibration (default: the arm's shipped example). The new file is "
+                    "written atomically, only at the very end; Ctrl-C at any point leaves the "
+                    "old file untouched and the torque off. On the simulated arm (mock://, "
+                    "sim://) nobody can move the servos: --simulate-hand lets a simulated hand "
+                    "do it.",
+        example="servokin calibrate --port /dev/ttyUSB0 --calibration thesis-arm-xl430.toml "
+                "--output my-arm.toml\nservokin calibrate --simulate-hand      # try it on "
+                "the simulated arm")
+    p.add_argument("--output", "-o", metavar="FILE", default=None,
+                   help="where to write the calibration (default: the --calibration file when "
+                        "it is your own, else <arm>-calibration.toml beside your own arm "
+                        "file, else in the current folder); an existing file is replaced only "
+                        "after a yes (or --force), a shipped file only after a yes")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing --output file without asking (never a shipped "
+                        "one)")
+    p.add_argument("--simulate-hand", action="store_true",
+                   help="mock:// and sim:// only: a simulated hand moves the simulated servos "
+                        "at each step (you still press Enter)")
+    p.set_defaults(run=run_calibrate)
+
+
+# -- talking to a person --------------------------------------------------------------------------
+
+class ConsoleIO:
+    """The wizard's :class:`~servokin.wizard.WizardIO` on a terminal (or a pipe)."""
+
+    def __init__(self, reader: LineReader, stream=None) -> None:
+        from rich.console import Console
+
+        self.reader = reader
+        self.stream = sys.stdout if stream is None else stream
+        self.console = Console(file=self.stream, highlight=False, soft_wrap=True)
+        self.live = None
+        self._last_draw = -1.0
+
+    def say(self, text: str) -> None:
+        self.console.print(text)
+
+    def _ask(self, text: str) -> None:
+        self.console.print(f"[bold]{text}[/bold]" if self.console.is_terminal else text)
+
+    def wait_enter(self, step) -> None:
+        self.show_step(step)
+        self.wait_line(step)
+
+    def show_step(self, step) -> None:
+        self._ask(step.text)
+
+    def wait_line(self, step) -> None:
+        if self.reader.read_line() is None:
+            raise UsageError(f"the input ended during the {step.kind} step, before the wizard "
+                             "finished; nothing was written",
+                             hint="run it on a terminal, or pipe one line per step")
+
+    def begin_range(self, step, quiet: bool = False) -> None:
+        if not quiet:
+            self._ask(step.text)
+        self._last_draw = -1.0
+        if self.console.is_terminal:
+            from rich.live import Live
+
+            self.live = Live(console=self.console, auto_refresh=False, transient=True)
+            self.live.start()
+
+    def range_done(self) -> bool:
+        return self.reader.line_ready()
+
+    def _table(self, sampler, elapsed_s: float, final: bool):
+        t = table("joint", "id>", "min>", "present>", "max>", "range ticks>", "range °>")
+        for entry in sampler.joints.values():
+            t.add_row(entry.joint, str(entry.servo_id), str(entry.min_tick), str(entry.present),
+                      str(entry.max_tick), str(entry.span), f"{entry.span_deg:.1f}")
+        rate = sampler.samples / elapsed_s if elapsed_s > 0 else 0.0
+        spin = "" if final else _SPINNER[sampler.samples % len(_SPINNER)] + " "
+        t.caption = (f"{spin}{sampler.samples} readings in {elapsed_s:.1f} s "
+                     f"({rate:.0f} per second)" + ("" if final else
+                                                   "; press Enter when every joint has been "
+                                                   "through its whole range"))
+        return t
+
+    def show_range(self, sampler, elapsed_s: float) -> None:
+        if self.live is None or elapsed_s - self._last_draw < _REDRAW_S:
+            return
+        self._last_draw = elapsed_s
+        self.live.update(self._table(sampler, elapsed_s, final=False), refresh=True)
+
+    def end_range(self, sampler, elapsed_s: float) -> None:
+        if self.live is not None:
+            self.live.stop()
+            self.live = None
+        self.console.print(self._table(sampler, elapsed_s, final=True))
+
+
+class HandIO:
+    """Wraps an IO so that a :class:`~servokin.simhand.SimulatedHand` moves the servos at each
+    step before the person presses Enter (and the range step lasts until its sweep is done)."""
+
+    def __init__(self, inner: ConsoleIO, hand) -> None:
+        self.inner = inner
+        self.hand = hand
+
+    def say(self, text: str) -> None:
+        self.inner.say(text)
+
+    def wait_enter(self, step) -> None:
+        self.inner.show_step(step)
+        if step.kind == "zero":
+            self.hand.to_zero()
+            self.inner.say("(simulated hand: the arm is now in its zero pose)")
+        elif step.kind == "direction":
+            self.hand.nudge_positive(step.joint)
+            self.inner.say(f"(simulated hand: turned {step.joint} the positive way)")
+        self.inner.wait_line(step)
+
+    def begin_range(self, step) -> None:
+        self.inner.say(step.text)
+        self.inner.say("(simulated hand: sweeping every joint from one stop to the other; "
+                       "sampling lasts until it is done and you pressed Enter)")
+        self.hand.start_sweep()
+        self._pressed = False
+        self.inner.begin_range(step, quiet=True)
+
+    def range_done(self) -> bool:
+        swept = not self.hand.busy or self.hand.update()
+        self._pressed = self._pressed or self.inner.range_done()
+        return swept and self._pressed
+
+    def show_range(self, sampler, elapsed_s: float) -> None:
+        self.inner.show_range(sampler, elapsed_s)
+
+    def end_range(self, sampler, elapsed_s: float) -> None:
+        self.inner.end_range(sampler, elapsed_s)
+
+
+# -- the command -----------------------------------------------------------------------------------
+
+def _arm_reference(args, arm, template, output: Path) -> str:
+    """The ``arm`` key of the new file: the shipped name for shipped arms, else a path
+    relative to the new file's folder."""
+    if args.arm == DEFAULT_ARM and not args.calibration:
+        return Path(DEFAULT_ARM).name
+    arm_file = Path(arm.path) if arm.path else resolve(args.arm, what="arm file")
+    if arm_file.resolve().parent == Path(resolve(DEFAULT_ARM, what="arm file")).resolve().parent:
+        return arm_file.name
+    try:
+        return os.path.relpath(arm_file.resolve(), output.resolve().parent)
+    except ValueError:  # another drive on Windows
+        return str(arm_file.resolve())
+
+
+def default_output(args, arm) -> Path:
+    """Where the new calibration goes without --output: the --calibration file itself when it
+    is the user's own (recalibrating it), else ``<arm>-calibration.toml`` beside the user's own
+    arm file (where ``--arm`` alone finds it), else in the current folder (never among the
+    shipped files)."""
+    from .lineinput import is_shipped
+
+    if args.calibration:
+        own = resolve(args.calibration, what="calibration file")
+        if not is_shipped(own):
+            return own
+    arm_file = Path(arm.path) if arm.path else None
+    name = f"{arm_file.stem if arm_file else arm.name}-calibration.toml"
+    if arm_file is not None and not is_shipped(arm_file):
+        return arm_file.parent / name
+    return Path(name)
+
+
+def _is_sim(port: str) -> bool:
+    return str(port).startswith("sim://")
+
+
+def _named_sim_port(port: str) -> tuple[str, str, bool]:
+    """(URL, bus name, whether the name was made up here) for ``--simulate-hand`` on sim://:
+    the hand reaches the servos through the named bus of :data:`servokin.sim.BUSES`."""
+    import urllib.parse
+
+    from ..sim.protocol_sim import parse_url
+
+    try:
+        name, _, _ = parse_url(port)
+    except ValueError as error:
+        raise UsageError(f"--port: {error}") from None
+    if name:
+        return port, name, False
+    name = f"servokin-calibrate-{os.getpid()}"
+    parts = urllib.parse.urlsplit(port)
+    return urllib.parse.urlunsplit(("sim", name, "", parts.query, "")), name, True
+
+
+def run_calibrate(args) -> int:
+    from ..calibration import load_calibration, save_calibration
+    from ..wizard import CalibrationWizard
+
+    arm, template = load_arm_and_calibration(args)
+    mock = is_mock(args.port)
+    simulated = mock or _is_sim(args.port)
+    if simulated and not args.simulate_hand:
+        raise UsageError(f"on {args.port} (a simulated arm) nobody can move the servos by "
+                         "hand", hint="add --simulate-hand to let a simulated hand move them, "
+                                      "or give --port for a real arm")
+    if args.simulate_hand and not simulated:
+        raise UsageError(f"--simulate-hand only works on mock:// and sim://, not on "
+                         f"{args.port}: on a real arm, your hand moves the joints")
+    reader = LineReader()
+    output = check_output(args.output or default_output(args, arm), force=args.force,
+                          reader=reader, what="calibration")
+    text_stream = sys.stderr if args.json else sys.stdout
+    io = ConsoleIO(reader, text_stream)
+    io.say(f"servokin calibrate: {arm.name} on {args.port}; servos "
+           + ", ".join(f"{j.joint} = id {j.servo_id} ({j.model})" for j in template.joints)
+           + f"; the result goes to {output}")
+    if simulated:
+        io.say("This is the SIMULATED arm: a simulated hand moves its servos at each step; "
+               "press Enter when asked.")
+    made_up = None
+    shown_port = args.port
+    if _is_sim(args.port):
+        port, bus_name, invented = _named_sim_port(args.port)
+        made_up = bus_name if invented else None
+        args = argparse.Namespace(**{**vars(args), "port": port})
+    try:
+        controller = open_controller(args, torque_off_on_exit=True)
+    except BaseException:
+        _forget_bus(made_up)
+        raise
+    try:
+        wizard_io = io
+        if args.simulate_hand:
+            from ..simhand import SimulatedHand
+
+            if mock:
+                sim_bus = controller.bus.sim
+            else:
+                from ..sim.registry import BUSES
+
+                sim_bus = BUSES.get(bus_name)
+            hand = SimulatedHand(sim_bus, controller.calibration,
+                                 clock=controller.clock, sleep=controller.sleep)
+            wizard_io = HandIO(io, hand)
+        wizard = CalibrationWizard(controller, wizard_io)
+        try:
+            calibration = wizard.run()
+        except KeyboardInterrupt:
+            controller.close(torque_off=True)
+            print(f"calibration cancelled: {output} was not written; torque is off",
+                  file=sys.stderr)
+            raise
+        calibration = replace(calibration, arm=_arm_reference(args, arm, template, output))
+        stamp = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
+        how = f"a simulated hand on {shown_port}" if simulated else f"by hand on {shown_port}"
+        save_calibration(calibration, output, comment=(
+            f"Calibration of {arm.name}, measured with `servokin calibrate` ({how}), {stamp}.\n"
+            "zero_tick: the tick at joint angle 0; direction: 1 when the ticks grow with the "
+            "angle, -1 otherwise;\nmin_tick..max_tick: the range the joint was moved through. "
+            "Commands never leave it."))
+        saved = load_calibration(output, arm)
+        state = controller.close(torque_off=True)
+    finally:
+        controller.close(torque_off=True)
+        _forget_bus(made_up)
+    samples = wizard.ranges.samples if wizard.ranges else 0
+    if args.json:
+        emit_json({"file": str(output), "port": shown_port, "arm": arm.name,
+                   "samples": samples, "left": state, "joints": {
+                       j.joint: {"id": j.servo_id, "model": j.model, "zero_tick": j.zero_tick,
+                                 "direction": j.direction, "min_tick": j.min_tick,
+                                 "max_tick": j.max_tick,
+                                 "range_deg": [round(v, 2) for v in j.angle_range_deg]}
+                       for j in saved.joints}})
+        return 0
+    t = table("joint", "id>", "zero>", "direction>", "min>", "max>", "usable range°")
+    for j in saved.joints:
+        lo, hi = j.angle_range_deg
+        t.add_row(j.joint, str(j.servo_id), str(j.zero_tick), f"{j.direction:+d}",
+                  str(j.min_tick), str(j.max_tick), f"{lo:.1f}..{hi:.1f}")
+    io.console.print(t)
+    io.say(f"wrote {output} (the arm is left with its {state}); use it with "
+           f"--calibration {output}")
+    return 0
+
+
+def _forget_bus(name: str | None) -> None:
+    if name is not None:
+        from ..sim.registry import BUSES
+
+        BUSES.remove(name)

@@ -1,0 +1,133 @@
+"""Reading Enter presses while other work goes on (sampling servos, drawing a live table).
+
+:class:`LineReader` reads lines of a stream (standard input by default) in a daemon thread,
+so a command can poll "was Enter pressed?" without blocking, and block for the next line in a
+way Ctrl-C still interrupts. The end of the input (Ctrl-D, or a pipe that runs dry) reads as
+``None``.
+
+:func:`check_output` is the one rule for files a command is about to write: an existing file
+is only replaced when the user says so (asked on a terminal, ``--force`` otherwise), and a file
+servokin ships is never replaced without asking.
+"""
+
+from __future__ import annotations
+
+import queue
+import sys
+import threading
+from pathlib import Path
+
+from ..errors import UsageError
+from ..resources import shipped_dir
+
+_EOF = object()
+_POLL_S = 0.1  # how often a blocking wait wakes up, so Ctrl-C is seen promptly
+
+
+class LineReader:
+    """Lines from ``stream`` (default ``sys.stdin``), read by a background thread."""
+
+    def __init__(self, stream=None) -> None:
+        self.stream = sys.stdin if stream is None else stream
+        self._lines: queue.Queue = queue.Queue()
+        self._thread: threading.Thread | None = None
+        self.ended = False
+
+    def _start(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._pump, name="servokin-input",
+                                            daemon=True)
+            self._thread.start()
+
+    def _pump(self) -> None:
+        try:
+            for line in iter(self.stream.readline, ""):
+                self._lines.put(line.rstrip("\r\n"))
+        except (OSError, ValueError):
+            pass
+        self._lines.put(_EOF)
+
+    def read_line(self) -> str | None:
+        """The next line (without its newline), waiting for it; None at the end of input."""
+        if self.ended:
+            return None
+        self._start()
+        while True:
+            try:
+                item = self._lines.get(timeout=_POLL_S)
+            except queue.Empty:
+                continue
+            if item is _EOF:
+                self.ended = True
+                return None
+            return item
+
+    def line_ready(self) -> bool:
+        """True (and the line consumed) when a line, or the end of input, is waiting."""
+        if self.ended:
+            return True
+        self._start()
+        try:
+            item = self._lines.get_nowait()
+        except queue.Empty:
+            return False
+        if item is _EOF:
+            self.ended = True
+        return True
+
+    def drain(self) -> None:
+        """Forget lines typed ahead (so an early Enter does not answer a later question)."""
+        while True:
+            try:
+                item = self._lines.get_nowait()
+            except queue.Empty:
+                return
+            if item is _EOF:
+                self.ended = True
+                return
+
+    @property
+    def interactive(self) -> bool:
+        isatty = getattr(self.stream, "isatty", None)
+        return bool(isatty and isatty())
+
+
+def is_shipped(path: Path) -> bool:
+    """Whether ``path`` is one of the files servokin ships (in ``calibration/``)."""
+    try:
+        return path.resolve().parent == shipped_dir().resolve()
+    except OSError:
+        return False
+
+
+def check_output(path: str | Path, *, force: bool, reader: LineReader | None, what: str,
+                 err=None) -> Path:
+    """The path to write ``what`` to, after the overwrite rule of the module docstring.
+
+    Asks on a terminal (``reader`` interactive); without one, an existing file needs
+    ``force``, and a shipped file is refused. Raises :class:`UsageError` when not allowed."""
+    target = Path(path).expanduser()
+    err = sys.stderr if err is None else err
+    if target.exists() and not target.is_file():
+        raise UsageError(f"{target} exists and is not a file; choose another --output")
+    if not target.parent.exists():
+        raise UsageError(f"folder {target.parent} does not exist; create it or choose "
+                         "another path")
+    if not target.exists():
+        return target
+    shipped = is_shipped(target)
+    if force and not shipped:
+        return target
+    if reader is not None and reader.interactive:
+        kind = "a file servokin ships as an example" if shipped else "an existing file"
+        print(f"{target} is {kind}. Replace it with the new {what}? [y/N] ", end="",
+              file=err, flush=True)
+        answer = reader.read_line()
+        if answer is not None and answer.strip().lower() in ("y", "yes"):
+            return target
+        raise UsageError(f"not replacing {target}; choose another file name")
+    if shipped:
+        raise UsageError(f"{target} is a file servokin ships; it is only replaced after a "
+                         "yes on a terminal", hint="write your own copy elsewhere")
+    raise UsageError(f"{target} exists; not replacing it", hint="add --force to replace it, "
+                     "or choose another file name")

@@ -1,0 +1,68 @@
+"""The thesis arm on the mock bus in simulated time, a "true" calibration of the simulated arm
+that differs from the file the controller was opened with, and a simulated hand that knows the
+truth, so that the wizard has something real to measure."""
+
+from __future__ import annotations
+
+import pytest
+
+from servokin.arm import ArmController
+from servokin.buses import tables
+from servokin.buses.mock import MockBus
+from servokin.calibration import Calibration, JointCalibration, load_calibration
+from servokin.kinematics import load_arm
+from servokin.sim.bus import SimBus
+from servokin.sim.servo import ManualClock, SimServo
+from servokin.simhand import SimulatedHand
+
+
+@pytest.fixture
+def thesis():
+    return load_arm("calibration/thesis-arm.toml")
+
+
+@pytest.fixture
+def template(thesis):
+    return load_calibration("calibration/thesis-arm-xl430.toml", thesis)
+
+
+@pytest.fixture
+def truth(template):
+    """How the simulated servos really sit on the arm (not what the template says)."""
+    values = {"shoulder_ud": (2100, -1, 1100, 3000),
+              "shoulder_lr": (1990, 1, 950, 3050),
+              "elbow": (900, 1, 880, 2600)}
+    joints = tuple(JointCalibration(joint=j.joint, servo_id=j.servo_id, model=j.model,
+                                    zero_tick=values[j.joint][0], direction=values[j.joint][1],
+                                    min_tick=values[j.joint][2], max_tick=values[j.joint][3])
+                   for j in template.joints)
+    return Calibration(joints=joints, protocol=template.protocol, baud=template.baud)
+
+
+@pytest.fixture
+def clock():
+    return ManualClock(50.0)
+
+
+@pytest.fixture
+def sim(template, clock):
+    servos = [SimServo(tables.model(j.model), j.servo_id, clock=clock, baud=template.baud,
+                       position=1500 + 100 * k) for k, j in enumerate(template.joints)]
+    return SimBus(template.protocol, servos, host_baud=template.baud)
+
+
+@pytest.fixture
+def controller(thesis, template, sim, clock):
+    bus = MockBus(protocol=template.protocol, baud=template.baud, sim_bus=sim,
+                  models={j.servo_id: j.model for j in template.joints}).open()
+    ctl = ArmController(thesis, template, bus, clock=clock, sleep=clock.advance,
+                        torque_off_on_exit=True)
+    ctl.connect()
+    ctl.enable()          # as a user's arm often is: holding, before the wizard starts
+    yield ctl
+    ctl.close()
+
+
+@pytest.fixture
+def hand(sim, truth, clock):
+    return SimulatedHand(sim, truth, clock=clock, sleep=clock.advance)
