@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidTargetError, KinematicsError
-from . import iterative
+from . import nearest
 from .analytic import ClosedForm
 from .chain import BASE_FRAME, Chain, joint_frame, point_in_frame
 from .checks import check_angles, check_point, check_vector
@@ -178,9 +178,9 @@ class Arm:
     def nearest_reachable(self, point, tip: str | None = None) -> Point:
         """The reachable point nearest ``point`` (over every tip when None).
 
-        Exact when the closed form has a solution; otherwise the best of a damped-least-squares
-        minimisation of the distance from several seeds (the closed form's clamped candidates
-        where there is one), so it is the nearest point found, a local search.
+        Exact when the closed form has a solution; otherwise the best of a bounded
+        Levenberg-Marquardt minimisation of the distance from several seeds (see
+        :mod:`~servokin.kinematics.nearest`), so it is the nearest point found, a local search.
         """
         point = check_point(point)
         names = self.tips if tip is None else (self._tip_name(tip),)
@@ -209,14 +209,7 @@ class Arm:
         seeds = [start, chain.rest]
         if closed is not None:
             seeds += closed.candidates(point, start, pull=True)
-        seeds += chain.seeds[:16]
-        found = iterative.Search(None)
-        for seed in seeds:
-            iterative.search(chain, "dls", point, list(seed), self.tolerance * 1e-3, 60, 1.0,
-                             found)
-            if found.converged:
-                break
-        return tuple(found.q), found.tip, found.error
+        return nearest.nearest_pose(chain, point, seeds, self.tolerance * 1e-3)
 
 
 def _to_deg(revolute, values):

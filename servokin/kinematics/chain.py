@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from .codegen import compile_chain
-from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, RESTART_SEEDS
+from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, NEAREST_PROBES, RESTART_SEEDS
 from .model import IDENTITY, PRISMATIC, Joint, Tip
 
 # Per-joint motion codes.
@@ -146,7 +146,8 @@ class Chain:
     joint; ``reach`` an upper bound of the distance from the root joint to the tip; ``step_caps``
     the largest change per iterative step of each joint; ``seeds``
     restart poses spread evenly inside the limits (a Halton sequence: deterministic, so every
-    solve of the same target does the same thing).
+    solve of the same target does the same thing); ``probes`` more poses of the same sequence
+    (``seeds`` are its first ones), which the nearest-point search ranks by tip distance.
     """
 
     tip_name: str
@@ -161,6 +162,7 @@ class Chain:
     revolute: tuple[bool, ...]
     reach: float
     seeds: tuple[tuple[float, ...], ...]
+    probes: tuple[tuple[float, ...], ...]
     step_caps: tuple[float, ...]
     # The compiled fast paths (see codegen): same results as the reference_* methods.
     tip_position: Callable = field(repr=False)
@@ -182,15 +184,16 @@ class Chain:
         reach += math.dist(tip.origin, (0.0, 0.0, 0.0))
         lower = tuple(j.lower for j in joints)
         upper = tuple(j.upper for j in joints)
-        seeds = tuple(tuple(lo + (hi - lo) * _halton(k, _PRIMES[i % len(_PRIMES)])
-                            for i, (lo, hi) in enumerate(zip(lower, upper)))
-                      for k in range(1, RESTART_SEEDS + 1))
+        probes = tuple(tuple(lo + (hi - lo) * _halton(k, _PRIMES[i % len(_PRIMES)])
+                             for i, (lo, hi) in enumerate(zip(lower, upper)))
+                       for k in range(1, max(RESTART_SEEDS, NEAREST_PROBES) + 1))
+        seeds = probes[:RESTART_SEEDS]
         step_caps = tuple(MAX_STEP_RAD if j.revolute else MAX_STEP_REACH_FRACTION * reach
                           for j in joints)
         compiled, source = compile_chain(joints, tip.origin)
         return cls(tip.name, tuple(j.name for j in joints), indices, joints, tip.origin, records,
                    lower, upper, tuple(j.rest for j in joints),
-                   tuple(j.revolute for j in joints), reach, seeds, step_caps,
+                   tuple(j.revolute for j in joints), reach, seeds, probes, step_caps,
                    compiled["tip_position"], compiled["tip_and_axes"],
                    compiled["tip_and_jacobian"], source)
 

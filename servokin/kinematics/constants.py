@@ -49,3 +49,8 @@ STALL_FLAT_STEPS = 3
 
 #: Number of restart seeds prepared per chain (a Halton sequence inside the limits).
 RESTART_SEEDS = 64
+
+#: Poses (the same Halton sequence, continued) a nearest-point search ranks by tip distance to
+#: pick its seeds: dense enough that one lies in the basin of the global minimum, measured on
+#: the shipped arms against 400,000 random poses.
+NEAREST_PROBES = 512

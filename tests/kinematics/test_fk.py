@@ -165,3 +165,28 @@ def test_compiled_fast_paths_equal_the_interpreted_reference(name, request):
             ref_j = chain.reference_tip_and_jacobian(q)
             for fast, ref in zip(fast_j, ref_j):
                 assert list(fast) == pytest.approx(list(ref), abs=1e-12)
+
+
+@pytest.mark.parametrize("name, box", [
+    ("thesis", ((-3.0, 5.0), (3.0, 10.0), (-4.0, 4.0))),
+    ("so100", ((-400.0, 400.0), (-400.0, 400.0), (-300.0, 500.0))),
+])
+def test_nearest_reachable_beats_a_dense_sample_of_poses(name, box, request):
+    """The named "nearest reachable point" is no farther than the best of 30,000 random poses
+    (a local search stuck in the wrong basin, or stopped short, is not)."""
+    arm = request.getfixturevalue(name)
+    chain = arm.chain()
+    rng = random.Random(21)
+    tips = np.array([chain.tip_position(random_pose(chain, rng)) for _ in range(30_000)])
+    checked = 0
+    while checked < 40:
+        target = tuple(rng.uniform(lo, hi) for lo, hi in box)
+        if arm.reachable(target):
+            continue
+        checked += 1
+        pose, at, distance = arm.nearest_pose(target, chain.tip_name)
+        assert all(lo <= v <= hi for v, lo, hi in zip(pose, chain.lower, chain.upper))
+        assert chain.tip_position(pose) == pytest.approx(at, abs=1e-9)
+        assert distance == pytest.approx(math.dist(at, target), abs=1e-9)
+        sampled = float(np.min(np.linalg.norm(tips - np.array(target), axis=1)))
+        assert distance <= sampled + 1e-9, (target, distance, sampled)
