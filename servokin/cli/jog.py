@@ -32,7 +32,9 @@ Each target key solves (with the selected solver, from the current pose) and mov
 servos at --speed; a new key press takes over from a move in progress. A target out of reach
 is shown with the nearest reachable point, and the arm does not move. Directions are the
 arm's own (--axes): for the thesis arm up is +y, left is +x (the arm's left), forward +z.
-On exit the arm is left holding where it is (or limp with --torque-off) and the port closed."""
+The jog turns torque on where the arm is when it starts (nothing jumps) and holds it. On every
+way out (q, Esc, Ctrl-C, kill, a closed terminal) the arm is left holding where it is (or limp
+with --torque-off) and the port closed; the exit code is 0 for q and Esc, 130 for Ctrl-C."""
 
 
 def _number(text: str) -> float:

@@ -12,6 +12,9 @@ terminal is restored (the session closes the controller either way).
 
 from __future__ import annotations
 
+import asyncio
+import signal
+
 from rich.text import Text
 from textual.app import App, ComposeResult
 from textual.binding import Binding
@@ -22,6 +25,9 @@ from .render import HELP, render_fk, render_status
 from .session import TURN_DEG, ZOOM_FACTOR, JogSession
 
 REFRESH_S = 0.1
+# A signal from outside (kill -INT, kill, a closed terminal) ends the jog as q does, so the
+# session still leaves the arm holding and closes the port; the exit code says which.
+SIGNAL_CODES = {"SIGINT": EXIT_INTERRUPTED, "SIGTERM": 128 + 15, "SIGHUP": 128 + 1}
 
 
 def _keys(keys: str, action: str, description: str, *, show: bool = False) -> Binding:
@@ -82,9 +88,11 @@ class JogApp(App):
     def on_mount(self) -> None:
         self.update_view()
         self._timer = self.set_interval(self.refresh_s, self.update_view)
+        self._signals = _catch_signals(self)
 
     def on_unmount(self) -> None:
         self._timer.stop()
+        _release_signals(self._signals)
 
     def update_view(self) -> None:
         """Redraw from the session's snapshot (a no-op while the screen is being torn
@@ -140,3 +148,26 @@ class JogApp(App):
 
     def action_interrupt(self) -> None:
         self.exit(return_code=EXIT_INTERRUPTED)
+
+
+def _catch_signals(app: App) -> list:
+    """Make the signals of :data:`SIGNAL_CODES` end ``app`` with their code; returns the
+    signals caught (none where the event loop cannot: Windows, or not the main thread)."""
+    loop = asyncio.get_running_loop()
+    caught = []
+    for name, code in SIGNAL_CODES.items():
+        number = getattr(signal, name, None)
+        if number is None:
+            continue
+        try:
+            loop.add_signal_handler(number, app.exit, None, code)
+        except (NotImplementedError, RuntimeError, ValueError):
+            continue
+        caught.append(number)
+    return caught
+
+
+def _release_signals(caught: list) -> None:
+    loop = asyncio.get_running_loop()
+    for number in caught:
+        loop.remove_signal_handler(number)

@@ -6,6 +6,7 @@ import json
 import os
 import re
 import select
+import signal
 import subprocess
 import sys
 import time
@@ -17,7 +18,7 @@ import fcntl  # noqa: E402
 import struct  # noqa: E402
 import termios  # noqa: E402
 
-UP, LEFT, PAGE_DOWN, CTRL_C = b"\x1b[A", b"\x1b[D", b"\x1b[6~", b"\x03"
+UP, LEFT, PAGE_DOWN, CTRL_C, ESC = b"\x1b[A", b"\x1b[D", b"\x1b[6~", b"\x03", b"\x1b"
 _ESCAPES = re.compile(rb"\x1b\[[0-9;?<>=]*[A-Za-z~]|\x1b\][^\x07]*\x07|\x1b[()][A-Z0-9]|\x1b[=>]")
 
 
@@ -112,13 +113,25 @@ def test_keys_then_q_move_the_arm_and_print_the_summary(terminal):
     assert summary["left"] == "holding its position" and summary["port"] == "mock://"
 
 
-def test_ctrl_c_quits_with_130_and_leaves_the_arm_holding(terminal):
+# every way out: (the key typed, or the signal sent from outside), exit code
+WAYS_OUT = [("esc", ESC, None, 0), ("ctrl-c", CTRL_C, None, 130),
+            ("sigint", None, signal.SIGINT, 130), ("sigterm", None, signal.SIGTERM, 143),
+            ("sighup", None, signal.SIGHUP, 129)]
+
+
+@pytest.mark.parametrize("key,signal_number,code", [w[1:] for w in WAYS_OUT],
+                         ids=[w[0] for w in WAYS_OUT])
+def test_every_way_out_leaves_the_arm_holding_and_the_port_closed(terminal, key,
+                                                                   signal_number, code):
     term = terminal("jog", "--speed", "120")
     assert term.read_until("q or Esc quits"), term.text()[-2000:]
     term.type(PAGE_DOWN)
-    term.type(CTRL_C)
-    assert term.wait() == 130
-    assert "the arm is left holding its position; mock:// closed" in term.text()
+    if key is not None:
+        term.type(key, pause_s=0.6)   # a lone Esc is told from an escape sequence by a pause
+    else:
+        os.kill(term.pid, signal_number)
+    assert term.wait() == code
+    assert "1 move(s); the arm is left holding its position; mock:// closed" in term.text()
 
 
 def test_torque_off_leaves_it_limp(terminal):
