@@ -5,7 +5,7 @@ JSON contract (scripts rely on these keys; more may be added, none renamed):
     fk: {"tip": [x, y, z], "joints": {name: [x, y, z], ...}, "tips": {...}, "units": "..."}
     ik: {"target": [...], "angles_deg": [...], "tip": [...], "error": e, "iterations": n,
          "converged": true|false, "solver": "...", "joint_names": [...], "tip_name": "...",
-         "restarts": n, "tolerance": t, "units": "...", "message": "..."}
+         "restarts": n, "searches": n, "tolerance": t, "units": "...", "message": "..."}
         an unreachable target (with --json) prints the closest pose with "converged": false,
         "reachable": false and "nearest": [x, y, z], and the error line on stderr.
 

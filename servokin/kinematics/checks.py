@@ -13,6 +13,10 @@ from ..errors import InvalidTargetError, UsageError
 
 _isfinite = math.isfinite
 
+_POINT_HINT = "give three finite numbers x y z, in the arm file's units and base frame"
+_POSE_HINT = ("give one finite value per joint, in the arm file's joint order "
+              "(radians in the API, degrees on the command line)")
+
 
 def check_point(point, what: str = "target") -> tuple[float, float, float]:
     """A finite 3-vector as a float tuple, or :class:`InvalidTargetError`."""
@@ -20,9 +24,11 @@ def check_point(point, what: str = "target") -> tuple[float, float, float]:
         x, y, z = point
         values = (float(x), float(y), float(z))
     except (TypeError, ValueError):
-        raise InvalidTargetError(f"{what} must be three numbers x, y, z, not {point!r}") from None
+        raise InvalidTargetError(f"{what} must be three numbers x, y, z, not {point!r}",
+                                 hint=_POINT_HINT) from None
     if not (_isfinite(values[0]) and _isfinite(values[1]) and _isfinite(values[2])):
-        raise InvalidTargetError(f"{what} {_fmt(values)} is not finite (NaN or inf)")
+        raise InvalidTargetError(f"{what} {_fmt(values)} is not finite (NaN or inf)",
+                                 hint=_POINT_HINT)
     return values
 
 
@@ -31,10 +37,12 @@ def check_vector(values, what: str = "joint angles") -> tuple[float, ...]:
     try:
         out = tuple(float(v) for v in values)
     except (TypeError, ValueError):
-        raise InvalidTargetError(f"{what} must be numbers, not {values!r}") from None
+        raise InvalidTargetError(f"{what} must be numbers, not {values!r}",
+                                 hint=_POSE_HINT) from None
     for v in out:
         if not math.isfinite(v):
-            raise InvalidTargetError(f"{what} {_fmt(out)} are not all finite (NaN or inf)")
+            raise InvalidTargetError(
+                f"{what} {_fmt(out)}: not every value is finite (NaN or inf)", hint=_POSE_HINT)
     return out
 
 
@@ -43,12 +51,15 @@ def check_angles(values, size: int, what: str = "joint angles") -> tuple[float, 
     try:
         out = tuple(float(v) for v in values)
     except (TypeError, ValueError):
-        raise InvalidTargetError(f"{what} must be {size} numbers, not {values!r}") from None
+        raise InvalidTargetError(f"{what} must be {size} numbers, not {values!r}",
+                                 hint=_POSE_HINT) from None
     if len(out) != size:
-        raise InvalidTargetError(f"{what} must be {size} numbers, got {len(out)}")
+        raise InvalidTargetError(f"{what} must be {size} numbers, got {len(out)}",
+                                 hint=_POSE_HINT)
     for v in out:
         if not math.isfinite(v):
-            raise InvalidTargetError(f"{what} {_fmt(out)} are not all finite (NaN or inf)")
+            raise InvalidTargetError(
+                f"{what} {_fmt(out)}: not every value is finite (NaN or inf)", hint=_POSE_HINT)
     return out
 
 

@@ -100,7 +100,8 @@ class SolveResult:
                "tip": list(self.tip_position), "error": self.error,
                "iterations": self.iterations, "converged": self.converged, "solver": self.solver,
                "joint_names": list(self.joint_names), "tip_name": self.tip_name,
-               "restarts": self.restarts, "tolerance": self.tolerance, "units": self.units,
+               "restarts": self.restarts, "searches": self.searches,
+               "tolerance": self.tolerance, "units": self.units,
                "message": self.message}
         if path and self.path is not None:
             out["path_deg"] = [[math.degrees(v) if r else v for v, r in zip(q, self._revolute)]

@@ -204,8 +204,9 @@ def test_best_effort_returns_the_closest_pose(thesis):
 @pytest.mark.parametrize("bad", [(math.nan, 1, 1), (1, math.inf, 1), (1, 2), "abc", None,
                                  (1, 2, 3, 4)])
 def test_invalid_targets(thesis, bad):
-    with pytest.raises(InvalidTargetError):
+    with pytest.raises(InvalidTargetError) as info:
         solve(thesis, bad)
+    assert "three finite numbers" in info.value.hint and info.value.exit_code == 2
 
 
 def test_bad_parameters(thesis, so100):
@@ -254,3 +255,33 @@ def test_jacobian_iteration_law_matches_the_study_table(thesis):
     for coef, move, _, _, _, paper, ours, law in thesis_table.table(thesis):
         assert abs(ours - paper) <= 2, (coef, move, ours, paper)
         assert abs(ours - law) <= 2, (coef, move, ours, law)
+
+
+@pytest.mark.parametrize("solver, target", [
+    ("ccd", (1.5254, 7.2662, 2.4886)), ("jacobian", (4.0335, 5.5917, 0.396)),
+    ("dls", (0.6044, 6.6927, 1.453)), ("pinv", (2.678, 8.2745, 1.7594)),
+    ("transpose", (3.9999, 6.7181, 0.7905)),
+])
+def test_a_stalled_search_restarts_and_says_so(thesis, solver, target):
+    """From the singular rest pose these first searches stall (measured); the method survives
+    by a seeded restart and reports searches, iterations and residual."""
+    single = iterative_run(thesis, solver, target)
+    assert not single.converged                       # the first search alone fails
+    result = solve(thesis, target, solver=solver)
+    assert result.converged and result.solver == solver
+    assert result.restarts >= 1 and result.searches == result.restarts + 1
+    assert result.iterations > single.iterations
+    assert f"{result.searches} searches" in result.message
+    data = result.as_dict()
+    assert {"target", "angles_deg", "tip", "error", "iterations", "converged", "solver",
+            "restarts", "searches"} <= set(data)
+    assert data["searches"] == result.searches and data["error"] <= thesis.tolerance
+
+
+def iterative_run(arm, solver, target):
+    from servokin.kinematics import iterative
+
+    chain = arm.chain()
+    gain = iterative.DEFAULT_GAIN[solver]
+    return iterative.run(chain, solver, target, list(chain.rest), arm.tolerance,
+                         iterative.DEFAULT_MAX_ITER[solver], gain, restarts=False)
