@@ -241,7 +241,28 @@ def search(opener: BusOpener, attempts: Sequence[Attempt], *, progress: Progress
             bus.close()
         if stop is not None and stop(result):
             break
+    result.found = merge_aliases(result.found)
     return result
+
+
+#: protocols whose packets are framed alike (FF FF, id, length, instruction...): a servo of
+#: one answers a ping in the other, and the model number then comes from the wrong address
+SAME_FRAMING = frozenset({"dxl1", "feetech"})
+
+
+def merge_aliases(found: Sequence[ServoInfo]) -> list[ServoInfo]:
+    """One servo answering in two protocols of the same framing (a Feetech STS answers a
+    Protocol 1.0 ping, reading as "unknown model 3") is one servo: keep the reply whose model
+    number is known; when neither or both are, keep both."""
+    out = []
+    for info in found:
+        twins = [other for other in found if other is not info
+                 and (other.servo_id, other.baud) == (info.servo_id, info.baud)
+                 and {other.protocol, info.protocol} == SAME_FRAMING]
+        if info.model is None and any(t.model is not None for t in twins):
+            continue
+        out.append(info)
+    return out
 
 
 def second_servo(bus: Bus, servo_id: int, *, reads: int = 3) -> str | None:
