@@ -117,6 +117,7 @@ class LivePlot:
         self.dropped = 0                    # samples dropped because the plot fell behind
         self.sent = 0                       # samples handed to the plot process
         self.rejected = 0                   # observed objects that were not samples
+        self.in_flight = 0                  # samples the writer thread is writing right now
         self.window_open = shown
         self.closed = False
         self._samples: deque = deque(maxlen=MAX_QUEUED_SAMPLES)
@@ -344,9 +345,12 @@ class LivePlot:
     def stats(self) -> dict:
         """The plot process's last report (once a second): ``fps`` (frames painted per second
         over the last second), ``frames``, ``received``, ``samples_per_s``, ``paint_ms``,
-        ``update_ms``; with this side's ``sent`` and ``dropped``."""
+        ``update_ms``; with this side's ``sent``, ``dropped``, ``rejected`` and ``queued``
+        (taken but not yet sent: only the writer thread queues). Every observed sample is
+        counted in exactly one of ``sent``, ``dropped``, ``rejected`` and ``queued``."""
         return {**self._stats, "sent": self.sent, "dropped": self.dropped,
-                "rejected": self.rejected, "writer": self.writer}
+                "rejected": self.rejected, "queued": len(self._samples) + self.in_flight,
+                "writer": self.writer}
 
     # -- saving and closing ------------------------------------------------------------------
 
@@ -455,9 +459,16 @@ class LivePlot:
                 while self._samples:
                     batch = []
                     while self._samples and len(batch) < MAX_BATCH:
-                        batch.append(protocol.sample_tuple(self._samples.popleft()))
+                        try:
+                            batch.append(protocol.sample_tuple(self._samples.popleft()))
+                        except Exception:       # not a sample: nothing to plot
+                            self.rejected += 1
+                    if not batch:
+                        continue
+                    self.in_flight = len(batch)
                     stream.write(protocol.encode(("samples", batch)))
                     self.sent += len(batch)
+                    self.in_flight = 0
                 while self._commands:
                     message = self._commands.popleft()
                     stream.write(protocol.encode(message))
