@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import sys
+import textwrap
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -48,9 +49,11 @@ EXPLANATIONS = {
         "CCD: its count is not a function of the error size. One sweep turns each joint "
         "fully towards the target, so how many sweeps a move takes depends on the move's "
         "direction against the joint axes and on the start pose, which the study does not "
-        "give: the sensitivity table below shows the same 0.61 and 0.83 moves taking 3 to 53 "
-        "sweeps from different poses. The Jacobian counts, which the law ties to the error "
-        "size alone, agree within 1-2 iterations."),
+        "give: the sensitivity table below shows the same 0.61 and 0.83 moves taking "
+        "{sweeps_min} to {sweeps_max} sweeps from different poses. From our start (elbow "
+        "{start_elbow:g}°) the small move takes {ccd_small} sweeps (paper 11) and the large "
+        "one {ccd_large} (paper 41); {both_note}. The Jacobian counts, which the law ties to the error size "
+        "alone, are within {jac_worst} of the paper's on every row."),
 }
 
 
@@ -136,6 +139,22 @@ def main() -> int:
     print(f"{'coef %':>6}  {'move':<14} {'e0':>5}  {'CCD paper':>9} {'ours':>5}   "
           f"{'Jacobian paper':>14} {'ours':>5} {'law':>6}")
     differ = []
+    sens = sensitivity(arm)
+    counts = [n for row in sens for _, _, n in row[1:] if n is not None]
+    # Does any start pose of the sensitivity table give the paper's 11 and 41 sweeps (±2) for
+    # one 0.61 and one 0.83 move? (If so the start could be tuned to the paper; say which.)
+    both = [row[0] for row in sens
+            if any(n is not None and abs(n - 11) <= 2 for e0, _, n in row[1:] if e0 == 0.61)
+            and any(n is not None and abs(n - 41) <= 2 for e0, _, n in row[1:] if e0 == 0.83)]
+    both_note = ("no start pose in that table gives 11 and 41 together, so a start tuned to "
+                 "the paper is not on offer" if not both else
+                 "elbow " + ", ".join(f"{b:g}°" for b in both) + " would give 11 and 41 for "
+                 "some move directions")
+    ccd_of = {r[1]: r[4] for r in rows}
+    facts = {"sweeps_min": min(counts), "sweeps_max": max(counts), "both_note": both_note,
+             "start_elbow": START_DEG[2], "ccd_small": ccd_of["small up/down"],
+             "ccd_large": ccd_of["large up/down"],
+             "jac_worst": max(abs(r[6] - r[5]) for r in rows)}
     for coef, move, e0, p_ccd, o_ccd, p_jac, o_jac, n_law in rows:
         flag = ""
         if abs(o_ccd - p_ccd) > 2 or abs(o_jac - p_jac) > 2:
@@ -157,11 +176,13 @@ def main() -> int:
             print(f"  {coef:>2} % {move}: " + ", ".join(parts))
         for move in sorted({d[1] for d in differ}):
             print()
-            print(f"  {move}: {EXPLANATIONS.get(move, 'no explanation recorded')}")
+            text = EXPLANATIONS.get(move, "NO EXPLANATION RECORDED").format(**facts)
+            print(textwrap.fill(f"{move}: {text}", width=94, initial_indent="  ",
+                                subsequent_indent="    "))
     print()
     print("CCD sweeps for the same move sizes from other start poses "
           "(shoulder 0, 0; elbow as given; '-' = out of reach):")
-    for row in sensitivity(arm):
+    for row in sens:
         cells = "  ".join(f"{name} {e0:.2f}: {'-' if n is None else n:>2}"
                           for e0, name, n in row[1:])
         print(f"  elbow {row[0]:4.0f} deg  {cells}")

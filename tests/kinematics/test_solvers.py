@@ -285,3 +285,16 @@ def iterative_run(arm, solver, target):
     gain = iterative.DEFAULT_GAIN[solver]
     return iterative.run(chain, solver, target, list(chain.rest), arm.tolerance,
                          iterative.DEFAULT_MAX_ITER[solver], gain, restarts=False)
+
+
+def test_thesis_table_explains_every_row_that_differs(capsys):
+    assert thesis_table.main() == 0
+    out = capsys.readouterr().out
+    rows = thesis_table.table()
+    assert len(rows) == 13
+    flagged = {move for _, move, _, p_ccd, o_ccd, p_jac, o_jac, _ in rows
+               if abs(o_ccd - p_ccd) > 2 or abs(o_jac - p_jac) > 2}
+    for move in flagged:
+        assert f"  {move}: " in out
+    assert "NO EXPLANATION" not in out and "{" not in out
+    assert out.count("  *") == sum(1 for r in rows if abs(r[4] - r[3]) > 2 or abs(r[6] - r[5]) > 2)
