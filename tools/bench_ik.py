@@ -8,9 +8,10 @@ arm: singular for the Jacobian). Success is judged on the achieved tip (servokin
 kinematics of the returned angles, checked against the study's closed forms in the tests),
 within 0.01 and within 1e-4 of the target on the thesis arm, and within its tolerance 0.5 mm
 and 0.005 mm on the 5-DOF arm. Each servokin solver runs twice: with tol at the arm's
-tolerance (what a user gets by default) and with the fine tolerance. The peers run with
-their defaults from the same rest pose; their answers are clamped into the limits before
-judging.
+tolerance (what a user gets by default) and with the fine tolerance; "1st search" is the share
+reached by its first search alone, i.e. what the method does without seeded restarts. The
+peers run with their defaults from the same rest pose; their answers are clamped into the
+limits before judging.
 
 Medians drift up to 2x between runs on a shared 2-core machine, so the ratios against ikpy and
 against ``analytic``, measured in the same run, are the figures to quote.
@@ -47,6 +48,7 @@ class Stats:
     median_us: float
     p95_us: float
     median_iter: float | None
+    first_search: float | None = None     # % reached by the first search alone (no restart)
 
 
 def random_targets(arm, count: int, seed: int):
@@ -56,21 +58,23 @@ def random_targets(arm, count: int, seed: int):
             for _ in range(count)]
 
 
-def summarise(name, tol_label, times_ns, errors, iterations, coarse, fine) -> Stats:
+def summarise(name, tol_label, times_ns, errors, iterations, coarse, fine,
+              first=None) -> Stats:
     times = sorted(times_ns)
     n = len(times)
     return Stats(name, tol_label,
                  100.0 * sum(e <= coarse for e in errors) / n,
                  100.0 * sum(e <= fine for e in errors) / n,
                  times[n // 2] / 1000.0, times[min(n - 1, int(0.95 * n))] / 1000.0,
-                 statistics.median(iterations) if iterations else None)
+                 statistics.median(iterations) if iterations else None,
+                 None if first is None else 100.0 * sum(first) / n)
 
 
 def bench_servokin(arm, targets, solver: str, tol: float, coarse: float, fine: float) -> Stats:
     chain = arm.chain()
     for target in targets[:50]:                      # warm up
         solve(arm, target, solver=solver, tol=tol)
-    times, errors, iterations = [], [], []
+    times, errors, iterations, first = [], [], [], []
     gc.disable()
     try:
         for target in targets:
@@ -79,9 +83,11 @@ def bench_servokin(arm, targets, solver: str, tol: float, coarse: float, fine: f
             times.append(time.perf_counter_ns() - t0)
             errors.append(math.dist(chain.tip_position(result.angles_rad), target))
             iterations.append(result.iterations)
+            # The first search is exactly a single-start run of the method (same budget).
+            first.append(result.converged and result.restarts == 0)
     finally:
         gc.enable()
-    return summarise(solver, f"{tol:g}", times, errors, iterations, coarse, fine)
+    return summarise(solver, f"{tol:g}", times, errors, iterations, coarse, fine, first)
 
 
 def ikpy_chain(arm):
@@ -200,13 +206,15 @@ def print_table(title, rows: list[Stats], coarse, fine, ikpy_median, analytic_me
     print(title)
     print(f"  {'solver':<22}{'tol':>7}  {'≤' + format(coarse, 'g'):>8} {'≤' + format(fine, 'g'):>8}"
           f"  {'median µs':>10} {'p95 µs':>10} {'med it':>7}  {'ikpy/this':>9} "
-          f"{'this/analytic':>13}")
+          f"{'this/analytic':>13} {'1st search':>10}")
     for s in rows:
         it = "-" if s.median_iter is None else f"{s.median_iter:g}"
         vs_ikpy = f"{ikpy_median / s.median_us:9.1f}x" if ikpy_median else ""
         vs_analytic = f"{s.median_us / analytic_median:12.1f}x" if analytic_median else ""
+        first = "" if s.first_search is None else f"{s.first_search:9.1f}%"
         print(f"  {s.name:<22}{s.tol:>7}  {s.ok_coarse:7.1f}% {s.ok_fine:7.1f}%  "
-              f"{s.median_us:10.1f} {s.p95_us:10.1f} {it:>7}  {vs_ikpy:>9} {vs_analytic:>13}")
+              f"{s.median_us:10.1f} {s.p95_us:10.1f} {it:>7}  {vs_ikpy:>9} {vs_analytic:>13} "
+              f"{first:>10}")
 
 
 def run_arm(path: str, count: int, seed: int, peers: bool, solvers, coarse, fine, tols):
