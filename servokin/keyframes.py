@@ -1,0 +1,434 @@
+"""Keyframe files (poses in joint space) and playing them on an arm controller.
+
+File format (TOML)::
+
+    arm = "thesis-arm.toml"                   # the arm these poses are for (informational)
+    joints = ["shoulder_ud", "shoulder_lr", "elbow"]
+    smooth = false                            # optional: pass through keyframes (see below)
+
+    [[keyframes]]
+    name = "down"                             # optional label
+    pose_deg = [85, 0, 5]                     # one angle per name in `joints`, degrees
+    time_s = 1.2                              # optional: the move into this keyframe takes
+                                              # at least this long
+    hold_s = 0.3                              # optional: stay this long after arriving
+
+``joints`` may list the arm's joints in any order; poses are reordered to the arm's order when
+the file is bound to an arm (:meth:`KeyframeFile.for_arm`), and a name the arm does not have
+(or a joint of the arm that is missing) is an error naming the file and the field.
+
+Playing (:func:`play`): the controller interpolates each move in joint space so that no joint
+goes faster than ``speed_deg_s``; a keyframe's ``time_s`` can only make its move slower, never
+faster than that speed. By default the arm arrives at every keyframe (the controller waits
+until the servos are there) before going on; ``smooth`` passes through keyframes without
+waiting (continuous motion, for recordings taken at a fixed rate), waiting only at holds and
+at the very end. Poses outside a joint's range are clamped by the controller (never sent
+outside the calibrated range); :func:`out_of_range` lists them beforehand.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
+
+from .errors import ConfigError
+from .fileio import atomic_write_text
+from .resources import resolve
+
+_TOP_KEYS = ("arm", "joints", "smooth", "keyframes")
+_FRAME_KEYS = ("name", "pose_deg", "time_s", "hold_s")
+# Poses are written with this many decimals: 0.01° is well below one tick (0.088° on X series).
+POSE_DECIMALS = 2
+
+
+@dataclass(frozen=True)
+class Keyframe:
+    """One pose (degrees, in the order of the file's ``joints``) and its optional timing."""
+
+    pose_deg: tuple[float, ...]
+    time_s: float | None = None
+    hold_s: float | None = None
+    name: str | None = None
+
+
+@dataclass(frozen=True)
+class KeyframeFile:
+    """The joint names, the keyframes, and where they came from."""
+
+    joints: tuple[str, ...]
+    keyframes: tuple[Keyframe, ...]
+    arm: str | None = None
+    smooth: bool = False
+    path: str | None = None
+
+    def for_arm(self, arm) -> "KeyframeFile":
+        """The same keyframes with poses in the arm's joint order; every joint of the arm must
+        be named exactly once (ConfigError naming the file and ``joints`` otherwise)."""
+        names = tuple(arm.joint_names)
+        missing = [n for n in names if n not in self.joints]
+        extra = [n for n in self.joints if n not in names]
+        if missing or extra:
+            parts = []
+            if missing:
+                parts.append("missing " + ", ".join(missing))
+            if extra:
+                parts.append("unknown to the arm: " + ", ".join(extra))
+            raise ConfigError(f"joints do not match the arm {getattr(arm, 'name', '')} "
+                              f"({', '.join(names)}): " + "; ".join(parts),
+                              path=self.path, field="joints")
+        order = [self.joints.index(n) for n in names]
+        frames = tuple(replace(k, pose_deg=tuple(k.pose_deg[i] for i in order))
+                       for k in self.keyframes)
+        return replace(self, joints=names, keyframes=frames)
+
+
+# -- reading --------------------------------------------------------------------------------------
+
+def _number(value, *, path, field) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"must be a number, not {value!r}", path=path, field=field)
+    if not math.isfinite(value):
+        raise ConfigError(f"must be a finite number, not {value!r}", path=path, field=field)
+    return float(value)
+
+
+def parse_keyframes(data: Mapping, *, path: str | None = None) -> KeyframeFile:
+    """A :class:`KeyframeFile` from the parsed TOML; every error names the file and field."""
+    unknown = sorted(set(data) - set(_TOP_KEYS))
+    if unknown:
+        raise ConfigError(f"unknown key(s) {', '.join(unknown)}; expected "
+                          + ", ".join(_TOP_KEYS), path=path, field=unknown[0])
+    arm = data.get("arm")
+    if arm is not None and not isinstance(arm, str):
+        raise ConfigError(f"must be a string, not {arm!r}", path=path, field="arm")
+    smooth = data.get("smooth", False)
+    if not isinstance(smooth, bool):
+        raise ConfigError(f"must be true or false, not {smooth!r}", path=path, field="smooth")
+    if "joints" not in data:
+        raise ConfigError("missing: the list of joint names the poses are for", path=path,
+                          field="joints")
+    joints = data["joints"]
+    if (not isinstance(joints, list) or not joints
+            or not all(isinstance(n, str) and n for n in joints)):
+        raise ConfigError(f"must be a non-empty list of joint names, not {joints!r}",
+                          path=path, field="joints")
+    if len(set(joints)) != len(joints):
+        twice = sorted({n for n in joints if joints.count(n) > 1})
+        raise ConfigError(f"names {', '.join(twice)} more than once", path=path, field="joints")
+    if "keyframes" not in data:
+        raise ConfigError("missing: add [[keyframes]] tables with pose_deg = [...]", path=path,
+                          field="keyframes")
+    entries = data["keyframes"]
+    if not isinstance(entries, list) or not entries:
+        raise ConfigError("needs at least one [[keyframes]] table", path=path,
+                          field="keyframes")
+    frames = []
+    for n, entry in enumerate(entries, start=1):
+        where = f"keyframes[{n}]"
+        if not isinstance(entry, Mapping):
+            raise ConfigError("must be a table", path=path, field=where)
+        unknown = sorted(set(entry) - set(_FRAME_KEYS))
+        if unknown:
+            raise ConfigError(f"unknown key(s) {', '.join(unknown)}; expected "
+                              + ", ".join(_FRAME_KEYS), path=path, field=f"{where}.{unknown[0]}")
+        if "pose_deg" not in entry:
+            raise ConfigError(f"missing: one angle in degrees per joint ({', '.join(joints)})",
+                              path=path, field=f"{where}.pose_deg")
+        pose = entry["pose_deg"]
+        if not isinstance(pose, list) or len(pose) != len(joints):
+            size = len(pose) if isinstance(pose, list) else "not a list"
+            raise ConfigError(f"must be {len(joints)} angles in degrees (for "
+                              f"{', '.join(joints)}), got {size}", path=path,
+                              field=f"{where}.pose_deg")
+        pose = tuple(_number(v, path=path, field=f"{where}.pose_deg[{i}]")
+                     for i, v in enumerate(pose, start=1))
+        timing = {}
+        for key, minimum_ok in (("time_s", False), ("hold_s", True)):
+            if key in entry:
+                value = _number(entry[key], path=path, field=f"{where}.{key}")
+                if value < 0 or (value == 0 and not minimum_ok):
+                    raise ConfigError(f"must be {'0 or more' if minimum_ok else 'above 0'} "
+                                      f"seconds, not {value:g}", path=path,
+                                      field=f"{where}.{key}")
+                timing[key] = value
+        name = entry.get("name")
+        if name is not None and not isinstance(name, str):
+            raise ConfigError(f"must be a string, not {name!r}", path=path, field=f"{where}.name")
+        frames.append(Keyframe(pose_deg=pose, name=name, **timing))
+    return KeyframeFile(joints=tuple(joints), keyframes=tuple(frames), arm=arm, smooth=smooth,
+                        path=path)
+
+
+def load_keyframes(path: str | Path, arm=None) -> KeyframeFile:
+    """Read and validate a keyframe file (a user path, or a shipped one such as
+    ``walk-cycle.toml``); with ``arm``, also bind it to the arm (see
+    :meth:`KeyframeFile.for_arm`)."""
+    file = resolve(path, what="keyframe file")
+    try:
+        data = tomllib.loads(file.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"not valid TOML ({error})", path=file) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"cannot be read ({error})", path=file) from None
+    frames = parse_keyframes(data, path=str(file))
+    return frames.for_arm(arm) if arm is not None else frames
+
+
+# -- writing --------------------------------------------------------------------------------------
+
+def _toml_string(value: str) -> str:
+    escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    return f'"{escaped}"'
+
+
+def _fmt(value: float) -> str:
+    text = f"{round(float(value), POSE_DECIMALS):.{POSE_DECIMALS}f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
+
+
+def dumps_keyframes(frames: KeyframeFile, *, comment: str | None = None) -> str:
+    """The TOML text :func:`save_keyframes` writes (poses rounded to 0.01°)."""
+    lines = []
+    if comment:
+        lines += [f"# {line}".rstrip() for line in comment.splitlines()] + [""]
+    if frames.arm:
+        lines.append(f"arm = {_toml_string(frames.arm)}")
+    lines.append("joints = [" + ", ".join(_toml_string(n) for n in frames.joints) + "]")
+    if frames.smooth:
+        lines.append("smooth = true")
+    for frame in frames.keyframes:
+        lines += ["", "[[keyframes]]"]
+        if frame.name is not None:
+            lines.append(f"name = {_toml_string(frame.name)}")
+        lines.append("pose_deg = [" + ", ".join(_fmt(a) for a in frame.pose_deg) + "]")
+        if frame.time_s is not None:
+            lines.append(f"time_s = {round(frame.time_s, 4)!r}")
+        if frame.hold_s is not None:
+            lines.append(f"hold_s = {round(frame.hold_s, 4)!r}")
+    return "\n".join(lines) + "\n"
+
+
+def save_keyframes(frames: KeyframeFile, path: str | Path, *, comment: str | None = None) -> Path:
+    """Write atomically (temporary file, fsync, rename): an interrupted save leaves the old
+    file as it was. What is written is parsed back first, so an unreadable file is never
+    saved."""
+    target = Path(path)
+    text = dumps_keyframes(frames, comment=comment)
+    parse_keyframes(tomllib.loads(text), path=str(target))
+    return atomic_write_text(target, text)
+
+
+# -- playing --------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class OutOfRange:
+    """A keyframe angle the controller will clamp."""
+
+    keyframe: int            # from 1
+    joint: str
+    asked_deg: float
+    range_deg: tuple[float, float]
+
+
+def check_in_range(frames: KeyframeFile, calibration) -> None:
+    """Refuse (ConfigError naming the file and the first bad field) a file with any angle the
+    controller would have to clamp: playing it would not be the motion the file describes."""
+    bad = out_of_range(frames, calibration)
+    if not bad:
+        return
+    first = bad[0]
+    field = f"keyframes[{first.keyframe}].pose_deg"
+    more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
+    raise ConfigError(
+        f"keyframe {first.keyframe}: {first.joint} {first.asked_deg:g}° is outside the "
+        f"angles it may be commanded to, {first.range_deg[0]:.1f}..{first.range_deg[1]:.1f}° "
+        f"(its joint limits and calibrated range){more}; nothing moved",
+        path=frames.path, field=field,
+        hint="edit the pose, or play it on an arm calibrated for it")
+
+
+def out_of_range(frames: KeyframeFile, calibration) -> list[OutOfRange]:
+    """Every angle of ``frames`` (bound to the arm) outside its joint's commandable range
+    (joint limits ∩ calibrated range)."""
+    found = []
+    for n, frame in enumerate(frames.keyframes, start=1):
+        for joint, angle in zip(calibration.joints, frame.pose_deg):
+            lo, hi = joint.angle_range_deg
+            if angle < lo - 1e-9 or angle > hi + 1e-9:
+                found.append(OutOfRange(n, joint.joint, angle, (lo, hi)))
+    return found
+
+
+@dataclass(frozen=True)
+class PlayedKeyframe:
+    """What one keyframe of a play did."""
+
+    loop: int                          # from 1
+    index: int                         # keyframe number, from 1
+    name: str | None
+    requested_deg: tuple[float, ...]
+    commanded_deg: tuple[float, ...]   # after clamping and rounding to ticks
+    achieved_deg: tuple[float, ...]    # present positions when the move ended
+    clamped: tuple[str, ...]
+    waited: bool                       # the controller waited for the arm to arrive
+    reached: bool                      # arrived (always True when not waited for)
+    duration_s: float                  # the move, its time_s padding and its hold
+    speed_deg_s: float                 # the top joint speed of this move
+
+    def to_json(self) -> dict:
+        return {"type": "keyframe", "loop": self.loop, "keyframe": self.index,
+                "name": self.name, "requested_deg": list(self.requested_deg),
+                "commanded_deg": [round(a, 4) for a in self.commanded_deg],
+                "achieved_deg": [round(a, 4) for a in self.achieved_deg],
+                "clamped": list(self.clamped), "waited": self.waited, "reached": self.reached,
+                "duration_s": round(self.duration_s, 4),
+                "speed_deg_s": round(self.speed_deg_s, 4)}
+
+
+def play(controller, frames: KeyframeFile, *, speed_deg_s: float, loops: int | None = 1,
+         smooth: bool | None = None,
+         on_keyframe: Callable[[PlayedKeyframe], None] | None = None) -> list[PlayedKeyframe]:
+    """Play ``frames`` (bound to the controller's arm) ``loops`` times (None: until
+    interrupted). See the module docstring for the timing rules. Returns (and passes to
+    ``on_keyframe``) one :class:`PlayedKeyframe` per keyframe reached; Ctrl-C propagates, with
+    the controller left as the last move left it (its ``close`` then holds or turns torque
+    off)."""
+    if tuple(frames.joints) != tuple(controller.arm.joint_names):
+        frames = frames.for_arm(controller.arm)
+    smooth = frames.smooth if smooth is None else smooth
+    clock, sleep = controller.clock, controller.sleep
+    played: list[PlayedKeyframe] = []
+    count = len(frames.keyframes)
+    current = tuple(controller.present_deg())
+    loop = 0
+    while loops is None or loop < loops:
+        loop += 1
+        for n, frame in enumerate(frames.keyframes, start=1):
+            last = loops is not None and loop == loops and n == count
+            t0 = clock()
+            goal = _clamped(controller.calibration, frame.pose_deg)
+            delta = max(abs(a - b) for a, b in zip(goal, current))
+            speed = speed_deg_s
+            if frame.time_s is not None and delta > 0:
+                speed = min(speed_deg_s, delta / frame.time_s)
+            wait = not smooth or bool(frame.hold_s) or last
+            report = controller.move_joints(frame.pose_deg, speed_deg_s=speed, wait=wait)
+            current = tuple(report.commanded_deg)
+            if frame.time_s is not None:
+                left = frame.time_s - (clock() - t0)
+                if left > 0:
+                    sleep(left)
+            if frame.hold_s:
+                sleep(frame.hold_s)
+            record = PlayedKeyframe(
+                loop=loop, index=n, name=frame.name, requested_deg=tuple(frame.pose_deg),
+                commanded_deg=tuple(report.commanded_deg),
+                achieved_deg=tuple(report.achieved_deg), clamped=tuple(report.clamped),
+                waited=wait, reached=report.reached, duration_s=clock() - t0,
+                speed_deg_s=speed)
+            played.append(record)
+            if on_keyframe is not None:
+                on_keyframe(record)
+    return played
+
+
+def _clamped(calibration, pose_deg) -> tuple[float, ...]:
+    out = []
+    for joint, angle in zip(calibration.joints, pose_deg):
+        lo, hi = joint.angle_range_deg
+        out.append(min(max(angle, lo), hi))
+    return tuple(out)
+
+
+def planned_duration_s(frames: KeyframeFile, start_deg: Sequence[float], speed_deg_s: float) -> float:
+    """A lower bound of one pass's duration (moves at the speed, time_s and holds), for
+    deciding whether a play is long enough for a progress bar."""
+    total = 0.0
+    current = tuple(start_deg)
+    for frame in frames.keyframes:
+        delta = max(abs(a - b) for a, b in zip(frame.pose_deg, current))
+        move = delta / speed_deg_s
+        total += max(move, frame.time_s or 0.0) + (frame.hold_s or 0.0)
+        current = frame.pose_deg
+    return total
+
+
+# -- recording ------------------------------------------------------------------------------------
+
+class Recorder:
+    """Captures the controller's present pose as keyframes (the arm moved by hand, torque off).
+
+    :meth:`on_enter` captures one keyframe per line from ``next_line``; :meth:`at_rate` samples
+    continuously. Both stop at Ctrl-C by letting ``KeyboardInterrupt`` through: ``frames``
+    keeps everything captured until then, so the caller can still save it.
+    """
+
+    def __init__(self, controller) -> None:
+        self.controller = controller
+        self.frames: list[Keyframe] = []
+        self.timed = False
+        self._last_time: float | None = None
+
+    def capture(self, *, timed: bool = False) -> Keyframe:
+        """One keyframe from the present positions; with ``timed``, its ``time_s`` is the time
+        since the previous capture (none for the first)."""
+        now = self.controller.clock()
+        pose = tuple(round(a, POSE_DECIMALS) for a in self.controller.present_deg())
+        time_s = None
+        if timed and self._last_time is not None:
+            time_s = max(round(now - self._last_time, 4), 1e-4)
+        self._last_time = now
+        frame = Keyframe(pose_deg=pose, time_s=time_s)
+        self.frames.append(frame)
+        return frame
+
+    def on_enter(self, next_line: Callable[[], str | None],
+                 on_capture: Callable[[int, Keyframe], None] | None = None, *,
+                 before_capture: Callable[[], None] | None = None) -> None:
+        """One keyframe per empty line; ``q`` (or the end of input) stops. ``before_capture``
+        runs right before each capture (a simulated hand moves the arm there)."""
+        while True:
+            line = next_line()
+            if line is None or line.strip().lower() in ("q", "quit", "stop"):
+                return
+            if before_capture is not None:
+                before_capture()
+            frame = self.capture()
+            if on_capture is not None:
+                on_capture(len(self.frames), frame)
+
+    def at_rate(self, rate_hz: float, *, stop: Callable[[], bool] = lambda: False,
+                duration_s: float | None = None,
+                on_capture: Callable[[int, Keyframe], None] | None = None,
+                before_capture: Callable[[], None] | None = None) -> None:
+        """Capture ``rate_hz`` keyframes per second until ``stop()`` is true or ``duration_s``
+        has passed (each with its ``time_s``, so playing reproduces the pace);
+        ``before_capture`` runs right before each capture."""
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate must be a positive number of Hz, not {rate_hz!r}")
+        self.timed = True
+        clock, sleep = self.controller.clock, self.controller.sleep
+        period = 1.0 / rate_hz
+        start = clock()
+        next_time = start
+        while True:
+            if before_capture is not None:
+                before_capture()
+            frame = self.capture(timed=True)
+            if on_capture is not None:
+                on_capture(len(self.frames), frame)
+            next_time += period
+            if duration_s is not None and next_time - start > duration_s + 1e-9:
+                return
+            if stop():
+                return
+            pause = next_time - clock()
+            if pause > 0:
+                sleep(pause)
+
+    def keyframe_file(self, *, arm: str | None = None) -> KeyframeFile:
+        return KeyframeFile(joints=tuple(self.controller.arm.joint_names),
+                            keyframes=tuple(self.frames), arm=arm, smooth=self.timed)
