@@ -99,7 +99,7 @@ def _vec(values) -> list[float]:
 
 
 def _fmt(point, digits: int = 4) -> str:
-    return "(" + ", ".join(f"{v:.{digits}f}" for v in point) + ")"
+    return "(" + ", ".join(f"{round(v, digits) + 0.0:.{digits}f}" for v in point) + ")"
 
 
 # -- fk ----------------------------------------------------------------------------------------
@@ -185,12 +185,13 @@ def _as_json(result, error, args) -> str:
 def _print_text(arm, result) -> None:
     units = arm.units
     reached = "reached" if result.converged else "did NOT reach"
-    print(f"{result.tip_name} {reached} {_fmt(result.target, 3)}: error {result.error:.2g} "
+    print(f"{result.tip_name} {reached} {_fmt(result.target, 3)}: error {result.error:.3g} "
           f"{units} (tolerance {result.tolerance:g})")
     print(f"solver {result.solver}: {result.message}")
     width = max(len(n) for n in result.joint_names)
     for name, value, revolute in zip(result.joint_names, result.angles_deg, result._revolute):
         unit = "°" if revolute else f" {units}"
+        value = 0.0 if abs(value) < 5e-4 else value       # no "-0.000"
         print(f"  {name:<{width}}  {value:9.3f}{unit}")
     print(f"tip at {_fmt(result.tip_position)} {units}")
 
@@ -254,10 +255,10 @@ def _run_file(arm, path: Path, args, options) -> int:
         if args.json:
             print(_as_json(result, error, args), flush=True)
             continue
-        angles = " ".join(f"{v:8.3f}" for v in result.angles_deg)
+        angles = " ".join(f"{round(v, 3) + 0.0:8.3f}" for v in result.angles_deg)
         status = ("out of reach" if error is not None
                   else "converged" if result.converged else "NOT converged")
-        print(f"{_fmt(target, 3)} -> [{angles}]  error {result.error:.2g}  "
+        print(f"{_fmt(target, 3)} -> [{angles}]  error {result.error:.3g}  "
               f"{result.solver}, {result.iterations} it  {status}", flush=True)
     if failures:
         print(f"servokin: {failures} of {len(targets)} targets not reached", file=sys.stderr)

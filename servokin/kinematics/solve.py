@@ -319,4 +319,6 @@ def analytic_batch(arm: Arm, targets, start_rad=None, tip: str | None = None):
 
 
 def _fmt(point) -> str:
-    return "(" + ", ".join(f"{v:.4g}" for v in point) + ")"
+    # Rounding residue (1e-8 of a coordinate) would print as noise such as -5.049e-08.
+    scale = max(1.0, *(abs(v) for v in point))
+    return "(" + ", ".join(f"{(v if abs(v) > 1e-9 * scale else 0.0):.4g}" for v in point) + ")"
