@@ -166,7 +166,8 @@ def _unreachable(arm: Arm, target, tips, start, best_effort: bool, solver: str, 
 
 def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: str = "auto",
           tol: float | None = None, max_iter: int | None = None, gain: float | None = None,
-          best_effort: bool = False, keep_path: bool = False) -> SolveResult:
+          best_effort: bool = False, keep_path: bool = False,
+          path: bool | None = None) -> SolveResult:
     """Joint angles that put a tip at ``target``.
 
     Parameters
@@ -193,6 +194,8 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         raising UnreachableError.
     keep_path : bool
         Record every intermediate pose in ``SolveResult.path``.
+    path : bool, optional
+        The same as ``keep_path`` (the name the issue's call shape uses).
 
     Raises
     ------
@@ -206,6 +209,8 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         ``analytic`` on a chain without a closed form, or an unknown tip.
     """
     target = check_point(target)
+    if path is not None:
+        keep_path = keep_path or bool(path)
     if solver not in _SOLVER_SET:
         raise UsageError(f"unknown solver {solver!r}", hint="one of " + ", ".join(SOLVERS))
     tol = arm.tolerance if tol is None else check_positive(tol, "tolerance")

@@ -181,6 +181,9 @@ def test_path_records_every_step(thesis):
     # The study's scheme moves 10 % of the remaining error per step: it shrinks steadily.
     assert all(b < a for a, b in zip(errors, errors[1:]))
     assert solve(thesis, (2.0, 5.5, 2.0)).path is None
+    # ``path=True`` is the same request under the name.
+    same = solve(thesis, (2.0, 5.5, 2.0), solver="jacobian", start_rad=(0, 0, 1.0), path=True)
+    assert same.path == result.path
 
 
 def test_unreachable_target_names_the_nearest_point(thesis):
