@@ -1,5 +1,359 @@
-"""Placeholder: this command group is being written (see the issue tracker)."""
+"""``servokin record FILE`` and ``servokin play FILE``: keyframes in joint space (the file
+format and the timing rules are in :mod:`servokin.keyframes`).
+
+record
+    Torque off; the user moves the arm by hand. Enter captures a keyframe (``q`` then Enter,
+    or the end of input, stops); with ``--rate HZ`` the pose is sampled continuously until
+    Enter (or ``--duration``). The file is written atomically at the end. Ctrl-C also ends
+    the recording and *keeps what was captured*: those keyframes are saved (atomically, so
+    the file is either the complete new one or the old one); with nothing captured, nothing
+    is written and an existing file stays as it was.
+
+play
+    The whole file is checked before anything moves: a file that cannot be parsed, names a
+    joint the arm does not have (or misses one) or asks for an angle outside a joint's
+    commandable range (limits ∩ calibration) is one clear error. Then each keyframe is
+    reached in joint space at up to ``--speed`` degrees per second; ``--loop`` repeats.
+    Ctrl-C leaves the arm holding where it is (``--torque-off``: limp) and closes the port.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import math
+import sys
+import time
+from pathlib import Path
+
+from ..errors import EXIT_NOT_REACHED, UsageError
+from . import add_command
+from .lineinput import LineReader, check_output
+from .liveplot import add_plot_options, check_plot_options, live_plot
+from .output import emit_json, fmt_angles, progress
+from .session import is_mock, load_arm_and_calibration, open_controller
+
+PLAY_SPEED_DEG_S = 30.0
+MAX_RATE_HZ = 100.0           # above this the bus, not the hand, sets the pace
+PROGRESS_AFTER_S = 5.0        # plays planned to last longer get a progress bar
+ROWS_UP_TO = 40               # keyframes per pass printed one by one; longer files: per pass
+HAND_STEP_S = 0.5             # simulated hand, Enter mode: time along its swing per capture
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, not {text!r}")
+    return value
+
+
+def _passes(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
+    return value
+
+
+def _simulated(port: str) -> bool:
+    return is_mock(port) or str(port).startswith("sim://")
+
+
+def _where(port: str) -> str:
+    return "the simulated arm (mock://)" if is_mock(port) else port
+
+
+def _left(state: str) -> str:
+    return "with its torque off" if state == "torque off" else state
 
 
 def register(subparsers, common) -> None:
-    return None
+    p = add_command(
+        subparsers, common, "record", help="record keyframes by moving the arm by hand",
+        description="Torque goes off and you move the arm by hand: each Enter captures the "
+                    "present pose as a keyframe; q then Enter (or Ctrl-D) saves and stops. "
+                    "With --rate HZ the pose is sampled continuously until Enter (or "
+                    "--duration), each keyframe with its time, so play reproduces the pace. "
+                    "The file is written atomically at the end; Ctrl-C also stops and keeps "
+                    "what was captured (nothing captured: nothing written). On the simulated "
+                    "arm (mock://, sim://) --simulate-hand lets a simulated hand swing it.",
+        example="servokin record wave.toml --port /dev/ttyUSB0          # Enter per keyframe\n"
+                "servokin record swing.toml --rate 20 --duration 4 --simulate-hand")
+    p.add_argument("file", metavar="FILE", help="keyframe file to write (TOML)")
+    p.add_argument("--rate", type=_positive, default=None, metavar="HZ",
+                   help=f"sample continuously at HZ (at most {MAX_RATE_HZ:g}) until Enter")
+    p.add_argument("--duration", type=_positive, default=None, metavar="S",
+                   help="with --rate: stop after S seconds")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing FILE without asking (never a shipped one)")
+    p.add_argument("--simulate-hand", action="store_true",
+                   help="mock:// and sim:// only: a simulated hand swings the arm while you "
+                        "record")
+    p.set_defaults(run=run_record)
+
+    p = add_command(
+        subparsers, common, "play", help="play a keyframe file on the arm",
+        description="Move the arm through the keyframes of FILE, interpolated in joint space "
+                    "so that no joint goes faster than --speed; a keyframe's time_s can only "
+                    "make its move slower, hold_s waits there. The whole file is checked "
+                    "first: a file that does not parse, names a joint the arm lacks, or asks "
+                    "for an angle outside a joint's range is refused before anything moves. "
+                    "Ctrl-C leaves the arm holding its position (or limp with --torque-off) "
+                    "and the port closed. Exit code 1 when the arm did not arrive somewhere.",
+        example="servokin play thesis-arm-walk.keyframes.toml --loop 3\n"
+                "servokin play swing.toml --speed 60 --loop --plot   # until Ctrl-C\n"
+                "servokin play thesis-arm-walk.keyframes.toml --save-plot walk.png")
+    p.add_argument("file", metavar="FILE",
+                   help="keyframe file (yours, or a shipped one such as "
+                        "thesis-arm-walk.keyframes.toml)")
+    p.add_argument("--speed", type=_positive, default=PLAY_SPEED_DEG_S, metavar="DEG_S",
+                   help=f"top joint speed in degrees per second (default "
+                        f"{PLAY_SPEED_DEG_S:g})")
+    p.add_argument("--loop", type=_passes, nargs="?", const=0, default=1, metavar="N",
+                   help="play N times; --loop alone repeats until Ctrl-C")
+    p.add_argument("--torque-off", action="store_true",
+                   help="turn torque off at the end (the arm goes limp); default: hold")
+    add_plot_options(p)
+    p.set_defaults(run=run_play)
+
+
+# -- record ---------------------------------------------------------------------------------------
+
+def _arm_name(arm) -> str | None:
+    return Path(arm.path).name if getattr(arm, "path", None) else arm.name
+
+
+def _make_hand(controller, args, sim_name):
+    from ..simhand import SimulatedHand
+
+    if is_mock(args.port):
+        sim_bus = controller.bus.sim
+    else:
+        from ..sim.registry import BUSES
+
+        sim_bus = BUSES.get(sim_name)
+    return SimulatedHand(sim_bus, controller.calibration, clock=controller.clock,
+                         sleep=controller.sleep)
+
+
+def run_record(args) -> int:
+    from ..keyframes import Recorder, save_keyframes
+    from .calibrate import _forget_bus, _named_sim_port
+
+    if args.duration is not None and args.rate is None:
+        raise UsageError("--duration goes with --rate (sampling continuously)")
+    if args.rate is not None and args.rate > MAX_RATE_HZ:
+        raise UsageError(f"--rate {args.rate:g} is above {MAX_RATE_HZ:g} Hz",
+                         hint="the servos cannot be read faster; 10 to 50 Hz is plenty")
+    simulated = _simulated(args.port)
+    if args.simulate_hand and not simulated:
+        raise UsageError(f"--simulate-hand only works on mock:// and sim://, not on "
+                         f"{args.port}: on a real arm, your hand moves the joints")
+    if simulated and not args.simulate_hand:
+        raise UsageError(f"on {args.port} (a simulated arm) nobody can move the servos by "
+                         "hand", hint="add --simulate-hand to let a simulated hand swing them")
+    if not str(args.file).lower().endswith(".toml"):
+        raise UsageError(f"{args.file}: keyframe files are TOML; give a name ending in .toml")
+    arm, _ = load_arm_and_calibration(args)      # bad arm or calibration: fail before asking
+    reader = LineReader()
+    target = check_output(args.file, force=args.force, reader=reader, what="keyframes")
+    shown_port = args.port
+    made_up = sim_name = None
+    if str(args.port).startswith("sim://"):
+        port, sim_name, invented = _named_sim_port(args.port)
+        made_up = sim_name if invented else None
+        args = argparse.Namespace(**{**vars(args), "port": port})
+    err = sys.stderr if args.json else sys.stdout
+    try:
+        controller = open_controller(args, torque_off_on_exit=True)
+    except BaseException:
+        _forget_bus(made_up)
+        raise
+    recorder = Recorder(controller)
+    interrupted = False
+    state = "closed"
+    try:
+        controller.disable()
+        names = controller.arm.joint_names
+        hand = _make_hand(controller, args, sim_name) if args.simulate_hand else None
+        print(f"servokin record: {arm.name} on {_where(shown_port)}; torque is OFF (support "
+              "the arm): move it by hand.", file=err, flush=True)
+        if args.rate is None:
+            print("Enter captures a keyframe; q then Enter (or Ctrl-D) saves and stops; Ctrl-C "
+                  "saves what was captured.", file=err, flush=True)
+        else:
+            until = f"for {args.duration:g} s or " if args.duration else ""
+            print(f"sampling at {args.rate:g} Hz {until}until Enter; Ctrl-C saves what was "
+                  "captured.", file=err, flush=True)
+
+        outside = []
+
+        def shown(n, frame):
+            for joint, angle in zip(controller.calibration.joints, frame.pose_deg):
+                lo, hi = joint.angle_range_deg
+                if not lo - 0.05 <= angle <= hi + 0.05:
+                    outside.append(n)
+                    print(f"warning: keyframe {n}: {joint.joint} at {angle:.1f}° is outside "
+                          f"{lo:.1f}..{hi:.1f}°; play will refuse the file until it is "
+                          "edited", file=sys.stderr, flush=True)
+            if args.json:
+                emit_json({"type": "keyframe", "keyframe": n, "pose_deg": list(frame.pose_deg),
+                           "time_s": frame.time_s})
+            elif args.rate is None:
+                print(f"keyframe {n}: {fmt_angles(names, frame.pose_deg)}", flush=True)
+
+        if hand is not None:
+            hand.glide(hand.swing_ticks(0.0))     # to where its swing starts, at its pace
+
+        def stop() -> bool:
+            # Enter stops; the end of the input does too, unless --duration says when.
+            ready = reader.line_ready()
+            return ready and not (reader.ended and args.duration is not None)
+
+        try:
+            if args.rate is None:
+                step = [0.0]
+
+                def hand_moves():
+                    step[0] += HAND_STEP_S
+                    hand.glide(hand.swing_ticks(step[0]))
+
+                recorder.on_enter(reader.read_line, shown,
+                                  before_capture=hand_moves if hand else None)
+            else:
+                t0 = controller.clock()
+
+                def hand_follows():
+                    hand.put(hand.swing_ticks(controller.clock() - t0))
+
+                recorder.at_rate(args.rate, stop=stop, duration_s=args.duration,
+                                 on_capture=shown,
+                                 before_capture=hand_follows if hand else None)
+        except KeyboardInterrupt:
+            interrupted = True
+        state = controller.close(torque_off=True)
+    finally:
+        controller.close(torque_off=True)
+        _forget_bus(made_up)
+    count = len(recorder.frames)
+    if count:
+        how = "a simulated hand" if args.simulate_hand else "hand"
+        pace = f"sampled at {args.rate:g} Hz" if args.rate else "one keyframe per Enter"
+        stamp = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
+        save_keyframes(recorder.keyframe_file(arm=_arm_name(arm)), target, comment=(
+            f"Recorded with `servokin record` on {shown_port} ({how}, {pace}), {stamp}.\n"
+            "Play it with: servokin play " + str(args.file)))
+    if args.json:
+        emit_json({"type": "summary", "file": str(target) if count else None,
+                   "keyframes": count, "rate_hz": args.rate, "interrupted": interrupted,
+                   "left": state})
+    else:
+        if interrupted:
+            print("interrupted", file=sys.stderr)
+        if count:
+            print(f"wrote {target}: {count} keyframe{'s' if count != 1 else ''}; the arm is "
+                  f"left {_left(state)}. Play it with: servokin play {args.file}")
+        else:
+            print(f"nothing was captured, so {target} was not written; the arm is left "
+                  f"{_left(state)}", file=sys.stderr)
+    if interrupted:
+        raise KeyboardInterrupt
+    return 0 if count else EXIT_NOT_REACHED
+
+
+# -- play -----------------------------------------------------------------------------------------
+
+ROW_FMT = "{:>4}  {:>3}  {:<10}  {:<48}  {:>7}  {}"
+
+
+def run_play(args) -> int:
+    from ..keyframes import check_in_range, load_keyframes, planned_duration_s, play
+
+    check_plot_options(args)
+    arm, calibration = load_arm_and_calibration(args)
+    frames = load_keyframes(args.file, arm)
+    check_in_range(frames, calibration)          # before the port is even opened
+    loops = None if args.loop == 0 else args.loop
+    count = len(frames.keyframes)
+    names = arm.joint_names
+    one_by_one = count <= ROWS_UP_TO
+    played = []
+    started = time.monotonic()
+    interrupted = False
+    with open_controller(args, speed_deg_s=args.speed,
+                         torque_off_on_exit=args.torque_off) as controller:
+        start_deg = controller.present_deg()
+        # The first pass starts from wherever the arm is; the others from the last keyframe.
+        first_s = planned_duration_s(frames, start_deg, args.speed)
+        again_s = planned_duration_s(frames, frames.keyframes[-1].pose_deg, args.speed)
+        planned_s = None if loops is None else first_s + again_s * (loops - 1)
+        if not args.json:
+            if loops is None:
+                passes = f"until Ctrl-C, about {again_s:.1f} s a pass"
+            else:
+                passes = (f"{loops} pass{'es' if loops != 1 else ''}, at least "
+                          f"{planned_s:.1f} s")
+            print(f"servokin play: {Path(frames.path).name} ({count} keyframes"
+                  f"{', smooth' if frames.smooth else ''}) on {_where(args.port)}; joints at up "
+                  f"to {args.speed:g}°/s; {passes}", flush=True)
+            if one_by_one:
+                print(ROW_FMT.format("pass", "#", "name", "commanded", "time s", "").rstrip(),
+                      flush=True)
+        total = None if loops is None else count * loops
+        long_play = planned_s is not None and planned_s > PROGRESS_AFTER_S
+        bar = progress("playing", total) if long_play and not args.json else _no_bar()
+        title = f"servokin play: {Path(frames.path).name}"
+        with live_plot(args, controller, title=title, keep_open=True), bar as update:
+            def on_keyframe(record):
+                played.append(record)
+                if args.json:
+                    emit_json(record.to_json())
+                elif one_by_one:
+                    status = "" if record.reached else "did not arrive"
+                    if record.clamped:
+                        status = "clamped " + ", ".join(record.clamped)
+                    print(ROW_FMT.format(record.loop, record.index, record.name or "",
+                                         fmt_angles(names, record.commanded_deg, 1),
+                                         f"{record.duration_s:.2f}", status).rstrip(),
+                          flush=True)
+                elif record.index == count:
+                    print(f"pass {record.loop} done", flush=True)
+                if total is not None:
+                    update(len(played), total)
+
+            try:
+                play(controller, frames, speed_deg_s=args.speed, loops=loops,
+                     on_keyframe=on_keyframe)
+            except KeyboardInterrupt:
+                interrupted = True
+        state = controller.close()
+    duration = time.monotonic() - started
+    missed = sum(1 for r in played if not r.reached)
+    if args.json:
+        emit_json({"type": "summary", "file": frames.path, "keyframes": count,
+                   "played": len(played), "passes": loops, "speed_deg_s": args.speed,
+                   "not_reached": missed, "duration_s": round(duration, 3), "left": state,
+                   "interrupted": interrupted})
+    else:
+        if interrupted:
+            print(f"interrupted after {len(played)} keyframe{'s' if len(played) != 1 else ''}",
+                  flush=True)
+        print(f"played {len(played)} keyframes in {duration:.1f} s"
+              + (f", {missed} not reached" if missed else "")
+              + f"; the arm is left {_left(state)}", flush=True)
+    if interrupted:
+        raise KeyboardInterrupt
+    return EXIT_NOT_REACHED if missed else 0
+
+
+class _no_bar:
+    def __enter__(self):
+        return lambda done, total: None
+
+    def __exit__(self, *exc):
+        return False
