@@ -32,7 +32,7 @@ from .buses.base import Bus, Progress, ServoInfo
 from .calibration import Calibration
 from .errors import CommunicationError, PortError, ServokinError
 from .probe import (FACTORY_ID, BusOpener, bauds_for, describe, info_json, plan, protocol_order,
-                    search, total_pings)
+                    search, second_servo, total_pings)
 
 #: what a USB adapter adds to a read at best (a USB frame each way, the adapter's own latency
 #: at 1 ms): a read slower than wire + return delay + this points at the latency timer
@@ -177,6 +177,7 @@ class Doctor:
     def check_answers(self, bus: Bus) -> dict[int, ServoInfo]:
         answering: dict[int, ServoInfo] = {}
         missing = []
+        first = len(self.checks)
         for joint in self.calibration.joints:
             try:
                 info = bus.ping(joint.servo_id)
@@ -192,6 +193,19 @@ class Doctor:
             if info is None:
                 missing.append(joint)
                 continue
+            if info.model_number == joint.spec.model_number:
+                bus.set_model(joint.servo_id, joint.spec)
+            doubt = second_servo(bus, joint.servo_id)
+            if doubt is not None:
+                # identical pings come through intact; reads of two positions do not
+                self.add(Check(
+                    "answers", False,
+                    f"more than one servo answers at id {joint.servo_id} ({joint.joint}): "
+                    f"{doubt}", servo_id=joint.servo_id, joint=joint.joint,
+                    hint="two servos share this id (new servos all ship as id 1): connect "
+                         "them one at a time and run `servokin setup`",
+                    data={"found": info_json(info)}))
+                continue
             answering[joint.servo_id] = info
             self.add(Check("answers", True,
                            f"{_who(joint.servo_id, joint.joint)} answers at {bus.baud} bps",
@@ -201,6 +215,10 @@ class Doctor:
             bus.close()   # the search re-opens the port at other rates
             self._explain_missing(missing, everyone_missing=not answering and
                                   len(missing) == len(self.calibration.joints))
+            # in the arm's joint order, as every other check
+            order = {j.joint: i for i, j in enumerate(self.calibration.joints)}
+            self.checks[first:] = sorted(self.checks[first:],
+                                         key=lambda c: order.get(c.joint, len(order)))
         return answering
 
     def _explain_missing(self, missing, *, everyone_missing: bool) -> None:

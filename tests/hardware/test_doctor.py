@@ -95,6 +95,15 @@ def test_a_new_servo_not_yet_set_up_is_recognised(capsys):
     assert bad["hint"] == "connect only that servo and run `servokin setup --joint elbow`"
 
 
+def test_two_servos_at_one_id(capsys):
+    # elbow's servo was set up as id 2 by mistake: both answer pings intact, reads collide
+    code, data = doctor(capsys, "sim://?ids=1,2,2&position=2048,2048,2100")
+    bad = problems(data)
+    assert code == 3 and [(c["name"], c["id"]) for c in bad] == [("answers", 2), ("answers", 3)]
+    assert bad[0]["message"].startswith("more than one servo answers at id 2 (shoulder_lr)")
+    assert "run `servokin setup`" in bad[0]["hint"]
+
+
 def test_a_missing_servo(capsys):
     code, data = doctor(capsys, "sim://?ids=1,2")
     (bad,) = problems(data)
