@@ -301,3 +301,53 @@ def test_thesis_table_explains_every_row_that_differs(capsys):
         assert f"  {move}: " in out
     assert "NO EXPLANATION" not in out and "{" not in out
     assert out.count("  *") == sum(1 for r in rows if abs(r[4] - r[3]) > 2 or abs(r[6] - r[5]) > 2)
+
+
+WIDE_ARM = {
+    # The study's geometry with wide limits: up to four exact solutions per target.
+    "units": "unit", "tolerance": 0.01,
+    "joints": [
+        {"name": "ud", "axis": [1, 0, 0], "origin": [1.2, 6.4, 0.0], "limits_deg": [-180, 180]},
+        {"name": "lr", "parent": "ud", "axis": [0, 1, 0], "limits_deg": [-180, 180]},
+        {"name": "elbow", "parent": "lr", "axis": [1, 0, 0], "origin": [0, 0, 1.5],
+         "limits_deg": [-150, 150]},
+    ],
+    "tips": [{"name": "hand", "parent": "elbow", "origin": [0, 0, 1.5]}],
+}
+
+
+def test_analytic_picks_the_solution_nearest_the_start():
+    from servokin.kinematics import Arm, parse_arm
+
+    arm = Arm(parse_arm(WIDE_ARM, "wide.toml"))
+    chain, closed = arm.parts("hand")
+    rng = random.Random(4)
+    several = 0
+    for _ in range(200):
+        target = chain.tip_position(random_pose(chain, rng))
+        start = random_pose(chain, rng)
+        candidates = closed.candidates(target, start)
+        for c in candidates:
+            assert math.dist(chain.tip_position(c), target) < 1e-9
+        several += len(candidates) > 1
+        result = solve(arm, target, start_rad=start, solver="analytic")
+        distance = sum((a - b) ** 2 for a, b in zip(result.angles_rad, start))
+        assert result.converged and within_limits(chain, result.angles_rad)
+        assert distance <= min(sum((a - b) ** 2 for a, b in zip(c, start))
+                               for c in candidates) + 1e-12
+    assert several > 150          # the choice is really exercised
+
+
+def test_analytic_batch_picks_the_same_solutions_on_a_wide_arm():
+    from servokin.kinematics import Arm, parse_arm
+
+    arm = Arm(parse_arm(WIDE_ARM, "wide.toml"))
+    chain = arm.chain()
+    rng = random.Random(6)
+    targets = np.array([chain.tip_position(random_pose(chain, rng)) for _ in range(200)])
+    starts = np.array([random_pose(chain, rng) for _ in range(200)])
+    angles, found = analytic_batch(arm, targets, starts)
+    assert found.all()
+    for i in range(200):
+        scalar = solve(arm, targets[i], start_rad=starts[i], solver="analytic")
+        assert angles[i] == pytest.approx(scalar.angles_rad, abs=1e-9)
