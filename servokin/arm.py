@@ -240,8 +240,15 @@ class ArmController:
         from .kinematics import solve
 
         start = self._start_rad()
-        result = solve(self.arm, target, tip=tip, start_rad=start, solver=solver,
-                       keep_path=stream, **solve_options)
+        try:
+            result = solve(self.arm, target, tip=tip, start_rad=start, solver=solver,
+                           keep_path=stream, **solve_options)
+        except OverflowError:
+            # A finite but enormous target (1e154) overflows the solvers' arithmetic: it is
+            # out of reach, and must be one clear error, not a traceback.
+            raise UnreachableError(
+                f"the target {tuple(target)} is far out of reach (its coordinates overflow "
+                f"the solver's arithmetic); the arm did not move", target=tuple(target)) from None
         if not result.converged:
             raise UnreachableError(
                 f"the {result.solver} solver did not reach {tuple(result.target)}: "
