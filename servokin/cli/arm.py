@@ -7,6 +7,7 @@ import math
 
 from ..errors import EXIT_NOT_REACHED, UnreachableError, UsageError
 from . import add_command
+from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_angles, fmt_point, progress, table
 from .session import (is_mock, load_arm_and_calibration, open_controller, open_plain_bus)
 
@@ -90,7 +91,7 @@ def register(subparsers, common) -> None:
                     "move there at a safe speed. A target out of reach moves nothing and "
                     "exits with code 1.",
         example="servokin move 2.0 5.5 2.0\nservokin move 2.0 5.5 2.0 --solver ccd --stream "
-                "--json")
+                "--json\nservokin move 2.0 5.5 2.0 --stream --save-plot move.png")
     for axis in "XYZ":
         p.add_argument(axis, type=_number, help=f"target {axis.lower()}")
     p.add_argument("--solver", default="auto",
@@ -102,16 +103,18 @@ def register(subparsers, common) -> None:
                                                "first, or the one whose workspace holds "
                                                "the target)")
     _motion_options(p)
+    add_plot_options(p)
     p.set_defaults(run=run_move)
 
     p = add_command(
         subparsers, common, "joints", help="move to joint angles (degrees)",
         description="Move every joint to the given angle in degrees, in the arm's joint "
                     "order. Angles beyond a joint's range are clamped to it (and reported).",
-        example="servokin joints 30 0 45 --speed 20")
+        example="servokin joints 30 0 45 --speed 20\nservokin joints 30 0 45 --plot")
     p.add_argument("angles", nargs="+", type=_number, metavar="ANGLE",
                    help="one angle per joint, degrees")
     _motion_options(p)
+    add_plot_options(p)
     p.set_defaults(run=run_joints)
 
     p = add_command(
@@ -280,28 +283,35 @@ def _print_report(args, controller, report, state: str) -> None:
 
 
 def run_move(args) -> int:
+    check_plot_options(args)
     target = (args.X, args.Y, args.Z)
     with _controller(args) as controller:
-        try:
-            report = controller.move_to(target, solver=args.solver, tip=args.tip,
-                                        stream=args.stream, timeout_s=args.timeout)
-        except UnreachableError as error:
-            if not args.json:
-                raise
-            present = controller.present_deg()
-            emit_json({"target": list(target), "angles_deg": None, "ticks": None,
-                       "achieved": list(controller.tip_at(present)), "error": error.distance,
-                       "converged": False, "nearest": list(error.nearest or ()) or None,
-                       "message": str(error)})
-            return error.exit_code
+        with live_plot(args, controller, title=f"servokin move {fmt_point(target)}",
+                       keep_open=True):
+            try:
+                report = controller.move_to(target, solver=args.solver, tip=args.tip,
+                                            stream=args.stream, timeout_s=args.timeout)
+            except UnreachableError as error:
+                if not args.json:
+                    raise
+                present = controller.present_deg()
+                emit_json({"target": list(target), "angles_deg": None, "ticks": None,
+                           "achieved": list(controller.tip_at(present)),
+                           "error": error.distance, "converged": False,
+                           "nearest": list(error.nearest or ()) or None,
+                           "message": str(error)})
+                return error.exit_code
         state = controller.close()
     _print_report(args, controller, report, state)
     return 0 if report.reached else EXIT_NOT_REACHED
 
 
 def run_joints(args) -> int:
+    check_plot_options(args)
     with _controller(args) as controller:
-        report = controller.move_joints(args.angles, timeout_s=args.timeout)
+        with live_plot(args, controller, title="servokin joints " + " ".join(
+                f"{a:g}" for a in args.angles), keep_open=True):
+            report = controller.move_joints(args.angles, timeout_s=args.timeout)
         state = controller.close()
     _print_report(args, controller, report, state)
     return 0 if report.reached else EXIT_NOT_REACHED
