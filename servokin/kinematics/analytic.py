@@ -26,6 +26,14 @@ from .chain import Chain
 from .constants import DEGENERATE_EPS, LIMIT_SLACK_RAD, ROUNDING_REL
 
 _TAU = 2.0 * math.pi
+_PI = math.pi
+_INF = math.inf
+# Module-level names for the scalar solve (one dict look-up instead of two per call).
+_acos = math.acos
+_atan2 = math.atan2
+_mcos = math.cos
+_msin = math.sin
+_msqrt = math.sqrt
 
 
 def _dot(a, b) -> float:
@@ -242,7 +250,7 @@ class ClosedForm:
         cos_phi = (uv_sq - dist_sq + axial_sq) / uv2
         if not -1.0 <= cos_phi <= 1.0:
             return None
-        phi = math.acos(cos_phi)
+        phi = _acos(cos_phi)
         w1v = w1x * vx + w1y * vy + w1z * vz
         w2v = w2x * vx + w2y * vy + w2z * vz
         nv = nx * vx + ny * vy + nz * vz
@@ -251,9 +259,9 @@ class ClosedForm:
         a1 = w12 * w1v - w2v
         tiny = DEGENERATE_EPS * dist_sq * dist_sq
         s1, s2, s3 = start
-        pi = math.pi
+        pi = _PI
         best = None
-        best_d = math.inf
+        best_d = _INF
         for elbow in (theta0 + phi, theta0 - phi):
             q3 = elbow
             if not lo3 <= q3 <= hi3:
@@ -265,8 +273,8 @@ class ClosedForm:
                     q3 = _into_limits(q3, lo3, hi3) if near3 else None
                     if q3 is None:
                         continue
-            c = math.cos(elbow)
-            s = math.sin(elbow)
+            c = _mcos(elbow)
+            s = _msin(elbow)
             w1u = k1e + k1b * c + k1c * s
             w2u = k2e + k2b * c + k2c * s
             nu = kne + knb * c + knc * s
@@ -277,20 +285,20 @@ class ClosedForm:
                 if g_sq < -ROUNDING_REL * dist_sq:
                     continue
                 g_sq = 0.0
-            g = math.sqrt(g_sq)
+            g = _msqrt(g_sq)
             a2 = w1u - w12 * w2u
             d3 = (q3 - s3) * (q3 - s3)
             for sg in (g, -g):
                 cos2 = al * a2 + sg * nu
                 sin2 = al * nu - sg * a2
-                q2 = s2 if cos2 * cos2 + sin2 * sin2 < tiny else math.atan2(sin2, cos2)
+                q2 = s2 if cos2 * cos2 + sin2 * sin2 < tiny else _atan2(sin2, cos2)
                 if not lo2 <= q2 <= hi2:
                     q2 = _into_limits(q2, lo2, hi2)
                     if q2 is None:
                         continue
                 cos1 = be * b1 + sg * nv
                 sin1 = be * nv + sg * a1
-                q1 = s1 if cos1 * cos1 + sin1 * sin1 < tiny else math.atan2(sin1, cos1)
+                q1 = s1 if cos1 * cos1 + sin1 * sin1 < tiny else _atan2(sin1, cos1)
                 if not lo1 <= q1 <= hi1:
                     q1 = _into_limits(q1, lo1, hi1)
                     if q1 is None:
