@@ -646,8 +646,10 @@ class SdkBus(Bus):
 
     _sdk_port_module = None  # the SDK's port_handler module (it holds LATENCY_TIMER)
 
-    def _before(self, handler, servo_id: int | None) -> None:
-        """Hook run right before each transaction (Feetech: byte order, stale input)."""
+    def _before(self, handler, servo_id: int | None) -> Callable[[], None] | None:
+        """Hook run right before each transaction (Feetech: byte order, stale input); may
+        return a function that undoes it, run after the transaction."""
+        return None
 
     # -- opening --------------------------------------------------------------------------
 
@@ -685,9 +687,14 @@ class SdkBus(Bus):
         handler = self._handler
         if handler is None:
             raise PortError(f"{self.port} is not open", port=self.port)
-        self._sdk_port_module.LATENCY_TIMER = self.latency_ms
+        # The SDK's timer is a module global: set for this transaction, then put back, so
+        # that other users of the SDK in the process (another bus, a test) keep theirs.
+        module = self._sdk_port_module
+        latency_before = module.LATENCY_TIMER
+        module.LATENCY_TIMER = self.latency_ms
+        undo = None
         try:
-            self._before(handler, servo_id)
+            undo = self._before(handler, servo_id)
             return exchange(handler)
         except self._port_failures as error:
             raise PortError(f"lost the port {self.port}: {error}", port=self.port,
@@ -700,8 +707,12 @@ class SdkBus(Bus):
             raise TransientFault("malformed reply (a status packet too short for the "
                                  "request)", servo_id=servo_id) from None
         finally:
+            module.LATENCY_TIMER = latency_before
+            if undo is not None:
+                undo()
             if self._reset_busy:
                 handler.is_using = False
+
 
 def open_bus(port: str, protocol: str, *, baud: int = DEFAULT_BAUD,
              retries: int = DEFAULT_RETRIES,

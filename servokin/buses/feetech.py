@@ -13,10 +13,11 @@ bit 11); the SDK frames packets and checks checksums.
 byte order of 2-byte items in the module global ``SCS_END`` (0: little-endian STS/SMS,
 1: big-endian SCS), and every ``PacketHandler(end)`` created anywhere in the process sets it
 for every bus. This driver sets ``SCS_END`` to the byte order of the servo it addresses before
-*every* transaction (the SDK's ping decodes the model number with it), and encodes and decodes
+*every* transaction (the SDK's ping decodes the model number with it) and puts the previous
+value back afterwards, and encodes and decodes
 register values itself from the model's byte order, so another handler in the process (another
-bus, another library) cannot flip what it reads or writes. Code that uses ``scservo_sdk``
-directly in the same process must not rely on ``SCS_END`` staying where it put it.
+bus, another library) cannot flip what it reads or writes, and this driver does not flip
+theirs (except during its own transactions: the SDK is not thread-safe anyway).
 
 The other SDK defects it works around (reference §5):
 
@@ -99,11 +100,21 @@ class FeetechBus(SdkBus):
         specs = list(self._models.values())
         return specs[0] if specs else tables.model(tables.DEFAULT_MODELS["feetech"])
 
-    def _before(self, handler, servo_id: int | None) -> None:
+    def _before(self, handler, servo_id: int | None):
+        undo = None
         if self._own_byte_order:
+            before = scservo_def.SCS_END
             scservo_def.SCS_SETEND(self._end(servo_id))
+            if before != scservo_def.SCS_END:
+                undo = lambda: scservo_def.SCS_SETEND(before)  # noqa: E731
         if self._flush:
-            handler.ser.reset_input_buffer()
+            try:
+                handler.ser.reset_input_buffer()
+            except BaseException:
+                if undo is not None:
+                    undo()
+                raise
+        return undo
 
     # -- status byte ------------------------------------------------------------------------
 
