@@ -17,6 +17,7 @@ from . import nearest
 from .analytic import ClosedForm
 from .chain import BASE_FRAME, Chain, joint_frame, point_in_frame
 from .checks import check_angles, check_point, check_vector
+from .constants import FAR_PROXY_REACH
 from .model import BASE, ArmSpec, read_arm_spec
 
 Point = tuple[float, float, float]
@@ -201,6 +202,11 @@ class Arm:
         chain = self._chains[tip]
         closed = self._closed[tip]
         start = chain.rest if start is None else tuple(start)
+        target = point
+        point = _near_proxy(point, self._workspaces[tip])
+        if point is not target:
+            pose, at, _ = self.nearest_pose(point, tip, start)
+            return pose, at, math.dist(at, target)
         if closed is not None:
             exact = closed.solve(point, start)
             if exact is not None:
@@ -210,6 +216,21 @@ class Arm:
         if closed is not None:
             seeds += closed.candidates(point, start, pull=True)
         return nearest.nearest_pose(chain, point, seeds, self.tolerance * 1e-3)
+
+
+def _near_proxy(point: Point, space: Workspace) -> Point:
+    """``point`` itself, or for a point very far out (1e154, where squares overflow) the point
+    on the same ray from the workspace centre at FAR_PROXY_REACH reaches: its nearest reachable
+    point is the same to about reach / FAR_PROXY_REACH, and the arithmetic stays finite."""
+    cx, cy, cz = space.center
+    dx, dy, dz = point[0] - cx, point[1] - cy, point[2] - cz
+    far = FAR_PROXY_REACH * max(space.r_max, 1e-9)
+    scale = max(abs(dx), abs(dy), abs(dz))
+    if scale <= far:
+        return point
+    ux, uy, uz = dx / scale, dy / scale, dz / scale      # no overflow: each in [-1, 1]
+    k = far / math.sqrt(ux * ux + uy * uy + uz * uz)
+    return (cx + ux * k, cy + uy * k, cz + uz * k)
 
 
 def _to_deg(revolute, values):

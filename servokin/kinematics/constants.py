@@ -54,3 +54,10 @@ RESTART_SEEDS = 64
 #: pick its seeds: dense enough that one lies in the basin of the global minimum, measured on
 #: the shipped arms against 400,000 random poses.
 NEAREST_PROBES = 512
+
+#: A target farther than this many reaches from the workspace centre is replaced, for the
+#: nearest-point search only, by the point on the same ray at that distance (the squares of
+#: coordinates like 1e154 overflow floats). So far out the distance barely changes across the
+#: arm's stretched poses, so the named point is a stretched pose towards the target, good to
+#: ~0.2 % of the reach sideways (measured on the 5-DOF arm: 1e154 vs 1e6 mm along +x).
+FAR_PROXY_REACH = 1e6

@@ -351,3 +351,24 @@ def test_analytic_batch_picks_the_same_solutions_on_a_wide_arm():
     for i in range(200):
         scalar = solve(arm, targets[i], start_rad=starts[i], solver="analytic")
         assert angles[i] == pytest.approx(scalar.angles_rad, abs=1e-9)
+
+
+@pytest.mark.parametrize("target", [(1e154, 0.0, 0.0), (1e300, -1e300, 1e300),
+                                    (-1.7e308, 1.7e308, 0.0)])
+@pytest.mark.parametrize("name", ["thesis", "so100", "upper_body"])
+def test_absurdly_far_targets_are_one_clear_error(name, target, request):
+    """Squares of such coordinates overflow floats; the answer must still be UnreachableError
+    naming a reachable nearest point (a stretched pose towards the target), not a trace."""
+    arm = request.getfixturevalue(name)
+    for solver in (SOLVERS if name == "thesis" else ("auto", "ccd", "dls")):
+        if solver == "analytic" and arm.closed_form(arm.tips[0]) is None:
+            continue
+        with pytest.raises(UnreachableError) as info:
+            solve(arm, target, solver=solver)
+        nearest = info.value.nearest
+        assert all(math.isfinite(v) for v in nearest) and arm.reachable(nearest)
+        result = solve(arm, target, solver=solver, best_effort=True, keep_path=True)
+        assert not result.converged and result.error > 1e100
+        chain = arm.chain(result.tip_name)
+        assert within_limits(chain, result.angles_rad)
+        assert all(within_limits(chain, pose) for pose in result.path)
