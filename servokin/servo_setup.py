@@ -376,6 +376,8 @@ def setup_joint(opener: BusOpener, target: JointTarget, calibration: Calibration
                 f"setting up the servo of joint {target.joint} failed: {error.message}",
                 hint="check its power and cable, then run `servokin setup` again: it finds the "
                      "servo wherever it is and finishes the job") from error
+    ui.note(f"verified: it answers at {target.where}, and nothing is left at id "
+            f"{info.servo_id}, {info.baud} bps")
     outcome.result = "set up"
     outcome.verified = True
     outcome.message = f"now at {target.where} ({', '.join(outcome.changes)}), verified"

@@ -106,6 +106,8 @@ def test_a_new_servo_gets_the_calibrated_id_and_rate_and_answers_there():
     assert pings_at("sim://bench", "dxl2", 57600, 1) is None
     assert any(n.startswith("found XL430-W250 (model 1060, firmware 46) at id 1, 57600 bps")
                for n in ui.notes)
+    assert "verified: it answers at id 3, 1000000 bps, and nothing is left at id 1, " \
+           "57600 bps" in ui.notes
     # the search showed its progress, to the end
     done, total = ui.bars["searching"][-1]
     assert done == total > 0
