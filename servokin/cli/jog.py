@@ -75,13 +75,24 @@ def register(subparsers, common) -> None:
     p.set_defaults(run=run_jog)
 
 
-def _start_plot(controller):
+def _check_plot() -> None:
+    """--plot fails before the port opens: the plot packages and a display are needed."""
     try:
-        from ..plot import LivePlot
+        from ..plot import display_problem, require_plot
     except ImportError as error:
         raise UsageError(f"--plot: the live plot is not available ({error})",
                          hint="install the plot extra (pip install 'servokin[plot]'), or jog "
                               "without --plot") from None
+    require_plot()
+    problem = display_problem()
+    if problem:
+        raise UsageError(f"--plot: {problem}",
+                         hint="run the jog where a window can open, or without --plot") from None
+
+
+def _start_plot(controller):
+    from ..plot import LivePlot
+
     try:
         return LivePlot.start(arm_file=str(controller.arm.path),
                               joint_names=list(controller.calibration.joint_names),
@@ -107,6 +118,8 @@ def run_jog(args) -> int:
         raise UsageError(f"jog needs the Textual package ({error})",
                          hint="pip install 'textual>=8'") from None
 
+    if args.plot:
+        _check_plot()
     options = {"torque_off_on_exit": args.torque_off}
     if args.speed is not None:
         options["speed_deg_s"] = args.speed

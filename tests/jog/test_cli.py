@@ -19,7 +19,7 @@ import struct  # noqa: E402
 import termios  # noqa: E402
 
 UP, LEFT, PAGE_DOWN, CTRL_C, ESC = b"\x1b[A", b"\x1b[D", b"\x1b[6~", b"\x03", b"\x1b"
-_ESCAPES = re.compile(rb"\x1b\[[0-9;?<>=]*[A-Za-z~]|\x1b\][^\x07]*\x07|\x1b[()][A-Z0-9]|\x1b[=>]")
+_ESCAPES = re.compile(rb"\x1b\[[0-9;?<>=$]*[A-Za-z~]|\x1b\][^\x07]*\x07|\x1b[()][A-Z0-9]|\x1b[=>]")
 
 
 class Terminal:
@@ -27,10 +27,10 @@ class Terminal:
 
     def __init__(self, *args: str) -> None:
         self.pid, self.fd = pty.fork()
-        if self.pid == 0:  # the child: become servokin
-            os.environ["TERM"] = "xterm-256color"
+        if self.pid == 0:  # the child: size its terminal (before anyone reads it), be servokin
+            fcntl.ioctl(0, termios.TIOCSWINSZ, struct.pack("HHHH", 45, 130, 0, 0))
+            os.environ.update(TERM="xterm-256color", COLUMNS="130", LINES="45")
             os.execv(sys.executable, [sys.executable, "-m", "servokin", *args])
-        fcntl.ioctl(self.fd, termios.TIOCSWINSZ, struct.pack("HHHH", 45, 130, 0, 0))
         self.raw = b""
         self.code: int | None = None
 
@@ -147,3 +147,25 @@ def test_without_a_terminal_it_says_so_and_exits_2():
                           text=True, stdin=subprocess.DEVNULL, timeout=60)
     assert done.returncode == 2
     assert "needs a terminal" in done.stderr and done.stderr.count("\n") == 1
+
+
+def test_plot_without_a_display_fails_before_the_port_opens(terminal, monkeypatch):
+    for name in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM"):
+        monkeypatch.delenv(name, raising=False)
+    term = terminal("jog", "--plot")
+    assert term.wait() == 2
+    assert "--plot: there is no display" in term.text() and "without --plot" in term.text()
+
+
+def test_plot_opens_the_live_plot_and_its_keys_reach_it(terminal, monkeypatch):
+    pytest.importorskip("pyqtgraph")
+    pytest.importorskip("PySide6")
+    monkeypatch.setenv("QT_QPA_PLATFORM", "offscreen")   # a window, drawn without a display
+    term = terminal("jog", "--plot", "--json")
+    assert term.read_until("q or Esc quits", timeout_s=60), term.text()[-2000:]
+    assert "plot: open" in term.text()
+    term.type(b"a", b"z")
+    assert term.read_until("plot zoomed in (x1.25)"), term.text()[-2000:]
+    term.type(b"q")
+    assert term.wait() == 0
+    assert _summary(term.text())["left"] == "holding its position"
