@@ -23,9 +23,7 @@ injectable: tests build a fake ``/sys`` and ``/proc`` tree in a temporary folder
 
 from __future__ import annotations
 
-import grp
 import os
-import pwd
 import sys
 import time
 from dataclasses import dataclass, field
@@ -96,6 +94,8 @@ def _default_comports() -> list:
 
 
 def _group_name(gid: int) -> str | None:
+    import grp   # POSIX only: imported where used, so that Windows can list its COM ports
+
     try:
         return grp.getgrgid(gid).gr_name
     except KeyError:
@@ -114,6 +114,9 @@ def _session_groups() -> set[str]:
 
 def _member_groups() -> set[str]:
     """The groups the group database says this user is in (true after the next login)."""
+    import grp
+    import pwd
+
     try:
         user = pwd.getpwuid(os.geteuid())
     except KeyError:
@@ -143,7 +146,8 @@ class Host:
     group_name: Callable[[int], str | None] = _group_name
     session_groups: Callable[[], set[str]] = _session_groups
     member_groups: Callable[[], set[str]] = _member_groups
-    is_root: Callable[[], bool] = field(default=lambda: os.geteuid() == 0)
+    is_root: Callable[[], bool] = field(
+        default=lambda: getattr(os, "geteuid", lambda: 1)() == 0)   # Windows has no euid
     platform: str = sys.platform
 
     def __post_init__(self) -> None:

@@ -30,9 +30,10 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if HERE not in Path(item.path).parents or item.get_closest_marker("hardware"):
             continue
-        item.own_markers[:] = [m for m in item.own_markers
-                               if not (m.name == "skip" and
-                                       str(m.kwargs.get("reason", "")).startswith("needs a real arm"))]
+        item.own_markers[:] = [
+            m for m in item.own_markers
+            if not (m.name == "skip"
+                    and str(m.kwargs.get("reason", "")).startswith("needs a real arm"))]
 
 
 @pytest.fixture(autouse=True)

@@ -78,7 +78,8 @@ def test_ftdi_latency_timer_is_read_and_the_fix_is_given(computer):
     (advice,) = slow.advice
     assert advice.topic == "latency" and "16 ms" in advice.message
     # the path people type, not the fake root of this test
-    assert advice.commands[0] == "echo 1 | sudo tee /sys/bus/usb-serial/devices/ttyUSB0/latency_timer"
+    assert advice.commands[0] == \
+        "echo 1 | sudo tee /sys/bus/usb-serial/devices/ttyUSB0/latency_timer"
     assert 'ATTR{latency_timer}="1"' in advice.commands[1]
 
 
