@@ -294,3 +294,12 @@ def test_a_port_that_does_not_open_lists_what_is_there(capsys, computer, monkeyp
 def test_bad_reads_is_bad_input(capsys):
     assert main(["doctor", "--reads", "0"]) == 2
     assert "--reads must be at least 1" in capsys.readouterr().err
+
+
+@pytest.mark.hardware
+def test_doctor_on_a_real_port_reads_only_and_reports_every_check(hardware_port, capsys):
+    # no --fix: the doctor only reads, so this is safe on any assembled arm
+    code, data = doctor(capsys, hardware_port)
+    assert code in (0, 3) and data["checks"][0]["name"] == "port"
+    assert data["ok"] is (code == 0)
+    assert all(c["hint"] for c in problems(data)), "every problem says what to do"
