@@ -360,6 +360,14 @@ class JogSession:
         if kind == "step":
             self.message = (f"one {SOLVER_WORDS[self.solver]} step: error "
                             f"{result.error:.4g} {self.arm.units}")
+            before = math.dist(self.controller.tip_at(start_deg), self.target)
+            if before <= self.arm.tolerance:
+                self.message += " (already within tolerance)"
+            elif result.error >= before * (1 - 1e-6):
+                # the study's lesson: from a straight arm the Jacobian has no direction along it
+                self.message += (" — no progress: a singular pose for the Jacobian method; "
+                                 "2 switches to CCD" if self.solver == "jacobian"
+                                 else " — no progress from this pose")
         else:
             self.message = f"moving to the target ({result.message})"
 

@@ -159,11 +159,14 @@ def test_step_size_keys_change_the_step_and_the_next_move_uses_it(controller):
         out["moved"] = before[1] - session.target[1]
         await pilot.press("minus", "minus", "left_square_bracket")
         out["smaller"] = screen_text(pilot.app)
+        await pilot.press("equals_sign", "right_square_bracket")   # = and ] as + does
+        out["again"] = screen_text(pilot.app)
 
     run_app(session, scenario)
     assert "step     0.2 unit" in out["bigger"]
     assert out["moved"] == pytest.approx(0.2)
     assert "step     0.02 unit" in out["smaller"]
+    assert "step     0.1 unit" in out["again"]
 
 
 def test_unreachable_target_is_shown_with_the_nearest_point_and_nothing_moves(

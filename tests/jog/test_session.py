@@ -266,3 +266,25 @@ def test_a_stretched_out_arm_is_told_which_key_makes_room(thesis, calibration, c
     finally:
         straight.close()
     assert JogSession(controller).message.startswith("ready: arrows")   # elbow bent: room
+
+
+def test_a_jacobian_step_from_the_straight_arm_says_it_is_stuck_and_ccd_is_not(
+        thesis, calibration, clock):
+    """The study's lesson: at rest the thesis arm is straight, a singular pose for the
+    Jacobian, which cannot pull the hand back along the arm (nor can one CCD sweep, the
+    target being on the line of the joints); a full solve gets out, by its restarts."""
+    straight = make_controller(thesis, calibration, make_sim(calibration, clock, (0, 0, 0)),
+                               clock)
+    with JogSession(straight, solver="jacobian", track=False) as session:
+        session.nudge("back")
+        session.nudge("back")
+        session.single_step()
+        assert session.last.error == pytest.approx(0.2, abs=1e-6)
+        assert "no progress: a singular pose for the Jacobian method" in session.message
+        session.toggle_solver()
+        session.single_step()
+        assert session.message.endswith("— no progress from this pose")
+        session.toggle_track()
+        session.nudge("up")
+        assert session.last.converged and "no progress" not in session.message
+        assert session.mover.wait_idle() and session.snapshot().bus.move == "arrived"
