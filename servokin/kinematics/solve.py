@@ -12,8 +12,12 @@ Reachability: a target outside the chain's workspace shell, or (for a shoulder-e
 where the closed form decides it exactly) outside what the limits allow, raises
 :class:`~servokin.errors.UnreachableError` with the nearest reachable point, whatever the
 solver, unless ``best_effort`` (then the closest pose comes back with ``converged=False``).
-On other chains ``auto`` also raises it when its full search finds no pose within tolerance;
-a named iterative method that fails there reports ``converged=False`` instead.
+On other chains an iterative solve that ends without converging on its own budget asks the
+nearest-point search: if no pose lies within tolerance the same UnreachableError (or best
+effort) follows, whatever the solver; if one does, ``auto`` returns it and a named method
+returns its own unconverged answer, saying that the target is reachable. With an explicit
+``max_iter`` (a partial run, such as the jog UI's single steps) a named method's
+unconverged answer comes back as it is.
 """
 
 from __future__ import annotations
@@ -240,6 +244,7 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     if method != "analytic":
         # Check the parameters before any work, so a bad one fails the same way everywhere.
         gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
+        budget_given = max_iter is not None
         if max_iter is None:
             max_iter = AUTO_MAX_ITER if solver == "auto" else iterative.DEFAULT_MAX_ITER[method]
         else:
@@ -279,15 +284,28 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     path = run.path
     if path is not None and path[-1] != q:
         path.append(q)
-    if not run.converged and solver == "auto":
-        found = _unreachable(arm, target, (tip_name,), q, best_effort, solver, tol, keep_path)
+    if not run.converged and (solver == "auto" or not budget_given):
+        # The method gave up on its own budget: is the target out of reach? The nearest-point
+        # search decides (a bounded least-squares minimisation from many seeds), so an
+        # unreachable target gets the same answer from every solver, as on closed-form arms.
+        found = _unreachable(arm, target, (tip_name,), q, best_effort, solver, tol, False)
         if isinstance(found, SolveResult):
+            # Best effort: the closest pose, after the method's own path and iterations.
+            found.iterations = run.iterations
+            found.restarts = run.searches - 1
+            if path is not None:
+                found.path = path + [found.angles_rad]
             return found
-        _, pose, at, error = found
-        q = tuple(pose)
-        if path is not None:
-            path.append(q)
-        note += "converged only in the nearest-point search; "
+        if solver == "auto":
+            _, pose, at, error = found
+            q = tuple(pose)
+            if path is not None:
+                path.append(q)
+            note += "converged only in the nearest-point search; "
+        else:
+            # Reachable, and the named method did not get there: say so, keep its answer.
+            note += (f"the target is reachable (a pose {found[3]:.3g} {arm.units} away "
+                     f"exists) but ")
     result = SolveResult(q, chain.joint_names, tip_name, at, target, run.iterations, error,
                          error <= tol, method, run.searches - 1, path, tol, arm.units,
                          chain.revolute, None)

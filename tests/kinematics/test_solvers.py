@@ -372,3 +372,33 @@ def test_absurdly_far_targets_are_one_clear_error(name, target, request):
         chain = arm.chain(result.tip_name)
         assert within_limits(chain, result.angles_rad)
         assert all(within_limits(chain, pose) for pose in result.path)
+
+
+#: Inside the 5-DOF arm's workspace shell but out of reach of its limits (measured: the
+#: nearest reachable point is ~105 mm away).
+SO100_OUT_OF_LIMITS = (-111.0, -267.2, -232.0)
+
+
+def test_every_solver_names_the_same_nearest_point_on_the_five_dof_arm(so100):
+    with pytest.raises(UnreachableError) as info:
+        solve(so100, SO100_OUT_OF_LIMITS)
+    nearest = info.value.nearest
+    assert info.value.distance > 50.0 and so100.reachable(nearest)
+    for solver in ITERATIVE:
+        with pytest.raises(UnreachableError) as named:
+            solve(so100, SO100_OUT_OF_LIMITS, solver=solver)
+        assert named.value.nearest == pytest.approx(nearest, abs=0.05)
+        best = solve(so100, SO100_OUT_OF_LIMITS, solver=solver, best_effort=True)
+        assert not best.converged and best.solver == solver
+        assert best.error == pytest.approx(info.value.distance, abs=0.05)
+        assert best.iterations > 0 and "best effort" in best.message
+        # A partial run (explicit budget, as the jog UI's single steps) comes back as it is.
+        partial = solve(so100, SO100_OUT_OF_LIMITS, solver=solver, max_iter=3)
+        assert not partial.converged and partial.iterations == 3
+
+
+def test_a_named_method_that_fails_on_a_reachable_target_says_it_is_reachable(so100):
+    target = reachable_targets(so100, 1, 12)[0]
+    result = solve(so100, target, solver="jacobian", gain=0.001)
+    assert not result.converged
+    assert result.message.startswith("the target is reachable")
