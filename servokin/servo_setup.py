@@ -206,18 +206,25 @@ def locate(opener: BusOpener, target: JointTarget, calibration: Calibration, ui:
     return result
 
 
-def nothing_found(target: JointTarget, result: SearchResult) -> SetupProblem:
-    skipped = f" ({len(result.skipped)} protocol/rate combination(s) could not be tried)" \
-        if result.skipped else ""
+def nothing_found(target: JointTarget, result: SearchResult, *,
+                  full_scan: bool = True) -> SetupProblem:
+    skipped = ""
+    if result.skipped:
+        cannot = ", ".join(s.split(":", 1)[0] for s in result.skipped)
+        skipped = f"; not tried, as the SDK cannot open the port at them: {cannot}"
+    where = "any id" if full_scan else "the usual ids (the joint's, 1 and the arm's)"
+    hint = (f"check that the {target.spec.name} has power (its LED blinks once when powered "
+            "on) and a supply of the right voltage, that the cable is plugged in firmly at "
+            "both ends, and that the adapter suits the servo (TTL for XL/AX/STS)")
+    if not full_scan:
+        hint += "; a servo at an unusual id is found without --no-full-scan"
     return SetupProblem(
         "nothing",
-        f"no servo answered at any id, rate or protocol ({result.pings} pings{skipped})",
-        hint=f"check that the {target.spec.name} has power (its LED blinks once when powered "
-             "on) and a supply of the right voltage, that the cable is plugged in firmly at "
-             "both ends, and that the adapter suits the servo (TTL for XL/AX/STS)")
+        f"no servo answered at {where}, at any rate or protocol ({result.pings} pings"
+        f"{skipped})", hint=hint)
 
 
-def single(target: JointTarget, result: SearchResult) -> ServoInfo:
+def single(target: JointTarget, result: SearchResult, *, full_scan: bool = True) -> ServoInfo:
     """The one servo found, or the problem that there is not exactly one."""
     connect_one = f"connect only the servo of joint {target.joint}, unplug the others"
     if result.garbled:
@@ -232,7 +239,7 @@ def single(target: JointTarget, result: SearchResult) -> ServoInfo:
         raise SetupProblem("several", f"{len(result.found)} servos answer: {listed}",
                            hint=connect_one)
     if not result.found:
-        raise nothing_found(target, result)
+        raise nothing_found(target, result, full_scan=full_scan)
     return result.found[0]
 
 
@@ -346,7 +353,7 @@ def setup_joint(opener: BusOpener, target: JointTarget, calibration: Calibration
                 full_scan: bool = True) -> JointOutcome:
     """Find, check, change and verify the servo of one joint (see the module docstring)."""
     result = locate(opener, target, calibration, ui, full_scan=full_scan)
-    info = single(target, result)
+    info = single(target, result, full_scan=full_scan)
     ui.note(f"found {describe(info)}")
     check_servo(info, target, all_targets, ui)
     with opener.open(info.protocol, info.baud, models={info.servo_id: target.spec}) as bus:

@@ -169,8 +169,12 @@ def test_nothing_connected_says_what_to_check():
     report = run_setup(calibration(), opener_for("sim://bench?ids=9&baud=9600"),
                        ScriptUI(interactive=False), joints=["elbow"], full_scan=False)
     assert report.error.kind == "nothing"
-    assert "no servo answered at any id, rate or protocol" in report.error.message
+    assert report.error.message.startswith(
+        "no servo answered at the usual ids (the joint's, 1 and the arm's), at any rate or "
+        "protocol (")
+    assert "the SDK cannot open the port at them: dxl2 at 4500000" in report.error.message
     assert "power" in report.error.hint and "cable" in report.error.hint
+    assert "without --no-full-scan" in report.error.hint
 
 
 def test_a_feetech_servo_is_set_up_and_its_eeprom_locked_again():
