@@ -92,6 +92,19 @@ def test_latency_timer_is_not_looked_for_on_ch340_or_off_linux(computer):
     assert adapters.read_latency_timer(host, "/dev/ttyUSB0") is None
 
 
+def test_a_program_holding_the_port_is_named(computer):
+    computer.ports(u2d2(), ch340())
+    fd = computer.root / "proc/4242/fd"
+    fd.mkdir(parents=True)
+    (computer.root / "proc/4242/comm").write_text("minicom\n")
+    (fd / "3").symlink_to("/dev/ttyUSB0")
+    ports = by_device(adapters.survey(computer.host()))
+    assert ports["/dev/ttyUSB0"].users == ((4242, "minicom"),)
+    (advice,) = ports["/dev/ttyUSB0"].advice
+    assert advice.topic == "busy" and "open in minicom (pid 4242)" in advice.message
+    assert ports["/dev/ttyUSB2"].users == () and ports["/dev/ttyUSB2"].advice == ()
+
+
 def test_brltty_that_swallowed_a_ch340_is_named_with_the_fix(computer):
     computer.ports(u2d2())               # the CH340 has no serial port: brltty took it
     computer.install_brltty(running=True)
