@@ -33,7 +33,8 @@ servokin ik 2.0 5.5 2.0
 servokin ik 2.0 5.5 2.0 --solver ccd --json
 servokin ik 2.0 5.5 2.0 --solver jacobian --gain 0.2 --start 0 0 60
 servokin ik 150 40 120 --arm calibration/so100-arm.toml
-servokin ik --from-file targets.csv --json       # one x,y,z per line"""
+servokin ik --from-file targets.csv --json       # one x,y,z per line
+servokin ik --json -- -1e3 5 2                   # -- before a target like -1e3"""
 
 
 def register(subparsers, common) -> None:
@@ -57,8 +58,11 @@ def register(subparsers, common) -> None:
                           "closed form where the arm allows it and damped least squares with "
                           "seeded restarts elsewhere; the others run the named method (with "
                           "restarts after stalls). Joint limits hold at every step. Give the "
-                          "target before options that take several values (--start). Exit "
-                          "code 0 when converged, 1 when not converged or out of reach."),
+                          "target before options that take several values (--start); a "
+                          "negative number in exponent form (-1e3) reads as an option, so put "
+                          "-- before such a target. Exit code 0 when converged, 1 when not "
+                          "converged or out of reach (the error names the nearest reachable "
+                          "point), 2 for bad input."),
         example=IK_EXAMPLE)
     ik.add_argument("target", nargs="*", type=float, metavar="X Y Z",
                     help="target position (three numbers)")
