@@ -26,8 +26,8 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 from .buses.base import Bus, open_bus
 from .calibration import Calibration
-from .errors import (ConfigError, InvalidTargetError, ModelMismatchError, NoReplyError, SafetyError,
-                     ServokinError, UnreachableError)
+from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelMismatchError,
+                     NoReplyError, SafetyError, ServokinError, UnreachableError)
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
@@ -324,6 +324,8 @@ class ArmController:
         if wait:
             limit = planned + SETTLE_MARGIN_S if timeout_s is None else float(timeout_s)
             reached = self._settle(goal_ticks, t0, limit, target)
+            if not reached:
+                self._raise_reported_faults()
         achieved_ticks = self.present_ticks()
         achieved_deg = self.calibration.ticks_to_angles(achieved_ticks)
         tip_now = self.tip_at(achieved_deg) if tip is None else tuple(
@@ -374,6 +376,14 @@ class ArmController:
             self._notify(self._goal_deg, self.calibration.ticks_to_angles(ticks), target)
             self.sleep(period)
 
+    def _raise_reported_faults(self) -> None:
+        """A move that did not arrive, with a servo whose status packets report a hardware
+        fault (overload, heat, voltage: a shutdown cuts its torque): that fault is the
+        reason, raised as :class:`ServoHardwareError` naming the servo."""
+        for servo_id in self.bus.alerted_ids:
+            if servo_id in self.calibration.ids:
+                self.bus.check_healthy(servo_id)
+
     def _write_goals(self, goals: Mapping[int, int]) -> None:
         for joint in self.calibration.joints:
             tick = goals[joint.servo_id]
@@ -402,6 +412,20 @@ class ArmController:
         self._write_goals(goals)
         self._goal_deg = self.calibration.ticks_to_angles(goals)
 
+    def _hold_for_exit(self) -> str:
+        """Hold where the arm is; when the present position cannot be read (a noisy bus),
+        hold the last goal sent instead, which the servos already have: either way the
+        state is known."""
+        try:
+            self.hold()
+            return "holding its position"
+        except CommunicationError:
+            if self._goal_deg is None:
+                raise
+        goals, _ = self.calibration.angles_to_ticks(self._goal_deg)
+        self._write_goals(goals)
+        return "holding its last goal (its position could not be read)"
+
     def close(self, *, torque_off: bool | None = None) -> str:
         """Leave the arm in a defined state and close the port; returns that state in words.
         Safe to call twice; a bus that already failed is just closed."""
@@ -416,8 +440,7 @@ class ArmController:
                     self.disable()
                     state = "torque off"
                 elif self.torque_on:
-                    self.hold()
-                    state = "holding its position"
+                    state = self._hold_for_exit()
                 else:
                     state = "torque off"
         except ServokinError as error:
