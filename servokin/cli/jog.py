@@ -159,9 +159,17 @@ def _print_summary(args, session, state: str) -> None:
                    "angles_deg": list(snap.bus.present_deg),
                    "ticks": {str(i): t for i, t in snap.bus.present_ticks.items()},
                    "solver": snap.solver, "step": snap.step, "moves": snap.bus.moves,
+                   "superseded": snap.bus.superseded,
                    "bus_errors": snap.bus.errors, "left": state, "port": args.port})
         return
     names = session.controller.calibration.joint_names
     print(f"jog ended: hand at {fmt_point(snap.tip)}, "
-          f"{fmt_angles(names, snap.bus.present_deg)}; {snap.bus.moves} move(s); the arm is "
+          f"{fmt_angles(names, snap.bus.present_deg)}; {_moves_words(snap.bus)}; the arm is "
           f"left {state}; {args.port} closed")
+
+
+def _moves_words(bus) -> str:
+    words = f"{bus.moves} move{'s' if bus.moves != 1 else ''} finished"
+    if bus.superseded:
+        words += f", {bus.superseded} taken over by a newer key"
+    return words

@@ -47,6 +47,7 @@ class BusView:
     last_error: str | None = None
     report: object = None           # the MoveReport of the last finished move
     moves: int = 0                  # moves finished (arrived or not)
+    superseded: int = 0             # moves cut short by a newer request
     # Torque as the servos report it (health polls); None until read after the latest move.
     # A servo that shuts down on a fault (overload, heat) cuts its own torque.
     torque_by_id: dict[int, bool] | None = None
@@ -230,7 +231,7 @@ class Mover:
             report = self.controller.move_joints(pose, target=target)
         except Superseded:
             self._publish(move="superseded", torque_on=bool(self.controller.torque_on),
-                          torque_by_id=None)
+                          torque_by_id=None, superseded=self._view.superseded + 1)
             self._next_health = 0.0
             return
         except ServokinError as error:

@@ -131,7 +131,7 @@ def test_every_way_out_leaves_the_arm_holding_and_the_port_closed(terminal, key,
     else:
         os.kill(term.pid, signal_number)
     assert term.wait() == code
-    assert "1 move(s); the arm is left holding its position; mock:// closed" in term.text()
+    assert "1 move finished; the arm is left holding its position; mock:// closed" in term.text()
 
 
 def test_torque_off_leaves_it_limp(terminal):

@@ -137,6 +137,7 @@ def test_a_new_request_supersedes_the_move_in_progress(thesis, calibration, cloc
         assert mover.wait_idle(10.0)
         view = mover.view
         assert view.move == "arrived" and view.moves == 1   # only the second one finished
+        assert view.superseded == 1
         assert view.present_deg[2] == pytest.approx(50.0, abs=0.3)
         elbow = [g[2] for g in goals]
         # The new request came in during the 5th pause, after the 5th goal (60 + 5 x 0.6°):
