@@ -169,3 +169,29 @@ def test_the_wire_check_can_fail(rig):
     controller.bus.write_goals({joint.servo_id: max(0, joint.min_tick - 50)})
     with pytest.raises(AssertionError, match="outside"):
         check_wire(controller, sim)
+
+
+# -- defined states under faults (found by tools/fault_campaign.py) ---------------------------
+
+def test_close_holds_the_last_goal_when_the_position_cannot_be_read(rig):
+    from servokin.sim import FaultConfig
+    from servokin.sim.faults import FaultInjector
+
+    controller, sim = rig
+    report = controller.move_joints([15.0, -20.0, 40.0])
+    sim.faults = FaultInjector(FaultConfig(drop=1.0))     # no reply gets through any more
+    state = controller.close()
+    assert state.startswith("holding its last goal")
+    for servo in sim.servos:
+        assert servo.torque and servo.goal == report.commanded_ticks[servo.id]
+    assert not controller.bus.is_open
+
+
+def test_a_move_stopped_by_a_hardware_shutdown_names_the_servo_and_fault(rig):
+    from servokin.errors import ServoHardwareError
+
+    controller, sim = rig
+    controller.move_joints([10.0, 10.0, 30.0])
+    sim.servo(2).inject_fault("overload")                   # in Shutdown: torque is cut
+    with pytest.raises(ServoHardwareError, match="servo 2.*overload"):
+        controller.move_joints([-30.0, 40.0, 90.0], timeout_s=1.0)
