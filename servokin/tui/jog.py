@@ -21,7 +21,7 @@ from textual.binding import Binding
 from textual.widgets import Static
 
 from ..errors import EXIT_HARDWARE, EXIT_INTERRUPTED, ServokinError
-from .render import HELP, render_fk, render_status
+from .render import HELP, SKETCH_ROWS, render_fk, render_status
 from .session import TURN_DEG, ZOOM_FACTOR, JogSession
 
 REFRESH_S = 0.1
@@ -81,9 +81,10 @@ class JogApp(App):
         self._fk = Static(id="fk")
         self._message = Static(id="message")
         yield self._status
+        yield self._message   # above the pose: it must stay on a short screen
         yield self._fk
-        yield self._message
-        yield Static(Text(HELP), id="help")
+        self._help = Static(Text(HELP), id="help")
+        yield self._help
 
     def on_mount(self) -> None:
         self.update_view()
@@ -103,8 +104,15 @@ class JogApp(App):
         self._status.update(render_status(snap))
         self._fk.display = snap.show_fk
         if snap.show_fk:
-            self._fk.update(render_fk(snap, self.session.arm, self.session.axes))
+            self._fk.update(render_fk(snap, self.session.arm, self.session.axes,
+                                      sketch_rows=self._sketch_rows(snap)))
         self._message.update(Text(snap.message, style="italic"))
+
+    def _sketch_rows(self, snap) -> int:
+        """Rows left for the side and top views between the text and the help line."""
+        used = sum(w.outer_size.height for w in (self._status, self._message, self._help))
+        pose_text = 1 + 1 + len(snap.fk_joints) + len(snap.fk_tips) + 1  # pad, title, caption
+        return min(SKETCH_ROWS, self.size.height - used - pose_text)
 
     # -- actions ----------------------------------------------------------------------------
 

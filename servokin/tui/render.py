@@ -14,6 +14,8 @@ from .session import SOLVER_WORDS, Snapshot
 from .sketch import side_and_top
 
 LABEL = 9  # width of the left-hand labels
+SKETCH_ROWS = 13      # rows of the side and top views, room permitting
+MIN_SKETCH_ROWS = 5   # fewer than this shows no views at all
 
 HELP = ("←/→ left/right  ↑/↓ up/down  PgUp/PgDn forward/back  2 solver  e one step  "
         "1 FK pose  +/- step size  t tracking  w/a/s/d turn, z/u zoom the plot  q/Esc quit")
@@ -93,14 +95,19 @@ def render_status(snap: Snapshot) -> Text:
     return text
 
 
-def render_fk(snap: Snapshot, arm, axes) -> Text:
-    """The forward-kinematics pose of the present joint angles: positions and two views."""
+def render_fk(snap: Snapshot, arm, axes, *, sketch_rows: int = SKETCH_ROWS) -> Text:
+    """The forward-kinematics pose of the present joint angles: positions and two views of
+    ``sketch_rows`` rows (left out below :data:`MIN_SKETCH_ROWS`: a terminal too short)."""
     text = Text()
     text.append("forward kinematics of the present joint angles\n", style="bold")
     width = max(len(n) for n in list(snap.fk_joints) + list(snap.fk_tips))
     for name, point in list(snap.fk_joints.items()) + list(snap.fk_tips.items()):
         text.append(f"  {name:<{width}}  {fmt_xyz(point)}\n")
-    side, top = side_and_top(arm, snap.fk_joints, snap.fk_tips, snap.target, axes)
+    if sketch_rows < MIN_SKETCH_ROWS:
+        text.append("(a taller terminal shows the side and top views here)", style="dim")
+        return text
+    side, top = side_and_top(arm, snap.fk_joints, snap.fk_tips, snap.target, axes,
+                             height=sketch_rows)
     cols = len(side[0])
     text.append(f"{'side: forward →, up ↑':<{cols}}   top: forward →, left ↑\n", style="dim")
     for a, b in zip(side, top):

@@ -289,3 +289,21 @@ def test_a_vanished_port_is_shown_not_a_crash(controller, sim):
     assert "DISCONNECTED" in out["text"] and "bus error" in out["text"]
     assert session.left_state.startswith("unknown") or session.left_state == "closed"
     assert not controller.bus.is_open
+
+
+def test_on_an_80x24_terminal_the_message_stays_and_the_views_give_way(controller):
+    session = JogSession(controller)
+    out = {}
+
+    async def scenario(pilot):
+        await pilot.press("1", "up")
+        await settle(pilot, session)
+        pilot.app.update_view()          # sized by the laid-out widgets
+        await pilot.pause()
+        out["text"] = screen_text(pilot.app)
+
+    run_app(session, scenario, size=(80, 24))
+    text = out["text"]
+    assert "moving to the target" in text and "q/Esc" in text        # message and help
+    assert "forward kinematics of the present joint angles" in text
+    assert "a taller terminal shows the side and top views" in text and "side:" not in text
