@@ -25,7 +25,9 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return
     skip = pytest.mark.skip(reason="needs a real arm: pass --port /dev/ttyUSB0 (or similar)")
     for item in items:
-        if "hardware" in item.keywords:
+        # the marker, not the keyword: a test under tests/hardware/ has "hardware" among its
+        # keywords (the folder name) without needing an arm
+        if item.get_closest_marker("hardware") is not None:
             item.add_marker(skip)
 
 

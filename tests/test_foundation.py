@@ -23,9 +23,9 @@ def test_readme_quick_start_is_two_one_line_commands():
     assert "pip install" in commands[1] and "pytest" in commands[1]
 
 
-def test_ci_runs_the_readme_test_command():
+def test_ci_runs_both_readme_commands():
     ci = (ROOT / ".ci" / "run").read_text()
-    assert "tools/quickstart.py test" in ci
+    assert "tools/quickstart.py" in ci and "for which in main test" in ci
 
 
 def test_import_is_cheap():
