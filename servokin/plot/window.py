@@ -41,6 +41,7 @@ TIP_MARK_COLOUR = "#00a0a0"
 GRID_COLOUR = "#d8d8d8"
 
 PANELS = ("joints", "tip", "side", "top", "turn")
+CURVE_WIDTH = 1.0
 TURN_STEP_DEG = 5.0
 ZOOM_STEP = 1.25
 DEFAULT_SIZE = (1400, 820)
@@ -169,8 +170,16 @@ class PlotView(pg.GraphicsLayoutWidget):
                            for name in ("side", "top", "turn")}
         self._grid = self._floor_grid()
 
+    @staticmethod
+    def _grid_below(plot) -> None:
+        """pyqtgraph's axes draw their grid lines above the data; one-pixel curves running
+        along a grid line would vanish under it. Put the axes (and so the grid) below."""
+        for side in ("left", "bottom", "right", "top"):
+            plot.getAxis(side).setZValue(-1000)
+
     def _time_plot(self, plot) -> None:
         plot.showGrid(x=True, y=True, alpha=0.25)
+        self._grid_below(plot)
         plot.setMenuEnabled(False)
         plot.hideButtons()
         plot.setMouseEnabled(x=False, y=False)
@@ -181,8 +190,9 @@ class PlotView(pg.GraphicsLayoutWidget):
         plot.setYRange(-1.0, 1.0, padding=0)
 
     def _curve(self, plot, colour: str, *, dashed: bool = False, name: str | None = None):
-        curve = plot.plot(pen=_pen(colour, 1.5 if dashed else 2.0, dashed), name=name,
-                          connect="finite")
+        # One pixel wide: Qt's raster engine draws a 1-pixel ("cosmetic") line on a fast path;
+        # a 2-pixel curve took about twice the paint time of everything else on the window.
+        curve = plot.plot(pen=_pen(colour, CURVE_WIDTH, dashed), name=name, connect="finite")
         curve.setClipToView(True)
         curve.setDownsampling(auto=True, method="peak")
         return curve
@@ -192,6 +202,7 @@ class PlotView(pg.GraphicsLayoutWidget):
         plot.setMenuEnabled(False)
         plot.hideButtons()
         plot.showGrid(x=x_span is not None, y=y_span is not None, alpha=0.2)
+        self._grid_below(plot)
         if x_span is not None:
             plot.setRange(xRange=x_span, yRange=y_span, padding=0)
 

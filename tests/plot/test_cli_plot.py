@@ -19,7 +19,7 @@ from servokin.arm import ArmController
 from servokin.buses import tables
 from servokin.buses.mock import MockBus
 from servokin.calibration import load_calibration
-from servokin.cli import main
+from servokin.cli import build_parser, main
 from servokin.cli.liveplot import check_plot_options
 from servokin.cli.plot import GIVE_UP_S, watch
 from servokin.errors import NoReplyError
@@ -232,6 +232,7 @@ def test_the_command_closes_the_port_without_writing(controller, monkeypatch, tm
     and nothing was written (ArmController.close would have held the arm by writing)."""
     import servokin.cli.session as session
 
+    build_parser()      # import every command module first: none may bind the patched function
     controller.move_joints((15.0, 5.0, 40.0))
     forbid_writes(controller.bus, monkeypatch)
     monkeypatch.setattr(session, "open_controller", lambda args, **kw: controller)

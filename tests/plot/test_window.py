@@ -113,7 +113,7 @@ def test_the_curves_stay_in_the_time_panels(drawn):
     joints_rect = view.panel_rect("joints")
     for k, colour in enumerate(plot_window.JOINT_COLOURS[:3]):
         m = mask(image, colour)
-        assert in_rect(without_legend(view, m, "joints"), joints_rect).sum() > 500
+        assert in_rect(without_legend(view, m, "joints"), joints_rect).sum() > 200
         for arm_view in ("side", "top"):
             assert in_rect(m, view.panel_rect(arm_view)).sum() == 0
 
@@ -220,7 +220,7 @@ def test_save_png_writes_the_image(view, stream, tmp_path):
     saved = QtGui.QImage(str(path))
     assert (saved.width(), saved.height()) == (view.width(), view.height())
     assert in_rect(mask(pixels(saved), plot_window.JOINT_COLOURS[1]),
-                   view.panel_rect("joints")).sum() > 500
+                   view.panel_rect("joints")).sum() > 200
     assert [p.name for p in tmp_path.iterdir()] == ["plot.png"]     # no temporary file left
     with pytest.raises(OSError):
         view.save_png(tmp_path / "missing" / "plot.png")

@@ -1,0 +1,192 @@
+"""How fast the live plot draws, and what it costs the control loop. Prints the figures.
+
+    QT_QPA_PLATFORM=offscreen .venv/bin/python tools/bench_plot.py [--seconds 5] [--rate 200]
+
+1. Drawing: a hidden-display (offscreen) plot window is fed a paced stream of samples at
+   ``--rate`` Hz (a simulated control loop computing forward kinematics each tick); the plot
+   process reports the frames it really painted each second.
+2. observe(): the time of every call in that paced loop (median, 99th percentile, worst);
+   then the same calls while the plot process is stopped (SIGSTOP: it takes nothing in), to
+   show the loop never waits for drawing: calls stay short, samples are dropped and counted.
+3. The control loop: ``ArmController.move_joints`` on the mock bus (``mock://``, the
+   simulated servos) run unpaced, so its loop rate is what the loop can do, with and
+   without the plot attached as an observer.
+
+Figures vary with the machine and its load; run it on an idle machine for a fair number.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+from servokin.arm import ArmController, Sample  # noqa: E402
+from servokin.calibration import load_calibration  # noqa: E402
+from servokin.cli.session import mock_options  # noqa: E402
+from servokin.kinematics import load_arm  # noqa: E402
+from servokin.plot import LivePlot  # noqa: E402
+
+ARM = "calibration/thesis-arm.toml"
+CALIBRATION = "calibration/thesis-arm-xl430.toml"
+
+
+def percentile(values, q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+def sample_at(arm, t: float) -> Sample:
+    goal = tuple(30 * math.sin(2 * math.pi * 0.3 * t + k) + (60 if k == 2 else 0)
+                 for k in range(3))
+    present = tuple(30 * math.sin(2 * math.pi * 0.3 * (t - 0.1) + k) + (60 if k == 2 else 0)
+                    for k in range(3))
+    tip = tuple(arm.fk([math.radians(a) for a in present]).tip)
+    target = tuple(arm.fk([math.radians(a) for a in goal]).tip)
+    return Sample(time_s=t, goal_deg=goal, present_deg=present, target=target, tip=tip)
+
+
+def paced_stream(plot, arm, seconds: float, rate_hz: float):
+    """A control loop at rate_hz that builds a sample each tick and hands it to the plot.
+    Returns ((wall, cpu) µs of each observe call, achieved loop rate, fps reports)."""
+    period = 1.0 / rate_hz
+    costs, fps = [], []
+    start = time.perf_counter()
+    next_tick = start
+    last_report = None
+    ticks = 0
+    while True:
+        now = time.perf_counter()
+        if now - start >= seconds:
+            break
+        sample = sample_at(arm, now)
+        c0, t0 = time.thread_time_ns(), time.perf_counter_ns()
+        plot.observe(sample)
+        costs.append(((time.perf_counter_ns() - t0) / 1000.0,
+                      (time.thread_time_ns() - c0) / 1000.0))
+        ticks += 1
+        stats = plot.stats()
+        if stats.get("frames") is not None and stats is not last_report and \
+                stats.get("fps") is not None and now - start > 1.5:
+            if not fps or fps[-1][0] != stats.get("frames"):
+                fps.append((stats.get("frames"), stats["fps"], stats.get("paint_ms"),
+                            stats.get("update_ms"), stats.get("samples_per_s")))
+            last_report = stats
+        next_tick += period
+        pause = next_tick - time.perf_counter()
+        if pause > 0:
+            time.sleep(pause)
+    return costs, ticks / (time.perf_counter() - start), fps
+
+
+def controller_loop_rate(arm, calibration, observers, moves: int = 6) -> tuple[float, int]:
+    """Goals per second of unpaced move_joints on mock:// (the loop runs as fast as it can)."""
+    from servokin.arm import ArmController as _Controller  # noqa: F401
+
+    controller = ArmController.open("mock://", arm, calibration,
+                                    bus_options=mock_options(arm, calibration),
+                                    sleep=lambda s: None, rate_hz=1000.0, speed_deg_s=30.0)
+    controller.observers.extend(observers)
+    goals = 0
+    started = time.perf_counter()
+    try:
+        for k in range(moves):
+            pose = (20.0, -20.0, 70.0) if k % 2 == 0 else (-20.0, 20.0, 20.0)
+            report = controller.move_joints(pose, timeout_s=5.0)
+            goals += report.goals_sent
+    finally:
+        controller.close()
+    return goals / (time.perf_counter() - started), goals
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=5.0, help="length of the paced run")
+    parser.add_argument("--rate", type=float, default=200.0, help="samples per second fed")
+    args = parser.parse_args()
+    arm = load_arm(ARM)
+    calibration = load_calibration(CALIBRATION, arm)
+
+    print(f"python {sys.version.split()[0]}, {os.cpu_count()} cores, load average "
+          f"{', '.join(f'{v:.1f}' for v in os.getloadavg())}; "
+          f"QT_QPA_PLATFORM={os.environ.get('QT_QPA_PLATFORM')}")
+    started = time.perf_counter()
+    plot = LivePlot.start(ARM, title="bench", show=True)
+    print(f"plot process started in {time.perf_counter() - started:.2f} s "
+          f"(writer: {plot.writer})")
+    try:
+        costs, loop_rate, fps = paced_stream(plot, arm, args.seconds, args.rate)
+        time.sleep(1.2)
+        final = plot.stats()
+        print(f"\n1. drawing, {args.rate:g} Hz stream for {args.seconds:g} s")
+        if fps:
+            values = [f for _, f, _, _, _ in fps]
+            paints = [p for _, _, p, _, _ in fps if p is not None]
+            updates = [u for _, _, _, u, _ in fps if u is not None]
+            print(f"   frames per second: median {statistics.median(values):.1f}, "
+                  f"lowest {min(values):.1f} (one report a second, {len(values)} reports)")
+            if paints:
+                print(f"   paint {statistics.median(paints):.2f} ms, prepare (setData) "
+                      f"{statistics.median(updates):.2f} ms per frame (median)")
+        print(f"   samples received by the plot: {final.get('received')} of "
+              f"{final['sent']} sent; dropped {final['dropped']}")
+        wall = [w for w, _ in costs]
+        cpu = [c for _, c in costs]
+        print(f"\n2. observe() in the paced loop ({len(costs)} calls; wall time includes "
+              "being preempted by other processes, CPU time is the call's own work)")
+        print(f"   wall: median {statistics.median(wall):.1f} µs, 99th percentile "
+              f"{percentile(wall, 0.99):.1f} µs, worst {max(wall):.1f} µs")
+        print(f"   CPU:  median {statistics.median(cpu):.1f} µs, 99th percentile "
+              f"{percentile(cpu, 0.99):.1f} µs, worst {max(cpu):.1f} µs")
+        print(f"   the loop ran at {loop_rate:.1f} Hz (asked {args.rate:g})")
+
+        os.kill(plot.pid, signal.SIGSTOP)
+        try:
+            dropped = plot.dropped
+            stuck = []
+            for i in range(20000):
+                sample = sample_at(arm, i * 0.005)
+                c0, t0 = time.thread_time_ns(), time.perf_counter_ns()
+                plot.observe(sample)
+                stuck.append(((time.perf_counter_ns() - t0) / 1000.0,
+                              (time.thread_time_ns() - c0) / 1000.0))
+            print(f"   with the plot process stopped (SIGSTOP): 20000 calls, wall median "
+                  f"{statistics.median(w for w, _ in stuck):.1f} µs, worst "
+                  f"{max(w for w, _ in stuck):.1f} µs; CPU worst "
+                  f"{max(c for _, c in stuck):.1f} µs; {plot.dropped - dropped} samples "
+                  "dropped (counted), none waited for")
+        finally:
+            os.kill(plot.pid, signal.SIGCONT)
+
+        without, attached = [], []
+        dropped_before = plot.dropped
+        for _ in range(3):              # alternated, so a change in the machine's load is shared
+            rate, goals = controller_loop_rate(arm, calibration, [])
+            without.append(rate)
+            attached.append(controller_loop_rate(arm, calibration, [plot.observe])[0])
+        a, b = statistics.median(without), statistics.median(attached)
+        print(f"\n3. control loop (move_joints on mock://, unpaced, {goals} goals per run, "
+              "3 runs each, alternated)")
+        print(f"   without the plot {a:.0f} goals/s ({a and 1e6 / a:.0f} µs per goal), with "
+              f"the plot attached {b:.0f} goals/s ({b and 1e6 / b:.0f} µs per goal): "
+              f"{100 * (b / a - 1):+.1f} %")
+        print(f"   runs without: {', '.join(f'{r:.0f}' for r in without)}; with: "
+              f"{', '.join(f'{r:.0f}' for r in attached)}")
+        print(f"   samples dropped during these runs (the unpaced loop makes thousands a "
+              f"second): {plot.dropped - dropped_before}")
+    finally:
+        plot.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
