@@ -16,26 +16,6 @@ from servokin.sim import BUSES
 HERE = Path(__file__).parent
 
 
-@pytest.hookimpl(trylast=True)
-def pytest_collection_modifyitems(config, items):
-    """Undo the top-level conftest's skip for this folder's simulator tests.
-
-    tests/conftest.py skips every item with ``"hardware" in item.keywords``, and pytest puts
-    the folder name into the keywords, so without this every test here would be skipped. Only
-    tests that carry the ``hardware`` marker themselves stay skipped without --port. (The
-    lasting fix is one line there: ``item.get_closest_marker("hardware")``.)
-    """
-    if config.getoption("--port"):
-        return
-    for item in items:
-        if HERE not in Path(item.path).parents or item.get_closest_marker("hardware"):
-            continue
-        item.own_markers[:] = [
-            m for m in item.own_markers
-            if not (m.name == "skip"
-                    and str(m.kwargs.get("reason", "")).startswith("needs a real arm"))]
-
-
 @pytest.fixture(autouse=True)
 def _fresh_registry():
     BUSES.reset()
