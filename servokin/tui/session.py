@@ -10,9 +10,9 @@ happens in the :class:`~servokin.tui.mover.Mover` thread, so the UI never waits 
 
 The session turns torque on when it starts (at the present pose, so nothing jumps) and the
 arm holds from then on. Which pose a solve starts from (the "current pose"): the pose this
-session last commanded, while every servo holds; otherwise (nothing commanded yet, or a servo
-reports its torque off, e.g. after an overload, so the arm may give way) the present pose
-read from the servos. Starting from the commanded pose makes ``e`` a true step of the method:
+session last commanded, while every servo holds; otherwise (nothing commanded yet, the last
+move failed on a bus error, or a servo reports its torque off, e.g. after an overload, so the
+arm may give way) the present pose read from the servos. Starting from the commanded pose makes ``e`` a true step of the method:
 pressing it n times is n iterations from where the arm was sent, however far the servos have
 got.
 
@@ -317,7 +317,8 @@ class JogSession:
     def current_pose_deg(self) -> tuple[float, ...]:
         """The pose a solve starts from (see the module docstring)."""
         view = self.mover.view
-        if self.commanded_deg is not None and view.holding:
+        # after a failed move the arm stopped short somewhere: start from where it is
+        if self.commanded_deg is not None and view.holding and view.move != "failed":
             return self.commanded_deg
         return tuple(view.present_deg)
 

@@ -289,3 +289,27 @@ def test_a_jacobian_step_from_the_straight_arm_says_it_is_stuck_and_ccd_is_not(
         session.nudge("up")
         assert session.last.converged and "no progress" not in session.message
         assert session.mover.wait_idle() and session.snapshot().bus.move == "arrived"
+
+
+def test_after_a_failed_move_the_next_solve_starts_from_where_the_arm_is(controller,
+                                                                          monkeypatch):
+    from servokin.errors import CommunicationError
+
+    with JogSession(controller) as session:
+        session.nudge("up")
+        assert session.mover.wait_idle()
+        real = controller.move_joints
+
+        def fails_once(*args, **kwargs):
+            monkeypatch.setattr(controller, "move_joints", real)
+            raise CommunicationError(servo_id=2, port="mock://", instruction="sync write",
+                                     cause="no reply")
+
+        monkeypatch.setattr(controller, "move_joints", fails_once)
+        session.nudge("up")
+        assert session.mover.wait_idle()
+        view = session.snapshot().bus
+        assert view.move == "failed" and view.errors == 1 and "no reply" in view.last_error
+        assert session.current_pose_deg() == view.present_deg != session.commanded_deg
+        session.nudge("down")                      # the jog goes on
+        assert session.mover.wait_idle() and session.snapshot().bus.move == "arrived"
