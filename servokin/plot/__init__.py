@@ -52,6 +52,8 @@ READY_TIMEOUT_S = 60.0          # a first import of Qt from a cold disk can take
 SAVE_TIMEOUT_S = 20.0
 EXIT_TIMEOUT_S = 3.0
 STDERR_LINES = 30
+# What Qt 6.5+'s xcb (X11) platform plugin loads beyond a desktop's usual libraries.
+XCB_PACKAGES = "sudo apt install libxcb-cursor0 libxcb-icccm4 libxcb-keysyms1"
 
 
 class PlotError(UsageError):
@@ -214,19 +216,30 @@ class LivePlot:
                 self._process.wait()
                 for thread in self._threads[1:]:
                     thread.join(1.0)
-                raise PlotError(f"the plot window could not be opened: {self._last_error()}")
+                raise PlotError(f"the plot window could not be opened: {self._last_error()}",
+                                hint=self._start_hint())
             if time.monotonic() > deadline:
                 raise PlotError(f"the plot process did not start within {timeout_s:g} s")
 
     def _last_error(self) -> str:
-        lines = [line for line in self._stderr if line.strip()]
-        # Qt's own diagnosis is usually the line that names the platform plugin
-        for line in reversed(lines):
-            if "qt.qpa" in line or "platform plugin" in line or "Error" in line:
-                return line.strip()
+        lines = [line.strip() for line in self._stderr if line.strip()]
+        # Qt's diagnosis comes first ("... is needed to load the Qt xcb platform plugin",
+        # "could not connect to display"); what follows it is a generic list of plugins.
+        for wanted in ("is needed", "qt.qpa", "Error", "platform plugin"):
+            for line in lines:
+                if wanted in line:
+                    return line
         if lines:
-            return lines[-1].strip()
+            return lines[-1]
         return f"it exited with code {self._process.returncode}"
+
+    def _start_hint(self) -> str:
+        text = " ".join(self._stderr)
+        hint = "write the plot to an image instead with --save-plot FILE.png"
+        if "xcb" in text:
+            hint = (f"Qt's X11 plugin needs system libraries; on Debian/Ubuntu: {XCB_PACKAGES}; "
+                    f"or {hint}")
+        return hint
 
     # -- what the controller calls -----------------------------------------------------------
 

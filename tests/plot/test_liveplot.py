@@ -221,3 +221,18 @@ def test_the_writer_thread_sends_samples_and_skips_non_samples(arm):
         assert (stats["sent"], stats["rejected"], stats["dropped"]) == (len(samples), 1, 0)
     finally:
         plot.close()
+
+
+def test_a_window_that_qt_cannot_open_is_one_line_with_a_way_out(monkeypatch):
+    """A display that is not there (:99): Qt's X11 plugin fails (for want of its system
+    libraries, or of the X server); the error says Qt's reason, not its list of plugins."""
+    if not sys.platform.startswith("linux"):
+        pytest.skip("X11 only")
+    monkeypatch.delenv("QT_QPA_PLATFORM", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setenv("DISPLAY", ":99")
+    with pytest.raises(PlotError, match="the plot window could not be opened") as error:
+        LivePlot.start(ARM_FILE, show=True, ready_timeout_s=30)
+    message = str(error.value)
+    assert "Available platform plugins" not in message
+    assert "--save-plot" in message and "\n" not in message
