@@ -7,8 +7,9 @@ and on the mock bus (no bytes). Prints the median and 95th-percentile cycle time
 the time of each part, and for the byte-level buses the bytes per cycle (both directions,
 counted by the simulator) beside the time those bytes take on the wire at 1 Mbps (10 bits per
 byte, return delays not counted), and how much of the cycle the simulated servos themselves
-took ("sim", mean per cycle: on real hardware that time is the servos', not the host's). Target: the software takes less than the wire time, i.e.
-at least 1 kHz per cycle for the 3-servo arm.
+took ("sim", mean per cycle: on real hardware that time is the servos', not the host's).
+Target: the software takes less than the wire time, i.e. at least 1 kHz per cycle for the
+3-servo arm.
 
     .venv/bin/python tools/bench_loop.py [--cycles 3000] [--bus dxl2,feetech,dxl1,mock]
         [--solver auto] [--profile]
