@@ -41,7 +41,8 @@ class BusView:
     present_deg: tuple[float, ...]
     present_ticks: dict[int, int]
     goal_deg: tuple[float, ...] | None
-    move: str                       # idle, moving, arrived, not arrived, superseded, failed
+    move: str                       # idle, moving, arrived, not arrived, superseded,
+                                    # failed, stopped (by stop())
     faults: dict[int, tuple[str, ...]] = field(default_factory=dict)
     errors: int = 0                 # bus errors met in this session
     last_error: str | None = None
@@ -230,6 +231,9 @@ class Mover:
         try:
             report = self.controller.move_joints(pose, target=target)
         except Superseded:
+            if self._stopping:       # the jog is ending: the owner holds the arm where it is
+                self._publish(move="stopped", torque_on=bool(self.controller.torque_on))
+                return
             self._publish(move="superseded", torque_on=bool(self.controller.torque_on),
                           torque_by_id=None, superseded=self._view.superseded + 1)
             self._next_health = 0.0

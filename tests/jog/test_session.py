@@ -313,3 +313,32 @@ def test_after_a_failed_move_the_next_solve_starts_from_where_the_arm_is(control
         assert session.current_pose_deg() == view.present_deg != session.commanded_deg
         session.nudge("down")                      # the jog goes on
         assert session.mover.wait_idle() and session.snapshot().bus.move == "arrived"
+
+
+def test_quitting_in_the_middle_of_a_move_stops_it_at_once_and_holds_there(thesis,
+                                                                           calibration):
+    """Real time (the controller's own sleep): a 60° move at 20 °/s takes 3 s; closing the
+    session 0.3 s into it ends the thread within a control period or so and leaves the arm
+    holding where it got to, not at the goal."""
+    import time
+
+    from servokin.arm import ArmController
+    from servokin.buses.mock import MockBus
+
+    sim = make_sim(calibration, time.monotonic, start_deg=(0.0, 0.0, 60.0))
+    bus = MockBus(protocol=calibration.protocol, baud=calibration.baud, sim_bus=sim,
+                  models={j.servo_id: j.model for j in calibration.joints}).open()
+    ctl = ArmController(thesis, calibration, bus, speed_deg_s=20.0)
+    ctl.connect()
+    session = JogSession(ctl).start()
+    session.mover.request((0.0, 0.0, 120.0))
+    time.sleep(0.3)
+    t0 = time.monotonic()
+    state = session.close()
+    assert time.monotonic() - t0 < 0.5
+    assert state == "holding its position" and not bus.is_open
+    assert session.mover.view.move == "stopped" and session.mover.view.superseded == 0
+    elbow = sim.servos[2]
+    assert elbow.read("Torque_Enable") == 1
+    held_deg = calibration.joints[2].ticks_to_angle(elbow.read("Goal_Position"))
+    assert 62.0 < held_deg < 80.0                     # short of 120°: stopped on the way
