@@ -101,10 +101,11 @@ class ConsoleIO:
         for entry in sampler.joints.values():
             t.add_row(entry.joint, str(entry.servo_id), str(entry.min_tick), str(entry.present),
                       str(entry.max_tick), str(entry.span), f"{entry.span_deg:.1f}")
-        rate = sampler.samples / elapsed_s if elapsed_s > 0 else 0.0
+        # The rate only means something after a while (two readings in 0.0 s is not 14,000/s).
+        rate = f" ({sampler.samples / elapsed_s:.0f} per second)" if elapsed_s >= 0.5 else ""
         spin = "" if final else _SPINNER[sampler.samples % len(_SPINNER)] + " "
-        t.caption = (f"{spin}{sampler.samples} readings in {elapsed_s:.1f} s "
-                     f"({rate:.0f} per second)" + ("" if final else
+        t.caption = (f"{spin}{sampler.samples} readings in {elapsed_s:.1f} s"
+                     f"{rate}" + ("" if final else
                                                    "; press Enter when every joint has been "
                                                    "through its whole range"))
         return t

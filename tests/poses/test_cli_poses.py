@@ -277,3 +277,55 @@ def test_help_has_an_example(capsys, command):
         main([command, "--help"])
     out = capsys.readouterr().out
     assert "example:" in out and f"servokin {command} " in out
+
+
+# -- a real Ctrl-C (SIGINT) on the real command ---------------------------------------------
+
+def _interrupt_when(argv, marker: str, tmp_path):
+    """Run ``servokin ARGV`` in a child process, send SIGINT once ``marker`` is on its
+    standard output, and return (exit code, stdout, stderr)."""
+    import os
+    import signal
+    import subprocess
+    import threading
+
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    child = subprocess.Popen([sys.executable, "-m", "servokin", *argv], cwd=tmp_path, env=env,
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    lines = []
+    seen = threading.Event()
+
+    def pump():
+        for line in child.stdout:
+            lines.append(line)
+            if marker in line:
+                seen.set()
+        seen.set()
+
+    reader = threading.Thread(target=pump, daemon=True)
+    reader.start()
+    assert seen.wait(30), "the command never got going"
+    child.send_signal(signal.SIGINT)
+    err = child.stderr.read()
+    code = child.wait(30)
+    reader.join(5)
+    return code, "".join(lines), err
+
+
+def test_sigint_during_play_holds_the_arm_and_exits_130(tmp_path):
+    code, out, err = _interrupt_when(["play", WALK, "--loop", "--speed", "120"],
+                                     "   1    2  forward", tmp_path)
+    assert code == 130
+    assert "interrupted after" in out and "the arm is left holding its position" in out
+    assert "servokin: interrupted" in err and "Traceback" not in err
+
+
+def test_sigint_during_record_keeps_the_keyframes(tmp_path):
+    code, out, err = _interrupt_when(["record", "k.toml", "--simulate-hand", "--rate", "20",
+                                      "--json"], '"keyframe": 5,', tmp_path)
+    assert code == 130 and "Traceback" not in err
+    frames = load_keyframes(tmp_path / "k.toml")
+    assert len(frames.keyframes) >= 5
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]   # no temporary
