@@ -257,3 +257,21 @@ def test_url_of_a_shared_sim_bus_reaches_the_same_servos(protocol):
     one.close()
     two = open_bus(url, protocol, latency_ms=1)
     assert two.read(1, "Temperature_Limit") == 61
+
+
+def test_feetech_big_and_little_endian_servos_on_one_bus():
+    # SCS servos store 2-byte items big-endian, STS little-endian; the driver sets the SDK's
+    # byte order per servo. (No SCS table ships: a big-endian STS3215 variant stands in.)
+    from servokin.sim import SimBus, SimServo
+
+    sts = tables.model("STS3215")
+    scs = tables.variant(sts, name="SCS-like", byteorder="big")
+    sim = SimBus("feetech", [SimServo(sts, 1, baud=1_000_000), SimServo(scs, 2, baud=1_000_000)])
+    bus = driver(sim, models={1: sts, 2: scs})
+    assert bus.ping(1).model_number == bus.ping(2).model_number == 777
+    sim.servo(1).set_position(1000)
+    sim.servo(2).set_position(3000)
+    assert bus.read_positions([1, 2]) == {1: 1000, 2: 3000}
+    bus.set_torque([1, 2], True)
+    bus.write_goals({1: 1234, 2: 2345})
+    assert (sim.servo(1).goal, sim.servo(2).goal) == (1234, 2345)
