@@ -89,11 +89,15 @@ def test_too_few_targets_is_refused_by_the_parser(run_cli, value):
     assert info.value.code == 2
 
 
-def test_runs_on_the_byte_level_simulator_through_the_sdk(run_cli):
-    code, out, err = run_cli("--port", "sim://?protocol=dxl2", "demo", *FAST)
+@pytest.mark.parametrize("port, calibration", [
+    ("sim://?protocol=dxl2", "thesis-arm-xl430.toml"),
+    ("sim://?protocol=feetech", "thesis-arm-sts3215.toml"),
+])
+def test_runs_on_the_byte_level_simulator_through_the_sdk(run_cli, port, calibration):
+    code, out, err = run_cli("--port", port, "--calibration", calibration, "demo", *FAST)
     assert code == 0, err
     assert len(rows_of(out)) == 6
-    assert "sim://?protocol=dxl2" in out.splitlines()[0]
+    assert port in out.splitlines()[0]
 
 
 def test_help_text(capsys):
