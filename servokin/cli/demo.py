@@ -145,6 +145,7 @@ def _print_summary(summary: dict, units: str, duration_s: float, state: str) -> 
     from .output import console
 
     out = console()
+    out.width = max(out.width, 90)   # a pipe counts as 80 columns: keep each header on one line
     out.print()
     out.print(f"comparison (errors in {units})")
     out.print(t)
