@@ -163,6 +163,9 @@ class Chain:
     reach: float
     seeds: tuple[tuple[float, ...], ...]
     probes: tuple[tuple[float, ...], ...]
+    # Tip position of every probe pose (seeds first): restarts and the nearest-point search
+    # rank poses by tip distance to the target, and the seeds never change.
+    probe_tips: tuple[tuple[float, float, float], ...]
     step_caps: tuple[float, ...]
     # The compiled fast paths (see codegen): same results as the reference_* methods.
     tip_position: Callable = field(repr=False)
@@ -191,9 +194,11 @@ class Chain:
         step_caps = tuple(MAX_STEP_RAD if j.revolute else MAX_STEP_REACH_FRACTION * reach
                           for j in joints)
         compiled, source = compile_chain(joints, tip.origin)
+        tip_of = compiled["tip_position"]
+        probe_tips = tuple(tip_of(pose) for pose in probes)
         return cls(tip.name, tuple(j.name for j in joints), indices, joints, tip.origin, records,
                    lower, upper, tuple(j.rest for j in joints),
-                   tuple(j.revolute for j in joints), reach, seeds, probes, step_caps,
+                   tuple(j.revolute for j in joints), reach, seeds, probes, probe_tips, step_caps,
                    compiled["tip_position"], compiled["tip_and_axes"],
                    compiled["tip_and_jacobian"], source)
 

@@ -445,9 +445,8 @@ def run(chain: Chain, method: str, target, start: list[float], tol: float, max_i
     # with less room to run into a limit on the way.
     gx, gy, gz = target
     ranked = []
-    for seed in chain.seeds:
-        x, y, z = chain.tip_position(seed)
-        ranked.append(((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2, seed))
+    for seed, (x, y, z) in zip(chain.seeds, chain.probe_tips):
+        ranked.append(((x - gx) * (x - gx) + (y - gy) * (y - gy) + (z - gz) * (z - gz), seed))
     ranked.sort(key=lambda item: item[0])
     for _, seed in ranked:
         if result.iterations >= max_iter:

@@ -18,6 +18,7 @@ target) and keeps the best: a multi-start local search, so "nearest" means the n
 
 from __future__ import annotations
 
+import heapq
 import math
 
 from .chain import Chain
@@ -115,9 +116,12 @@ def nearest_pose(chain: Chain, point, seeds, stop_at: float) -> tuple[tuple, tup
     first; the ``NEAREST_FINALISTS`` best then descend to a minimum.
     """
     gx, gy, gz = point
-    ranked = sorted(chain.probes, key=lambda s: _dist_sq(chain.tip_position(s), gx, gy, gz))
+    tips = chain.probe_tips
+    nearest_first = heapq.nsmallest(NEAREST_SEEDS, range(len(tips)),
+                                    key=lambda i: _dist_sq(tips[i], gx, gy, gz))
+    ranked = [chain.probes[i] for i in nearest_first]
     short = []
-    for seed in (*seeds, *ranked[:NEAREST_SEEDS]):
+    for seed in (*seeds, *ranked):
         q, at, distance = closest_pose(chain, point, seed, NEAREST_PROBE_ITER, stop_at)
         if distance <= stop_at:
             return tuple(q), at, distance
@@ -132,4 +136,6 @@ def nearest_pose(chain: Chain, point, seeds, stop_at: float) -> tuple[tuple, tup
 
 
 def _dist_sq(p, gx, gy, gz) -> float:
-    return (p[0] - gx) ** 2 + (p[1] - gy) ** 2 + (p[2] - gz) ** 2
+    # Products, not ** 2: a product overflows to inf, a power raises OverflowError.
+    dx, dy, dz = p[0] - gx, p[1] - gy, p[2] - gz
+    return dx * dx + dy * dy + dz * dz

@@ -161,6 +161,9 @@ def test_compiled_fast_paths_equal_the_interpreted_reference(name, request):
             assert fast_tip == pytest.approx(ref_tip, abs=1e-12)
             for fast, ref in zip(fast_axes, ref_axes):
                 assert fast[:6] == pytest.approx(ref[:6], abs=1e-12) and fast[6] == ref[6]
+            k = rng.randrange(len(chain.probes))
+            assert chain.probe_tips[k] == pytest.approx(chain.tip_position(chain.probes[k]),
+                                                        abs=1e-12)
             fast_j = chain.tip_and_jacobian(q)
             ref_j = chain.reference_tip_and_jacobian(q)
             for fast, ref in zip(fast_j, ref_j):
