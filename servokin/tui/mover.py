@@ -7,10 +7,12 @@ of the servos' hardware-error flags. The UI only ever reads :attr:`Mover.view`, 
 snapshot that this thread replaces.
 
 Superseding: only the newest request is kept. A request that arrives while a move is under
-way cancels that move at its next pause between two goal updates (at most one control period,
-1/50 s by default): the controller's ``sleep`` is wrapped so that it raises
+way cancels that move at the end of its current pause between two goal updates (at most one
+control period, 1/50 s by default): the controller's ``sleep`` is wrapped so that it raises
 :class:`Superseded`. The controller keeps the last goal it wrote as its pose, so the next move
-starts from where the arm was sent, at the same speed limit: nothing jumps.
+starts from where the arm was sent, a period after the last goal, at the same speed limit:
+nothing jumps, and a held key (key repeat faster than the control rate) cannot add goal
+updates. :meth:`Mover.stop` cuts the pause short instead.
 """
 
 from __future__ import annotations
@@ -89,7 +91,8 @@ class Mover:
         self.poll_s = float(poll_s)
         self.health_s = float(health_s)
         self._lock = threading.Condition()
-        self._cancel = threading.Event()
+        self._cancel = threading.Event()     # a newer request: end the move after its pause
+        self._stop = threading.Event()       # stop(): end it at once
         self._request: tuple[tuple[float, ...], tuple[float, float, float] | None] | None = None
         self._busy = False
         self._stopping = False
@@ -172,6 +175,7 @@ class Mover:
             self._stopping = True
             self._request = None
             self._cancel.set()
+            self._stop.set()
             self._lock.notify_all()
         ended = True
         if self._thread is not None:
@@ -186,13 +190,17 @@ class Mover:
     # -- the thread -------------------------------------------------------------------------
 
     def _sleep(self, seconds: float) -> None:
+        # A newer request takes over only once the pause is over: the next move's first goal
+        # then comes a control period after the last one, so key repeat cannot add goal
+        # updates between periods and drive a joint faster than the speed limit. Stopping
+        # (quitting) cuts the pause short: the owner holds the arm where it is.
         if self._real_time:
-            if self._cancel.wait(max(0.0, seconds)):
+            if self._stop.wait(max(0.0, seconds)):
                 raise Superseded()
-            return
-        if self._cancel.is_set():
-            raise Superseded()
-        self._base_sleep(seconds)
+        else:
+            if self._stop.is_set():
+                raise Superseded()
+            self._base_sleep(seconds)
         if self._cancel.is_set():
             raise Superseded()
 

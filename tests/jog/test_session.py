@@ -342,3 +342,40 @@ def test_quitting_in_the_middle_of_a_move_stops_it_at_once_and_holds_there(thesi
     assert elbow.read("Torque_Enable") == 1
     held_deg = calibration.joints[2].ticks_to_angle(elbow.read("Goal_Position"))
     assert 62.0 < held_deg < 80.0                     # short of 120°: stopped on the way
+
+
+def test_key_repeat_never_drives_a_joint_faster_than_the_speed_limit(thesis, calibration):
+    """Real time: requests every 7 ms (faster than the 50 Hz control period, like a held
+    arrow key) must not add goal updates between the periods: from the first goal on, the goal
+    moves at most speed x time (plus the one step a goal update takes). Measured from the
+    first goal, not between any two: after a scheduling hiccup the controller catches up on
+    its own schedule, which is its way of keeping the average speed."""
+    import time
+
+    from servokin.arm import ArmController
+    from servokin.buses.mock import MockBus
+
+    sim = make_sim(calibration, time.monotonic, start_deg=(0.0, 0.0, 30.0))
+    bus = MockBus(protocol=calibration.protocol, baud=calibration.baud, sim_bus=sim,
+                  models={j.servo_id: j.model for j in calibration.joints}).open()
+    speed = 30.0
+    ctl = ArmController(thesis, calibration, bus, speed_deg_s=speed)
+    ctl.connect()
+    samples = []
+    ctl.observers.append(lambda s: samples.append((s.time_s, s.goal_deg[2])))
+    mover = Mover(ctl).start()
+    try:
+        deadline = time.monotonic() + 0.6
+        k = 0
+        while time.monotonic() < deadline:
+            k += 1
+            mover.request((0.0, 0.0, 120.0 + k * 0.01))   # always a new goal, far ahead
+            time.sleep(0.007)
+    finally:
+        mover.stop()
+        ctl.close()
+    max_step = speed / ctl.rate_hz
+    assert len(samples) > 10 and k > 50
+    t0, g0 = samples[0]
+    worst = max(abs(g1 - g0) - speed * (t1 - t0) for t1, g1 in samples[1:])
+    assert worst <= max_step + 1e-6, f"the goal ran {worst:.2f}° ahead of the speed limit"
