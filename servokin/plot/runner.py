@@ -131,7 +131,7 @@ def main(argv=None) -> int:
             else:
                 events.send("saved", token=token, path=path, error=None)
         elif kind == "close_window":
-            view.close()
+            view.close_window()
         elif kind == "quit":
             app.quit()
 

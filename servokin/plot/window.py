@@ -434,10 +434,18 @@ class PlotView(pg.GraphicsLayoutWidget):
             action(*values)
             return
         if key == "q" or event.key() == QtCore.Qt.Key.Key_Escape:
-            self.close()
+            self.close_window()
             return
         super().keyPressEvent(event)
 
-    def closeEvent(self, event) -> None:
+    def close_window(self) -> None:
+        """Take the window off the screen as a user closing it would, keeping everything for
+        a later save. (pyqtgraph's ``close()`` clears the scene: only for the very end.)"""
+        if self.isVisible():
+            self.hide()
         self.window_closed.emit()
-        super().closeEvent(event)
+
+    def closeEvent(self, event) -> None:
+        # The window manager's close button: hide, do not destroy (a save may follow).
+        event.ignore()
+        self.close_window()

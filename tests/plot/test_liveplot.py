@@ -236,3 +236,16 @@ def test_a_window_that_qt_cannot_open_is_one_line_with_a_way_out(monkeypatch):
     message = str(error.value)
     assert "Available platform plugins" not in message
     assert "--save-plot" in message and "\n" not in message
+
+
+def test_a_window_closed_by_the_user_still_saves(arm, tmp_path):
+    plot = LivePlot.start(ARM_FILE, show=True, size=(600, 400))
+    try:
+        for sample in make_stream(arm, duration_s=0.5):
+            plot.observe(sample)
+        plot.close_window()
+        assert wait_for(lambda: not plot.window_open)
+        assert plot.alive                       # the samples are kept for a save
+        assert png_size(plot.save(tmp_path / "after.png")) == (600, 400)
+    finally:
+        plot.close()

@@ -232,3 +232,20 @@ def test_frames_are_counted_only_when_painted(view, stream, qapp):
     assert view.refresh() is False              # nothing changed: nothing redrawn
     view.turn(10, 0)
     assert view.refresh() is True
+
+
+@pytest.mark.parametrize("how", ["q key", "escape key", "window manager"])
+def test_closing_the_window_hides_it_and_keeps_the_plot(view, stream, qapp, how):
+    view.add_samples([sample_tuple(s) for s in stream])
+    closed = []
+    view.window_closed.connect(lambda: closed.append(True))
+    if how == "q key":
+        QTest.keyClick(view, "q")
+    elif how == "escape key":
+        QTest.keyClick(view, QtCore.Qt.Key.Key_Escape)
+    else:
+        qapp.sendEvent(view, QtGui.QCloseEvent())
+    qapp.processEvents()
+    assert closed and not view.isVisible()
+    image = pixels(view.image())            # still drawable: a save after closing works
+    assert in_rect(mask(image, plot_window.JOINT_COLOURS[0]), view.panel_rect("joints")).any()
