@@ -247,6 +247,6 @@ def test_the_command_closes_the_port_without_writing(controller, monkeypatch, tm
 @pytest.mark.parametrize("argv", [["joints", "10", "0", "20"], ["move", "2.0", "5.5", "2.0"]])
 def test_move_and_joints_save_their_plot(argv, tmp_path, capsys):
     path = tmp_path / "move.png"
-    assert main(argv + ["--save-plot", str(path)]) == 0
+    assert main(argv + ["--speed", "200", "--save-plot", str(path)]) == 0
     assert "arrived" in capsys.readouterr().out
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
