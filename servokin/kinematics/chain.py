@@ -22,8 +22,10 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .codegen import compile_chain
-from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, NEAREST_PROBES, RESTART_SEEDS
+from .codegen import compile_chain, compile_dls_step
+from .constants import (DLS_DAMPING_SCALE, DLS_ERROR_DAMPING, DLS_MANIPULABILITY_FRACTION,
+                        DLS_SINGULAR_FADE, MAX_STEP_RAD, MAX_STEP_REACH_FRACTION,
+                        NEAREST_PROBES, RESTART_SEEDS)
 from .model import IDENTITY, PRISMATIC, Joint, Tip
 
 # Per-joint motion codes.
@@ -171,6 +173,9 @@ class Chain:
     tip_position: Callable = field(repr=False)
     tip_and_axes: Callable = field(repr=False)
     tip_and_jacobian: Callable = field(repr=False)
+    # The damped-least-squares step unrolled for this chain (see codegen.compile_dls_step):
+    # same results as iterative.dls_step, or None where that one takes the locking step.
+    dls_step: Callable = field(repr=False)
     source: str = field(repr=False)
 
     @classmethod
@@ -196,11 +201,15 @@ class Chain:
         compiled, source = compile_chain(joints, tip.origin)
         tip_of = compiled["tip_position"]
         probe_tips = tuple(tip_of(pose) for pose in probes)
+        dls_step, dls_source = compile_dls_step(lower, upper, step_caps, reach, {
+            "DLS_MANIPULABILITY_FRACTION": DLS_MANIPULABILITY_FRACTION,
+            "DLS_ERROR_DAMPING": DLS_ERROR_DAMPING, "DLS_DAMPING_SCALE": DLS_DAMPING_SCALE,
+            "DLS_SINGULAR_FADE": DLS_SINGULAR_FADE})
         return cls(tip.name, tuple(j.name for j in joints), indices, joints, tip.origin, records,
                    lower, upper, tuple(j.rest for j in joints),
                    tuple(j.revolute for j in joints), reach, seeds, probes, probe_tips, step_caps,
                    compiled["tip_position"], compiled["tip_and_axes"],
-                   compiled["tip_and_jacobian"], source)
+                   compiled["tip_and_jacobian"], dls_step, source + "\n" + dls_source)
 
     @property
     def size(self) -> int:

@@ -190,3 +190,89 @@ def compile_chain(joints, tip_offset) -> tuple[dict, str]:
     exec(compile(source, "<servokin chain>", "exec"), namespace)  # noqa: S102 - our own text
     return {name: namespace[name] for name in
             ("tip_position", "tip_and_axes", "tip_and_jacobian")}, source
+
+
+def compile_dls_step(lower, upper, caps, reach: float, constants: dict) -> tuple:
+    """A damped-least-squares step for one chain, unrolled over its joints.
+
+    The same arithmetic, in the same order, as
+    :func:`servokin.kinematics.iterative.dls_step` (the reference, which the tests hold it
+    equal to), with the chain's limits, step caps and reach written in as numbers.
+    ``step(q, jx, jy, jz, ex, ey, ez, err, gain)`` returns the new pose, or None when a joint
+    resting on a limit is pushed further (the caller then takes the locking step).
+    ``constants``: DLS_MANIPULABILITY_FRACTION, DLS_ERROR_DAMPING, DLS_DAMPING_SCALE,
+    DLS_SINGULAR_FADE by name. Returns (function, source).
+    """
+    n = len(lower)
+    w0 = constants["DLS_MANIPULABILITY_FRACTION"] * reach * reach * reach
+    lines = ["def dls_step(q, jx, jy, jz, ex, ey, ez, err, gain):"]
+    add = lines.append
+    names = ", ".join(f"v{i}" for i in range(n))
+    comma = "," if n == 1 else ""
+    add(f"    {names}{comma} = q")
+    add(f"    {', '.join(f'x{i}' for i in range(n))}{comma} = jx")
+    add(f"    {', '.join(f'y{i}' for i in range(n))}{comma} = jy")
+    add(f"    {', '.join(f'z{i}' for i in range(n))}{comma} = jz")
+
+    def total(term: str) -> str:
+        # Left to right from 0.0, as the reference's running sums.
+        return "0.0 + " + " + ".join(term.format(i=i) for i in range(n))
+
+    add(f"    a00 = {total('x{i} * x{i}')}")
+    add(f"    a01 = {total('x{i} * y{i}')}")
+    add(f"    a02 = {total('x{i} * z{i}')}")
+    add(f"    a11 = {total('y{i} * y{i}')}")
+    add(f"    a12 = {total('y{i} * z{i}')}")
+    add(f"    a22 = {total('z{i} * z{i}')}")
+    add("    c00 = a11 * a22 - a12 * a12")
+    add("    det = a00 * c00 + a01 * (a02 * a12 - a01 * a22) + a02 * (a01 * a12 - a02 * a11)")
+    add("    w = sqrt(det) if det > 0.0 else 0.0")
+    add(f"    damping = {constants['DLS_ERROR_DAMPING']!r} * err * err")
+    add(f"    if w < {w0!r}:")
+    add(f"        lam = {constants['DLS_DAMPING_SCALE']!r} * {reach!r} * (1.0 - w / {w0!r})")
+    add(f"        fade = err / ({constants['DLS_SINGULAR_FADE']!r} * {reach!r})")
+    add("        damping += lam * lam * (fade if fade < 1.0 else 1.0)")
+    add("    a00 += damping")
+    add("    a11 += damping")
+    add("    a22 += damping")
+    add("    c00 = a11 * a22 - a12 * a12")
+    add("    c01 = a02 * a12 - a01 * a22")
+    add("    c02 = a01 * a12 - a02 * a11")
+    add("    det = a00 * c00 + a01 * c01 + a02 * c02")
+    add("    if det <= 0.0:")
+    add("        return list(q)")
+    add("    c11 = a00 * a22 - a02 * a02")
+    add("    c12 = a01 * a02 - a00 * a12")
+    add("    c22 = a00 * a11 - a01 * a01")
+    add("    inv = gain / det")
+    # (JJᵀ + λ²I)⁻¹ e as u0..u2 (y0.. are the Jacobian's second row).
+    add("    u0 = (c00 * ex + c01 * ey + c02 * ez) * inv")
+    add("    u1 = (c01 * ex + c11 * ey + c12 * ez) * inv")
+    add("    u2 = (c02 * ex + c12 * ey + c22 * ez) * inv")
+    add("    biggest = 0.0")
+    for i in range(n):
+        lo, hi, cap = repr(float(lower[i])), repr(float(upper[i])), repr(float(caps[i]))
+        add(f"    d{i} = x{i} * u0 + y{i} * u1 + z{i} * u2")
+        add(f"    if d{i} > 0.0:")
+        add(f"        if v{i} >= {hi}:")
+        add("            return None")
+        add(f"        size = d{i} / {cap}")
+        add(f"    elif d{i} < 0.0:")
+        add(f"        if v{i} <= {lo}:")
+        add("            return None")
+        add(f"        size = -d{i} / {cap}")
+        add("    else:")
+        add("        size = 0.0")
+        add("    if size > biggest:")
+        add("        biggest = size")
+    add("    scale = 1.0 / biggest if biggest > 1.0 else 1.0")
+    outs = []
+    for i in range(n):
+        lo, hi = repr(float(lower[i])), repr(float(upper[i]))
+        add(f"    v{i} += d{i} * scale")
+        outs.append(f"({lo} if v{i} < {lo} else {hi} if v{i} > {hi} else v{i})")
+    add(f"    return [{', '.join(outs)}]")
+    source = "\n".join(lines) + "\n"
+    namespace = {"sqrt": math.sqrt}
+    exec(compile(source, "<servokin dls step>", "exec"), namespace)  # noqa: S102 - our own text
+    return namespace["dls_step"], source

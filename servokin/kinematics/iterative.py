@@ -237,7 +237,10 @@ def gradient_step(chain: Chain, direction, q: list[float], jx, jy, jz, ex, ey, e
 
 def dls_step(chain: Chain, q: list[float], jx, jy, jz, ex, ey, ez, err, gain):
     """One damped-least-squares step from q: the same as ``gradient_step`` with the DLS
-    direction, written out in one piece because it is the default solver's inner loop."""
+    direction, written out in one piece because it is the default solver's inner loop.
+
+    The reference for ``Chain.dls_step``, the same arithmetic unrolled per chain, which the
+    solver runs (the tests hold the two equal)."""
     a00 = a01 = a02 = a11 = a12 = a22 = 0.0
     for x, y, z in zip(jx, jy, jz):
         a00 += x * x
@@ -412,7 +415,10 @@ def search(chain: Chain, method: str, target, q: list[float], tol: float, budget
                 break
         history.append(err)
         if is_dls:
-            new = dls_step(chain, q, jx, jy, jz, ex, ey, ez, err, gain)
+            new = chain.dls_step(q, jx, jy, jz, ex, ey, ez, err, gain)
+            if new is None:               # a joint on a limit pushed further: lock it
+                new = gradient_step(chain, _dls_direction, q, jx, jy, jz, ex, ey, ez, err,
+                                    gain)
         elif is_ccd:
             new = ccd_sweep(chain, q, tip, axes, target, gain)
         else:

@@ -193,3 +193,32 @@ def test_nearest_reachable_beats_a_dense_sample_of_poses(name, box, request):
         assert distance == pytest.approx(math.dist(at, target), abs=1e-9)
         sampled = float(np.min(np.linalg.norm(tips - np.array(target), axis=1)))
         assert distance <= sampled + 1e-9, (target, distance, sampled)
+
+
+@pytest.mark.parametrize("name", ["thesis", "so100", "upper_body", "odd"])
+def test_compiled_dls_step_equals_the_reference(name, request):
+    from servokin.kinematics import iterative
+
+    arm = request.getfixturevalue(name)
+    rng = random.Random(13)
+    for tip in arm.tips:
+        chain = arm.chain(tip)
+        locked = 0
+        for k in range(300):
+            q = random_pose(chain, rng)
+            if k % 3 == 0:                     # some joints on a limit
+                i = rng.randrange(chain.size)
+                q[i] = chain.lower[i] if rng.random() < 0.5 else chain.upper[i]
+            (tx, ty, tz), jx, jy, jz = chain.tip_and_jacobian(q)
+            target = chain.tip_position(random_pose(chain, rng))
+            ex, ey, ez = target[0] - tx, target[1] - ty, target[2] - tz
+            err = math.sqrt(ex * ex + ey * ey + ez * ez)
+            gain = rng.choice((1.0, 0.5, 0.1))
+            fast = chain.dls_step(q, jx, jy, jz, ex, ey, ez, err, gain)
+            ref = iterative.dls_step(chain, q, jx, jy, jz, ex, ey, ez, err, gain)
+            if fast is None:                   # the reference took the locking step
+                locked += 1
+                fast = iterative.gradient_step(chain, iterative._dls_direction, q, jx, jy, jz,
+                                               ex, ey, ez, err, gain)
+            assert fast == ref                 # same arithmetic, same order: bit for bit
+        assert locked > 0
