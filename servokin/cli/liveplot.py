@@ -1,8 +1,9 @@
-"""``--plot`` and ``--save-plot FILE.png`` for the commands that move the arm (demo, play).
+"""``--plot`` and ``--save-plot FILE.png`` for the commands that move the arm (demo, move,
+joints, play).
 
-The live plot (``servokin.plot.LivePlot``) runs in its own process and needs Qt; it is
-imported here only when one of the two options is given, so every other run stays light and
-works without a display. The plot is fed through the controller's observers: the control
+The live plot (``servokin.plot.LivePlot``) runs in its own process and needs Qt, which only
+that process imports (``servokin.plot`` itself imports no Qt); the plot is started only when
+one of the two options is given, so every other run stays light and works without a display. The plot is fed through the controller's observers: the control
 loop hands it samples and never waits for drawing.
 """
 
