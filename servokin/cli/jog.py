@@ -52,6 +52,16 @@ def _positive(text: str) -> float:
     return value
 
 
+def _speed(text: str) -> float:
+    from ..arm import MAX_SPEED_DEG_S
+
+    value = _positive(text)
+    if value > MAX_SPEED_DEG_S:
+        raise argparse.ArgumentTypeError(f"at most {MAX_SPEED_DEG_S:g} degrees per second "
+                                         f"(hobby servos cannot follow faster), not {text!r}")
+    return value
+
+
 def register(subparsers, common) -> None:
     p = add_command(
         subparsers, common, "jog", help="move the hand with the keyboard (full-screen UI)",
@@ -66,7 +76,7 @@ def register(subparsers, common) -> None:
     p.add_argument("--axes", default="+y,+x,+z", metavar="UP,LEFT,FORWARD",
                    help="the arm-frame axes the keys move along: up, left, forward "
                         "(default +y,+x,+z, the thesis arm; +z,+y,+x for so100-arm.toml)")
-    p.add_argument("--speed", type=_positive, metavar="DEG_S", default=None,
+    p.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
                    help="top joint speed in degrees per second (default 30)")
     p.add_argument("--torque-off", action="store_true",
                    help="turn torque off on exit (the arm goes limp); default: hold")

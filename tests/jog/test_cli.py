@@ -169,3 +169,15 @@ def test_plot_opens_the_live_plot_and_its_keys_reach_it(terminal, monkeypatch):
     term.type(b"q")
     assert term.wait() == 0
     assert _summary(term.text())["left"] == "holding its position"
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--step", "0"], "--step: must be a positive number"),
+    (["--speed", "500"], "--speed: at most 360 degrees per second"),
+    (["--axes", "+y,+y,+z"], "--axes: '+y,+y,+z' is not three different axes"),
+    (["--solver", "dls"], "invalid choice: 'dls'"),
+], ids=["step", "speed", "axes", "solver"])
+def test_bad_options_are_one_clear_error_before_anything_opens(args, words):
+    done = subprocess.run([sys.executable, "-m", "servokin", "jog", *args],
+                          capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=60)
+    assert done.returncode == 2 and words in done.stderr, done.stderr
