@@ -385,6 +385,13 @@ def search(chain: Chain, method: str, target, q: list[float], tol: float, budget
     if method == "jacobian":
         floor = max(floor, 1.0 - (1.0 - min(gain, 1.0) / 4.0) ** STALL_WINDOW)
     keep = 1.0 - floor
+    # Locals for the loop (attribute and global look-ups cost here: a DLS step is ~2 us).
+    tip_and_jacobian = chain.tip_and_jacobian
+    compiled_dls = chain.dls_step
+    flat_keep = 1.0 - STALL_FLAT
+    flat_steps = STALL_FLAT_STEPS
+    window = STALL_WINDOW
+    sqrt = _sqrt
     while True:
         if steps >= budget:
             tx, ty, tz = chain.tip_position(q)   # no step follows: the tip is enough
@@ -392,11 +399,11 @@ def search(chain: Chain, method: str, target, q: list[float], tol: float, budget
             tip, axes = chain.tip_and_axes(q)
             tx, ty, tz = tip
         else:
-            (tx, ty, tz), jx, jy, jz = chain.tip_and_jacobian(q)
+            (tx, ty, tz), jx, jy, jz = tip_and_jacobian(q)
         ex = gx - tx
         ey = gy - ty
         ez = gz - tz
-        err = _sqrt(ex * ex + ey * ey + ez * ez)
+        err = sqrt(ex * ex + ey * ey + ez * ez)
         if err < best_err:
             best_q, best_tip, best_err = q, (tx, ty, tz), err
         if err <= tol:
@@ -407,15 +414,13 @@ def search(chain: Chain, method: str, target, q: list[float], tol: float, budget
         if history:
             # A handful of steps without real progress: caught on a limit or in a local
             # minimum. Slow but steady progress is judged over a longer window.
-            flat = flat + 1 if err > (1.0 - STALL_FLAT) * history[-1] else 0
-            if flat >= STALL_FLAT_STEPS or (
-                    steps >= STALL_WINDOW
-                    and err > keep * history[-STALL_WINDOW]):
+            flat = flat + 1 if err > flat_keep * history[-1] else 0
+            if flat >= flat_steps or (steps >= window and err > keep * history[-window]):
                 result.stalls += 1
                 break
         history.append(err)
         if is_dls:
-            new = chain.dls_step(q, jx, jy, jz, ex, ey, ez, err, gain)
+            new = compiled_dls(q, jx, jy, jz, ex, ey, ez, err, gain)
             if new is None:               # a joint on a limit pushed further: lock it
                 new = gradient_step(chain, _dls_direction, q, jx, jy, jz, ex, ey, ez, err,
                                     gain)
