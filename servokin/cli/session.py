@@ -23,7 +23,9 @@ DEFAULT_CALIBRATION = "calibration/thesis-arm-xl430.toml"
 
 
 def _calibration_for_arm(arm_file: Path) -> Path:
-    candidates = sorted(p for p in arm_file.parent.glob(f"{arm_file.stem}-*.toml") if p.is_file())
+    # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too; they are not calibrations
+    candidates = sorted(p for p in arm_file.parent.glob(f"{arm_file.stem}-*.toml")
+                        if p.is_file() and not p.name.endswith(".keyframes.toml"))
     if len(candidates) == 1:
         return candidates[0]
     names = ", ".join(p.name for p in candidates) or "none"
