@@ -525,8 +525,10 @@ class Bus(abc.ABC):
 #: The SDKs' own LATENCY_TIMER (ms): their timeout per reply is 2 x this + 2 ms + the bytes.
 SDK_LATENCY_MS = 16
 #: What sim:// gets: the in-process simulator answers before ``write`` returns, so a reply
-#: that is not there after a few ms never comes (a dropped reply then costs ~6 ms, not 34).
-SIM_LATENCY_MS = 2
+#: that is not there at once never comes (a dropped reply then costs ~3 ms, not 34). A URL
+#: with ``latency-ms=N`` (a simulated adapter's latency timer) gets N, as a real adapter whose
+#: latency timer the kernel reports.
+SIM_LATENCY_MS = 0.5
 
 #: The SDK defects of reference §5 that :class:`SdkBus` subclasses work around. Each can be
 #: switched off (``workarounds=...``) only so that a test can show the defect it prevents.
@@ -576,12 +578,28 @@ def usb_latency_ms(port: str) -> int | None:
         return None
 
 
+def _sim_adapter_latency_ms(url: str) -> float | None:
+    """The ``latency-ms`` option of a ``sim://`` URL, or None (absent or not a number: the
+    sim:// handler reports a bad value when the port opens)."""
+    import urllib.parse
+
+    for key, value in urllib.parse.parse_qsl(urllib.parse.urlsplit(url).query,
+                                             keep_blank_values=True):
+        if key.strip().lower() == "latency-ms":
+            try:
+                return float(value)
+            except ValueError:
+                return None
+    return None
+
+
 def default_latency_ms(port: str) -> float:
     """What ``latency_ms`` a bus on ``port`` gets when nobody says: the adapter's own latency
-    timer when the kernel tells it (1..16 ms), :data:`SIM_LATENCY_MS` for ``sim://``, else
-    the SDKs' 16 ms."""
+    timer when the kernel tells it (1..16 ms); for ``sim://`` :data:`SIM_LATENCY_MS`, or its
+    ``latency-ms`` option; else the SDKs' 16 ms."""
     if port.lower().startswith("sim://"):
-        return SIM_LATENCY_MS
+        adapter = _sim_adapter_latency_ms(port)
+        return SIM_LATENCY_MS if adapter is None else max(SIM_LATENCY_MS, min(adapter, 1000.0))
     usb = usb_latency_ms(port)
     if usb is not None:
         return float(max(1, min(SDK_LATENCY_MS, usb)))

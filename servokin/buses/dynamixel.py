@@ -11,8 +11,9 @@ What this driver does around the SDK (reference §4, §5):
 
 * Timeouts: before every transaction the SDK's module-global ``LATENCY_TIMER`` is set to this
   bus's ``latency_ms`` (see :func:`~servokin.buses.base.default_latency_ms`: the adapter's
-  kernel latency timer for a USB adapter, 2 ms for ``sim://``, else the SDK's 16 ms). The SDK
-  waits 2 x that + 2 ms + the bytes' time for a reply, so a missing servo costs ~34 ms at 16.
+  kernel latency timer for a USB adapter; 0.5 ms for ``sim://``, or its ``latency-ms``; else
+  the SDK's 16 ms). The SDK waits 2 x that + 2 ms + the bytes' time for a reply, so a missing
+  servo costs ~34 ms at 16.
 * Status error byte (Protocol 2.0): bit 7 is the alert bit (a hardware error is latched:
   recorded, see :meth:`Bus.reported_faults`; :meth:`Bus.hardware_error` reads which), bits 0-6
   an error *number* (result fail, instruction, CRC, data range, data length, data limit,

@@ -275,3 +275,15 @@ def test_feetech_big_and_little_endian_servos_on_one_bus():
     bus.set_torque([1, 2], True)
     bus.write_goals({1: 1234, 2: 2345})
     assert (sim.servo(1).goal, sim.servo(2).goal) == (1234, 2345)
+
+
+def test_sim_adapter_latency_option_sets_the_drivers_wait(protocol):
+    # sim://?latency-ms=16 is an adapter whose latency timer is 16 ms: the driver must wait
+    # for replies as on such an adapter, not give up after its fast sim:// default.
+    bus = open_bus(f"sim://?protocol={protocol}&latency-ms=16", protocol)
+    assert bus.latency_ms == 16
+    assert bus.read_positions([1, 2, 3])
+    fast = open_bus(f"sim://?protocol={protocol}", protocol, retries=0)
+    t0 = time.monotonic()
+    assert fast.ping(9) is None
+    assert time.monotonic() - t0 < 0.02          # a missing servo costs ~3 ms, not 34
