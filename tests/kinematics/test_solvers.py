@@ -402,3 +402,20 @@ def test_a_named_method_that_fails_on_a_reachable_target_says_it_is_reachable(so
     result = solve(so100, target, solver="jacobian", gain=0.001)
     assert not result.converged
     assert result.message.startswith("the target is reachable")
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 10_000), solver=st.sampled_from(ITERATIVE + ("auto",)))
+def test_best_effort_with_the_default_budget_stays_in_the_limits(so100, seed, solver):
+    """Out-of-reach targets on the 5-DOF arm go through the nearest-point search after the
+    method gives up; the path, the method's steps and the closest pose, stays in the limits."""
+    rng = random.Random(seed)
+    chain = so100.chain()
+    target = (rng.uniform(-500, 500), rng.uniform(-500, 500), rng.uniform(-400, 600))
+    result = solve(so100, target, solver=solver, keep_path=True, best_effort=True)
+    assert result.path[-1] == result.angles_rad
+    for pose in result.path:
+        assert within_limits(chain, pose)
+    assert result.error == pytest.approx(math.dist(chain.tip_position(result.angles_rad),
+                                                   target), abs=1e-9)
+    assert result.converged == (result.error <= so100.tolerance)
