@@ -8,8 +8,9 @@
 Modules: ``model`` (the file format and its validation), ``chain`` (a chain compiled to flat
 constants: FK and Jacobian in plain floats), ``arm`` (:class:`Arm`, workspace), ``analytic``
 (closed form, scalar and vectorised), ``iterative`` (CCD and the Jacobian family with limits,
-stall detection and seeded restarts), ``solve`` (the one call shape), ``constants``
-(tolerances).
+stall detection and seeded restarts), ``nearest`` (the nearest reachable point of a target out
+of reach: bounded Levenberg-Marquardt from ranked probe poses), ``solve`` (the one call
+shape), ``constants`` (tolerances).
 """
 
 from .arm import Arm, ForwardKinematics, Workspace, load_arm
