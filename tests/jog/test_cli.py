@@ -56,10 +56,17 @@ class Terminal:
             self.raw += data
         return True
 
-    def type(self, *keys: bytes, pause_s: float = 0.3) -> None:
+    def type(self, *keys: bytes, pause_s: float = 0.1) -> None:
         for key in keys:
             os.write(self.fd, key)
             time.sleep(pause_s)
+
+    def type_and_wait_for_the_move(self, *keys: bytes) -> None:
+        """Type keys in one burst (so only the last key's move can arrive), then wait until
+        the screen, drawn anew, says the move arrived."""
+        self.raw = b""
+        self.type(b"".join(keys))
+        assert self.read_until("move: arrived", 10.0), self.text()[-2000:]
 
     def wait(self, timeout_s: float = 30.0) -> int:
         deadline = time.monotonic() + timeout_s
@@ -103,7 +110,8 @@ def test_keys_then_q_move_the_arm_and_print_the_summary(terminal):
     term = terminal("jog", "--json", "--speed", "120")
     assert term.read_until("q or Esc quits"), term.text()[-2000:]
     assert "torque on" in term.text() and "mock://" in term.text()
-    term.type(PAGE_DOWN, UP, LEFT)   # the arm starts straight out: back first, then room
+    # the arm starts straight out: back first, then room
+    term.type_and_wait_for_the_move(PAGE_DOWN, UP, LEFT)
     term.type(b"q")
     assert term.wait() == 0
     summary = _summary(term.text())
@@ -125,9 +133,9 @@ def test_every_way_out_leaves_the_arm_holding_and_the_port_closed(terminal, key,
                                                                    signal_number, code):
     term = terminal("jog", "--speed", "120")
     assert term.read_until("q or Esc quits"), term.text()[-2000:]
-    term.type(PAGE_DOWN)
+    term.type_and_wait_for_the_move(PAGE_DOWN)
     if key is not None:
-        term.type(key, pause_s=0.6)   # a lone Esc is told from an escape sequence by a pause
+        term.type(key, pause_s=0.3)   # a lone Esc is told from an escape sequence by a pause
     else:
         os.kill(term.pid, signal_number)
     assert term.wait() == code
