@@ -22,6 +22,7 @@ from collections import deque
 from . import protocol
 
 STATS_PERIOD_S = 1.0
+NICENESS = 5            # added to the plot process's nice value (lower CPU priority)
 
 
 def _parse(argv):
@@ -62,6 +63,13 @@ class _Events:
 def main(argv=None) -> int:
     args = _parse(argv)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(os, "nice"):
+        # Where the plot and the control loop compete for a core, the loop goes first:
+        # a frame drawn late costs nothing, a goal sent late is a jerk of the arm.
+        try:
+            os.nice(NICENESS)
+        except OSError:
+            pass
     # Events go to the parent on the real standard output; anything a library prints there
     # (C code included) is sent to standard error instead, so it cannot break the stream.
     events = _Events(os.fdopen(os.dup(1), "w", encoding="utf-8"))
