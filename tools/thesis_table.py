@@ -81,12 +81,23 @@ def moves(arm=None):
     }
 
 
-def iterations(arm, start, target, solver: str, gain: float | None = None) -> int:
+def counts(arm, start, target, solver: str, gain: float | None = None) -> tuple[int, int]:
+    """(iterations, seeded restarts) of one solve from ``start``."""
     result = solve(arm, target, start_rad=start, solver=solver, gain=gain, tol=TOLERANCE,
                    max_iter=5000)
     if not result.converged:
         raise SystemExit(f"{solver} did not converge on {target}: {result.message}")
-    return result.iterations
+    return result.iterations, result.restarts
+
+
+def iterations(arm, start, target, solver: str, gain: float | None = None) -> int:
+    """Iterations of the method from ``start`` alone: a count that needed a seeded restart
+    (a search from another pose) would not be the method's count for this move."""
+    n, restarts = counts(arm, start, target, solver, gain)
+    if restarts:
+        raise SystemExit(f"{solver} needed {restarts} restart(s) on {target}: not a count "
+                         f"from the chosen start")
+    return n
 
 
 def law(e0: float, gain: float) -> float:
@@ -123,9 +134,9 @@ def sensitivity(arm):
             for name, target in (("up", (x, y + e0, z)), ("down", (x, y - e0, z)),
                                  ("back", (x, y, z - e0))):
                 if not arm.reachable(target):
-                    row.append((e0, name, None))
+                    row.append((e0, name, None, 0))
                     continue
-                row.append((e0, name, iterations(arm, start, target, "ccd")))
+                row.append((e0, name, *counts(arm, start, target, "ccd")))
         out.append(row)
     return out
 
@@ -140,18 +151,21 @@ def main() -> int:
           f"{'Jacobian paper':>14} {'ours':>5} {'law':>6}")
     differ = []
     sens = sensitivity(arm)
-    counts = [n for row in sens for _, _, n in row[1:] if n is not None]
+    # Only counts of CCD from that pose alone (no seeded restart) support the explanation.
+    sweeps = [n for row in sens for _, _, n, r in row[1:] if n is not None and not r]
     # Does any start pose of the sensitivity table give the paper's 11 and 41 sweeps (±2) for
     # one 0.61 and one 0.83 move? (If so the start could be tuned to the paper; say which.)
     both = [row[0] for row in sens
-            if any(n is not None and abs(n - 11) <= 2 for e0, _, n in row[1:] if e0 == 0.61)
-            and any(n is not None and abs(n - 41) <= 2 for e0, _, n in row[1:] if e0 == 0.83)]
+            if any(n is not None and not r and abs(n - 11) <= 2
+                   for e0, _, n, r in row[1:] if e0 == 0.61)
+            and any(n is not None and not r and abs(n - 41) <= 2
+                    for e0, _, n, r in row[1:] if e0 == 0.83)]
     both_note = ("no start pose in that table gives 11 and 41 together, so a start tuned to "
                  "the paper is not on offer" if not both else
                  "elbow " + ", ".join(f"{b:g}°" for b in both) + " would give 11 and 41 for "
                  "some move directions")
     ccd_of = {r[1]: r[4] for r in rows}
-    facts = {"sweeps_min": min(counts), "sweeps_max": max(counts), "both_note": both_note,
+    facts = {"sweeps_min": min(sweeps), "sweeps_max": max(sweeps), "both_note": both_note,
              "start_elbow": START_DEG[2], "ccd_small": ccd_of["small up/down"],
              "ccd_large": ccd_of["large up/down"],
              "jac_worst": max(abs(r[6] - r[5]) for r in rows)}
@@ -181,10 +195,12 @@ def main() -> int:
                                 subsequent_indent="    "))
     print()
     print("CCD sweeps for the same move sizes from other start poses "
-          "(shoulder 0, 0; elbow as given; '-' = out of reach):")
+          "(shoulder 0, 0; elbow as given; '-' = out of reach;\n  'r' = the first search stalled and "
+          "a seeded restart finished it, so not a count from that pose):")
     for row in sens:
-        cells = "  ".join(f"{name} {e0:.2f}: {'-' if n is None else n:>2}"
-                          for e0, name, n in row[1:])
+        cells = "  ".join(f"{name} {e0:.2f}: "
+                          + ("  -" if n is None else f"{n:>2}" + ("r" if r else " "))
+                          for e0, name, n, r in row[1:])
         print(f"  elbow {row[0]:4.0f} deg  {cells}")
     return 0
 
