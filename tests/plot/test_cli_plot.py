@@ -250,3 +250,20 @@ def test_move_and_joints_save_their_plot(argv, tmp_path, capsys):
     assert main(argv + ["--speed", "200", "--save-plot", str(path)]) == 0
     assert "arrived" in capsys.readouterr().out
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.hardware
+def test_watch_on_a_real_arm_reads_only(hardware_port, monkeypatch):
+    """Safe on a real arm: the plot's read loop writes nothing (every write would fail)."""
+    from servokin.cli.session import open_controller
+
+    args = build_parser().parse_args(["plot", "--port", hardware_port])
+    controller = open_controller(args)
+    try:
+        forbid_writes(controller.bus, monkeypatch)
+        seen = []
+        result = watch(controller, seen.append, duration_s=0.5, rate_hz=20.0)
+        assert result.samples == len(seen) > 0
+        assert all(len(s.present_deg) == len(controller.calibration.joints) for s in seen)
+    finally:
+        controller.bus.close()
