@@ -186,6 +186,26 @@ class ArmController:
     def present_ticks(self) -> dict[int, int]:
         return self.bus.read_positions(self.calibration.ids)
 
+    def confirmed_ticks(self, attempts: int = 3) -> dict[int, int]:
+        """Present positions that two readings in a row agree on (within the settle
+        tolerance plus what the servo can move between them). What a goal is set to before
+        torque goes on or when holding: one wrong reading there (a late reply of an earlier
+        request, a misframed Protocol 1.0 packet whose 8-bit checksum happens to match) would
+        be a jump. Raises :class:`CommunicationError` when the readings never agree."""
+        before, t_before = self.present_ticks(), self.clock()
+        for _ in range(attempts):
+            now, t_now = self.present_ticks(), self.clock()
+            elapsed = max(0.0, t_now - t_before)
+            if all(abs(now[j.servo_id] - before[j.servo_id])
+                   <= self.settle_ticks + 1.5 * elapsed * j.spec.max_speed_ticks_s
+                   for j in self.calibration.joints):
+                return now
+            before, t_before = now, t_now
+        raise CommunicationError(
+            servo_id=None, port=self.bus.port, instruction="read Present_Position",
+            cause=f"{attempts + 1} readings in a row disagree (late or garbled replies)",
+            hint="a noisy or loose cable, or a return delay too long for the timeout")
+
     def present_deg(self) -> tuple[float, ...]:
         return self.calibration.ticks_to_angles(self.present_ticks())
 
@@ -196,7 +216,7 @@ class ArmController:
 
     def enable(self) -> tuple[float, ...]:
         """Torque on without a jump: the goal is set to the present position first."""
-        ticks = self.present_ticks()
+        ticks = self.confirmed_ticks()
         goals = {}
         for joint in self.calibration.joints:
             tick = ticks[joint.servo_id]
@@ -406,7 +426,7 @@ class ArmController:
 
     def hold(self) -> None:
         """Stop where the arm is now: goal = present position (inside the range)."""
-        ticks = self.present_ticks()
+        ticks = self.confirmed_ticks()
         goals = {j.servo_id: min(max(ticks[j.servo_id], j.min_tick), j.max_tick)
                  for j in self.calibration.joints}
         self._write_goals(goals)

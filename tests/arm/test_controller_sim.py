@@ -195,3 +195,25 @@ def test_a_move_stopped_by_a_hardware_shutdown_names_the_servo_and_fault(rig):
     sim.servo(2).inject_fault("overload")                   # in Shutdown: torque is cut
     with pytest.raises(ServoHardwareError, match="servo 2.*overload"):
         controller.move_joints([-30.0, 40.0, 90.0], timeout_s=1.0)
+
+
+def test_one_wrong_position_reading_never_becomes_the_goal_at_torque_on(rig):
+    # A late reply of an earlier read, or a misframed Protocol 1.0 packet, can hand the
+    # controller one wrong position; the first goal after torque-on must still be where the
+    # servos are (no jump).
+    controller, sim = rig
+    controller.disable()
+    real = controller.bus.read_positions
+    calls = []
+
+    def one_wrong(ids):
+        ticks = real(ids)
+        calls.append(1)
+        if len(calls) == 1:
+            ticks = {**ticks, 1: ticks[1] + 300}
+        return ticks
+
+    controller.bus.read_positions = one_wrong
+    before = len(sim.servo(1).goals_received)
+    controller.enable()
+    assert sim.servo(1).goals_received[before:] == [sim.servo(1).position]
