@@ -9,6 +9,8 @@ than the arm can follow. Prints, per solver:
 * UI loop lag: how late a 5 ms timer on the UI's event loop fires meanwhile (the longest
   the screen could not have taken a key: the solve, redraws, and the motion thread's share of
   the interpreter while it talks to the bus);
+* key to first goal, arm at rest: from a key pressed while no move runs until the motion
+  thread writes the move's first goal (it may be in the middle of a between-moves poll);
 * a bus read: one ``present_ticks`` of the three servos through the same SDK and latency;
 * the moves: how many the motion thread finished or cut short, and the bus errors.
 
@@ -64,13 +66,25 @@ def run(protocol: str, solver: str, presses: int, latency_ms: float,
     session = JogSession(controller, solver=solver)
     actions: list[float] = []
     loop_lag: list[float] = []
+    waiting: list[float] = []
+    to_first_goal: list[float] = []
     busy: list[int] = []
     real_nudge = session.nudge
 
     def timed_nudge(direction):
+        at_rest = session.mover.idle
         t0 = time.perf_counter()
+        if at_rest:
+            waiting[:] = [t0]          # time the move's first goal from here
         real_nudge(direction)
         actions.append(time.perf_counter() - t0)
+
+    def first_goal(sample):
+        if waiting and sample.present_deg is None:   # a goal written (not a settle read)
+            to_first_goal.append(time.perf_counter() - waiting.pop())
+            waiting.clear()
+
+    controller.observers.append(first_goal)
 
     session.nudge = timed_nudge
 
@@ -117,6 +131,9 @@ def run(protocol: str, solver: str, presses: int, latency_ms: float,
     print(f"  key action     {_ms(actions)}")
     print(f"  UI loop lag    {_ms(loop_lag)}   ({len(loop_lag)} probes)")
     print(f"  presses handled while a move was running: {len(busy)} of {presses}")
+    if to_first_goal:
+        print(f"  key to first goal, arm at rest  {_ms(to_first_goal)}   "
+              f"({len(to_first_goal)} presses)")
     print(f"  one bus read   {_ms(reads)}")
     print(f"  moves finished {view.moves}, bus errors {view.errors}, last move: {view.move}")
 

@@ -270,17 +270,29 @@ class Mover:
                            present_deg=controller.calibration.ticks_to_angles(ticks),
                            torque_on=bool(controller.torque_on))
             if now >= self._next_health:
-                self._next_health = now + self.health_s
-                bus = controller.bus
-                faults, torque = {}, {}
-                for servo_id in controller.calibration.ids:
-                    bits = bus.hardware_error(servo_id)
-                    faults[servo_id] = tuple(bus.spec(servo_id).fault_words(bits)) if bits else ()
-                    torque[servo_id] = bool(bus.read(servo_id, "Torque_Enable"))
-                changes.update(faults=faults, torque_by_id=torque)
+                health = self._read_health()
+                if health is not None:
+                    self._next_health = now + self.health_s
+                    changes.update(health)
             self._publish(**changes)
         except ServokinError as error:
             self._failed(error)
+
+    def _read_health(self) -> dict | None:
+        """Every servo's fault flags and torque (two reads each: ~0.1 s for three servos
+        behind a 16 ms USB latency). A request that comes in meanwhile ends it between two
+        reads (None: read again at the next poll), so a key never waits for the round."""
+        bus = self.controller.bus
+        faults, torque = {}, {}
+        for servo_id in self.controller.calibration.ids:
+            if self._request is not None or self._stopping:
+                return None
+            bits = bus.hardware_error(servo_id)
+            faults[servo_id] = tuple(bus.spec(servo_id).fault_words(bits)) if bits else ()
+            if self._request is not None or self._stopping:
+                return None
+            torque[servo_id] = bool(bus.read(servo_id, "Torque_Enable"))
+        return dict(faults=faults, torque_by_id=torque)
 
     def _failed(self, error: ServokinError, **changes) -> None:
         connected = self._view.connected and not isinstance(error, PortError)

@@ -379,3 +379,39 @@ def test_key_repeat_never_drives_a_joint_faster_than_the_speed_limit(thesis, cal
     t0, g0 = samples[0]
     worst = max(abs(g1 - g0) - speed * (t1 - t0) for t1, g1 in samples[1:])
     assert worst <= max_step + 1e-6, f"the goal ran {worst:.2f}° ahead of the speed limit"
+
+
+def test_a_request_during_the_health_reads_ends_them_and_moves_at_once(thesis, calibration,
+                                                                       clock, monkeypatch):
+    """The health round is 2 reads per servo (~0.1 s behind a 16 ms USB latency): a key that
+    comes in meanwhile must not wait for the rest of it."""
+    sim = make_sim(calibration, clock)
+    ctl = make_controller(thesis, calibration, sim, clock)
+    events = []
+    mover = Mover(ctl, poll_s=0.01, health_s=0.0)
+    real_health, real_read = ctl.bus.hardware_error, ctl.bus.read
+
+    def health(servo_id):
+        events.append("health")
+        if "request" not in events:       # a key press arrives during the first health read
+            events.append("request")
+            mover.request((0.0, 0.0, 61.0))
+        return real_health(servo_id)
+
+    def read(servo_id, name):
+        if name == "Torque_Enable":
+            events.append("torque")
+        return real_read(servo_id, name)
+
+    monkeypatch.setattr(ctl.bus, "hardware_error", health)
+    monkeypatch.setattr(ctl.bus, "read", read)
+    ctl.observers.append(lambda s: events.append("goal") if s.present_deg is None else None)
+    mover.start()
+    try:
+        assert _wait_for(lambda: "goal" in events)
+        assert mover.wait_idle()
+    finally:
+        mover.stop()
+        ctl.close()
+    first = events.index("request")
+    assert events[first + 1] == "goal", events[:first + 4]   # no more health reads first
