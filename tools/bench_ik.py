@@ -1,6 +1,6 @@
 """Benchmark servokin's IK solvers against ikpy (and roboticstoolbox-python if installed).
 
-    .venv/bin/python tools/bench_ik.py [--targets 1000] [--seed 1] [--no-peers]
+    .venv/bin/python tools/bench_ik.py [--targets 1000] [--seed 1] [--no-peers] [--passes 3]
 
 Targets: seeded random joint angles within the limits, through forward kinematics, so every
 target is reachable. Every solve starts from the rest pose (straight forward on the thesis
@@ -14,7 +14,9 @@ peers run with their defaults from the same rest pose; their answers are clamped
 limits before judging.
 
 Medians drift up to 2x between runs on a shared 2-core machine, so the ratios against ikpy and
-against ``analytic``, measured in the same run, are the figures to quote.
+against ``analytic``, measured in the same run, are the figures to quote. Each solve is timed
+``--passes`` times (default 3) and the shortest kept, for servokin and the peers alike: the
+solves are deterministic, so this drops the time other jobs took, not work.
 """
 
 from __future__ import annotations
@@ -70,23 +72,41 @@ def summarise(name, tol_label, times_ns, errors, iterations, coarse, fine,
                  None if first is None else 100.0 * sum(first) / n)
 
 
-def bench_servokin(arm, targets, solver: str, tol: float, coarse: float, fine: float) -> Stats:
+def timed(solve_one, targets, passes: int) -> tuple[list[int], list]:
+    """Per target the shortest of ``passes`` timed solves (ns), and the first pass's results.
+
+    The solves are deterministic, so every pass computes the same thing; the minimum drops
+    the time other jobs on the machine took from us, as timeit's best-of-n does.
+    """
+    best = [math.inf] * len(targets)
+    results = []
+    gc.disable()
+    try:
+        for k in range(passes):
+            for i, target in enumerate(targets):
+                t0 = time.perf_counter_ns()
+                result = solve_one(target)
+                elapsed = time.perf_counter_ns() - t0
+                if elapsed < best[i]:
+                    best[i] = elapsed
+                if k == 0:
+                    results.append(result)
+    finally:
+        gc.enable()
+    return best, results
+
+
+def bench_servokin(arm, targets, solver: str, tol: float, coarse: float, fine: float,
+                   passes: int = 1) -> Stats:
     chain = arm.chain()
     for target in targets[:50]:                      # warm up
         solve(arm, target, solver=solver, tol=tol)
-    times, errors, iterations, first = [], [], [], []
-    gc.disable()
-    try:
-        for target in targets:
-            t0 = time.perf_counter_ns()
-            result = solve(arm, target, solver=solver, tol=tol)
-            times.append(time.perf_counter_ns() - t0)
-            errors.append(math.dist(chain.tip_position(result.angles_rad), target))
-            iterations.append(result.iterations)
-            # The first search is exactly a single-start run of the method (same budget).
-            first.append(result.converged and result.restarts == 0)
-    finally:
-        gc.enable()
+    times, results = timed(lambda target: solve(arm, target, solver=solver, tol=tol),
+                           targets, passes)
+    errors = [math.dist(chain.tip_position(r.angles_rad), t) for r, t in zip(results, targets)]
+    iterations = [r.iterations for r in results]
+    # The first search is exactly a single-start run of the method (same budget).
+    first = [r.converged and r.restarts == 0 for r in results]
     return summarise(solver, f"{tol:g}", times, errors, iterations, coarse, fine, first)
 
 
@@ -108,7 +128,7 @@ def ikpy_chain(arm):
     return Chain(links, active_links_mask=mask, name=arm.name)
 
 
-def bench_ikpy(arm, targets, coarse, fine) -> Stats:
+def bench_ikpy(arm, targets, coarse, fine, passes: int = 1) -> Stats:
     ik_chain = ikpy_chain(arm)
     chain = arm.chain()
     # The two models agree (so ikpy solves the same problem).
@@ -116,22 +136,18 @@ def bench_ikpy(arm, targets, coarse, fine) -> Stats:
     ikpy_tip = ik_chain.forward_kinematics([0.0, *probe, 0.0])[:3, 3]
     assert np.allclose(ikpy_tip, chain.tip_position(probe), atol=1e-9), "ikpy model differs"
     start = [0.0, *chain.rest, 0.0]
-    times, errors = [], []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for target in targets[:5]:
             ik_chain.inverse_kinematics(target, initial_position=start)
-        gc.disable()
-        try:
-            for target in targets:
-                t0 = time.perf_counter_ns()
-                q = ik_chain.inverse_kinematics(np.array(target), initial_position=start)
-                times.append(time.perf_counter_ns() - t0)
-                angles = [min(max(v, lo), hi)
-                          for v, lo, hi in zip(q[1:-1], chain.lower, chain.upper)]
-                errors.append(math.dist(chain.tip_position(angles), target))
-        finally:
-            gc.enable()
+        times, results = timed(
+            lambda target: ik_chain.inverse_kinematics(np.array(target),
+                                                       initial_position=start),
+            targets, passes)
+    errors = []
+    for q, target in zip(results, targets):
+        angles = [min(max(v, lo), hi) for v, lo, hi in zip(q[1:-1], chain.lower, chain.upper)]
+        errors.append(math.dist(chain.tip_position(angles), target))
     import ikpy
 
     return summarise(f"ikpy {ikpy.__version__}", "-", times, errors, [], coarse, fine)
@@ -163,7 +179,7 @@ def rtb_robot(arm):
     return rtb.Robot(ets, name=arm.name)
 
 
-def bench_rtb(arm, targets, coarse, fine) -> Stats:
+def bench_rtb(arm, targets, coarse, fine, passes: int = 1) -> Stats:
     import roboticstoolbox as rtb
     from spatialmath import SE3
 
@@ -173,18 +189,15 @@ def bench_rtb(arm, targets, coarse, fine) -> Stats:
     assert np.allclose(robot.fkine(probe).t, chain.tip_position(probe), atol=1e-9)
     start = np.array(chain.rest)
     mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
-    poses = [SE3(*target).A for target in targets]
-    times, errors = [], []
-    gc.disable()
-    try:
-        for target, pose in zip(targets, poses):
-            t0 = time.perf_counter_ns()
-            q, *_ = robot.ets().ik_LM(pose, q0=start, mask=mask, joint_limits=True, tol=1e-10)
-            times.append(time.perf_counter_ns() - t0)
-            angles = [min(max(v, lo), hi) for v, lo, hi in zip(q, chain.lower, chain.upper)]
-            errors.append(math.dist(chain.tip_position(angles), target))
-    finally:
-        gc.enable()
+    poses = [SE3(*target).A for target in targets]      # built outside the timing
+    ets = robot.ets()
+    times, results = timed(
+        lambda pose: ets.ik_LM(pose, q0=start, mask=mask, joint_limits=True, tol=1e-10)[0],
+        poses, passes)
+    errors = []
+    for q, target in zip(results, targets):
+        angles = [min(max(v, lo), hi) for v, lo, hi in zip(q, chain.lower, chain.upper)]
+        errors.append(math.dist(chain.tip_position(angles), target))
     return summarise(f"rtb {rtb.__version__} ik_LM", "-", times, errors, [], coarse, fine)
 
 
@@ -217,20 +230,21 @@ def print_table(title, rows: list[Stats], coarse, fine, ikpy_median, analytic_me
               f"{first:>10}")
 
 
-def run_arm(path: str, count: int, seed: int, peers: bool, solvers, coarse, fine, tols):
+def run_arm(path: str, count: int, seed: int, peers: bool, solvers, coarse, fine, tols,
+            passes: int = 1):
     arm = load_arm(path)
     targets = random_targets(arm, count, seed)
     rows = []
     peer_rows = []
     if peers:
-        peer_rows.append(bench_ikpy(arm, targets, coarse, fine))
+        peer_rows.append(bench_ikpy(arm, targets, coarse, fine, passes))
         try:
-            peer_rows.append(bench_rtb(arm, targets, coarse, fine))
+            peer_rows.append(bench_rtb(arm, targets, coarse, fine, passes))
         except ImportError:
             print("  (roboticstoolbox-python is not installed: skipped)")
     for solver in solvers:
         for tol in tols:
-            rows.append(bench_servokin(arm, targets, solver, tol, coarse, fine))
+            rows.append(bench_servokin(arm, targets, solver, tol, coarse, fine, passes))
     ikpy_median = peer_rows[0].median_us if peer_rows else None
     analytic = [r.median_us for r in rows if r.name == "analytic"]
     print_table(f"{arm.name}: {count} reachable targets (seed {seed}), every solve from rest",
@@ -243,17 +257,22 @@ def main(argv=None) -> int:
     parser.add_argument("--targets", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--no-peers", action="store_true", help="skip ikpy and roboticstoolbox")
+    parser.add_argument("--passes", type=int, default=3,
+                        help="time every solve this many times and keep the shortest "
+                             "(default 3; 1 = a single pass)")
     args = parser.parse_args(argv)
-    print(f"python {sys.version.split()[0]}, numpy {np.__version__}")
+    print(f"python {sys.version.split()[0]}, numpy {np.__version__}; times: per target the "
+          f"shortest of {args.passes} pass(es), for every solver and peer alike")
     print()
     arm, targets = run_arm("calibration/thesis-arm.toml", args.targets, args.seed,
-                           not args.no_peers, SOLVERS, 0.01, 1e-4, (0.01, 1e-4))
+                           not args.no_peers, SOLVERS, 0.01, 1e-4, (0.01, 1e-4), args.passes)
     count, rate, worst = bench_batch(arm, targets)
     print(f"  analytic_batch: {count} targets in one call: {rate / 1e6:.2f} million targets/s "
           f"(best of 3); worst FK error of a sample {worst:.1e}")
     print()
     run_arm("calibration/so100-arm.toml", args.targets, args.seed, not args.no_peers,
-            ("auto", "dls", "pinv", "jacobian", "ccd", "transpose"), 0.5, 0.005, (0.5, 0.005))
+            ("auto", "dls", "pinv", "jacobian", "ccd", "transpose"), 0.5, 0.005, (0.5, 0.005),
+            args.passes)
     return 0
 
 
