@@ -12,7 +12,9 @@ than the arm can follow. Prints, per solver:
 * key to first goal, arm at rest: from a key pressed while no move runs until the motion
   thread writes the move's first goal (it may be in the middle of a between-moves poll);
 * a bus read: one ``present_ticks`` of the three servos through the same SDK and latency;
-* the moves: how many the motion thread finished or cut short, and the bus errors.
+* the moves: how many the motion thread finished or cut short, and the bus errors;
+* request to first goal with the motion thread alone, reading the servos' health at every
+  poll (the worst case for a key: the round is two reads per servo).
 
 The claim checked: key handling never waits for the servos, so a key costs about the solve,
 not a bus transaction (which costs at least the latency) nor a move (hundreds of ms).
@@ -138,6 +140,45 @@ def run(protocol: str, solver: str, presses: int, latency_ms: float,
     print(f"  moves finished {view.moves}, bus errors {view.errors}, last move: {view.move}")
 
 
+def first_goal_during_polls(protocol: str, latency_ms: float, requests: int = 25) -> None:
+    """The motion thread alone, its health round due at every poll (the worst case): requests
+    at random moments, timed until the first goal is written."""
+    import random
+
+    from servokin.tui.mover import Mover
+
+    args = argparse.Namespace(port=f"sim://?protocol={protocol}&latency-ms={latency_ms:g}",
+                              arm="calibration/thesis-arm.toml",
+                              calibration=CALIBRATION[protocol])
+    arm, calibration = load_arm_and_calibration(args)
+    controller = ArmController.open(args.port, arm, calibration,
+                                    bus_options={"latency_ms": latency_ms}, speed_deg_s=360.0)
+    asked: list[float] = []
+    delays: list[float] = []
+
+    def first_goal(sample):
+        if asked and sample.present_deg is None:
+            delays.append(time.perf_counter() - asked.pop())
+
+    controller.observers.append(first_goal)
+    mover = Mover(controller, poll_s=0.01, health_s=0.0)
+    rng = random.Random(1)
+    try:
+        pose = list(mover.view.present_deg)
+        mover.start()
+        for i in range(requests):
+            time.sleep(rng.uniform(0.05, 0.2))
+            pose[-1] += 2.0 if i % 2 else -2.0
+            asked[:] = [time.perf_counter()]
+            mover.request(tuple(pose))
+            mover.wait_idle(10.0)
+    finally:
+        mover.stop()
+        controller.close()
+    print(f"{protocol:8s} motion thread polling health every 10 ms, latency {latency_ms:g} ms")
+    print(f"  request to first goal  {_ms(delays)}   ({len(delays)} requests)")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--presses", type=int, default=60)
@@ -148,6 +189,7 @@ def main() -> int:
     options = parser.parse_args()
     for solver in ("ccd", "jacobian"):
         run(options.protocol, solver, options.presses, options.latency_ms, options.speed)
+    first_goal_during_polls(options.protocol, options.latency_ms)
     return 0
 
 
