@@ -46,6 +46,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from servokin.arm import ArmController  # noqa: E402
 from servokin.buses import tables  # noqa: E402
+from servokin.buses.base import open_bus  # noqa: E402
 from servokin.calibration import load_calibration, parse_calibration  # noqa: E402
 from servokin.errors import PortError, ServoHardwareError, ServokinError  # noqa: E402
 from servokin.kinematics import load_arm  # noqa: E402
@@ -182,15 +183,20 @@ class Campaign:
     def session(self, moves_left: int) -> None:
         self.sessions += 1
         url, sim = self._new_bus()
-        controller = None
+        controller = bus = None
         try:
             try:
-                controller = ArmController.open(url, self.arm, self.calibration,
-                                                bus_options={"latency_ms": 1},
-                                                clock=self.clock, sleep=self.clock.advance,
-                                                speed_deg_s=SPEED_DEG_S)
+                bus = open_bus(url, self.calibration.protocol, baud=self.calibration.baud,
+                               models={j.servo_id: j.model for j in self.calibration.joints},
+                               latency_ms=1)
+                candidate = ArmController(self.arm, self.calibration, bus, clock=self.clock,
+                                          sleep=self.clock.advance, speed_deg_s=SPEED_DEG_S)
+                candidate.connect()
+                controller = candidate
             except ServokinError as error:
                 self.errors[f"connect: {type(error).__name__}"] += 1
+                if bus is not None:
+                    bus.close()
                 return
             for _ in range(min(moves_left, 400)):
                 if not self._one_move(controller, sim):
@@ -204,7 +210,7 @@ class Campaign:
                 except Exception:  # noqa: BLE001 - a crash while closing is a crash too
                     self.crashes.append(traceback.format_exc())
                     self.undefined.append(f"session {self.sessions}: close() crashed")
-            self._collect(sim, controller)
+            self._collect(sim, bus)
             self._recover_servos()
 
     def _one_move(self, controller, sim) -> bool:
@@ -287,13 +293,13 @@ class Campaign:
                 self.undefined.append(f"session {self.sessions}: close() said torque off "
                                       f"but servo {servo.id} has torque on")
 
-    def _collect(self, sim, controller) -> None:
+    def _collect(self, sim, bus) -> None:
         counts = sim.counts
         self.transactions += counts["transactions"]
         for kind in ("drop", "corrupt", "late", "hw-error", "unplug", "echo"):
             self.faults[kind] += counts[kind]
-        if controller is not None:
-            for key, value in controller.bus.stats.items():
+        if bus is not None:
+            for key, value in bus.stats.items():
                 self.driver[key] += value
         for servo in self.servos:
             joint = self.calibration.by_id(servo.id)
