@@ -235,16 +235,22 @@ def run_status(args) -> int:
 
     t = table("id>", "joint", "model", "ticks>", "degrees>", "°C>", "volts>", "load %>",
               "torque", "errors")
+    notes = []
     for r in rows:
         if "error" in r:
+            # the full message is long: a mark in the table, the message below it
+            notes.append(f"servo {r['id']} ({r['joint']}): {r['error']}")
             t.add_row(str(r["id"]), r["joint"], r["model"], "", "", "", "", "", "",
-                      r["error"])
+                      "no answer")
             continue
         t.add_row(str(r["id"]), r["joint"], r["model"], str(r["position_ticks"]),
                   f"{r['position_deg']:.1f}", f"{r['temperature_c']:.0f}",
                   f"{r['voltage_v']:.1f}", "" if r["load_pct"] is None else f"{r['load_pct']:.1f}",
                   "on" if r["torque"] else "off", ", ".join(r["faults"]) or "none")
-    console().print(t)
+    out = console()
+    out.print(t)
+    for note in notes:
+        out.print(note, soft_wrap=True)
     return 3 if failed else 0
 
 
