@@ -215,7 +215,7 @@ def test_vanished_port_is_a_port_error_at_once_not_a_hang(protocol):
     assert not bus.is_open
     with pytest.raises(PortError):              # later calls fail at once too
         bus.ping(1)
-    assert time.monotonic() - t0 < 2.0           # no hang (50 tries would take longer)
+    assert time.monotonic() - t0 < 2.0           # no hang
     bus.close()                                  # closing a dead bus is quiet
 
 
