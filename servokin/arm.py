@@ -34,6 +34,7 @@ MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
 DEFAULT_RATE_HZ = 50.0          # goal updates per second while moving
 DEFAULT_SETTLE_TICKS = 3        # a joint this close to its goal has arrived
 SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may take
+OBSERVE_PERIOD_S = 1 / 30       # present positions for the live plot while driving: 30 Hz
 OUT_OF_RANGE_SLACK_TICKS = 3    # a joint this far outside its range is only round-off
 
 # What the controller tells its observers (the live plot); callbacks must not block.
@@ -123,6 +124,7 @@ class ArmController:
         self.clock = clock
         self.sleep = sleep
         self.observers: list[Observer] = []
+        self._last_observed = float("-inf")
         self.connected = False
         self.torque_on = False
         self._goal_deg: tuple[float, ...] | None = None  # the last goal written
@@ -376,12 +378,33 @@ class ArmController:
                 self._write_goals(goals)
                 self._goal_deg = pose
                 sent += 1
-                self._notify(pose, None, target)
+                self._notify(pose, self._observed_present(), target)
                 next_time += period
                 pause = next_time - self.clock()
                 if pause > 0:
                     self.sleep(pause)
+                elif pause < 0:
+                    # Fell behind (a slow read, the scheduler): start the schedule afresh
+                    # instead of sending the missed goals back to back, which would drive
+                    # the joints faster than the speed limit.
+                    next_time = self.clock()
         return sent
+
+    def _observed_present(self) -> tuple[float, ...] | None:
+        """The present pose for the observers (the live plot) while driving, read at most
+        OBSERVE_PERIOD_S apart and only when someone observes; None between readings. A
+        failed reading only costs the plot a point: the move goes on, and settling reads
+        (and reports) the positions anyway."""
+        if not self.observers:
+            return None
+        now = self.clock()
+        if now - self._last_observed < OBSERVE_PERIOD_S:
+            return None
+        self._last_observed = now
+        try:
+            return self.calibration.ticks_to_angles(self.present_ticks())
+        except CommunicationError:
+            return None
 
     def _settle(self, goal_ticks: Mapping[int, int], t0: float, limit_s: float,
                 target) -> bool:

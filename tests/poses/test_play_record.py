@@ -23,7 +23,7 @@ def test_play_reaches_every_keyframe_and_no_joint_outruns_the_speed(controller):
     for p in played:
         assert p.reached and p.waited and not p.clamped
         assert p.achieved_deg == pytest.approx(p.requested_deg, abs=0.5)
-    goals = [s for s in samples if s.present_deg is None]    # the goals as sent
+    goals = samples     # every sample carries the goal last sent (settling repeats it)
     period = 1.0 / controller.rate_hz
     worst = max(max(abs(a - b) for a, b in zip(g1.goal_deg, g2.goal_deg))
                 for g1, g2 in zip(goals, goals[1:]))
