@@ -84,7 +84,8 @@ def register(subparsers, common) -> None:
     ik.add_argument("--path", action="store_true",
                     help="with --json, add 'path_deg': every intermediate pose")
     ik.add_argument("--from-file", metavar="FILE",
-                    help="solve one 'x,y,z' per line (# comments and blank lines skipped)")
+                    help="solve one 'x,y,z' per line (# comments and blank lines skipped; "
+                         "'-' reads standard input)")
     ik.set_defaults(run=run_ik)
 
 
@@ -225,7 +226,7 @@ def run_ik(args) -> int:
 
 def _read_targets(path: Path) -> list[tuple[float, float, float]]:
     try:
-        text = path.read_text(encoding="utf-8")
+        text = sys.stdin.read() if str(path) == "-" else path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError("targets file not found", path=path) from None
     except (OSError, UnicodeDecodeError) as error:

@@ -73,3 +73,13 @@ def test_from_file_on_the_five_dof_arm(capsys, tmp_path):
     lines = out.splitlines()
     assert code == 1 and len(lines) == 2 and "1 of 2" in err
     assert lines[0].endswith("converged") and lines[1].endswith("out of reach")
+
+
+def test_from_file_dash_reads_standard_input(capsys, monkeypatch):
+    import io
+
+    monkeypatch.setattr("sys.stdin", io.StringIO("2.0,5.5,2.0\n# comment\n1.5 5.0 2.0\n"))
+    code, out, _ = run(capsys, "ik", "--from-file", "-", "--json")
+    lines = [json.loads(line) for line in out.splitlines()]
+    assert code == 0 and [d["target"] for d in lines] == [[2.0, 5.5, 2.0], [1.5, 5.0, 2.0]]
+    assert all(d["converged"] for d in lines)
