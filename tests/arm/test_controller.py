@@ -179,3 +179,25 @@ def test_connect_reports_a_hardware_fault(thesis, calibration, sim, clock):
     ctl = ArmController(thesis, calibration, bus, clock=clock, sleep=clock.advance)
     with pytest.raises(ServoHardwareError, match="servo 3 .*overload"):
         ctl.connect()
+
+
+def test_a_stall_does_not_make_the_controller_send_missed_goals_back_to_back(controller, clock):
+    """One write that takes half a second (a slow adapter, the scheduler) must not be made up
+    for by sending the missed goals without pauses: the joints would outrun the speed limit."""
+    writes = []
+    real_write = controller.bus.write_goals
+
+    def slow_once(goals):
+        writes.append((clock(), dict(goals)))
+        if len(writes) == 5:
+            clock.advance(0.5)
+        return real_write(goals)
+
+    controller.bus.write_goals = slow_once
+    controller.move_joints((0.0, 30.0, 0.0), speed_deg_s=30.0)
+    controller.bus.write_goals = real_write
+    period = 1.0 / controller.rate_hz
+    drive = writes[1:]      # the first write is enable's goal = present position
+    gaps = [b[0] - a[0] for a, b in zip(drive, drive[1:])]
+    assert len(writes) > 10
+    assert min(gaps) >= period - 1e-9
