@@ -201,3 +201,14 @@ def test_a_stall_does_not_make_the_controller_send_missed_goals_back_to_back(con
     gaps = [b[0] - a[0] for a, b in zip(drive, drive[1:])]
     assert len(writes) > 10
     assert min(gaps) >= period - 1e-9
+
+
+def test_observers_see_the_achieved_pose_while_the_arm_moves_not_only_at_the_end(controller):
+    samples = []
+    controller.observers.append(samples.append)
+    controller.move_joints((0.0, 40.0, 0.0), speed_deg_s=40.0)      # about a second of driving
+    moving = [s for s in samples if s.present_deg is not None and s.goal_deg[1] < 39.0]
+    assert len(moving) >= 20                                        # ~30 Hz over ~1 s
+    assert all(s.tip is not None for s in moving)
+    # the achieved angle follows the goal during the move
+    assert max(s.present_deg[1] for s in moving) > 20.0
