@@ -172,6 +172,10 @@ def run_scan(args) -> int:
             finally:
                 bus.close()
             done_before += len(ids)
+    from ..probe import merge_aliases
+
+    # a Feetech servo also answers a Protocol 1.0 ping (as "unknown model 3"): one servo
+    found = merge_aliases(found)
     if args.json:
         emit_json({"port": args.port, "servos": [
             {"id": s.servo_id, "model": s.model, "model_number": s.model_number,

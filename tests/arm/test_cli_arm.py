@@ -114,3 +114,14 @@ def test_feetech_calibration_drives_the_mock_too(capsys):
 def test_missing_calibration_file(capsys):
     code, out, err = run(capsys, "status", "--calibration", "nope.toml")
     assert code == 2 and "nope.toml: calibration file not found" in err
+
+
+def test_scan_all_protocols_lists_a_feetech_servo_once(capsys):
+    # A Feetech STS servo also answers a Protocol 1.0 ping (as an unknown model): one servo.
+    code, out, err = run(capsys, "--port", "sim://?protocol=feetech", "--calibration",
+                         "calibration/thesis-arm-sts3215.toml", "scan", "--protocol", "all",
+                         "--ids", "1-3", "--json")
+    assert code == 0, err
+    servos = json.loads(out)["servos"]
+    assert [(s["id"], s["protocol"], s["model"]) for s in servos] == [
+        (1, "feetech", "STS3215"), (2, "feetech", "STS3215"), (3, "feetech", "STS3215")]
