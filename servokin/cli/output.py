@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 import sys
 from typing import Callable, Iterator
 
@@ -32,7 +33,17 @@ def emit_json(data) -> None:
 def console(stderr: bool = False):
     from rich.console import Console
 
-    return Console(stderr=stderr, highlight=False, soft_wrap=True)
+    class _Console(Console):
+        def on_broken_pipe(self) -> None:
+            # rich's own handler raises SystemExit(1): `servokin scan | head -1` would then
+            # exit 1 although nothing failed. Silence the rest of the output as rich does and
+            # leave the exit to the command line's BrokenPipeError rule (exit 0).
+            self.quiet = True
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, (sys.stderr if stderr else sys.stdout).fileno())
+            raise BrokenPipeError
+
+    return _Console(stderr=stderr, highlight=False, soft_wrap=True)
 
 
 def table(*columns: str, title: str | None = None):
