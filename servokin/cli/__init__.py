@@ -41,8 +41,13 @@ simulated arm, so every command can be tried without hardware."""
 
 EPILOG = """\
 examples:
+  servokin demo                       the simulated arm reaches for a floating ball
   servokin fk 30 0 45                 where the hand is for these joint angles (degrees)
   servokin ik 2.0 5.5 2.0 --json      joint angles that put the hand at (2.0, 5.5, 2.0)
+  servokin move 2.0 5.5 2.0           move the (simulated) arm's hand there
+  servokin jog                        drive the hand with the keyboard
+  servokin ports                      which serial adapter is yours (real hardware)
+  servokin --port /dev/ttyUSB0 doctor what is wrong with a real arm's bus
   servokin COMMAND --help             what a command does, with an example
 
 exit codes: 0 ok, 1 goal not reached, 2 bad input, 3 hardware/bus trouble, 130 interrupted"""
