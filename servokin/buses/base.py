@@ -440,7 +440,8 @@ class Bus(abc.ABC):
             raise ServoHardwareError(
                 f"servo {servo_id} on {self.port} reports: {', '.join(words)}",
                 servo_id=servo_id, faults=words,
-                hint=("`servokin reboot` clears it once the cause is gone" if self.can_reboot
+                hint=("once the cause is gone, `servokin doctor --fix` reboots it to clear it"
+                      if self.can_reboot
                       else "power-cycle the servo once the cause is gone"))
 
     # -- setting up servos ----------------------------------------------------------------
@@ -624,8 +625,11 @@ class SdkBus(Bus):
     time for a reply; default :func:`default_latency_ms`). ``workarounds`` are the names of
     :data:`WORKAROUNDS` to apply (default: all that concern the subclass's SDK).
 
-    Subclasses set ``WORKAROUNDS`` and ``supported_bauds`` and provide ``_make_port_handler``
-    and ``_sdk_port_module``; every exchange with the SDK goes through :meth:`_guarded`.
+    Subclasses set ``WORKAROUNDS`` and ``supported_bauds``, provide ``_make_port_handler``,
+    ``_sdk_module``, ``_sdk_port_module``, ``_comm``, ``packets`` (the SDK's packet handler) and
+    ``_status`` (the vendor's status byte); every exchange with the SDK goes through
+    :meth:`_guarded`. The primitives the two packet handlers share (ping, read, write, Reg
+    Write, sync read and write) are here, with hooks for where the vendors differ.
     """
 
     WORKAROUNDS: ClassVar[tuple[str, ...]] = ()
@@ -662,12 +666,148 @@ class SdkBus(Bus):
         """A ``PortHandler`` of the SDK for ``port`` (through :mod:`servokin.buses.ports`)."""
         raise NotImplementedError
 
+    _sdk_module = None       # the SDK's package (dynamixel_sdk, scservo_sdk)
     _sdk_port_module = None  # the SDK's port_handler module (it holds LATENCY_TIMER)
 
     def _before(self, handler, servo_id: int | None) -> Callable[[], None] | None:
         """Hook run right before each transaction (Feetech: byte order, stale input); may
         return a function that undoes it, run after the transaction."""
         return None
+
+    # -- what the two SDKs' packet handlers share (same calls, same replies) -----------------
+
+    #: the SDK's communication results in words (a :class:`_CommWords` of the subclass's SDK)
+    _comm: ClassVar["_CommWords"]
+    #: arguments of the SDK's ``syncReadTx`` after the id list (dynamixel-sdk: fast_option)
+    _sync_read_tx_extra: ClassVar[tuple] = ()
+
+    def _status(self, servo_id: int, error: int) -> None:
+        """Decode the error byte of a status packet from ``servo_id`` (per vendor)."""
+        raise NotImplementedError
+
+    def _refuse_unsendable(self, reg: tables.Register, data: list[int], *,
+                           sync: bool = False) -> None:
+        """Hook: raise :class:`Refused` for a write the SDK would send mangled (Dynamixel
+        Protocol 2.0: no byte stuffing). ``data`` is the encoded value, or for a sync write
+        (``sync``) the id-and-bytes parameters."""
+
+    def _group_guard_id(self, ids: list[int]) -> int | None:
+        """The servo id a group transaction is run under (what :meth:`_before` is given)."""
+        return None
+
+    def _has_sync_read(self, ids: list[int]) -> bool:
+        """Whether the servos ``ids`` answer one sync read (else one read per servo)."""
+        return True
+
+    def _ping(self, servo_id: int) -> tuple[int, int | None]:
+        def exchange(port):
+            model_number, result, error = self.packets.ping(port, servo_id)
+            self._comm.check(result, servo_id)
+            self._status(servo_id, error)
+            return model_number
+
+        model_number = self._guarded(servo_id, exchange)
+        try:
+            spec = tables.model_by_number(model_number, self.protocol)
+        except KeyError:
+            return model_number, None
+        return model_number, self._read_with(servo_id, spec, spec.register("Firmware_Version"))
+
+    def _read(self, servo_id: int, reg: tables.Register) -> int:
+        return self._read_with(servo_id, self.spec(servo_id), reg)
+
+    def _read_with(self, servo_id: int, spec: tables.ModelSpec, reg: tables.Register) -> int:
+        def exchange(port):
+            data, result, error = self.packets.readTxRx(port, servo_id, reg.address, reg.size)
+            self._comm.check(result, servo_id)
+            self._status(servo_id, error)
+            return data
+
+        data = self._guarded(servo_id, exchange)
+        if len(data) != reg.size:
+            raise TransientFault(f"short reply ({len(data)} of {reg.size} bytes)",
+                                 servo_id=servo_id)
+        return reg.decode(data, spec.byteorder)
+
+    def _encode(self, servo_id: int, reg: tables.Register, value: int) -> list[int]:
+        try:
+            return list(reg.encode(value, self.spec(servo_id).byteorder))
+        except ValueError as error:
+            raise UsageError(f"servo {servo_id}: {error}") from None
+
+    def _write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        self._write_with(servo_id, reg, value, self.packets.writeTxRx)
+
+    def _reg_write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        self._write_with(servo_id, reg, value, self.packets.regWriteTxRx)
+
+    def _write_with(self, servo_id: int, reg: tables.Register, value: int, send) -> None:
+        # ``send``: the packet handler's writeTxRx or regWriteTxRx (the same arguments).
+        data = self._encode(servo_id, reg, value)
+        self._refuse_unsendable(reg, data)
+
+        def exchange(port):
+            result, error = send(port, servo_id, reg.address, reg.size, data)
+            self._comm.check(result, servo_id)
+            self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
+        params: list[int] = []
+        for servo_id, value in values.items():
+            params.append(servo_id)
+            params += self._encode(servo_id, reg, value)
+        self._refuse_unsendable(reg, params, sync=True)
+
+        def exchange(port):
+            self._comm.check(self.packets.syncWriteTxOnly(port, reg.address, reg.size, params,
+                                                          len(params)), None)
+
+        self._guarded(self._group_guard_id(list(values)), exchange)
+
+    def _sync_read(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
+        if not self._has_sync_read(ids):
+            return super()._sync_read(reg, ids)     # one read per servo
+        if "sync-read-check" not in self.workarounds:
+            return self._sync_read_trusting_the_sdk(reg, ids)
+        packets = self.packets
+        size = reg.size
+        comm = self._comm
+
+        def exchange(port):
+            comm.check(packets.syncReadTx(port, reg.address, size, ids, len(ids),
+                                          *self._sync_read_tx_extra), None)
+            replies = []
+            for servo_id in ids:
+                data, result, error = packets.readRx(port, servo_id, size)
+                comm.check(result, servo_id, "to the sync read")
+                replies.append((servo_id, data, error))
+            return replies
+
+        values = {}
+        for servo_id, data, error in self._guarded(self._group_guard_id(ids), exchange):
+            self._status(servo_id, error)
+            if len(data) != size:
+                raise TransientFault(f"short reply from servo {servo_id} to the sync read "
+                                     f"({len(data)} of {size} bytes)", servo_id=servo_id)
+            values[servo_id] = reg.decode(data, self.spec(servo_id).byteorder)
+        return values
+
+    def _sync_read_trusting_the_sdk(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
+        # The unpatched path (workaround "sync-read-check" off): GroupSyncRead as its
+        # examples use it, the result printed and the data taken.
+        group_sync_read = self._sdk_module.GroupSyncRead
+
+        def exchange(port):
+            group = group_sync_read(port, self.packets, reg.address, reg.size)
+            for servo_id in ids:
+                group.addParam(servo_id)
+            group.txRxPacket()
+            return {i: group.getData(i, reg.address, reg.size) for i in ids}
+
+        raw = self._guarded(self._group_guard_id(ids), exchange)
+        return {i: reg.from_raw(value) for i, value in raw.items()}
 
     # -- opening --------------------------------------------------------------------------
 
