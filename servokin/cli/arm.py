@@ -30,6 +30,15 @@ def _speed(text: str) -> float:
     return value
 
 
+def _timeout(text: str) -> float:
+    # NaN would never compare as expired: a move that does not arrive would wait forever.
+    value = _number(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"the timeout must be a positive number of "
+                                         f"seconds, not {text!r}")
+    return value
+
+
 def parse_ids(text: str) -> list[int]:
     """``"1-5,7,10-12"`` -> [1, 2, 3, 4, 5, 7, 10, 11, 12]."""
     ids: list[int] = []
@@ -55,7 +64,7 @@ def parse_ids(text: str) -> list[int]:
 def _motion_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
                         help="top joint speed in degrees per second (default 30)")
-    parser.add_argument("--timeout", type=_number, metavar="S", default=None,
+    parser.add_argument("--timeout", type=_timeout, metavar="S", default=None,
                         help="seconds to wait for the arm to arrive (default: the move's "
                              "planned time + 2 s)")
     parser.add_argument("--torque-off", action="store_true",
