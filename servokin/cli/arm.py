@@ -248,6 +248,7 @@ def run_status(args) -> int:
 
     t = table("id>", "joint", "model", "ticks>", "degrees>", "°C>", "volts>", "load %>",
               "torque", "errors")
+    t.padding = (0, 1, 0, 0)  # one space between columns: with two, ten need 81 of 80
     notes = []
     for r in rows:
         if "error" in r:
@@ -256,10 +257,15 @@ def run_status(args) -> int:
             t.add_row(str(r["id"]), r["joint"], r["model"], "", "", "", "", "", "",
                       "no answer")
             continue
+        faults = ", ".join(r["faults"]) or "none"
+        if len(faults) > len("no answer"):
+            # "input voltage out of range" wrapped into four lines of an 80-column table
+            notes.append(f"servo {r['id']} ({r['joint']}) reports: {faults}")
+            faults = "see below"
         t.add_row(str(r["id"]), r["joint"], r["model"], str(r["position_ticks"]),
                   f"{r['position_deg']:.1f}", f"{r['temperature_c']:.0f}",
                   f"{r['voltage_v']:.1f}", "" if r["load_pct"] is None else f"{r['load_pct']:.1f}",
-                  "on" if r["torque"] else "off", ", ".join(r["faults"]) or "none")
+                  "on" if r["torque"] else "off", faults)
     out = console()
     out.print(t)
     for note in notes:
