@@ -49,7 +49,6 @@ from __future__ import annotations
 import dynamixel_sdk as sdk
 from dynamixel_sdk import port_handler as sdk_port
 
-from ..errors import UsageError
 from . import ports, tables
 from .base import (DEFAULT_BAUD, DEFAULT_RETRIES, Refused, SdkBus, ServoInfo, TransientFault,
                    _CommWords)
@@ -99,7 +98,10 @@ class DynamixelBus(SdkBus):
     protocols = ("dxl1", "dxl2")
     supported_bauds = DXL_SDK_BAUDS
     WORKAROUNDS = ("busy-flag", "sync-read-check", "error-decoding", "action-status")
+    _sdk_module = sdk
     _sdk_port_module = sdk_port
+    _comm = _COMM
+    _sync_read_tx_extra = (False,)      # fast_option: the plain Sync Read
 
     def __init__(self, port: str, *, protocol: str, baud: int = DEFAULT_BAUD,
                  retries: int = DEFAULT_RETRIES, models=None, latency_ms: float | None = None,
@@ -171,70 +173,23 @@ class DynamixelBus(SdkBus):
 
     # -- primitives -----------------------------------------------------------------------------
 
-    def _ping(self, servo_id: int) -> tuple[int, int | None]:
-        def exchange(port):
-            model_number, result, error = self.packets.ping(port, servo_id)
-            _COMM.check(result, servo_id)
-            self._status(servo_id, error)
-            return model_number
-
-        model_number = self._guarded(servo_id, exchange)
-        try:
-            spec = tables.model_by_number(model_number, self.protocol)
-        except KeyError:
-            return model_number, None
-        return model_number, self._read_with(servo_id, spec, spec.register("Firmware_Version"))
-
-    def _read(self, servo_id: int, reg: tables.Register) -> int:
-        return self._read_with(servo_id, self.spec(servo_id), reg)
-
-    def _read_with(self, servo_id: int, spec: tables.ModelSpec, reg: tables.Register) -> int:
-        def exchange(port):
-            data, result, error = self.packets.readTxRx(port, servo_id, reg.address, reg.size)
-            _COMM.check(result, servo_id)
-            self._status(servo_id, error)
-            return data
-
-        data = self._guarded(servo_id, exchange)
-        if len(data) != reg.size:
-            raise TransientFault(f"short reply ({len(data)} of {reg.size} bytes)",
-                                 servo_id=servo_id)
-        return reg.decode(data, spec.byteorder)
-
-    def _encode(self, servo_id: int, reg: tables.Register, value: int) -> list[int]:
-        try:
-            return list(reg.encode(value, self.spec(servo_id).byteorder))
-        except ValueError as error:
-            raise UsageError(f"servo {servo_id}: {error}") from None
-
     def _check_stuffing(self, body: list[int]) -> None:
         if self._p2 and b"\xff\xff\xfd" in bytes(body):
             raise Refused("the packet would need byte stuffing (it holds FF FF FD), which "
                           "dynamixel-sdk does not do for instruction packets; send another "
                           "value")
 
-    def _write(self, servo_id: int, reg: tables.Register, value: int) -> None:
-        data = self._encode(servo_id, reg, value)
-        self._check_stuffing([reg.address & 0xFF, reg.address >> 8, *data])
+    def _refuse_unsendable(self, reg: tables.Register, data: list[int], *,
+                           sync: bool = False) -> None:
+        # The instruction's parameters as they go on the wire: address (and for a sync
+        # write the data length), then the data.
+        head = [reg.address & 0xFF, reg.address >> 8]
+        if sync:
+            head += [reg.size, 0]
+        self._check_stuffing([*head, *data])
 
-        def exchange(port):
-            result, error = self.packets.writeTxRx(port, servo_id, reg.address, reg.size, data)
-            _COMM.check(result, servo_id)
-            self._status(servo_id, error)
-
-        self._guarded(servo_id, exchange)
-
-    def _reg_write(self, servo_id: int, reg: tables.Register, value: int) -> None:
-        data = self._encode(servo_id, reg, value)
-        self._check_stuffing([reg.address & 0xFF, reg.address >> 8, *data])
-
-        def exchange(port):
-            result, error = self.packets.regWriteTxRx(port, servo_id, reg.address, reg.size,
-                                                      data)
-            _COMM.check(result, servo_id)
-            self._status(servo_id, error)
-
-        self._guarded(servo_id, exchange)
+    def _has_sync_read(self, ids: list[int]) -> bool:
+        return self._p2     # Protocol 1.0: one read per servo
 
     def _action(self, servo_id: int | None) -> None:
         target = BROADCAST_ID if servo_id is None else servo_id
@@ -255,58 +210,6 @@ class DynamixelBus(SdkBus):
                 self._status(servo_id, error)
 
         self._guarded(servo_id, exchange)
-
-    def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
-        params: list[int] = []
-        for servo_id, value in values.items():
-            params.append(servo_id)
-            params += self._encode(servo_id, reg, value)
-        self._check_stuffing([reg.address & 0xFF, reg.address >> 8, reg.size, 0, *params])
-
-        def exchange(port):
-            _COMM.check(self.packets.syncWriteTxOnly(port, reg.address, reg.size, params,
-                                                     len(params)), None)
-
-        self._guarded(None, exchange)
-
-    def _sync_read(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
-        if not self._p2:
-            return super()._sync_read(reg, ids)     # one read per servo
-        if "sync-read-check" not in self.workarounds:
-            return self._sync_read_trusting_the_sdk(reg, ids)
-        packets = self.packets
-        size = reg.size
-
-        def exchange(port):
-            _COMM.check(packets.syncReadTx(port, reg.address, size, ids, len(ids), False), None)
-            replies = []
-            for servo_id in ids:
-                data, result, error = packets.readRx(port, servo_id, size)
-                _COMM.check(result, servo_id, "to the sync read")
-                replies.append((servo_id, data, error))
-            return replies
-
-        values = {}
-        for servo_id, data, error in self._guarded(None, exchange):
-            self._status(servo_id, error)
-            if len(data) != size:
-                raise TransientFault(f"short reply from servo {servo_id} to the sync read "
-                                     f"({len(data)} of {size} bytes)", servo_id=servo_id)
-            values[servo_id] = reg.decode(data, self.spec(servo_id).byteorder)
-        return values
-
-    def _sync_read_trusting_the_sdk(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
-        # The unpatched path (workaround "sync-read-check" off): GroupSyncRead as its
-        # examples use it, the result printed and the data taken.
-        def exchange(port):
-            group = sdk.GroupSyncRead(port, self.packets, reg.address, reg.size)
-            for servo_id in ids:
-                group.addParam(servo_id)
-            group.txRxPacket()
-            return {i: group.getData(i, reg.address, reg.size) for i in ids}
-
-        raw = self._guarded(None, exchange)
-        return {i: reg.from_raw(value) for i, value in raw.items()}
 
     # -- rebooting and scanning -------------------------------------------------------------------
 

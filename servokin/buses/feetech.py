@@ -50,9 +50,8 @@ import scservo_sdk as sdk
 from scservo_sdk import port_handler as sdk_port
 from scservo_sdk import scservo_def
 
-from ..errors import UsageError
 from . import ports, tables
-from .base import DEFAULT_BAUD, DEFAULT_RETRIES, SdkBus, TransientFault, _CommWords
+from .base import DEFAULT_BAUD, DEFAULT_RETRIES, SdkBus, _CommWords
 
 BROADCAST_ID = 0xFE
 _INST_REBOOT = 0x08
@@ -76,7 +75,9 @@ class FeetechBus(SdkBus):
     supported_bauds = FEETECH_SDK_BAUDS
     WORKAROUNDS = ("flush-input", "busy-flag", "sync-read-check", "byte-order",
                    "error-decoding")
+    _sdk_module = sdk
     _sdk_port_module = sdk_port
+    _comm = _COMM
 
     def __init__(self, port: str, *, protocol: str = "feetech", baud: int = DEFAULT_BAUD,
                  retries: int = DEFAULT_RETRIES, models=None, latency_ms: float | None = None,
@@ -129,121 +130,19 @@ class FeetechBus(SdkBus):
             words = self.packets.getRxPacketError(error).replace("[RxPacketError] ", "")
             self._note_faults(servo_id, (words.strip(),))
 
-    # -- primitives ---------------------------------------------------------------------------
+    # -- primitives (the shared ones are in SdkBus) -------------------------------------------
 
-    def _ping(self, servo_id: int) -> tuple[int, int | None]:
-        def exchange(port):
-            model_number, result, error = self.packets.ping(port, servo_id)
-            _COMM.check(result, servo_id)
-            self._status(servo_id, error)
-            return model_number
+    def _group_guard_id(self, ids: list[int]) -> int | None:
+        return ids[0]       # the byte order set for a group is the first servo's
 
-        model_number = self._guarded(servo_id, exchange)
-        try:
-            spec = tables.model_by_number(model_number, self.protocol)
-        except KeyError:
-            return model_number, None
-        return model_number, self._read_with(servo_id, spec, spec.register("Firmware_Version"))
-
-    def _read(self, servo_id: int, reg: tables.Register) -> int:
-        return self._read_with(servo_id, self.spec(servo_id), reg)
-
-    def _read_with(self, servo_id: int, spec: tables.ModelSpec, reg: tables.Register) -> int:
-        def exchange(port):
-            data, result, error = self.packets.readTxRx(port, servo_id, reg.address, reg.size)
-            _COMM.check(result, servo_id)
-            self._status(servo_id, error)
-            return data
-
-        data = self._guarded(servo_id, exchange)
-        if len(data) != reg.size:
-            raise TransientFault(f"short reply ({len(data)} of {reg.size} bytes)",
-                                 servo_id=servo_id)
-        return reg.decode(data, spec.byteorder)
-
-    def _encode(self, servo_id: int, reg: tables.Register, value: int) -> list[int]:
-        try:
-            return list(reg.encode(value, self.spec(servo_id).byteorder))
-        except ValueError as error:
-            raise UsageError(f"servo {servo_id}: {error}") from None
-
-    def _write(self, servo_id: int, reg: tables.Register, value: int) -> None:
-        data = self._encode(servo_id, reg, value)
-
-        def exchange(port):
-            result, error = self.packets.writeTxRx(port, servo_id, reg.address, reg.size, data)
-            _COMM.check(result, servo_id)
-            self._status(servo_id, error)
-
-        self._guarded(servo_id, exchange)
-
-    def _reg_write(self, servo_id: int, reg: tables.Register, value: int) -> None:
-        data = self._encode(servo_id, reg, value)
-
-        def exchange(port):
-            result, error = self.packets.regWriteTxRx(port, servo_id, reg.address, reg.size,
-                                                      data)
-            _COMM.check(result, servo_id)
-            self._status(servo_id, error)
-
-        self._guarded(servo_id, exchange)
+    def _has_sync_read(self, ids: list[int]) -> bool:
+        # SCS (big-endian) models have no sync read: one read per servo.
+        return all(self.spec(i).byteorder == "little" for i in ids)
 
     def _action(self, servo_id: int | None) -> None:
         target = BROADCAST_ID if servo_id is None else servo_id
         self._guarded(servo_id, lambda port: _COMM.check(self.packets.action(port, target),
                                                          servo_id))
-
-    def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
-        params: list[int] = []
-        for servo_id, value in values.items():
-            params.append(servo_id)
-            params += self._encode(servo_id, reg, value)
-        first = next(iter(values))
-
-        def exchange(port):
-            _COMM.check(self.packets.syncWriteTxOnly(port, reg.address, reg.size, params,
-                                                     len(params)), None)
-
-        self._guarded(first, exchange)
-
-    def _sync_read(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
-        if any(self.spec(i).byteorder != "little" for i in ids):
-            return super()._sync_read(reg, ids)     # SCS: no sync read, one read per servo
-        if "sync-read-check" not in self.workarounds:
-            return self._sync_read_trusting_the_sdk(reg, ids)
-        packets = self.packets
-        size = reg.size
-
-        def exchange(port):
-            _COMM.check(packets.syncReadTx(port, reg.address, size, ids, len(ids)), None)
-            replies = []
-            for servo_id in ids:
-                data, result, error = packets.readRx(port, servo_id, size)
-                _COMM.check(result, servo_id, "to the sync read")
-                replies.append((servo_id, data, error))
-            return replies
-
-        values = {}
-        for servo_id, data, error in self._guarded(ids[0], exchange):
-            self._status(servo_id, error)
-            if len(data) != size:
-                raise TransientFault(f"short reply from servo {servo_id} to the sync read "
-                                     f"({len(data)} of {size} bytes)", servo_id=servo_id)
-            values[servo_id] = reg.decode(data, "little")
-        return values
-
-    def _sync_read_trusting_the_sdk(self, reg: tables.Register, ids: list[int]) -> dict[int, int]:
-        # The unpatched path (workaround "sync-read-check" off): GroupSyncRead as its
-        # examples use it, the result printed and the data taken.
-        def exchange(port):
-            group = sdk.GroupSyncRead(port, self.packets, reg.address, reg.size)
-            for servo_id in ids:
-                group.addParam(servo_id)
-            group.txRxPacket()
-            return {i: group.getData(i, reg.address, reg.size) for i in ids}
-
-        raw = self._guarded(ids[0], exchange)
-        return {i: reg.from_raw(value) for i, value in raw.items()}
 
     # -- reboot, and EEPROM writes that last ---------------------------------------------------
 
