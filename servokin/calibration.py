@@ -87,6 +87,11 @@ class JointCalibration:
             raise ValueError(str(error).strip('"')) from None
         object.__setattr__(self, "spec", spec)
         object.__setattr__(self, "model", spec.name)
+        id_register = spec.register("ID")
+        if isinstance(self.servo_id, bool) or not id_register.accepts(self.servo_id):
+            # 254 is the broadcast id, and an id past a byte cannot be sent at all
+            raise ValueError(f"servo id {self.servo_id} is not an id a {spec.name} can have: "
+                             f"use {id_register.minimum}..{id_register.maximum}")
         if self.direction not in DIRECTIONS:
             raise ValueError(f"direction must be 1 or -1, not {self.direction}")
         for name in ("zero_tick", "min_tick", "max_tick"):
