@@ -189,12 +189,34 @@ def test_bad_rates_are_refused(value, capsys):
 
 # -- end to end on the simulated arm ---------------------------------------------------------
 
+# Ctrl-C as Python takes it by default, even where the test run itself was started with
+# SIGINT ignored (a shell's "&" without job control, some CI runners): the child would inherit
+# that, and Python keeps an inherited SIG_IGN, so the SIGINT the test sends would be lost.
+_MAIN = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+         "from servokin.cli import main; sys.exit(main(sys.argv[1:]))")
+
+
 def servokin(*argv, **kwargs):
     env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
-    return subprocess.Popen([sys.executable, "-c", "import sys; from servokin.cli import main; "
-                             "sys.exit(main(sys.argv[1:]))", *argv],
+    return subprocess.Popen([sys.executable, "-c", _MAIN, *argv],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                             **kwargs)
+
+
+@pytest.fixture
+def started():
+    """``servokin(...)`` whose process (and so its plot process) never outlives the test."""
+    procs = []
+
+    def start(*argv, **kwargs):
+        procs.append(servokin(*argv, **kwargs))
+        return procs[-1]
+
+    yield start
+    for proc in procs:
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate()
 
 
 def test_plot_command_on_mock_saves_and_reports(tmp_path):
@@ -211,9 +233,9 @@ def test_plot_command_on_mock_saves_and_reports(tmp_path):
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_ctrl_c_ends_the_plot_command_and_still_saves(tmp_path):
+def test_ctrl_c_ends_the_plot_command_and_still_saves(tmp_path, started):
     path = tmp_path / "stopped.png"
-    proc = servokin("plot", "--save-plot", str(path), "--json")
+    proc = started("plot", "--save-plot", str(path), "--json")
     ready, _, _ = select.select([proc.stderr], [], [], 60)    # its "reading ..." line
     assert ready and "reading thesis-arm on mock://" in proc.stderr.readline()
     time.sleep(1.0)
