@@ -78,6 +78,114 @@ class _Engine:
                 replies.append(reply)
         return [bus.collide(replies)] if replies else []
 
+    # -- what the protocols' rules have in common ------------------------------------------
+
+    #: the error of a unicast Action with no registered write to carry out
+    _NOTHING_REGISTERED = 0
+
+    def status(self, servo: SimServo, error: int = 0, params: bytes = b"",
+               servo_id: int | None = None) -> bytes:
+        raise NotImplementedError
+
+    @staticmethod
+    def _answers(servo: SimServo) -> bool:
+        """Whether ``servo`` confirms instructions other than ping and read (its status
+        return level; the protocols count the levels differently)."""
+        return servo.status_return_level == 2
+
+    def _refusal(self, reason: str) -> int:
+        """The status error for a refused write (``Refused.reason``)."""
+        raise NotImplementedError
+
+    def _to_each(self, packet: Packet, bus, do: Callable[[SimServo], object],
+                 answer: Callable[[SimServo], bytes | None]) -> list[bytes]:
+        """To the broadcast id: ``do`` on every servo that hears it, and nobody answers;
+        else ``answer`` from each servo at the id."""
+        if packet.servo_id == BROADCAST_ID:
+            for servo in bus.hearing():
+                do(servo)
+            return []
+        return self._unicast(bus, packet.servo_id, answer)
+
+    def _status_then(self, packet: Packet, bus, act: Callable[[SimServo], object]) -> list[bytes]:
+        """An instruction the servo confirms *before* carrying it out (reboot, reset)."""
+        def answer(servo: SimServo) -> bytes | None:
+            reply = self.status(servo) if self._answers(servo) else None
+            act(servo)
+            return reply
+
+        return self._to_each(packet, bus, act, answer)
+
+    def _write_to_each(self, packet: Packet, bus, apply: Callable[[SimServo, int, bytes], None],
+                       address: int, data: bytes) -> list[bytes]:
+        """A (reg) write of well-formed parameters: a broadcast is applied where it can be
+        (refusals ignored); a servo at the id confirms it when its level says so, with the
+        error of a refusal."""
+        def quietly(servo: SimServo) -> None:
+            try:
+                apply(servo, address, data)
+            except Refused:
+                pass
+
+        def answer(servo: SimServo) -> bytes | None:
+            old_id, answers = servo.id, self._answers(servo)
+            try:
+                apply(servo, address, data)
+                error = 0
+            except Refused as refused:
+                error = self._refusal(refused.reason)
+            # the status goes out before a new id or baud rate takes effect
+            return self.status(servo, error, servo_id=old_id) if answers else None
+
+        return self._to_each(packet, bus, quietly, answer)
+
+    def _writer(self, packet: Packet, bus, apply: Callable[[SimServo, int, bytes], None]):
+        raise NotImplementedError
+
+    def _write(self, packet: Packet, bus) -> list[bytes]:
+        return self._writer(packet, bus, lambda s, a, d: s.write_bytes(a, d))
+
+    def _reg_write(self, packet: Packet, bus) -> list[bytes]:
+        return self._writer(packet, bus, lambda s, a, d: s.reg_write(a, d))
+
+    def _action(self, packet: Packet, bus) -> list[bytes]:
+        def answer(servo: SimServo) -> bytes | None:
+            done = servo.action()
+            if not self._answers(servo):
+                return None
+            return self.status(servo, 0 if done else self._NOTHING_REGISTERED)
+
+        return self._to_each(packet, bus, lambda s: s.action(), answer)
+
+    def _reboot(self, packet: Packet, bus) -> list[bytes]:
+        return self._status_then(packet, bus, lambda s: s.reboot())
+
+    @staticmethod
+    def _sync_write_header(params: bytes) -> tuple[int, int, bytes] | None:
+        """(address, data length, the id-and-data body) of a sync write, or None."""
+        raise NotImplementedError
+
+    @staticmethod
+    def _write_each(bus, writes) -> None:
+        for servo_id, address, data in writes:
+            for servo in bus.listeners(servo_id):
+                try:
+                    servo.write_bytes(address, data)
+                except Refused:
+                    pass
+
+    def _sync_write(self, packet: Packet, bus) -> list[bytes]:
+        header = self._sync_write_header(packet.params)
+        if packet.servo_id != BROADCAST_ID or header is None:
+            return []
+        address, length, body = header
+        step = length + 1
+        if length == 0 or len(body) % step:
+            return []
+        self._write_each(bus, [(body[i], address, body[i + 1:i + step])
+                               for i in range(0, len(body), step)])
+        return []
+
 
 # --------------------------------------------------------------------------------------------
 # Protocol 2.0
@@ -86,6 +194,7 @@ class _Engine:
 class Dxl2Engine(_Engine):
     protocol = "dxl2"
     extract = staticmethod(extract_p2)
+    _NOTHING_REGISTERED = P2_INSTRUCTION
 
     def __init__(self) -> None:
         super().__init__()
@@ -171,91 +280,30 @@ class Dxl2Engine(_Engine):
             if packet.servo_id == BROADCAST_ID:
                 return []
             return self._unicast(bus, packet.servo_id, lambda s: self.status(s, P2_DATA_LENGTH))
-        address, data = _u16(params, 0), params[2:]
-        if packet.servo_id == BROADCAST_ID:
-            for servo in bus.hearing():
-                try:
-                    apply(servo, address, data)
-                except Refused:
-                    pass
-            return []
+        return self._write_to_each(packet, bus, apply, _u16(params, 0), params[2:])
 
-        def answer(servo: SimServo) -> bytes | None:
-            old_id, level = servo.id, servo.status_return_level
-            try:
-                apply(servo, address, data)
-                error = 0
-            except Refused as refused:
-                error = _P2_REFUSAL[refused.reason]
-            # the status goes out before a new id or baud rate takes effect
-            return self.status(servo, error, servo_id=old_id) if level == 2 else None
-
-        return self._unicast(bus, packet.servo_id, answer)
-
-    def _write(self, packet: Packet, bus) -> list[bytes]:
-        return self._writer(packet, bus, lambda s, a, d: s.write_bytes(a, d))
-
-    def _reg_write(self, packet: Packet, bus) -> list[bytes]:
-        return self._writer(packet, bus, lambda s, a, d: s.reg_write(a, d))
-
-    def _action(self, packet: Packet, bus) -> list[bytes]:
-        if packet.servo_id == BROADCAST_ID:
-            for servo in bus.hearing():
-                servo.action()
-            return []
-
-        def answer(servo: SimServo) -> bytes | None:
-            done = servo.action()
-            if servo.status_return_level < 2:
-                return None
-            return self.status(servo, 0 if done else P2_INSTRUCTION)
-
-        return self._unicast(bus, packet.servo_id, answer)
-
-    def _reboot(self, packet: Packet, bus) -> list[bytes]:
-        if packet.servo_id == BROADCAST_ID:
-            for servo in bus.hearing():
-                servo.reboot()
-            return []
-
-        def answer(servo: SimServo) -> bytes | None:
-            reply = self.status(servo) if servo.status_return_level == 2 else None
-            servo.reboot()
-            return reply
-
-        return self._unicast(bus, packet.servo_id, answer)
+    def _refusal(self, reason: str) -> int:
+        return _P2_REFUSAL[reason]
 
     def _factory_reset(self, packet: Packet, bus) -> list[bytes]:
         option = packet.params[0] if packet.params else 0xFF
         keep = {"keep_id": option in (0x01, 0x02), "keep_baud": option == 0x02}
-        if packet.servo_id == BROADCAST_ID:
-            if option != 0xFF:          # broadcast reset-everything is ignored (fw >= 42)
-                for servo in bus.hearing():
-                    servo.factory_reset(**keep)
-            return []
-
-        def answer(servo: SimServo) -> bytes | None:
-            reply = self.status(servo) if servo.status_return_level == 2 else None
-            servo.factory_reset(**keep)
-            return reply
-
-        return self._unicast(bus, packet.servo_id, answer)
+        if packet.servo_id == BROADCAST_ID and option == 0xFF:
+            return []                   # broadcast reset-everything is ignored (fw >= 42)
+        return self._status_then(packet, bus, lambda s: s.factory_reset(**keep))
 
     def _clear(self, packet: Packet, bus) -> list[bytes]:
-        if packet.servo_id == BROADCAST_ID:
-            if packet.params == _CLEAR_MULTI_TURN:
-                for servo in bus.hearing():
-                    servo.clear_multi_turn()
-            return []
+        clear = packet.params == _CLEAR_MULTI_TURN
 
         def answer(servo: SimServo) -> bytes | None:
-            if packet.params != _CLEAR_MULTI_TURN:
+            if not clear:
                 error = P2_DATA_RANGE
             else:
                 error = 0 if servo.clear_multi_turn() else P2_RESULT_FAIL
-            return self.status(servo, error) if servo.status_return_level == 2 else None
+            return self.status(servo, error) if self._answers(servo) else None
 
-        return self._unicast(bus, packet.servo_id, answer)
+        return self._to_each(packet, bus, lambda s: s.clear_multi_turn() if clear else None,
+                             answer)
 
     # -- group instructions (broadcast id) -----------------------------------------------------
 
@@ -343,26 +391,10 @@ class Dxl2Engine(_Engine):
         return self._fast_reply(bus, requests)
 
     @staticmethod
-    def _write_each(bus, writes) -> None:
-        for servo_id, address, data in writes:
-            for servo in bus.listeners(servo_id):
-                try:
-                    servo.write_bytes(address, data)
-                except Refused:
-                    pass
-
-    def _sync_write(self, packet: Packet, bus) -> list[bytes]:
-        params = packet.params
-        if packet.servo_id != BROADCAST_ID or len(params) < 4:
-            return []
-        address, length = _u16(params, 0), _u16(params, 2)
-        step = length + 1
-        body = params[4:]
-        if length == 0 or len(body) % step:
-            return []
-        self._write_each(bus, [(body[i], address, body[i + 1:i + step])
-                               for i in range(0, len(body), step)])
-        return []
+    def _sync_write_header(params: bytes) -> tuple[int, int, bytes] | None:
+        if len(params) < 4:
+            return None
+        return _u16(params, 0), _u16(params, 2), params[4:]
 
     def _bulk_write(self, packet: Packet, bus) -> list[bytes]:
         params = packet.params
@@ -388,6 +420,7 @@ class Dxl2Engine(_Engine):
 class Dxl1Engine(_Engine):
     protocol = "dxl1"
     extract = staticmethod(extract_p1)
+    _NOTHING_REGISTERED = P1_INSTRUCTION
 
     def __init__(self) -> None:
         super().__init__()
@@ -444,84 +477,31 @@ class Dxl1Engine(_Engine):
 
     def _writer(self, packet: Packet, bus, apply) -> list[bytes]:
         params = packet.params
-        if packet.servo_id == BROADCAST_ID:
-            if len(params) >= 2:
-                for servo in bus.hearing():
-                    try:
-                        apply(servo, params[0], params[1:])
-                    except Refused:
-                        pass
-            return []
+        if len(params) < 2:
+            if packet.servo_id == BROADCAST_ID:
+                return []
+            return self._unicast(bus, packet.servo_id,
+                                 lambda s: self.status(s, P1_RANGE) if self._answers(s) else None)
+        return self._write_to_each(packet, bus, apply, params[0], params[1:])
 
-        def answer(servo: SimServo) -> bytes | None:
-            old_id, level = servo.id, servo.status_return_level
-            flags = 0
-            if len(params) < 2:
-                flags = P1_RANGE
-            else:
-                try:
-                    apply(servo, params[0], params[1:])
-                except Refused as refused:
-                    flags = _P1_REFUSAL[refused.reason]
-            return self.status(servo, flags, servo_id=old_id) if level == 2 else None
-
-        return self._unicast(bus, packet.servo_id, answer)
-
-    def _write(self, packet: Packet, bus) -> list[bytes]:
-        return self._writer(packet, bus, lambda s, a, d: s.write_bytes(a, d))
-
-    def _reg_write(self, packet: Packet, bus) -> list[bytes]:
-        return self._writer(packet, bus, lambda s, a, d: s.reg_write(a, d))
-
-    def _action(self, packet: Packet, bus) -> list[bytes]:
-        if packet.servo_id == BROADCAST_ID:
-            for servo in bus.hearing():
-                servo.action()
-            return []
-
-        def answer(servo: SimServo) -> bytes | None:
-            done = servo.action()
-            if servo.status_return_level < 2:
-                return None
-            return self.status(servo, 0 if done else P1_INSTRUCTION)
-
-        return self._unicast(bus, packet.servo_id, answer)
+    def _refusal(self, reason: str) -> int:
+        return _P1_REFUSAL[reason]
 
     def _factory_reset(self, packet: Packet, bus) -> list[bytes]:
-        if packet.servo_id == BROADCAST_ID:
-            for servo in bus.hearing():
-                servo.factory_reset()
-            return []
+        return self._status_then(packet, bus, lambda s: s.factory_reset())
 
-        def answer(servo: SimServo) -> bytes | None:
-            reply = self.status(servo) if servo.status_return_level == 2 else None
-            servo.factory_reset()
-            return reply
-
-        return self._unicast(bus, packet.servo_id, answer)
-
-    def _sync_write(self, packet: Packet, bus) -> list[bytes]:
-        params = packet.params
-        if packet.servo_id != BROADCAST_ID or len(params) < 2:
-            return []
-        address, length = params[0], params[1]
-        step = length + 1
-        body = params[2:]
-        if length == 0 or len(body) % step:
-            return []
-        for i in range(0, len(body), step):
-            for servo in bus.listeners(body[i]):
-                try:
-                    servo.write_bytes(address, body[i + 1:i + step])
-                except Refused:
-                    pass
-        return []
+    @staticmethod
+    def _sync_write_header(params: bytes) -> tuple[int, int, bytes] | None:
+        if len(params) < 2:
+            return None
+        return params[0], params[1], params[2:]
 
 
 class FeetechEngine(Dxl1Engine):
     """Feetech SCS/STS: the Protocol 1.0 frame with Feetech's rules (see the module text)."""
 
     protocol = "feetech"
+    _NOTHING_REGISTERED = 0         # Feetech servos have no error codes
 
     def __init__(self) -> None:
         super().__init__()
@@ -560,52 +540,18 @@ class FeetechEngine(Dxl1Engine):
         return self._unicast(bus, packet.servo_id,
                              lambda s: self.status(s, 0, self._read_data(s, params[0], params[1])))
 
+    @staticmethod
+    def _answers(servo: SimServo) -> bool:
+        return servo.status_return_level >= 1      # level 1 already confirms writes
+
+    def _refusal(self, reason: str) -> int:
+        return 0                 # read-only or undefined: ignored, no error code
+
     def _writer(self, packet: Packet, bus, apply) -> list[bytes]:
         params = packet.params
         if len(params) < 2:
             return []
-        if packet.servo_id == BROADCAST_ID:
-            for servo in bus.hearing():
-                try:
-                    apply(servo, params[0], params[1:])
-                except Refused:
-                    pass
-            return []
-
-        def answer(servo: SimServo) -> bytes | None:
-            old_id, level = servo.id, servo.status_return_level
-            try:
-                apply(servo, params[0], params[1:])
-            except Refused:
-                pass                     # read-only or undefined: ignored, no error code
-            return self.status(servo, servo_id=old_id) if level >= 1 else None
-
-        return self._unicast(bus, packet.servo_id, answer)
-
-    def _action(self, packet: Packet, bus) -> list[bytes]:
-        if packet.servo_id == BROADCAST_ID:
-            for servo in bus.hearing():
-                servo.action()
-            return []
-
-        def answer(servo: SimServo) -> bytes | None:
-            servo.action()
-            return self.status(servo) if servo.status_return_level >= 1 else None
-
-        return self._unicast(bus, packet.servo_id, answer)
-
-    def _reboot(self, packet: Packet, bus) -> list[bytes]:
-        if packet.servo_id == BROADCAST_ID:
-            for servo in bus.hearing():
-                servo.reboot()
-            return []
-
-        def answer(servo: SimServo) -> bytes | None:
-            reply = self.status(servo) if servo.status_return_level >= 1 else None
-            servo.reboot()
-            return reply
-
-        return self._unicast(bus, packet.servo_id, answer)
+        return self._write_to_each(packet, bus, apply, params[0], params[1:])
 
     def _sync_read(self, packet: Packet, bus) -> list[bytes]:
         params = packet.params
