@@ -40,6 +40,9 @@ from .resources import resolve
 
 _TOP_KEYS = ("arm", "joints", "smooth", "keyframes")
 _FRAME_KEYS = ("name", "pose_deg", "time_s", "hold_s")
+#: the longest time_s or hold_s a keyframe may ask for (a time_s of 1e308 made the move's
+#: step count infinite)
+MAX_KEYFRAME_S = 3600.0
 # Poses are written with this many decimals: 0.01° is well below one tick (0.088° on X series).
 POSE_DECIMALS = 2
 
@@ -153,6 +156,9 @@ def parse_keyframes(data: Mapping, *, path: str | None = None) -> KeyframeFile:
                     raise ConfigError(f"must be {'0 or more' if minimum_ok else 'above 0'} "
                                       f"seconds, not {value:g}", path=path,
                                       field=f"{where}.{key}")
+                if value > MAX_KEYFRAME_S:
+                    raise ConfigError(f"must be at most {MAX_KEYFRAME_S:g} seconds (an hour), "
+                                      f"not {value:g}", path=path, field=f"{where}.{key}")
                 timing[key] = value
         name = entry.get("name")
         if name is not None and not isinstance(name, str):
