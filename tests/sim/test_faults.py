@@ -50,27 +50,41 @@ def test_a_random_seed_is_drawn_and_reported():
     assert isinstance(port.ser.sim_bus.faults.seed, int)
 
 
+# A late reply comes LATE_MS after its request: far beyond the SDKs' ~4 ms timeout (with
+# short_timeouts), so that even a test process that loses the CPU for a while during the read
+# still times out before the reply comes (with 20 ms it sometimes did not, on a busy machine).
+LATE_MS = 300
+
+
+def wait_until_arrived(port, timeout_s: float = 10.0) -> None:
+    """Until the late reply is in the input buffer (a condition, not a guessed pause)."""
+    deadline = time.monotonic() + timeout_s
+    while not port.ser.in_waiting:
+        assert time.monotonic() < deadline, "the late reply never came"
+        time.sleep(0.005)
+
+
 def test_late_reply_is_accepted_by_feetech_as_the_next_answer(short_timeouts):
     # reference 4.6: scservo_sdk's clearPort only flushes output, so the late reply waits in the
     # input buffer and answers the next read of the same id
-    port, packet = scs("sim://?protocol=feetech&late=1&late-ms=20")
+    port, packet = scs(f"sim://?protocol=feetech&late=1&late-ms={LATE_MS}")
     bus = port.ser.sim_bus
     assert packet.read2ByteTxRx(port, 1, 56)[1] == ssdk.COMM_RX_TIMEOUT
     assert bus.counts["late"] == 1
     bus.faults = FaultInjector(FaultConfig())          # no more faults from here on
     bus.servo(1).set_position(1000)
-    time.sleep(0.03)
+    wait_until_arrived(port)
     assert packet.read2ByteTxRx(port, 1, 56) == (2048, ssdk.COMM_SUCCESS, 0)   # stale!
     assert packet.read2ByteTxRx(port, 1, 56) == (1000, ssdk.COMM_SUCCESS, 0)
 
 
 def test_late_reply_is_flushed_by_dynamixel(short_timeouts):
-    port, packet = dxl("sim://?protocol=dxl2&late=1&late-ms=20")
+    port, packet = dxl(f"sim://?protocol=dxl2&late=1&late-ms={LATE_MS}")
     bus = port.ser.sim_bus
     assert packet.read4ByteTxRx(port, 1, PRESENT)[1] == dsdk.COMM_RX_TIMEOUT
     bus.faults = FaultInjector(FaultConfig())
     bus.servo(1).set_position(1000)
-    time.sleep(0.03)
+    wait_until_arrived(port)                           # so it is there for the flush to meet
     assert packet.read4ByteTxRx(port, 1, PRESENT) == (1000, dsdk.COMM_SUCCESS, 0)
 
 
