@@ -6,24 +6,33 @@ import os
 import tempfile
 from pathlib import Path
 
+from .errors import UsageError
+
 
 def atomic_write_text(target: str | Path, text: str) -> Path:
     """Replace ``target`` with ``text`` so that readers see the old or the new file, never a
     mix or a truncated one: write a temporary file beside it, flush it to disk, then rename.
     An interruption (Ctrl-C included) leaves the old file as it was."""
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    except OSError as error:
+        raise UsageError(f"cannot write {target}: {error.strerror or error}",
+                         hint="choose a path in a folder you can write to") from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(text)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as error:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(error, OSError):  # a full disk, a folder gone meanwhile
+            raise UsageError(f"cannot write {target}: {error.strerror or error}; it was left "
+                             "as it was") from None
         raise
     return target

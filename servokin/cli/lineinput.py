@@ -12,8 +12,10 @@ servokin ships is never replaced without asking.
 
 from __future__ import annotations
 
+import os
 import queue
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
@@ -100,6 +102,18 @@ def is_shipped(path: Path) -> bool:
         return False
 
 
+def _check_writable(folder: Path) -> None:
+    """Find out now, not after the user's work (a recording, a calibration), that the file
+    cannot be written there: the save writes a temporary file beside the target."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".servokin-write-check.", dir=folder)
+    except OSError as error:
+        raise UsageError(f"cannot write to the folder {folder}: {error.strerror or error}",
+                         hint="choose a path in a folder you can write to") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
 def check_output(path: str | Path, *, force: bool, reader: LineReader | None, what: str,
                  err=None) -> Path:
     """The path to write ``what`` to, after the overwrite rule of the module docstring.
@@ -109,10 +123,11 @@ def check_output(path: str | Path, *, force: bool, reader: LineReader | None, wh
     target = Path(path).expanduser()
     err = sys.stderr if err is None else err
     if target.exists() and not target.is_file():
-        raise UsageError(f"{target} exists and is not a file; choose another --output")
+        raise UsageError(f"{target} exists and is not a file; choose another path")
     if not target.parent.exists():
         raise UsageError(f"folder {target.parent} does not exist; create it or choose "
                          "another path")
+    _check_writable(target.parent)
     if not target.exists():
         return target
     shipped = is_shipped(target)
