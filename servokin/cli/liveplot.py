@@ -88,6 +88,8 @@ def live_plot(args, controller, *, title: str, keep_open: bool = False) -> Itera
                     plot.save(save)
                 except Exception as error:
                     if finished:
+                        if isinstance(error, ServokinError):  # a PlotError: exit 2, as a
+                            raise                             # --save-plot check gives
                         raise ServokinError(f"could not save the plot to {save}: {error}") \
                             from None
             if finished and keep_open and show and sys.stdin.isatty():

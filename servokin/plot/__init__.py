@@ -29,6 +29,7 @@ import os
 import select
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections import deque
@@ -558,6 +559,13 @@ def check_save_path(path) -> Path:
     if path.suffix.lower() != ".png":
         raise PlotError(f"the plot is written as PNG: give a file name ending in .png, not "
                         f"{path.name!r}")
+    try:  # find out now, not after the move, that the image cannot be written there
+        fd, probe = tempfile.mkstemp(prefix=".servokin-write-check.", dir=path.parent)
+    except OSError as error:
+        raise PlotError(f"cannot write the plot to {path}: {error.strerror or error}",
+                        hint="choose a folder you can write to") from None
+    os.close(fd)
+    os.unlink(probe)
     return path
 
 
