@@ -47,12 +47,15 @@ def late_reply_scenario(workarounds) -> tuple[int, int]:
     sim = make_sim("feetech")
     bus = driver(sim, workarounds=workarounds, retries=0)
     sim.servo(1).set_position(1000)
-    sim.faults = FaultInjector(FaultConfig(late=1.0, late_ms=100))
+    # 300 ms: far beyond the driver's ~4 ms timeout, so even a test process that loses the
+    # CPU for a while on a busy machine still times out before the reply comes
+    late_s = 0.3
+    sim.faults = FaultInjector(FaultConfig(late=1.0, late_ms=late_s * 1000))
     with pytest.raises(NoReplyError):
         bus.read(1, "Present_Position")
     assert sim.counts["late"] == 1
     sim.faults = FaultInjector(FaultConfig())
-    time.sleep(0.15)                      # the late reply has arrived and waits in the buffer
+    time.sleep(late_s + 0.05)             # the late reply has arrived and waits in the buffer
     sim.servo(1).set_position(3000)
     return bus.read(1, "Present_Position"), 3000
 
