@@ -4,13 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from servokin.arm import ArmController
-from servokin.buses import tables
-from servokin.buses.mock import MockBus
+from helpers import THESIS_ARM, make_controller, make_sim
 from servokin.calibration import load_calibration
 from servokin.kinematics import load_arm
-from servokin.sim.bus import SimBus
-from servokin.sim.servo import ManualClock, SimServo
+from servokin.sim.servo import ManualClock
 
 
 @pytest.fixture
@@ -20,7 +17,7 @@ def clock():
 
 @pytest.fixture
 def thesis():
-    return load_arm("calibration/thesis-arm.toml")
+    return load_arm(THESIS_ARM)
 
 
 @pytest.fixture(params=["calibration/thesis-arm-xl430.toml", "calibration/thesis-arm-sts3215.toml"],
@@ -31,20 +28,12 @@ def calibration(request, thesis):
 
 @pytest.fixture
 def sim(calibration, clock):
-    """The simulated servos, at the arm's rest pose."""
-    servos = []
-    for joint in calibration.joints:
-        rest = joint.angle_to_ticks(0.0).ticks
-        servos.append(SimServo(tables.model(joint.model), joint.servo_id, clock=clock,
-                               baud=calibration.baud, position=rest))
-    return SimBus(calibration.protocol, servos, host_baud=calibration.baud)
+    """The simulated servos, every joint at 0 degrees."""
+    return make_sim(calibration, clock)
 
 
 @pytest.fixture
 def controller(thesis, calibration, sim, clock):
-    bus = MockBus(protocol=calibration.protocol, baud=calibration.baud, sim_bus=sim,
-                  models={j.servo_id: j.model for j in calibration.joints}).open()
-    ctl = ArmController(thesis, calibration, bus, clock=clock, sleep=clock.advance)
-    ctl.connect()
+    ctl = make_controller(thesis, calibration, sim, clock)
     yield ctl
     ctl.close()

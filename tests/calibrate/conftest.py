@@ -6,24 +6,21 @@ from __future__ import annotations
 
 import pytest
 
-from servokin.arm import ArmController
-from servokin.buses import tables
-from servokin.buses.mock import MockBus
+from helpers import THESIS_ARM, THESIS_XL430, make_controller, make_sim
 from servokin.calibration import Calibration, JointCalibration, load_calibration
 from servokin.kinematics import load_arm
-from servokin.sim.bus import SimBus
-from servokin.sim.servo import ManualClock, SimServo
+from servokin.sim.servo import ManualClock
 from servokin.simhand import SimulatedHand
 
 
 @pytest.fixture
 def thesis():
-    return load_arm("calibration/thesis-arm.toml")
+    return load_arm(THESIS_ARM)
 
 
 @pytest.fixture
 def template(thesis):
-    return load_calibration("calibration/thesis-arm-xl430.toml", thesis)
+    return load_calibration(THESIS_XL430, thesis)
 
 
 @pytest.fixture
@@ -46,18 +43,13 @@ def clock():
 
 @pytest.fixture
 def sim(template, clock):
-    servos = [SimServo(tables.model(j.model), j.servo_id, clock=clock, baud=template.baud,
-                       position=1500 + 100 * k) for k, j in enumerate(template.joints)]
-    return SimBus(template.protocol, servos, host_baud=template.baud)
+    return make_sim(template, clock, start_ticks=[1500 + 100 * k
+                                                  for k in range(len(template.joints))])
 
 
 @pytest.fixture
 def controller(thesis, template, sim, clock):
-    bus = MockBus(protocol=template.protocol, baud=template.baud, sim_bus=sim,
-                  models={j.servo_id: j.model for j in template.joints}).open()
-    ctl = ArmController(thesis, template, bus, clock=clock, sleep=clock.advance,
-                        torque_off_on_exit=True)
-    ctl.connect()
+    ctl = make_controller(thesis, template, sim, clock, torque_off_on_exit=True)
     ctl.enable()          # as a user's arm often is: holding, before the wizard starts
     yield ctl
     ctl.close()

@@ -3,9 +3,7 @@ presses piped on standard input, Ctrl-C and refusals."""
 
 from __future__ import annotations
 
-import io
 import json
-import sys
 from pathlib import Path
 
 import pytest
@@ -15,6 +13,8 @@ import servokin.simhand as simhand
 from servokin.calibration import load_calibration
 from servokin.cli import main
 from servokin.kinematics import load_arm
+
+from helpers import run_cli, spy_on_controllers
 
 ENTERS = "\n" * 5      # zero, range, three directions
 SHIPPED = Path("calibration/thesis-arm-xl430.toml")
@@ -30,27 +30,14 @@ def quick_hand(monkeypatch):
 
 @pytest.fixture
 def run(monkeypatch, capsys):
-    def run(*argv, stdin=ENTERS):
-        monkeypatch.setattr(sys, "stdin", io.StringIO(stdin))
-        code = main(list(argv))
-        out, err = capsys.readouterr()
-        return code, out, err
-    return run
+    return lambda *argv, stdin=ENTERS: run_cli(capsys, argv, monkeypatch=monkeypatch,
+                                               stdin=stdin)
 
 
 @pytest.fixture
 def opened(monkeypatch):
     """The controllers the command opened (to look at the servos afterwards)."""
-    seen = []
-    real = calibrate_cli.open_controller
-
-    def spy(*a, **kw):
-        ctl = real(*a, **kw)
-        seen.append(ctl)
-        return ctl
-
-    monkeypatch.setattr(calibrate_cli, "open_controller", spy)
-    return seen
+    return spy_on_controllers(monkeypatch, calibrate_cli)
 
 
 @pytest.mark.parametrize("port", ["mock://", "sim://?protocol=dxl2"])

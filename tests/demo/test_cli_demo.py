@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from .conftest import json_lines
+from helpers import json_lines
 
 FAST = ("--targets", "3", "--speed", "360")
 ROW = re.compile(r"^\s*(\d+)\s+(ccd|jacobian)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+"

@@ -13,13 +13,11 @@ import re
 
 import pytest
 
-from servokin.arm import ArmController
-from servokin.buses import tables
-from servokin.buses.mock import MockBus
+import helpers
+from helpers import THESIS_ARM, THESIS_XL430, make_controller  # noqa: F401 - the tests import it from here
 from servokin.calibration import load_calibration
 from servokin.kinematics import load_arm
-from servokin.sim.bus import SimBus
-from servokin.sim.servo import ManualClock, SimServo
+from servokin.sim.servo import ManualClock
 
 START_DEG = (0.0, 0.0, 60.0)
 SIZE = (130, 45)
@@ -32,27 +30,16 @@ def clock():
 
 @pytest.fixture
 def thesis():
-    return load_arm("calibration/thesis-arm.toml")
+    return load_arm(THESIS_ARM)
 
 
 @pytest.fixture
 def calibration(thesis):
-    return load_calibration("calibration/thesis-arm-xl430.toml", thesis)
+    return load_calibration(THESIS_XL430, thesis)
 
 
 def make_sim(calibration, clock, start_deg=START_DEG):
-    servos = [SimServo(tables.model(j.model), j.servo_id, clock=clock, baud=calibration.baud,
-                       position=j.angle_to_ticks(a).ticks)
-              for j, a in zip(calibration.joints, start_deg)]
-    return SimBus(calibration.protocol, servos, host_baud=calibration.baud)
-
-
-def make_controller(arm, calibration, sim, clock, **options):
-    bus = MockBus(protocol=calibration.protocol, baud=calibration.baud, sim_bus=sim,
-                  models={j.servo_id: j.model for j in calibration.joints}).open()
-    ctl = ArmController(arm, calibration, bus, clock=clock, sleep=clock.advance, **options)
-    ctl.connect()
-    return ctl
+    return helpers.make_sim(calibration, clock, start_deg)
 
 
 @pytest.fixture

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import sys
 from pathlib import Path
 
@@ -13,7 +12,7 @@ import servokin.simhand as simhand
 from servokin.cli import main
 from servokin.keyframes import load_keyframes
 
-from .conftest import json_lines
+from helpers import json_lines, run_cli, spy_on_controllers
 
 WALK = "thesis-arm-walk.keyframes.toml"
 # Two small moves near the mock arm's rest pose: quick to play.
@@ -28,26 +27,12 @@ def quick_hand(monkeypatch):
 
 @pytest.fixture
 def run(monkeypatch, capsys):
-    def run(*argv, stdin=""):
-        monkeypatch.setattr(sys, "stdin", io.StringIO(stdin))
-        code = main(list(argv))
-        out, err = capsys.readouterr()
-        return code, out, err
-    return run
+    return lambda *argv, stdin="": run_cli(capsys, argv, monkeypatch=monkeypatch, stdin=stdin)
 
 
 @pytest.fixture
 def opened(monkeypatch):
-    seen = []
-    real = poses_cli.open_controller
-
-    def spy(*a, **kw):
-        ctl = real(*a, **kw)
-        seen.append(ctl)
-        return ctl
-
-    monkeypatch.setattr(poses_cli, "open_controller", spy)
-    return seen
+    return spy_on_controllers(monkeypatch, poses_cli)
 
 
 def write(tmp_path, text, name="k.toml"):
