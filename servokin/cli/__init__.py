@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 
 from .. import __version__
@@ -99,6 +100,33 @@ def add_command(subparsers, common, name: str, *, help: str, description: str,
 
 
 def main(argv: list[str] | None = None) -> int:
+    # SIGTERM (kill, a service manager) ends a command the way Ctrl-C does, so the same
+    # clean-up runs: without this the process died on the spot, and `--torque-off` left
+    # the torque on. Exit code 128 + 15, as a shell reports a terminated program.
+    terminated: list[int] = []
+
+    def on_sigterm(signum, frame):
+        terminated.append(signum)
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, on_sigterm)
+    except (ValueError, AttributeError):  # not the main thread, or no SIGTERM here
+        previous = None
+    try:
+        return _main(argv, terminated)
+    except KeyboardInterrupt:  # while building the parser (imports): no traceback either
+        print("servokin: interrupted", file=sys.stderr)
+        return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+EXIT_TERMINATED = 128 + 15
+
+
+def _main(argv, terminated: list[int]) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "run", None) is None:
@@ -110,6 +138,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"servokin: error: {error}", file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt:
+        if terminated:
+            print("servokin: terminated (SIGTERM)", file=sys.stderr)
+            return EXIT_TERMINATED
         print("servokin: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
