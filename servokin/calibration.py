@@ -43,7 +43,7 @@ from typing import Mapping, Sequence
 
 from .buses import tables
 from .errors import ConfigError, InvalidTargetError
-from .fileio import atomic_write_text
+from .fileio import atomic_write_text, read_toml
 from .resources import resolve
 
 PROTOCOLS = tables.PROTOCOLS
@@ -220,16 +220,10 @@ class Calibration:
         """This calibration with the arm's joint limits attached, checked against the arm:
         every joint of the arm must be calibrated (order taken from the arm)."""
         names = tuple(arm.joint_names)
-        missing = [n for n in names if n not in self.joint_names]
-        extra = [n for n in self.joint_names if n not in names]
-        if missing or extra:
-            parts = []
-            if missing:
-                parts.append("missing " + ", ".join(missing))
-            if extra:
-                parts.append("unknown to the arm: " + ", ".join(extra))
+        mismatch = joints_mismatch(self.joint_names, names)
+        if mismatch:
             raise ConfigError(f"joints do not match the arm {getattr(arm, 'name', '')}: "
-                              + "; ".join(parts), path=self.path, field="joints")
+                              + mismatch, path=self.path, field="joints")
         joints = []
         for name, (lo, hi) in zip(names, arm.limits_deg):
             try:
@@ -300,17 +294,24 @@ def parse_calibration(data: Mapping, *, path: str | None = None) -> Calibration:
         raise ConfigError(str(error), path=path, field="joints") from None
 
 
+def joints_mismatch(given: Sequence[str], arm_names: Sequence[str]) -> str:
+    """How the joint names of a file differ from an arm's, in words ("missing elbow;
+    unknown to the arm: wrist"), or "" when every joint of the arm is there and no other."""
+    missing = [n for n in arm_names if n not in given]
+    extra = [n for n in given if n not in arm_names]
+    parts = []
+    if missing:
+        parts.append("missing " + ", ".join(missing))
+    if extra:
+        parts.append("unknown to the arm: " + ", ".join(extra))
+    return "; ".join(parts)
+
+
 def load_calibration(path: str | Path, arm=None) -> Calibration:
     """Read and validate a calibration file; with ``arm``, also check it against the arm and
     attach the joint limits (see :meth:`Calibration.bind`)."""
     file = resolve(path, what="calibration file")
-    try:
-        data = tomllib.loads(file.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"not valid TOML ({error})", path=file) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"cannot be read ({error})", path=file) from None
-    calibration = parse_calibration(data, path=str(file))
+    calibration = parse_calibration(read_toml(file), path=str(file))
     return calibration.bind(arm) if arm is not None else calibration
 
 

@@ -1,12 +1,24 @@
-"""Writing user files safely."""
+"""Reading and writing user files safely."""
 
 from __future__ import annotations
 
 import os
 import tempfile
+import tomllib
 from pathlib import Path
 
-from .errors import UsageError
+from .errors import ConfigError, UsageError
+
+
+def read_toml(file: Path) -> dict:
+    """The table a user's TOML file holds; a file that cannot be read or is not TOML is a
+    :class:`~servokin.errors.ConfigError` naming the file."""
+    try:
+        return tomllib.loads(file.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"not valid TOML ({error})", path=file) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"cannot be read ({error})", path=file) from None
 
 
 def atomic_write_text(target: str | Path, text: str) -> Path:

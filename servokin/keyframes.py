@@ -35,7 +35,8 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 from .errors import ConfigError
-from .fileio import atomic_write_text
+from .calibration import joints_mismatch
+from .fileio import atomic_write_text, read_toml
 from .resources import resolve
 
 _TOP_KEYS = ("arm", "joints", "smooth", "keyframes")
@@ -71,16 +72,10 @@ class KeyframeFile:
         """The same keyframes with poses in the arm's joint order; every joint of the arm must
         be named exactly once (ConfigError naming the file and ``joints`` otherwise)."""
         names = tuple(arm.joint_names)
-        missing = [n for n in names if n not in self.joints]
-        extra = [n for n in self.joints if n not in names]
-        if missing or extra:
-            parts = []
-            if missing:
-                parts.append("missing " + ", ".join(missing))
-            if extra:
-                parts.append("unknown to the arm: " + ", ".join(extra))
+        mismatch = joints_mismatch(self.joints, names)
+        if mismatch:
             raise ConfigError(f"joints do not match the arm {getattr(arm, 'name', '')} "
-                              f"({', '.join(names)}): " + "; ".join(parts),
+                              f"({', '.join(names)}): " + mismatch,
                               path=self.path, field="joints")
         order = [self.joints.index(n) for n in names]
         frames = tuple(replace(k, pose_deg=tuple(k.pose_deg[i] for i in order))
@@ -173,13 +168,7 @@ def load_keyframes(path: str | Path, arm=None) -> KeyframeFile:
     ``walk-cycle.toml``); with ``arm``, also bind it to the arm (see
     :meth:`KeyframeFile.for_arm`)."""
     file = resolve(path, what="keyframe file")
-    try:
-        data = tomllib.loads(file.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"not valid TOML ({error})", path=file) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"cannot be read ({error})", path=file) from None
-    frames = parse_keyframes(data, path=str(file))
+    frames = parse_keyframes(read_toml(file), path=str(file))
     return frames.for_arm(arm) if arm is not None else frames
 
 
