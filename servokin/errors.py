@@ -11,6 +11,7 @@
     │                                carries the nearest reachable point           (exit 1)
     ├── BusError                     anything between the computer and the servos  (exit 3)
     │   ├── PortError                the port cannot be opened, or vanished
+    │   │   └── PortURLError         --port is a malformed URL (also a UsageError: exit 2)
     │   ├── CommunicationError       a transaction failed after its retries: names the servo
     │   │   │                        id, the port, the instruction and the cause
     │   │   └── NoReplyError         the servo never answered (with the likely reasons)
@@ -111,6 +112,14 @@ class PortError(BusError):
     def __init__(self, message: str, *, port: str | None = None, hint: str | None = None) -> None:
         super().__init__(message, hint=hint)
         self.port = port
+
+
+class PortURLError(PortError, UsageError):
+    """``--port`` is no port that could exist: an unknown URL scheme, a bad ``sim://``
+    option. A port error (callers catching those still do), but bad input: exit code 2,
+    not an adapter to go and check."""
+
+    exit_code = EXIT_BAD_INPUT
 
 
 class CommunicationError(BusError):

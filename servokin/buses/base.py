@@ -36,7 +36,7 @@ import abc
 from dataclasses import dataclass
 from typing import Callable, ClassVar, Iterable, Mapping
 
-from ..errors import (BusError, CommunicationError, NoReplyError, PortError,
+from ..errors import (BusError, CommunicationError, NoReplyError, PortError, PortURLError,
                       ServoHardwareError, UsageError)
 from . import tables
 
@@ -821,6 +821,12 @@ class SdkBus(Bus):
             handler.is_using = False
         try:
             opened = handler.setBaudRate(self.baud)
+        except ValueError as error:
+            # A malformed URL (an unknown scheme, a bad sim:// option) is bad input (exit 2),
+            # not an adapter to go and check.
+            raise PortURLError(f"cannot open {self.port}: {error}", port=self.port,
+                               hint="a port is a device path (/dev/ttyUSB0, COM3) or a pyserial "
+                                    "URL (sim://..., socket://host:port, spy://...)") from None
         except failures as error:
             raise PortError(f"cannot open {self.port}: {error}", port=self.port,
                             hint=open_hint(self.port)) from None

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..errors import EXIT_NOT_REACHED, UnreachableError, UsageError
+from ..errors import EXIT_NOT_REACHED, PortURLError, UnreachableError, UsageError
 from . import add_command
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_angles, fmt_point, progress, table
@@ -172,6 +172,8 @@ def run_scan(args) -> int:
         for protocol, baud, ids in plan:
             try:
                 bus = open_plain_bus(args, protocol, baud, calibration, arm)
+            except PortURLError:  # no rate or protocol will open a malformed URL
+                raise
             except UsageError as error:  # e.g. a rate the SDK cannot open
                 skipped.append(f"{protocol} at {baud}: {error}")
                 done_before += len(ids)

@@ -93,6 +93,10 @@ def bus_for_url(url: str) -> SimBus:
     return BUSES.open(name, options, options_given=given)
 
 
+class _BadURL(SerialException, ValueError):
+    """A sim:// URL with a bad option."""
+
+
 class Serial(SerialBase):
     """A serial port whose far end is a :class:`~servokin.sim.bus.SimBus`."""
 
@@ -117,7 +121,9 @@ class Serial(SerialBase):
             try:
                 self.sim_bus = bus_for_url(self._port)
             except OptionError as error:
-                raise SerialException(str(error)) from None
+                # pyserial's URL handlers raise SerialException; also a ValueError, so that
+                # callers can tell a bad URL (bad input) from a port that fails
+                raise _BadURL(str(error)) from None
         if self.sim_bus.unplugged:
             raise SerialException(f"could not open port {self._port}: the simulated adapter "
                                   f"was unplugged")
