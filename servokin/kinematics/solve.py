@@ -343,5 +343,6 @@ def analytic_batch(arm: Arm, targets, start_rad=None, tip: str | None = None):
 
 def _fmt(point) -> str:
     # Rounding residue (1e-8 of a coordinate) would print as noise such as -5.049e-08.
-    scale = max(1.0, *(abs(v) for v in point))
+    # The scale is capped: next to a huge coordinate (a target of 1e20) a 1 is no residue.
+    scale = min(max(1.0, *(abs(v) for v in point)), 1e3)
     return "(" + ", ".join(f"{(v if abs(v) > 1e-9 * scale else 0.0):.4g}" for v in point) + ")"
