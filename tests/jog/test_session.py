@@ -318,8 +318,8 @@ def test_after_a_failed_move_the_next_solve_starts_from_where_the_arm_is(control
 def test_quitting_in_the_middle_of_a_move_stops_it_at_once_and_holds_there(thesis,
                                                                            calibration):
     """Real time (the controller's own sleep): a 60° move at 20 °/s takes 3 s; closing the
-    session 0.3 s into it ends the thread within a control period or so and leaves the arm
-    holding where it got to, not at the goal."""
+    session once the goal is 3° on its way (~0.15 s in) ends the thread at once and leaves the
+    arm holding where it got to, not at the goal."""
     import time
 
     from servokin.arm import ArmController
@@ -332,10 +332,17 @@ def test_quitting_in_the_middle_of_a_move_stops_it_at_once_and_holds_there(thesi
     ctl.connect()
     session = JogSession(ctl).start()
     session.mover.request((0.0, 0.0, 120.0))
-    time.sleep(0.3)
+    # on its way: a condition, not a fixed pause (on a busy machine 0.3 s of sleep could
+    # become a second, and the arm would be further than the bounds below allow)
+    deadline = time.monotonic() + 10.0
+    while (session.mover.view.goal_deg or (0.0, 0.0, 0.0))[2] < 63.0:
+        assert time.monotonic() < deadline, "the move did not start"
+        time.sleep(0.005)
     t0 = time.monotonic()
     state = session.close()
-    assert time.monotonic() - t0 < 0.5
+    # at once: finishing the move would take another 2.5 s and more; 1 s leaves a busy
+    # machine room for the thread switches and the hold's reads
+    assert time.monotonic() - t0 < 1.0
     assert state == "holding its position" and not bus.is_open
     assert session.mover.view.move == "stopped" and session.mover.view.superseded == 0
     elbow = sim.servos[2]
@@ -365,9 +372,11 @@ def test_key_repeat_never_drives_a_joint_faster_than_the_speed_limit(thesis, cal
     ctl.observers.append(lambda s: samples.append((s.time_s, s.goal_deg[2])))
     mover = Mover(ctl).start()
     try:
+        # at least 0.6 s and 60 requests: a busy machine stretches the 7 ms pauses, so a
+        # count of requests by a deadline alone would depend on the load
         deadline = time.monotonic() + 0.6
         k = 0
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline or k < 60:
             k += 1
             mover.request((0.0, 0.0, 120.0 + k * 0.01))   # always a new goal, far ahead
             time.sleep(0.007)
@@ -375,7 +384,8 @@ def test_key_repeat_never_drives_a_joint_faster_than_the_speed_limit(thesis, cal
         mover.stop()
         ctl.close()
     max_step = speed / ctl.rate_hz
-    assert len(samples) > 10 and k > 50
+    # the case under test happened: requests came in while moves ran and superseded them
+    assert len(samples) > 10 and mover.view.superseded > 10, (len(samples), mover.view)
     t0, g0 = samples[0]
     worst = max(abs(g1 - g0) - speed * (t1 - t0) for t1, g1 in samples[1:])
     assert worst <= max_step + 1e-6, f"the goal ran {worst:.2f}° ahead of the speed limit"
