@@ -477,6 +477,9 @@ class ArmController:
         self._closed = True
         torque_off = self.torque_off_on_exit if torque_off is None else torque_off
         state = "closed"
+        if self.connected and not self.bus.is_open:
+            # the adapter vanished mid-session: not "closed", which read as a chosen state
+            state = "unknown (the port was lost: the servos keep the goal and torque they had)"
         try:
             if self.connected and self.bus.is_open:
                 if torque_off:
