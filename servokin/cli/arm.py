@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import math
 
 from ..errors import EXIT_NOT_REACHED, PortURLError, UnreachableError, UsageError
 from . import add_command
+from .argtypes import number, positive_type
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_angles, fmt_point, progress, table
 from .session import (is_mock, load_arm_and_calibration, open_controller, open_plain_bus)
@@ -14,29 +14,10 @@ from .session import (is_mock, load_arm_and_calibration, open_controller, open_p
 PROTOCOL_CHOICES = ("dxl1", "dxl2", "feetech", "all")
 
 
-def _number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    return value
-
-
-def _speed(text: str) -> float:
-    value = _number(text)
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"speed must be a positive number of degrees per "
-                                         f"second, not {text!r}")
-    return value
-
-
-def _timeout(text: str) -> float:
-    # NaN would never compare as expired: a move that does not arrive would wait forever.
-    value = _number(text)
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"the timeout must be a positive number of "
-                                         f"seconds, not {text!r}")
-    return value
+_number = number
+_speed = positive_type("speed must be a positive number of degrees per second")
+# NaN would never compare as expired: a move that does not arrive would wait forever.
+_timeout = positive_type("the timeout must be a positive number of seconds")
 
 
 def parse_ids(text: str) -> list[int]:

@@ -3,13 +3,13 @@ target solved with CCD and with the Jacobian method in turn, moving the (simulat
 
 from __future__ import annotations
 
-import argparse
-import math
 import time
 
 from ..demo import DEFAULT_TARGETS
 from ..errors import EXIT_NOT_REACHED, UsageError
 from . import add_command
+from .argtypes import positive as _positive
+from .argtypes import positive_int as _positive_int
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_point, table
 from .session import is_mock, open_controller
@@ -18,26 +18,6 @@ from .session import is_mock, open_controller
 # README's first command shows the whole loop in about three seconds.
 DEMO_SPEED_DEG_S = 30.0
 SIM_DEMO_SPEED_DEG_S = 90.0
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
-    return value
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, not {text!r}")
-    return value
 
 
 def register(subparsers, common) -> None:

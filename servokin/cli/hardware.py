@@ -23,13 +23,12 @@ problem, setup failed); 130 Ctrl-C.
 
 from __future__ import annotations
 
-import argparse
-import math
 import sys
 from typing import Callable
 
 from ..errors import EXIT_HARDWARE, EXIT_NOT_REACHED, EXIT_OK, PortError
 from . import add_command
+from .argtypes import positive_type
 from .output import emit_json, progress
 from .session import is_mock, load_arm_and_calibration
 
@@ -49,15 +48,8 @@ servokin doctor --port /dev/ttyUSB0 --fix --json
 servokin doctor --port "sim://?baud=57600,1000000,1000000&voltage=3:5.2\""""
 
 
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"the timeout must be a positive number of seconds, "
-                                         f"not {text!r}")
-    return value
+_seconds = positive_type("the timeout must be a positive number of seconds",
+                         what="a number of seconds")
 
 
 def register(subparsers, common) -> None:

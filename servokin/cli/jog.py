@@ -7,11 +7,11 @@ logic is :class:`servokin.tui.session.JogSession`.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 
 from ..errors import ServokinError, UsageError
 from . import add_command
+from .argtypes import positive as _positive
 from .output import emit_json, fmt_angles, fmt_point
 from .session import open_controller
 
@@ -35,21 +35,6 @@ arm's own (--axes): for the thesis arm up is +y, left is +x (the arm's left), fo
 The jog turns torque on where the arm is when it starts (nothing jumps) and holds it. On every
 way out (q, Esc, Ctrl-C, kill, a closed terminal) the arm is left holding where it is (or limp
 with --torque-off) and the port closed; the exit code is 0 for q and Esc, 130 for Ctrl-C."""
-
-
-def _number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    return value
-
-
-def _positive(text: str) -> float:
-    value = _number(text)
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, not {text!r}")
-    return value
 
 
 def _speed(text: str) -> float:

@@ -21,6 +21,7 @@ from typing import Callable
 
 from ..errors import CommunicationError, EXIT_INTERRUPTED
 from . import add_command
+from .argtypes import positive as _positive
 from .output import emit_json, fmt_angles, progress
 
 DEFAULT_RATE_HZ = 50.0
@@ -28,16 +29,6 @@ MAX_RATE_HZ = 1000.0
 DEFAULT_WINDOW_S = 10.0
 TORQUE_CHECK_S = 1.0
 GIVE_UP_S = 2.0          # this long without one good reading: the bus is gone, say so
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, not {text!r}")
-    return value
 
 
 def _rate(text: str) -> float:

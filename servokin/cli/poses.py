@@ -21,13 +21,14 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import math
 import sys
 import time
 from pathlib import Path
 
 from ..errors import EXIT_NOT_REACHED, UsageError
 from . import add_command
+from .argtypes import positive as _positive
+from .argtypes import positive_int as _passes
 from .lineinput import LineReader, check_output
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_angles, progress
@@ -38,26 +39,6 @@ MAX_RATE_HZ = 100.0           # above this the bus, not the hand, sets the pace
 PROGRESS_AFTER_S = 5.0        # plays planned to last longer get a progress bar
 ROWS_UP_TO = 40               # keyframes per pass printed one by one; longer files: per pass
 HAND_STEP_S = 0.5             # simulated hand, Enter mode: time along its swing per capture
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, not {text!r}")
-    return value
-
-
-def _passes(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
-    return value
 
 
 def _simulated(port: str) -> bool:
