@@ -15,13 +15,9 @@ from servokin.buses.dynamixel import DynamixelBus
 from servokin.buses.feetech import FeetechBus
 from servokin.errors import (BusError, CommunicationError, NoReplyError, PortError,
                              ServoHardwareError, UsageError)
-from servokin.sim import FaultConfig
+from servokin.sim import FaultConfig, ManualClock
 
 from .conftest import driver, make_sim, publish
-
-
-def settle(seconds: float = 0.6) -> None:
-    time.sleep(seconds)  # the simulated servos move in wall time
 
 
 def test_open_bus_gives_the_vendor_driver(bus, protocol):
@@ -82,12 +78,19 @@ def test_bad_names_and_values_are_usage_errors(bus):
         bus.write(1, "Temperature_Limit", 1_000_000)
 
 
-def test_sync_write_goals_reach_every_servo(bus, sim):
-    bus.set_torque([1, 2, 3], True)
-    bus.write_goals({1: 400, 2: 500, 3: 600})
-    assert [sim.servo(i).goal for i in (1, 2, 3)] == [400, 500, 600]
-    settle()
-    assert bus.read_positions([1, 2, 3]) == {1: 400, 2: 500, 3: 600}
+def test_sync_write_goals_reach_every_servo(protocol):
+    clock = ManualClock()         # the servos move in simulated time: no 0.6 s of waiting
+    sim = make_sim(protocol, clock=clock)
+    bus = driver(sim)
+    try:
+        bus.set_torque([1, 2, 3], True)
+        bus.write_goals({1: 400, 2: 500, 3: 600})
+        assert [sim.servo(i).goal for i in (1, 2, 3)] == [400, 500, 600]
+        assert bus.read_positions([1, 2, 3]) != {1: 400, 2: 500, 3: 600}   # on their way
+        clock.advance(0.6)
+        assert bus.read_positions([1, 2, 3]) == {1: 400, 2: 500, 3: 600}
+    finally:
+        bus.close()
 
 
 def test_sync_read_is_one_transaction_except_on_protocol_1(bus, sim, protocol):

@@ -25,7 +25,7 @@ def test_lines_then_the_end_of_input():
 
 def test_polling_does_not_block_and_consumes_one_line():
     reader = LineReader(io.StringIO("\n"))
-    deadline = time.monotonic() + 2
+    deadline = time.monotonic() + 10      # generous: a busy machine may starve the reader thread
     while not reader.line_ready():
         assert time.monotonic() < deadline
     # The line is used up; what is left is the end of the input (also "ready").
