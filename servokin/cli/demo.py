@@ -139,12 +139,20 @@ def _print_summary(summary: dict, units: str, duration_s: float, state: str) -> 
     out.print(f"done in {duration_s:.1f} s; the arm is left {left_words(state)}")
 
 
+MAX_DEMO_TARGETS = 100_000  # about an hour of moves on the simulated arm
+
+
 def run_demo(args) -> int:
     from ..demo import ball_path, run_demo as drive, summarise
 
     solvers = _solvers(args.solvers)
     if args.targets < 3:
         raise UsageError(f"--targets: the loop needs at least 3 targets, not {args.targets}")
+    if args.targets * args.laps > MAX_DEMO_TARGETS:
+        # the path is computed up front: --targets 1000000000 sat silent, filling memory
+        raise UsageError(f"--targets x --laps: at most {MAX_DEMO_TARGETS} targets in all "
+                         f"(each one moves the arm), not {args.targets * args.laps}",
+                         hint="the default 24 targets make one smooth lap")
     check_plot_options(args)
     speed = args.speed
     if speed is None:
