@@ -407,6 +407,11 @@ def _check_step(step) -> float:
         raise UsageError(f"--step must be a number, not {step!r}") from None
     if not (math.isfinite(value) and value > 0):
         raise UsageError(f"--step must be a positive number of the arm's units, not {step!r}")
+    top = max(step_ladder())
+    if value > top:
+        # a step of 1e308 walked the target to inf, then NaN, in two key presses
+        raise UsageError(f"--step must be at most {top:g} of the arm's units (the top of the "
+                         f"+ key's ladder), not {step!r}")
     return value
 
 
