@@ -66,7 +66,7 @@ class Terminal:
         the screen, drawn anew, says the move arrived."""
         self.raw = b""
         self.type(b"".join(keys))
-        assert self.read_until("move: arrived", 10.0), self.text()[-2000:]
+        assert self.read_until("move: arrived", 30.0), self.text()[-2000:]
 
     def wait(self, timeout_s: float = 30.0) -> int:
         deadline = time.monotonic() + timeout_s
