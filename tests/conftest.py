@@ -10,6 +10,11 @@ import os
 
 import pytest
 
+from helpers import THESIS_ARM, THESIS_XL430
+from servokin.calibration import load_calibration
+from servokin.kinematics import load_arm
+from servokin.sim.servo import ManualClock
+
 # Qt (the live plot's process, and its tests) draws without a screen; the plot's child
 # processes inherit this. CI machines have no display.
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
@@ -29,6 +34,24 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         # keywords (the folder name) without needing an arm
         if item.get_closest_marker("hardware") is not None:
             item.add_marker(skip)
+
+
+# The thesis arm with its XL430 calibration, in simulated time: what most folders' tests drive
+# (a folder's conftest overrides what it needs otherwise).
+
+@pytest.fixture
+def thesis():
+    return load_arm(THESIS_ARM)
+
+
+@pytest.fixture
+def calibration(thesis):
+    return load_calibration(THESIS_XL430, thesis)
+
+
+@pytest.fixture
+def clock():
+    return ManualClock(1000.0)
 
 
 @pytest.fixture

@@ -51,7 +51,8 @@ from servokin.calibration import load_calibration, parse_calibration  # noqa: E4
 from servokin.errors import PortError, ServoHardwareError, ServokinError  # noqa: E402
 from servokin.kinematics import load_arm  # noqa: E402
 from servokin.sim import BUSES, FaultConfig, HardwareErrorPlan, SimBus  # noqa: E402
-from servokin.sim.servo import ManualClock, SimServo  # noqa: E402
+from servokin.sim.recording import RecordingServo  # noqa: E402
+from servokin.sim.servo import ManualClock  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 ARM = ROOT / "calibration" / "thesis-arm.toml"
@@ -73,30 +74,6 @@ AX_CALIBRATION = {
 }
 HW_KINDS = ("overload", "overheating", "voltage")
 SPEED_DEG_S = 240.0
-
-
-class RecordingServo(SimServo):
-    """A simulated servo that keeps every Goal_Position that reached it, decoded from the
-    bytes it was sent."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        self.goals_received: list[int] = []
-
-    def _record(self, address: int, data: bytes) -> None:
-        reg = self.spec.register("Goal_Position")
-        offset = reg.address - address
-        if 0 <= offset and offset + reg.size <= len(data):
-            self.goals_received.append(
-                reg.decode(data[offset:offset + reg.size], self.spec.byteorder))
-
-    def write_bytes(self, address: int, data: bytes) -> None:
-        self._record(address, bytes(data))
-        super().write_bytes(address, data)
-
-    def reg_write(self, address: int, data: bytes) -> None:
-        self._record(address, bytes(data))
-        super().reg_write(address, data)
 
 
 def calibration_for(protocol: str, arm):

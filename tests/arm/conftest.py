@@ -4,20 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from helpers import THESIS_ARM, make_controller, make_sim
+from helpers import make_controller, make_sim
 from servokin.calibration import load_calibration
-from servokin.kinematics import load_arm
-from servokin.sim.servo import ManualClock
-
-
-@pytest.fixture
-def clock():
-    return ManualClock(1000.0)
-
-
-@pytest.fixture
-def thesis():
-    return load_arm(THESIS_ARM)
 
 
 @pytest.fixture(params=["calibration/thesis-arm-xl430.toml", "calibration/thesis-arm-sts3215.toml"],

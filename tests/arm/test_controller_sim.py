@@ -20,40 +20,12 @@ from servokin.arm import ArmController
 from servokin.buses import tables
 from servokin.calibration import load_calibration
 from servokin.errors import InvalidTargetError, UnreachableError
-from servokin.kinematics import SOLVERS, load_arm
+from servokin.kinematics import SOLVERS
 from servokin.sim import BUSES, SimBus
-from servokin.sim.servo import ManualClock, SimServo
+from servokin.sim.recording import RecordingServo
+from servokin.sim.servo import ManualClock
 
 CALIBRATIONS = ["calibration/thesis-arm-xl430.toml", "calibration/thesis-arm-sts3215.toml"]
-
-
-class RecordingServo(SimServo):
-    """A simulated servo that keeps every Goal_Position it is sent, as decoded from the
-    bytes that reached it (written, or registered for an Action)."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        self.goals_received: list[int] = []
-
-    def _record(self, address: int, data: bytes) -> None:
-        reg = self.spec.register("Goal_Position")
-        offset = reg.address - address
-        if 0 <= offset and offset + reg.size <= len(data):
-            self.goals_received.append(
-                reg.decode(data[offset:offset + reg.size], self.spec.byteorder))
-
-    def write_bytes(self, address: int, data: bytes) -> None:
-        self._record(address, bytes(data))
-        super().write_bytes(address, data)
-
-    def reg_write(self, address: int, data: bytes) -> None:
-        self._record(address, bytes(data))
-        super().reg_write(address, data)
-
-
-@pytest.fixture
-def thesis():
-    return load_arm("calibration/thesis-arm.toml")
 
 
 @pytest.fixture(params=CALIBRATIONS, ids=["xl430-dxl2", "sts3215-feetech"])

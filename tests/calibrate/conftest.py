@@ -6,16 +6,10 @@ from __future__ import annotations
 
 import pytest
 
-from helpers import THESIS_ARM, THESIS_XL430, make_controller, make_sim
+from helpers import THESIS_XL430, make_controller, make_sim
 from servokin.calibration import Calibration, JointCalibration, load_calibration
-from servokin.kinematics import load_arm
 from servokin.sim.servo import ManualClock
 from servokin.simhand import SimulatedHand
-
-
-@pytest.fixture
-def thesis():
-    return load_arm(THESIS_ARM)
 
 
 @pytest.fixture

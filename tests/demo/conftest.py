@@ -4,20 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from helpers import THESIS_ARM, THESIS_XL430, make_controller, make_sim, run_cli as _run_cli
-from servokin.calibration import load_calibration
-from servokin.kinematics import load_arm
+from helpers import make_controller, make_sim, run_cli as _run_cli
 from servokin.sim.servo import ManualClock
-
-
-@pytest.fixture
-def thesis():
-    return load_arm(THESIS_ARM)
-
-
-@pytest.fixture
-def calibration(thesis):
-    return load_calibration(THESIS_XL430, thesis)
 
 
 @pytest.fixture

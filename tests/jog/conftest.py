@@ -14,28 +14,10 @@ import re
 import pytest
 
 import helpers
-from helpers import THESIS_ARM, THESIS_XL430, make_controller  # noqa: F401 - the tests import it from here
-from servokin.calibration import load_calibration
-from servokin.kinematics import load_arm
-from servokin.sim.servo import ManualClock
+from helpers import make_controller  # noqa: F401 - the tests import it from here
 
 START_DEG = (0.0, 0.0, 60.0)
 SIZE = (130, 45)
-
-
-@pytest.fixture
-def clock():
-    return ManualClock(1000.0)
-
-
-@pytest.fixture
-def thesis():
-    return load_arm(THESIS_ARM)
-
-
-@pytest.fixture
-def calibration(thesis):
-    return load_calibration(THESIS_XL430, thesis)
 
 
 def make_sim(calibration, clock, start_deg=START_DEG):
