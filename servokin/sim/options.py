@@ -17,6 +17,8 @@ adapter's reply latency in ms (16 emulates an FTDI adapter's default latency tim
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 
 from ..buses import tables
@@ -219,9 +221,12 @@ def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...
             continue
         servo_id, sep, value = part.rpartition(":")
         try:
-            pairs.append((int(servo_id) if sep else None, float(value)))
+            number = float(value)
+            if not math.isfinite(number):  # a NaN reading crashed the simulated servo
+                raise ValueError
+            pairs.append((int(servo_id) if sep else None, number))
         except ValueError:
-            raise OptionError(f"{name}: expected a number or ID:NUMBER pairs, "
+            raise OptionError(f"{name}: expected a finite number or ID:NUMBER pairs, "
                               f"not {part!r}") from None
     return tuple(pairs)
 
