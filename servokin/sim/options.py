@@ -174,6 +174,8 @@ def parse_number(name: str, text: str, kind=float, minimum: float = 0):
         value = kind(text)
     except ValueError:
         raise OptionError(f"{name}: expected a number, not {text!r}") from None
+    if not math.isfinite(value):  # NaN passed every check below and then timed nothing
+        raise OptionError(f"{name}: expected a finite number, not {text!r}")
     if value < minimum:
         raise OptionError(f"{name}: must be at least {minimum}, not {text!r}")
     return value

@@ -16,3 +16,10 @@ def test_a_non_finite_reading_is_a_url_error(option, capsys):
 
 def test_finite_readings_still_work(capsys):
     assert main(["status", "--port", "sim://?voltage=2:6.0,3:12.1"]) == 0
+
+
+@pytest.mark.parametrize("option", ["late-ms=nan", "latency-ms=nan", "latency-ms=inf"])
+def test_a_non_finite_time_is_a_url_error(option, capsys):
+    # NaN passed the 'at least 0' check and was then silently ignored
+    assert main(["status", "--port", f"sim://?{option}"]) == 2
+    assert "expected a finite number" in capsys.readouterr().err
