@@ -341,6 +341,9 @@ def run_setup(args, *, ui=None, opener=None, on_connect=None) -> int:
     return EXIT_OK if report.ok else EXIT_NOT_REACHED
 
 
+SETUP_DETAILS_WIDTH = 40  # what the details column holds beside the others at 80 columns
+
+
 def _print_setup_summary(report, label: str) -> None:
     from .output import console, table
 
@@ -351,13 +354,21 @@ def _print_setup_summary(report, label: str) -> None:
         print("Nothing was set up.")
         return
     t = table("joint", "id>", "baud>", "result", "details")
+    notes = []
     for o in report.outcomes:
-        t.add_row(o.joint, str(o.target_id), str(o.target_baud), o.result,
-                  ", ".join(o.changes) if o.changes else
-                  ("verified" if o.verified else o.message))
+        details = (", ".join(o.changes) if o.changes else
+                   ("verified" if o.verified else o.message))
+        if len(details) > SETUP_DETAILS_WIDTH:
+            # a whole error message wrapped into the column, line by line, at 80 columns
+            if report.error is None or details != str(report.error):  # that one follows
+                notes.append(f"{o.joint}: {details}")
+            details = "see below"
+        t.add_row(o.joint, str(o.target_id), str(o.target_baud), o.result, details)
     out = console()
     out.print()
     out.print(t)
+    for note in notes:
+        out.print(note, soft_wrap=True)
     done = sum(1 for o in report.outcomes if o.ok)
     tail = ""
     if report.quit:
