@@ -56,6 +56,31 @@ def _into_limits(value: float, lower: float, upper: float) -> float | None:
     return None
 
 
+def _limited(value: float, lower: float, upper: float, pull: bool) -> float | None:
+    """``value`` within the limits (see :func:`_into_limits`); where no turn of it fits,
+    the nearest limit with ``pull`` (the closest reachable answer), else None."""
+    if lower <= value <= upper:
+        return value
+    inside = _into_limits(value, lower, upper)
+    if inside is None and pull:
+        return min(max(value, lower), upper)
+    return inside
+
+
+def _shoulder_angle(cos_q: float, sin_q: float, keep: float, lower: float, upper: float,
+                    tiny: float, pull: bool) -> float | None:
+    """The shoulder angle whose cosine and sine are proportional to ``cos_q``, ``sin_q``,
+    within the limits as :func:`_limited` puts it. Both near zero: the point is on the joint's
+    axis and the angle is free, so it keeps ``keep`` (the start pose's value)."""
+    q = keep if cos_q * cos_q + sin_q * sin_q < tiny else math.atan2(sin_q, cos_q)
+    if lower <= q <= upper:
+        return q
+    inside = _into_limits(q, lower, upper)
+    if inside is None and pull:
+        return min(max(math.atan2(sin_q, cos_q), lower), upper)
+    return inside
+
+
 @dataclass(frozen=True, eq=False)
 class ClosedForm:
     """Constants of the closed form for one chain (see the module docstring).
@@ -176,11 +201,9 @@ class ClosedForm:
         out = []
         theta0 = self.theta0
         for elbow in ((theta0 + phi,) if phi < DEGENERATE_EPS else (theta0 + phi, theta0 - phi)):
-            q3 = elbow if lo3 <= elbow <= hi3 else _into_limits(elbow, lo3, hi3)
+            q3 = _limited(elbow, lo3, hi3, pull)
             if q3 is None:
-                if not pull:
-                    continue
-                q3 = min(max(elbow, lo3), hi3)
+                continue
             c = math.cos(elbow)
             s = math.sin(elbow)
             w1u = k1e + k1b * c + k1c * s
@@ -202,25 +225,14 @@ class ClosedForm:
             b1 = w2v - w12 * w1v
             a1 = w12 * w1v - w2v
             for sg in ((g,) if g < DEGENERATE_EPS else (g, -g)):
-                cos2 = al * a2 + sg * nu
-                sin2 = al * nu + sg * b2
-                # A point on an axis leaves that angle free: keep the start pose's value.
-                q2 = start[1] if cos2 * cos2 + sin2 * sin2 < tiny else math.atan2(sin2, cos2)
-                if not lo2 <= q2 <= hi2:
-                    q2 = _into_limits(q2, lo2, hi2)
-                    if q2 is None:
-                        if not pull:
-                            continue
-                        q2 = min(max(math.atan2(sin2, cos2), lo2), hi2)
-                cos1 = be * b1 + sg * nv
-                sin1 = be * nv + sg * a1
-                q1 = start[0] if cos1 * cos1 + sin1 * sin1 < tiny else math.atan2(sin1, cos1)
-                if not lo1 <= q1 <= hi1:
-                    q1 = _into_limits(q1, lo1, hi1)
-                    if q1 is None:
-                        if not pull:
-                            continue
-                        q1 = min(max(math.atan2(sin1, cos1), lo1), hi1)
+                q2 = _shoulder_angle(al * a2 + sg * nu, al * nu + sg * b2, start[1], lo2, hi2,
+                                     tiny, pull)
+                if q2 is None:
+                    continue
+                q1 = _shoulder_angle(be * b1 + sg * nv, be * nv + sg * a1, start[0], lo1, hi1,
+                                     tiny, pull)
+                if q1 is None:
+                    continue
                 out.append((q1, q2, q3))
         return out
 
