@@ -156,9 +156,11 @@ def _unreachable(arm: Arm, target, tips, start, best_effort: bool, solver: str, 
                f"{_fmt(at)}, {distance:.3g} {units} away")
     if not best_effort:
         space = arm.workspace(name)
-        hint = (f"{name} reaches {space.r_min:.3g} to {space.r_max:.3g} {units} from "
-                f"{_fmt(space.center)}" + ("" if space.exact else " at most")
-                + ", within the joint limits")
+        # the shell ignores the joint limits (the thesis arm's elbow stops at 150 degrees,
+        # so its hand never reaches the shoulder): say so rather than "within the limits"
+        hint = (f"{name} reaches {space.r_min:.3g} to {'' if space.exact else 'at most '}"
+                f"{space.r_max:.3g} {units} from {_fmt(space.center)} before joint limits, "
+                "which rule out part of that")
         raise UnreachableError(message, target=target, nearest=at, distance=distance, hint=hint)
     chain = arm.chain(name)
     path = [tuple(chain.rest if start is None else start), tuple(pose)] if keep_path else None
