@@ -230,9 +230,12 @@ def test_protocol_2_error_number_is_decoded_behind_the_alert_bit(setting):
 
 @pytest.mark.parametrize("setting", SETTINGS)
 def test_action_status_is_not_taken_as_the_next_answer(setting):
-    # The adapter's latency (5 ms) keeps the Action's status in flight past the next flush.
-    sim = make_sim("dxl2", faults=FaultConfig(latency_ms=5))
-    bus = driver(sim, latency_ms=16, retries=0,
+    # The adapter's latency keeps the Action's status in flight past the next flush. 100 ms,
+    # not 5: a test process that lost the CPU for 5 ms between the Action and the next read
+    # (a busy machine) found the status arrived, flushed it, and the defect did not show.
+    # The SDK's timeout (2 x 64 + 2 ms) stays above the latency, so every reply is awaited.
+    sim = make_sim("dxl2", faults=FaultConfig(latency_ms=100))
+    bus = driver(sim, latency_ms=64, retries=0,
                  workarounds=on_or_off(setting, "dxl2", "action-status"))
     bus.set_torque([1], True)
     bus.reg_write(1, "Goal_Position", 1000)

@@ -16,13 +16,17 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"),
                                 reason="pseudo-terminals as used here are Linux-only")
 
 
-@pytest.fixture
+@pytest.fixture(autouse=True)
 def pty_timeouts(monkeypatch):
-    """Shorter SDK timeouts for the missing-servo checks, but not so short that a reply from
-    another process, scheduled late on a busy machine, times out (window about 18 ms)."""
+    """SDK timeouts of about 100 ms (2 x 50 + 2): each reply here comes from another process,
+    the sim-port, which a busy machine may not run for a while. The 18 ms of LATENCY_TIMER 8
+    were not enough: a present servo's ping timed out with two busy loops beside the tests.
+    A missing servo costs the whole timeout; there are three such checks."""
     import dynamixel_sdk.port_handler
+    import scservo_sdk.port_handler
 
-    monkeypatch.setattr(dynamixel_sdk.port_handler, "LATENCY_TIMER", 8)
+    monkeypatch.setattr(dynamixel_sdk.port_handler, "LATENCY_TIMER", 50)
+    monkeypatch.setattr(scservo_sdk.port_handler, "LATENCY_TIMER", 50)
 
 
 @contextlib.contextmanager
