@@ -205,7 +205,23 @@ def test_reg_write_and_action(bus_port):
     assert packet.read1ByteTxRx(port, 1, ADDR["LED"]) == (1, OK, 0)
 
 
-def test_unicast_action_reply_lands_after_the_next_flush(bus_port):
+@pytest.fixture
+def port_clock(monkeypatch):
+    """The sim:// port's notion of time, by hand: a reply arrives on the wire (and a flush can
+    discard it) only when the test advances this clock. In wall time the status below is in
+    flight for 0.7 ms, and a test process that lost the CPU that long between the Action and
+    the next read found it arrived and flushed (a busy machine)."""
+    import types
+
+    from servokin.sim import ManualClock, protocol_sim
+
+    clock = ManualClock(1000.0)
+    monkeypatch.setattr(protocol_sim, "time", types.SimpleNamespace(monotonic=clock,
+                                                                    sleep=clock.advance))
+    return clock
+
+
+def test_unicast_action_reply_lands_after_the_next_flush(bus_port, port_clock):
     # reference §1.8: SDK 4.1.0 never reads the status of a unicast Action; it is still on its
     # way when the next transaction flushes, and read1ByteTxRx returns its CRC byte
     bus, port, packet = bus_port
@@ -216,8 +232,9 @@ def test_unicast_action_reply_lands_after_the_next_flush(bus_port):
     assert packet.read1ByteTxRx(port, 1, ADDR["LED"]) == (0xA1, OK, 0)
     # that read's own reply is now the stray one; waiting longer than a reply takes
     # (return delay 500 us + bytes) lets the flush discard it
-    time.sleep(0.005)
+    port_clock.advance(0.005)
     assert packet.read1ByteTxRx(port, 1, ADDR["LED"]) == (1, OK, 0)
+    assert port.ser.in_waiting == 0                      # flushed: nothing is left over
 
 
 def test_a_reply_that_has_arrived_is_flushed(bus_port):
