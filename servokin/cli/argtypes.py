@@ -41,6 +41,15 @@ def positive_type(must: str = "must be a positive number", *,
     return parse
 
 
+def positive_at_most(text: str, maximum: float, too_much: str) -> float:
+    """A finite number above 0 and at most ``maximum``; ``too_much`` is the start of the
+    message for a larger one ("at most 1000 readings per second")."""
+    value = positive(text)
+    if value > maximum:
+        raise argparse.ArgumentTypeError(f"{too_much}, not {text!r}")
+    return value
+
+
 def positive_int(text: str) -> int:
     """A whole number, at least 1."""
     try:

@@ -6,12 +6,12 @@ logic is :class:`servokin.tui.session.JogSession`.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from ..errors import ServokinError, UsageError
 from . import add_command
 from .argtypes import positive as _positive
+from .argtypes import positive_at_most
 from .output import emit_json, fmt_angles, fmt_point
 from .session import open_controller
 
@@ -40,11 +40,8 @@ with --torque-off) and the port closed; the exit code is 0 for q and Esc, 130 fo
 def _speed(text: str) -> float:
     from ..arm import MAX_SPEED_DEG_S
 
-    value = _positive(text)
-    if value > MAX_SPEED_DEG_S:
-        raise argparse.ArgumentTypeError(f"at most {MAX_SPEED_DEG_S:g} degrees per second "
-                                         f"(hobby servos cannot follow faster), not {text!r}")
-    return value
+    return positive_at_most(text, MAX_SPEED_DEG_S, f"at most {MAX_SPEED_DEG_S:g} degrees per "
+                            "second (hobby servos cannot follow faster)")
 
 
 def register(subparsers, common) -> None:

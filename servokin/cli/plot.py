@@ -12,7 +12,6 @@ goal register); torque is read again every ``TORQUE_CHECK_S``.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -22,6 +21,7 @@ from typing import Callable
 from ..errors import CommunicationError, EXIT_INTERRUPTED
 from . import add_command
 from .argtypes import positive as _positive
+from .argtypes import positive_at_most
 from .output import emit_json, fmt_angles, progress
 
 DEFAULT_RATE_HZ = 50.0
@@ -32,11 +32,7 @@ GIVE_UP_S = 2.0          # this long without one good reading: the bus is gone, 
 
 
 def _rate(text: str) -> float:
-    value = _positive(text)
-    if value > MAX_RATE_HZ:
-        raise argparse.ArgumentTypeError(f"at most {MAX_RATE_HZ:g} readings per second, not "
-                                         f"{text!r}")
-    return value
+    return positive_at_most(text, MAX_RATE_HZ, f"at most {MAX_RATE_HZ:g} readings per second")
 
 
 def register(subparsers, common) -> None:
