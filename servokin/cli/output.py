@@ -76,9 +76,15 @@ def progress(description: str, total: int) -> Iterator[Callable[[int, int], None
         yield update
 
 
+def _fixed(value: float, digits: int) -> str:
+    # -0.0001 would print as -0.00: a sign on nothing
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text
+
+
 def fmt_point(point, digits: int = 3) -> str:
-    return "(" + ", ".join(f"{v:.{digits}f}" for v in point) + ")"
+    return "(" + ", ".join(_fixed(v, digits) for v in point) + ")"
 
 
 def fmt_angles(names, angles_deg, digits: int = 2) -> str:
-    return ", ".join(f"{n} {a:.{digits}f}°" for n, a in zip(names, angles_deg))
+    return ", ".join(f"{n} {_fixed(a, digits)}°" for n, a in zip(names, angles_deg))
