@@ -44,6 +44,7 @@ from typing import Mapping, Sequence
 from .buses import tables
 from .errors import ConfigError, InvalidTargetError
 from .fileio import atomic_write_text, read_toml
+from .fileio import toml_string as _toml_string
 from .resources import resolve
 
 PROTOCOLS = tables.PROTOCOLS
@@ -339,11 +340,6 @@ def save_calibration(calibration: Calibration, path: str | Path, *,
     # Parse what we are about to write: a calibration that cannot be read back is never saved.
     parse_calibration(tomllib.loads(text), path=str(target))
     return atomic_write_text(target, text)
-
-
-def _toml_string(value: str) -> str:
-    escaped = value.replace("\\", "\\\\").replace('"', '\\"')
-    return f'"{escaped}"'
 
 
 def _toml_key(name: str) -> str:

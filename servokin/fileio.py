@@ -21,6 +21,12 @@ def read_toml(file: Path) -> dict:
         raise ConfigError(f"cannot be read ({error})", path=file) from None
 
 
+def toml_string(value: str) -> str:
+    """``value`` as a TOML basic string (quotes, backslashes and newlines escaped)."""
+    escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    return f'"{escaped}"'
+
+
 def atomic_write_text(target: str | Path, text: str) -> Path:
     """Replace ``target`` with ``text`` so that readers see the old or the new file, never a
     mix or a truncated one: write a temporary file beside it, flush it to disk, then rename.

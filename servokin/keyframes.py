@@ -37,6 +37,7 @@ from typing import Callable, Mapping, Sequence
 from .errors import ConfigError
 from .calibration import joints_mismatch
 from .fileio import atomic_write_text, read_toml
+from .fileio import toml_string as _toml_string
 from .resources import resolve
 
 _TOP_KEYS = ("arm", "joints", "smooth", "keyframes")
@@ -173,11 +174,6 @@ def load_keyframes(path: str | Path, arm=None) -> KeyframeFile:
 
 
 # -- writing --------------------------------------------------------------------------------------
-
-def _toml_string(value: str) -> str:
-    escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
-    return f'"{escaped}"'
-
 
 def _fmt(value: float) -> str:
     text = f"{round(float(value), POSE_DECIMALS):.{POSE_DECIMALS}f}".rstrip("0").rstrip(".")
