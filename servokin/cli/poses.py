@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import EXIT_NOT_REACHED, UsageError
+from ..errors import EXIT_NOT_REACHED, BusError, UsageError
 from . import add_command
 from .argtypes import positive as _positive
 from .argtypes import positive_int as _passes
@@ -157,6 +157,7 @@ def run_record(args) -> int:
         raise
     recorder = Recorder(controller)
     interrupted = False
+    failure = None   # a bus error mid-recording: what was captured is saved first
     state = "closed"
     try:
         controller.disable()
@@ -217,6 +218,8 @@ def run_record(args) -> int:
                                  before_capture=hand_follows if hand else None)
         except KeyboardInterrupt:
             interrupted = True
+        except BusError as error:  # the adapter vanished, a servo stopped answering
+            failure = error
         state = controller.close(torque_off=True)
     finally:
         controller.close(torque_off=True)
@@ -244,6 +247,8 @@ def run_record(args) -> int:
                   f"{_left(state)}", file=sys.stderr)
     if interrupted:
         raise KeyboardInterrupt
+    if failure is not None:
+        raise failure
     return 0 if count else EXIT_NOT_REACHED
 
 
