@@ -22,6 +22,9 @@ from servokin.sim.servo import SimServo
 THESIS_ARM = "calibration/thesis-arm.toml"
 THESIS_XL430 = "calibration/thesis-arm-xl430.toml"
 
+#: the keys of every ``servokin ik --json`` answer (issue 2)
+IK_KEYS = {"target", "angles_deg", "tip", "error", "iterations", "converged", "solver"}
+
 
 def make_sim(calibration, clock, start_deg=None, *, start_ticks=None) -> SimBus:
     """The calibration's servos on a simulated bus, at the joint angles ``start_deg`` (or the

@@ -6,15 +6,11 @@ import json
 
 import pytest
 
-from servokin.cli import main
-
-IK_KEYS = {"target", "angles_deg", "tip", "error", "iterations", "converged", "solver"}
+from helpers import IK_KEYS, run_cli
 
 
 def run(capsys, *argv):
-    code = main(list(argv))
-    out = capsys.readouterr()
-    return code, out.out, out.err
+    return run_cli(capsys, argv)
 
 
 def test_fk_json(capsys):

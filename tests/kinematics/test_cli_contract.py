@@ -8,17 +8,12 @@ import math
 
 import pytest
 
-from servokin.cli import main
+from helpers import IK_KEYS, run_cli
 
 from .test_solvers import SO100_OUT_OF_LIMITS
 
-IK_KEYS = {"target", "angles_deg", "tip", "error", "iterations", "converged", "solver"}
-
-
 def run(capsys, *argv):
-    code = main(list(argv))
-    out = capsys.readouterr()
-    return code, out.out, out.err
+    return run_cli(capsys, argv)
 
 
 def test_fk_json_has_every_joint_and_tip_of_the_five_dof_arm(capsys):
