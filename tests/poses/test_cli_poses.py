@@ -173,7 +173,21 @@ def test_record_one_keyframe_per_enter(run, tmp_path, opened):
     assert "played 3 keyframes" in out
 
 
-def test_record_at_a_rate_for_a_duration(run, tmp_path):
+def test_record_at_a_rate_for_a_duration(run, tmp_path, monkeypatch):
+    # The recorder keeps its pace by the controller's clock; on a simulated one the spacing is
+    # the recorder's schedule alone. In wall time a busy machine stretched one gap past the
+    # 0.05 +- 0.03 s this allowed.
+    from servokin.sim.servo import ManualClock
+
+    clock = ManualClock(100.0)
+    real = poses_cli.open_controller
+
+    def on_a_simulated_clock(*args, **kwargs):
+        controller = real(*args, **kwargs)
+        controller.clock, controller.sleep = clock, clock.advance
+        return controller
+
+    monkeypatch.setattr(poses_cli, "open_controller", on_a_simulated_clock)
     target = tmp_path / "swing.toml"
     code, out, err = run("record", str(target), "--simulate-hand", "--rate", "20",
                          "--duration", "0.5", "--json")
@@ -182,7 +196,7 @@ def test_record_at_a_rate_for_a_duration(run, tmp_path):
     assert summary["keyframes"] == 11 and summary["file"] == str(target)
     frames = load_keyframes(target)
     assert frames.smooth and len(frames.keyframes) == 11
-    assert all(k.time_s == pytest.approx(0.05, abs=0.03) for k in frames.keyframes[1:])
+    assert all(k.time_s == pytest.approx(0.05, abs=1e-4) for k in frames.keyframes[1:])
 
 
 def test_record_on_sim_port(run, tmp_path):
