@@ -100,10 +100,14 @@ def run_jog(args) -> int:
     from ..tui.session import Axes, JogSession
 
     axes = Axes.parse(args.axes)
-    if not (sys.stdin.isatty() and sys.stdout.isatty()):
+    # Textual draws on standard error; the summary goes to standard output, which with
+    # --json is data and may go to a file or a pipe (`jog --json > run.json`).
+    stderr_tty = getattr(sys.__stderr__, "isatty", lambda: False)()
+    if not (sys.stdin.isatty() and stderr_tty and (args.json or sys.stdout.isatty())):
         raise UsageError("jog is a full-screen program and needs a terminal; standard input "
                          "or output is not one", hint="run it in a terminal window, without "
-                                                       "pipes or redirection")
+                                                       "pipes or redirection (with --json, "
+                                                       "standard output may go to a file)")
     try:
         from ..tui.jog import JogApp
     except ImportError as error:
