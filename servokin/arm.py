@@ -160,7 +160,8 @@ class ArmController:
                     servo_id=joint.servo_id, port=self.bus.port, instruction="ping",
                     cause=f"no reply from the servo of joint {joint.joint}",
                     hint=f"check its power and cable, and that it is at id {joint.servo_id} "
-                         f"and {self.bus.baud} bps (`servokin scan --baud all`)")
+                         f"and {self.bus.baud} bps (`servokin scan --baud all --protocol all` "
+                         "finds it at any id, rate and protocol)")
             if info.model_number != joint.spec.model_number:
                 found = info.model or f"an unknown model (number {info.model_number})"
                 raise ModelMismatchError(

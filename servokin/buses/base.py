@@ -99,7 +99,8 @@ class ServoStatus:
 
 def no_reply_hint(servo_id: int, baud: int) -> str:
     return (f"check that the servo has power, that it is at id {servo_id} and {baud} bps "
-            "(`servokin scan --baud all` finds it at any id and rate), and the cable")
+            "(`servokin scan --baud all --protocol all` finds it at any id, rate and protocol), "
+            "and the cable")
 
 
 class Bus(abc.ABC):
