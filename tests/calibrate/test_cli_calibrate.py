@@ -22,10 +22,28 @@ SHIPPED = Path("calibration/thesis-arm-xl430.toml")
 
 @pytest.fixture(autouse=True)
 def quick_hand(monkeypatch):
-    """A quick hand, so that a whole run takes under a second of wall time; it still lingers
-    at each stop long enough for the wizard's 50 readings a second to see the stop."""
+    """A quick hand, so that a whole run takes few readings; it still lingers at each stop
+    long enough for the wizard's 50 readings a second to see the stop."""
     monkeypatch.setattr(simhand, "HAND_SPEED_DEG_S", 1500.0)
     monkeypatch.setattr(simhand, "STOP_DWELL_S", 0.1)
+
+
+@pytest.fixture(autouse=True)
+def simulated_time(monkeypatch):
+    """The command's controller (and so the wizard and the hand, which keep its time) runs on
+    a simulated clock. In wall time a busy machine held the wizard's readings back for longer
+    than the hand lingered at a stop, and the range came out short (2666 for 2780)."""
+    from servokin.sim.servo import ManualClock
+
+    real = calibrate_cli.open_controller
+
+    def on_a_simulated_clock(*args, **kwargs):
+        controller = real(*args, **kwargs)
+        clock = ManualClock(100.0)
+        controller.clock, controller.sleep = clock, clock.advance
+        return controller
+
+    monkeypatch.setattr(calibrate_cli, "open_controller", on_a_simulated_clock)
 
 
 @pytest.fixture
