@@ -56,17 +56,19 @@ def shared_plot():
 
 
 def test_observed_samples_reach_the_plot_and_are_saved(shared_plot, stream, tmp_path):
-    before = shared_plot.sent
+    # counts as differences: the plot is shared, and the other tests that use it may have
+    # run first (they reject non-samples)
+    before, dropped, rejected = shared_plot.sent, shared_plot.dropped, shared_plot.rejected
     for sample in stream:
         shared_plot.observe(sample)
-    assert shared_plot.sent - before + shared_plot.dropped == len(stream)
-    assert shared_plot.dropped == 0         # a live plot keeps up with 400 samples
+    assert shared_plot.sent - before + shared_plot.dropped - dropped == len(stream)
+    assert shared_plot.dropped == dropped   # a live plot keeps up with 400 samples
     assert wait_for(lambda: shared_plot.stats().get("received", 0) >= shared_plot.sent)
     path = shared_plot.save(tmp_path / "live.png")
     assert path == (tmp_path / "live.png").absolute()
     assert png_size(path) == (900, 600)
     stats = shared_plot.stats()
-    assert stats["frames"] > 0 and stats["rejected"] == 0
+    assert stats["frames"] > 0 and stats["rejected"] == rejected
     assert shared_plot.alive and shared_plot.window_open
 
 
