@@ -107,6 +107,12 @@ class _Reader:
                       hint="known keys: " + ", ".join(sorted(keys)))
         return value
 
+    def required(self, table: dict, key: str, field: str):
+        """``table[key]``; a key that is not there is the error "``field.key``: missing"."""
+        if key not in table:
+            self.fail(f"{field}.{key}", "missing")
+        return table[key]
+
     def number(self, value, field: str, *, positive: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(field, f"must be a number, not {value!r}")
@@ -145,9 +151,7 @@ def _field(group: str, index: int, raw) -> str:
 def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
     field = _field("joints", index, raw)
     table = reader.table(raw, field, _JOINT_KEYS)
-    if "name" not in table:
-        reader.fail(f"{field}.name", "missing")
-    name = reader.name(table["name"], f"{field}.name")
+    name = reader.name(reader.required(table, "name", field), f"{field}.name")
     field = f"joints.{name}"
     if name in known or name == BASE:
         reader.fail(f"{field}.name", f"joint name {name!r} is used twice or is reserved")
@@ -158,9 +162,7 @@ def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
     kind = reader.text(table.get("kind", REVOLUTE), f"{field}.kind")
     if kind not in (REVOLUTE, PRISMATIC):
         reader.fail(f"{field}.kind", f"must be 'revolute' or 'prismatic', not {kind!r}")
-    if "axis" not in table:
-        reader.fail(f"{field}.axis", "missing")
-    axis = reader.vector(table["axis"], f"{field}.axis")
+    axis = reader.vector(reader.required(table, "axis", field), f"{field}.axis")
     norm = math.sqrt(sum(v * v for v in axis))
     if norm < 1e-12:
         reader.fail(f"{field}.axis", "must not be the zero vector")
@@ -179,9 +181,8 @@ def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
     if wrong:
         reader.fail(f"{field}.{wrong[0]}", f"does not apply to a {kind} joint",
                     hint=f"use {limits_key} and {rest_key}")
-    if limits_key not in table:
-        reader.fail(f"{field}.{limits_key}", "missing")
-    lower, upper = reader.vector(table[limits_key], f"{field}.{limits_key}", 2)
+    lower, upper = reader.vector(reader.required(table, limits_key, field),
+                                 f"{field}.{limits_key}", 2)
     if not lower < upper:
         reader.fail(f"{field}.{limits_key}",
                     f"lower limit {lower:g} must be below upper limit {upper:g}")
@@ -195,15 +196,11 @@ def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
 def _read_tip(reader: _Reader, raw, index: int, joints: set[str], tips: set[str]) -> Tip:
     field = _field("tips", index, raw)
     table = reader.table(raw, field, _TIP_KEYS)
-    if "name" not in table:
-        reader.fail(f"{field}.name", "missing")
-    name = reader.name(table["name"], f"{field}.name")
+    name = reader.name(reader.required(table, "name", field), f"{field}.name")
     field = f"tips.{name}"
     if name in tips or name in joints:
         reader.fail(f"{field}.name", f"name {name!r} is already used by a joint or tip")
-    if "parent" not in table:
-        reader.fail(f"{field}.parent", "missing")
-    parent = reader.name(table["parent"], f"{field}.parent")
+    parent = reader.name(reader.required(table, "parent", field), f"{field}.parent")
     if parent not in joints:
         reader.fail(f"{field}.parent", f"unknown joint {parent!r}",
                     hint="a tip hangs from a joint of the arm")

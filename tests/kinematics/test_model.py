@@ -107,3 +107,19 @@ def test_prismatic_joint_uses_units(tmp_path):
     assert (spec.joints[2].lower, spec.joints[2].upper, spec.joints[2].rest) == (0, 20, 5)
     arm = Arm(spec)
     assert arm.limits_deg[2] == (0.0, 20.0)        # prismatic: units, not degrees
+
+
+@pytest.mark.parametrize("mutate, field", [
+    (lambda d: d["joints"][1].pop("name"), "joints[1].name"),
+    (lambda d: d["joints"][1].pop("axis"), "joints.b.axis"),
+    (lambda d: d["joints"][1].pop("limits_deg"), "joints.b.limits_deg"),
+    (lambda d: d["tips"][0].pop("name"), "tips[0].name"),
+    (lambda d: d["tips"][0].pop("parent"), "tips.t.parent"),
+])
+def test_a_required_key_left_out_is_named_missing(mutate, field):
+    data = copy_valid()
+    mutate(data)
+    with pytest.raises(ConfigError) as info:
+        parse_arm(data, "arms/bad.toml")
+    assert info.value.field == field
+    assert str(info.value).startswith(f"arms/bad.toml: {field}: missing")
