@@ -81,12 +81,18 @@ def test_valid_dict_parses_and_converts_units():
     (lambda d: d.update(joints=[]), "joints"),
 ])
 def test_every_mistake_names_file_and_field(mutate, field):
+    error = _error_of(mutate)
+    assert error.field == field
+    assert str(error).startswith(f"arms/bad.toml: {field}:")
+
+
+def _error_of(mutate) -> ConfigError:
+    """The error of parsing the valid arm as ``mutate`` changed it."""
     data = copy_valid()
     mutate(data)
     with pytest.raises(ConfigError) as info:
         parse_arm(data, "arms/bad.toml")
-    assert info.value.field == field
-    assert str(info.value).startswith(f"arms/bad.toml: {field}:")
+    return info.value
 
 
 def test_broken_toml_and_missing_file_are_config_errors(tmp_path):
@@ -117,9 +123,6 @@ def test_prismatic_joint_uses_units(tmp_path):
     (lambda d: d["tips"][0].pop("parent"), "tips.t.parent"),
 ])
 def test_a_required_key_left_out_is_named_missing(mutate, field):
-    data = copy_valid()
-    mutate(data)
-    with pytest.raises(ConfigError) as info:
-        parse_arm(data, "arms/bad.toml")
-    assert info.value.field == field
-    assert str(info.value).startswith(f"arms/bad.toml: {field}: missing")
+    error = _error_of(mutate)
+    assert error.field == field
+    assert str(error).startswith(f"arms/bad.toml: {field}: missing")
