@@ -242,48 +242,10 @@ class Chain:
         return out
 
     def reference_tip_position(self, q) -> tuple[float, float, float]:
-        """Tip position only (``_step`` written out). The reference for ``tip_position``."""
-        # Locals, not globals, in the per-joint loop.
-        rot_x, rot_y, rot_z, slide, cos, sin = _ROT_X, _ROT_Y, _ROT_Z, _SLIDE, _cos, _sin
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = IDENTITY
-        px = py = pz = 0.0
-        for (code, sign, ox, oy, oz, fixed, kx, ky, kz), value in zip(self.records, q):
-            px += r00 * ox + r01 * oy + r02 * oz
-            py += r10 * ox + r11 * oy + r12 * oz
-            pz += r20 * ox + r21 * oy + r22 * oz
-            if fixed is not None:
-                r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_matrix(
-                    (r00, r01, r02, r10, r11, r12, r20, r21, r22), fixed)
-            if code == rot_x:
-                c = cos(sign * value)
-                s = sin(sign * value)
-                r01, r02 = c * r01 + s * r02, c * r02 - s * r01
-                r11, r12 = c * r11 + s * r12, c * r12 - s * r11
-                r21, r22 = c * r21 + s * r22, c * r22 - s * r21
-            elif code == rot_y:
-                c = cos(sign * value)
-                s = sin(sign * value)
-                r00, r02 = c * r00 - s * r02, c * r02 + s * r00
-                r10, r12 = c * r10 - s * r12, c * r12 + s * r10
-                r20, r22 = c * r20 - s * r22, c * r22 + s * r20
-            elif code == rot_z:
-                c = cos(sign * value)
-                s = sin(sign * value)
-                r00, r01 = c * r00 + s * r01, c * r01 - s * r00
-                r10, r11 = c * r10 + s * r11, c * r11 - s * r10
-                r20, r21 = c * r20 + s * r21, c * r21 - s * r20
-            elif code == slide:
-                px += (r00 * kx + r01 * ky + r02 * kz) * value
-                py += (r10 * kx + r11 * ky + r12 * kz) * value
-                pz += (r20 * kx + r21 * ky + r22 * kz) * value
-            else:
-                r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_rotation(
-                    (r00, r01, r02, r10, r11, r12, r20, r21, r22), kx, ky, kz,
-                    cos(value), sin(value))
-        ox, oy, oz = self.tip_offset
-        return (px + r00 * ox + r01 * oy + r02 * oz,
-                py + r10 * ox + r11 * oy + r12 * oz,
-                pz + r20 * ox + r21 * oy + r22 * oz)
+        """Tip position only. The reference for ``tip_position``: the tip of
+        :meth:`reference_tip_and_axes` (the same arithmetic; the tests and the generated code
+        need no second interpreted copy of it)."""
+        return self.reference_tip_and_axes(q)[0]
 
     def reference_tip_and_axes(self, q):
         """Tip position and, per joint, (wx, wy, wz, px, py, pz, revolute): world axis, point.
