@@ -292,7 +292,9 @@ class ArmController:
         report = self._run(plan, requested=requested, clamped=tuple(sorted(clamped)),
                            speed=speed_deg_s, wait=wait, timeout_s=timeout_s,
                            target=result.target, rate_hz=stream_rate_hz if stream else None,
-                           tip=tip)
+                           # the tip the solver went for: on a tree without --tip, the one
+                           # whose arm reaches the target, not the first one in the file
+                           tip=result.tip_name)
         return _with_solver(report, result.solver, result.iterations)
 
     def _start_rad(self) -> list[float]:

@@ -125,3 +125,22 @@ def test_scan_all_protocols_lists_a_feetech_servo_once(capsys):
     servos = json.loads(out)["servos"]
     assert [(s["id"], s["protocol"], s["model"]) for s in servos] == [
         (1, "feetech", "STS3215"), (2, "feetech", "STS3215"), (3, "feetech", "STS3215")]
+
+
+def test_the_upper_body_moves_the_arm_that_reaches_and_reports_that_hand(capsys):
+    # No --tip: the target goes to the right arm; the report's tip is the right hand's.
+    code, out, err = run(capsys, "--arm", "calibration/upper-body.toml", "move", "--json",
+                         *FAST, "--", "-2", "5.5", "2")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["error"] < 0.01 and data["achieved"][0] == pytest.approx(-2.0, abs=0.01)
+    assert set(data["ticks"]) == {"1", "2", "3", "4", "5", "6"}
+    assert data["ticks"]["1"] == 2048 and data["ticks"]["4"] != 2048   # the left arm stays
+
+
+def test_the_so100_arm_has_a_shipped_calibration_and_moves(capsys):
+    code, out, err = run(capsys, "--arm", "calibration/so100-arm.toml", "move", "150", "50",
+                         "100", "--json", *FAST)
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["converged"] and data["error"] < 0.5 and len(data["ticks"]) == 5
