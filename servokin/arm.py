@@ -125,6 +125,7 @@ class ArmController:
         self.sleep = sleep
         self.observers: list[Observer] = []
         self._last_observed = float("-inf")
+        self.left_state = "closed"      # what close() left the arm in, in words
         self.connected = False
         self.torque_on = False
         self._goal_deg: tuple[float, ...] | None = None  # the last goal written
@@ -476,7 +477,7 @@ class ArmController:
         """Leave the arm in a defined state and close the port; returns that state in words.
         Safe to call twice; a bus that already failed is just closed."""
         if self._closed:
-            return "closed"
+            return self.left_state
         self._closed = True
         torque_off = self.torque_off_on_exit if torque_off is None else torque_off
         state = "closed"
@@ -496,6 +497,7 @@ class ArmController:
             state = f"unknown ({error})"
         finally:
             self.bus.close()
+            self.left_state = state
         return state
 
     def __enter__(self) -> "ArmController":

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
 
 from ..errors import EXIT_NOT_REACHED, PortURLError, UnreachableError, UsageError
 from . import add_command
@@ -258,10 +260,20 @@ def run_status(args) -> int:
 
 # -- moving -------------------------------------------------------------------------------
 
+@contextlib.contextmanager
 def _controller(args):
-    return open_controller(args, torque_off_on_exit=getattr(args, "torque_off", False),
-                           **({"speed_deg_s": args.speed} if getattr(args, "speed", None)
-                              else {}))
+    """The connected controller of a command that moves the arm. Interrupted (Ctrl-C,
+    SIGTERM), the arm is left in its defined state first, and the command says which."""
+    controller = open_controller(args, torque_off_on_exit=getattr(args, "torque_off", False),
+                                 **({"speed_deg_s": args.speed} if getattr(args, "speed", None)
+                                    else {}))
+    with controller:
+        try:
+            yield controller
+        except KeyboardInterrupt:
+            state = controller.close()
+            print(f"stopped: the arm is left {state}; {args.port} closed", file=sys.stderr)
+            raise
 
 
 def _print_report(args, controller, report, state: str) -> None:

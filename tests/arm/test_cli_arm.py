@@ -144,3 +144,19 @@ def test_the_so100_arm_has_a_shipped_calibration_and_moves(capsys):
     assert code == 0, err
     data = json.loads(out)
     assert data["converged"] and data["error"] < 0.5 and len(data["ticks"]) == 5
+
+
+def test_an_interrupted_move_says_how_the_arm_was_left(capsys, monkeypatch):
+    from servokin.arm import ArmController
+
+    def interrupted(self, *args, **kwargs):
+        self.enable()                   # torque on, as a move under way has it
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(ArmController, "move_to", interrupted)
+    code, out, err = run(capsys, "move", "2", "5.5", "2")
+    assert code == 130
+    assert "stopped: the arm is left holding its position; mock:// closed" in err
+    monkeypatch.setattr(ArmController, "move_joints", interrupted)
+    code, out, err = run(capsys, "joints", "0", "10", "10", "--torque-off")
+    assert code == 130 and "the arm is left torque off" in err
