@@ -263,7 +263,9 @@ def test_the_latency_hint_names_the_adapters_real_timer(computer):
     opener.label = "/dev/ttyUSB4"
     with opener:
         checks = Doctor(calibration(), opener, host=computer.host(), reads=3).run()
-    (slow,) = [c for c in checks if not c.ok]
+    failed = [c for c in checks if not c.ok]
+    assert len(failed) == 1, failed
+    (slow,) = failed
     assert "latency timer is 16 ms" in slow.hint
     assert "echo 1 | sudo tee /sys/bus/usb-serial/devices/ttyUSB4/latency_timer" in slow.hint
 
