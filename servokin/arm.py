@@ -34,7 +34,8 @@ MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
 DEFAULT_RATE_HZ = 50.0          # goal updates per second while moving
 DEFAULT_SETTLE_TICKS = 3        # a joint this close to its goal has arrived
 SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may take
-OBSERVE_PERIOD_S = 1 / 30       # present positions for the live plot while driving: 30 Hz
+OBSERVE_PERIOD_S = 1 / 30       # present positions for the live plot while driving: 30 Hz,
+OBSERVE_COST_FACTOR = 10        # or less often, so that those reads take <= 1/10 of the time
 OUT_OF_RANGE_SLACK_TICKS = 3    # a joint this far outside its range is only round-off
 
 # What the controller tells its observers (the live plot); callbacks must not block.
@@ -125,6 +126,7 @@ class ArmController:
         self.sleep = sleep
         self.observers: list[Observer] = []
         self._last_observed = float("-inf")
+        self._observe_every = OBSERVE_PERIOD_S
         self.left_state = "closed"      # what close() left the arm in, in words
         self.connected = False
         self.torque_on = False
@@ -382,7 +384,10 @@ class ArmController:
                 self._write_goals(goals)
                 self._goal_deg = pose
                 sent += 1
-                self._notify(pose, self._observed_present(), target)
+                self._notify(pose, None, target)         # the goal, as soon as it is sent
+                present = self._observed_present()
+                if present is not None:
+                    self._notify(pose, present, target)
                 next_time += period
                 pause = next_time - self.clock()
                 if pause > 0:
@@ -395,20 +400,25 @@ class ArmController:
         return sent
 
     def _observed_present(self) -> tuple[float, ...] | None:
-        """The present pose for the observers (the live plot) while driving, read at most
-        OBSERVE_PERIOD_S apart and only when someone observes; None between readings. A
-        failed reading only costs the plot a point: the move goes on, and settling reads
-        (and reports) the positions anyway."""
+        """The present pose for the observers (the live plot, the jog's screen) while
+        driving; None between readings and when nobody observes. Readings are at most
+        OBSERVE_PERIOD_S apart, and further apart when a reading is slow (a USB adapter with
+        a 16 ms latency timer): they never take more than 1/OBSERVE_COST_FACTOR of the
+        loop's time. A failed reading only costs the observers a point: the move goes on,
+        and settling reads (and reports) the positions anyway."""
         if not self.observers:
             return None
         now = self.clock()
-        if now - self._last_observed < OBSERVE_PERIOD_S:
+        if now - self._last_observed < self._observe_every:
             return None
         self._last_observed = now
         try:
             return self.calibration.ticks_to_angles(self.present_ticks())
         except CommunicationError:
             return None
+        finally:
+            cost = max(0.0, self.clock() - now)
+            self._observe_every = max(OBSERVE_PERIOD_S, OBSERVE_COST_FACTOR * cost)
 
     def _settle(self, goal_ticks: Mapping[int, int], t0: float, limit_s: float,
                 target) -> bool:

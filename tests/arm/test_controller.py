@@ -212,3 +212,26 @@ def test_observers_see_the_achieved_pose_while_the_arm_moves_not_only_at_the_end
     assert all(s.tip is not None for s in moving)
     # the achieved angle follows the goal during the move
     assert max(s.present_deg[1] for s in moving) > 20.0
+
+
+def test_slow_reads_for_the_observers_are_spaced_out_so_they_cost_little(controller, clock):
+    """With a USB adapter's 16 ms latency a position read takes 16 ms: reading at 30 Hz for
+    the plot would eat half the loop. The controller spaces those reads out instead."""
+    real_read = controller.bus.read_positions
+    reads = []
+
+    def slow_read(ids):
+        reads.append(clock())
+        clock.advance(0.016)
+        return real_read(ids)
+
+    controller.observers.append(lambda sample: None)
+    controller.enable()
+    controller.bus.read_positions = slow_read
+    t0 = clock()
+    controller.move_joints((0.0, 30.0, 0.0), speed_deg_s=30.0, wait=False)   # ~1 s of goals
+    controller.bus.read_positions = real_read
+    driving = clock() - t0
+    assert 0.9 < driving < 1.3
+    # a tenth of the time at most, plus the first reading and the report's
+    assert 3 <= len(reads) <= 0.1 * driving / 0.016 + 2

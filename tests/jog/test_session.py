@@ -127,7 +127,7 @@ def test_a_new_request_supersedes_the_move_in_progress(thesis, calibration, cloc
     ctl = make_controller(thesis, calibration, sim, clock, speed_deg_s=30.0)
     ctl.sleep = slow_sleep
     goals = []
-    ctl.observers.append(lambda s: goals.append(s.goal_deg))
+    ctl.observers.append(lambda s: goals.append(s.goal_deg) if s.present_deg is None else None)
     mover = Mover(ctl).start()
     try:
         mover.request((0.0, 0.0, 120.0))          # 60° at 30°/s: 2 s, 100 periods
