@@ -23,9 +23,16 @@ def test_readme_quick_start_is_two_one_line_commands():
     assert "pip install" in commands[1] and "pytest" in commands[1]
 
 
-def test_ci_runs_both_readme_commands():
-    ci = (ROOT / ".ci" / "run").read_text()
-    assert "tools/quickstart.py" in ci and "for which in main test" in ci
+def test_ci_runs_both_readme_commands_as_written():
+    import subprocess
+    import sys
+
+    ci_lines = (ROOT / ".ci" / "run").read_text().splitlines()
+    for which in ("main", "test"):
+        command = subprocess.run([sys.executable, str(ROOT / "tools" / "quickstart.py"), which],
+                                 capture_output=True, text=True, check=True).stdout.strip()
+        assert command in ci_lines, f"the README's {which} command is not a line of .ci/run"
+    assert any("-m pytest" in line for line in ci_lines)
 
 
 def test_import_is_cheap():
