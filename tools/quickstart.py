@@ -1,7 +1,7 @@
 """Print a command of the README's quick start: `main` (the first) or `test` (the second).
 
-.ci/run runs `test`, so CI and the README cannot drift apart; tests/test_foundation.py checks
-the block's shape (one ```sh block under "Quick start", exactly two one-line commands).
+tests/test_foundation.py uses it to check the block's shape (one ```sh block under "Quick
+start", exactly two one-line commands) and that .ci/run holds both commands as written.
 """
 
 from __future__ import annotations
