@@ -686,6 +686,11 @@ class SdkBus(Bus):
         """Decode the error byte of a status packet from ``servo_id`` (per vendor)."""
         raise NotImplementedError
 
+    def _sdk_error_words(self, error: int) -> str:
+        """What the SDK's ``getRxPacketError`` says of a status error byte (the workaround
+        "error-decoding" off), without its ``[RxPacketError]`` prefix."""
+        return self.packets.getRxPacketError(error).replace("[RxPacketError] ", "").strip()
+
     def _refuse_unsendable(self, reg: tables.Register, data: list[int], *,
                            sync: bool = False) -> None:
         """Hook: raise :class:`Refused` for a write the SDK would send mangled (Dynamixel

@@ -84,10 +84,6 @@ DXL_SDK_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 5760
 _COMM = _CommWords(sdk)
 
 
-def _sdk_words(text: str) -> str:
-    return text.replace("[RxPacketError] ", "").strip()
-
-
 class DynamixelBus(SdkBus):
     """DYNAMIXEL servos through ``dynamixel_sdk``; ``protocol`` is ``"dxl2"`` or ``"dxl1"``.
 
@@ -158,7 +154,7 @@ class DynamixelBus(SdkBus):
         # The unpatched path (workaround "error-decoding" off): only what getRxPacketError
         # says, which is the first flag on Protocol 1.0 and "hardware error" alone on 2.0
         # whenever the alert bit is set.
-        words = _sdk_words(self.packets.getRxPacketError(error))
+        words = self._sdk_error_words(error)
         if self._p2:
             self._note_faults(servo_id, (words,) if error & P2_ALERT else ())
             if error & 0x7F:

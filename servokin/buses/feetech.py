@@ -127,8 +127,7 @@ class FeetechBus(SdkBus):
         if self._decode_all:
             self._note_faults(servo_id, self.spec(servo_id).fault_words(error & 0x7F))
         else:
-            words = self.packets.getRxPacketError(error).replace("[RxPacketError] ", "")
-            self._note_faults(servo_id, (words.strip(),))
+            self._note_faults(servo_id, (self._sdk_error_words(error),))
 
     # -- primitives (the shared ones are in SdkBus) -------------------------------------------
 
