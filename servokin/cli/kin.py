@@ -22,6 +22,7 @@ from pathlib import Path
 
 from ..errors import EXIT_NOT_REACHED, ConfigError, UnreachableError, UsageError
 from . import add_command
+from .output import _fixed, fmt_point
 
 FK_EXAMPLE = """\
 servokin fk 30 0 45
@@ -103,10 +104,6 @@ def _vec(values) -> list[float]:
     return [float(v) for v in values]
 
 
-def _fmt(point, digits: int = 4) -> str:
-    return "(" + ", ".join(f"{round(v, digits) + 0.0:.{digits}f}" for v in point) + ")"
-
-
 # -- fk ----------------------------------------------------------------------------------------
 
 def run_fk(args) -> int:
@@ -132,9 +129,9 @@ def run_fk(args) -> int:
     print(f"{arm.name} at {angles}")
     width = max(len(n) for n in (*arm.joint_names, *arm.tips))
     for name, point in pose.tips.items():
-        print(f"  {name:<{width}}  {_fmt(point)} {arm.units}   (end effector)")
+        print(f"  {name:<{width}}  {fmt_point(point, 4)} {arm.units}   (end effector)")
     for name, point in pose.joints.items():
-        print(f"  {name:<{width}}  {_fmt(point)} {arm.units}")
+        print(f"  {name:<{width}}  {fmt_point(point, 4)} {arm.units}")
     if outside:
         print(f"note: outside the joint limits: {', '.join(outside)}")
     return 0
@@ -190,15 +187,14 @@ def _as_json(result, error, args) -> str:
 def _print_text(arm, result) -> None:
     units = arm.units
     reached = "reached" if result.converged else "did NOT reach"
-    print(f"{result.tip_name} {reached} {_fmt(result.target, 3)}: error {result.error:.3g} "
+    print(f"{result.tip_name} {reached} {fmt_point(result.target)}: error {result.error:.3g} "
           f"{units} (tolerance {result.tolerance:g})")
     print(f"solver {result.solver}: {result.message}")
     width = max(len(n) for n in result.joint_names)
     for name, value, revolute in zip(result.joint_names, result.angles_deg, result._revolute):
         unit = "°" if revolute else f" {units}"
-        value = 0.0 if abs(value) < 5e-4 else value       # no "-0.000"
-        print(f"  {name:<{width}}  {value:9.3f}{unit}")
-    print(f"tip at {_fmt(result.tip_position)} {units}")
+        print(f"  {name:<{width}}  {_fixed(value, 3):>9}{unit}")
+    print(f"tip at {fmt_point(result.tip_position, 4)} {units}")
 
 
 def run_ik(args) -> int:
@@ -260,10 +256,10 @@ def _run_file(arm, path: Path, args, options) -> int:
         if args.json:
             print(_as_json(result, error, args), flush=True)
             continue
-        angles = " ".join(f"{round(v, 3) + 0.0:8.3f}" for v in result.angles_deg)
+        angles = " ".join(f"{_fixed(v, 3):>8}" for v in result.angles_deg)
         status = ("out of reach" if error is not None
                   else "converged" if result.converged else "NOT converged")
-        print(f"{_fmt(target, 3)} -> [{angles}]  error {result.error:.3g}  "
+        print(f"{fmt_point(target)} -> [{angles}]  error {result.error:.3g}  "
               f"{result.solver}, {result.iterations} it  {status}", flush=True)
     if failures:
         print(f"servokin: {failures} of {len(targets)} targets not reached", file=sys.stderr)
