@@ -29,6 +29,7 @@ from ..errors import EXIT_NOT_REACHED, BusError, UsageError
 from . import add_command
 from .argtypes import positive as _positive
 from .argtypes import positive_int as _passes
+from .demo import left_words
 from .lineinput import LineReader, check_output
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_angles, progress
@@ -47,10 +48,6 @@ def _simulated(port: str) -> bool:
 
 def _where(port: str) -> str:
     return "the simulated arm (mock://)" if is_mock(port) else port
-
-
-def _left(state: str) -> str:
-    return "with its torque off" if state == "torque off" else state
 
 
 def register(subparsers, common) -> None:
@@ -241,10 +238,10 @@ def run_record(args) -> int:
             print("interrupted", file=sys.stderr)
         if count:
             print(f"wrote {target}: {count} keyframe{'s' if count != 1 else ''}; the arm is "
-                  f"left {_left(state)}. Play it with: servokin play {args.file}")
+                  f"left {left_words(state)}. Play it with: servokin play {args.file}")
         else:
             print(f"nothing was captured, so {target} was not written; the arm is left "
-                  f"{_left(state)}", file=sys.stderr)
+                  f"{left_words(state)}", file=sys.stderr)
     if interrupted:
         raise KeyboardInterrupt
     if failure is not None:
@@ -331,7 +328,7 @@ def run_play(args) -> int:
                   flush=True)
         print(f"played {len(played)} keyframes in {duration:.1f} s"
               + (f", {missed} not reached" if missed else "")
-              + f"; the arm is left {_left(state)}", flush=True)
+              + f"; the arm is left {left_words(state)}", flush=True)
     if interrupted:
         raise KeyboardInterrupt
     return EXIT_NOT_REACHED if missed else 0
