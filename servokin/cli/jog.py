@@ -86,7 +86,7 @@ def _start_plot(controller):
     from ..plot import LivePlot
 
     try:
-        return LivePlot.start(arm_file=str(controller.arm.path),
+        return LivePlot.start(arm_file=controller.arm,
                               joint_names=list(controller.calibration.joint_names),
                               title="servokin jog", save_path=None, show=True)
     except ServokinError:

@@ -66,7 +66,7 @@ def live_plot(args, controller, *, title: str, keep_open: bool = False) -> Itera
     LivePlot = _plot_class()
     arm = controller.arm
     try:
-        plot = LivePlot.start(arm_file=str(arm.path) if arm.path else None,
+        plot = LivePlot.start(arm_file=arm,
                               joint_names=list(arm.joint_names), title=title,
                               save_path=None, show=show)   # saved below, once
     except ServokinError:
