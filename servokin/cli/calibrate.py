@@ -220,6 +220,21 @@ def _named_sim_port(port: str) -> tuple[str, str, bool]:
     return urllib.parse.urlunsplit(("sim", name, "", parts.query, "")), name, True
 
 
+def simulated_hand(controller, port: str, sim_name: str | None):
+    """A :class:`~servokin.simhand.SimulatedHand` on the servos ``controller`` drives: those of
+    its own ``mock://`` bus, or those of the sim:// bus named ``sim_name``."""
+    from ..simhand import SimulatedHand
+
+    if is_mock(port):
+        sim_bus = controller.bus.sim
+    else:
+        from ..sim.registry import BUSES
+
+        sim_bus = BUSES.get(sim_name)
+    return SimulatedHand(sim_bus, controller.calibration, clock=controller.clock,
+                         sleep=controller.sleep)
+
+
 def run_calibrate(args) -> int:
     from ..calibration import load_calibration, save_calibration
     from ..wizard import CalibrationWizard
@@ -245,7 +260,7 @@ def run_calibrate(args) -> int:
     if simulated:
         io.say("This is the SIMULATED arm: a simulated hand moves its servos at each step; "
                "press Enter when asked.")
-    made_up = None
+    made_up = bus_name = None
     shown_port = args.port
     if _is_sim(args.port):
         port, bus_name, invented = _named_sim_port(args.port)
@@ -259,17 +274,7 @@ def run_calibrate(args) -> int:
     try:
         wizard_io = io
         if args.simulate_hand:
-            from ..simhand import SimulatedHand
-
-            if mock:
-                sim_bus = controller.bus.sim
-            else:
-                from ..sim.registry import BUSES
-
-                sim_bus = BUSES.get(bus_name)
-            hand = SimulatedHand(sim_bus, controller.calibration,
-                                 clock=controller.clock, sleep=controller.sleep)
-            wizard_io = HandIO(io, hand)
+            wizard_io = HandIO(io, simulated_hand(controller, args.port, bus_name))
         wizard = CalibrationWizard(controller, wizard_io)
         try:
             calibration = wizard.run()

@@ -106,22 +106,9 @@ def _arm_name(arm) -> str | None:
     return Path(arm.path).name if getattr(arm, "path", None) else arm.name
 
 
-def _make_hand(controller, args, sim_name):
-    from ..simhand import SimulatedHand
-
-    if is_mock(args.port):
-        sim_bus = controller.bus.sim
-    else:
-        from ..sim.registry import BUSES
-
-        sim_bus = BUSES.get(sim_name)
-    return SimulatedHand(sim_bus, controller.calibration, clock=controller.clock,
-                         sleep=controller.sleep)
-
-
 def run_record(args) -> int:
     from ..keyframes import Recorder, save_keyframes
-    from .calibrate import _forget_bus, _named_sim_port
+    from .calibrate import _forget_bus, _named_sim_port, simulated_hand
 
     if args.duration is not None and args.rate is None:
         raise UsageError("--duration goes with --rate (sampling continuously)")
@@ -159,7 +146,8 @@ def run_record(args) -> int:
     try:
         controller.disable()
         names = controller.arm.joint_names
-        hand = _make_hand(controller, args, sim_name) if args.simulate_hand else None
+        hand = (simulated_hand(controller, args.port, sim_name) if args.simulate_hand
+                else None)
         print(f"servokin record: {arm.name} on {_where(shown_port)}; torque is OFF (support "
               "the arm): move it by hand.", file=err, flush=True)
         if args.rate is None:
