@@ -97,6 +97,11 @@ class ServoStatus:
         return not self.hardware_error
 
 
+#: What a Protocol 2.0 status packet with the alert bit set reports (the bit says only that
+#: there is a hardware error): the Dynamixel driver and the mock bus record these words.
+P2_ALERT_WORDS = "hardware error (alert bit set; Hardware_Error_Status says which)"
+
+
 def no_reply_hint(servo_id: int, baud: int) -> str:
     return (f"check that the servo has power, that it is at id {servo_id} and {baud} bps "
             "(`servokin scan --baud all --protocol all` finds it at any id, rate and protocol), "

@@ -50,8 +50,8 @@ import dynamixel_sdk as sdk
 from dynamixel_sdk import port_handler as sdk_port
 
 from . import ports, tables
-from .base import (DEFAULT_BAUD, DEFAULT_RETRIES, Refused, SdkBus, ServoInfo, TransientFault,
-                   _CommWords)
+from .base import (DEFAULT_BAUD, DEFAULT_RETRIES, P2_ALERT_WORDS, Refused, SdkBus, ServoInfo,
+                   TransientFault, _CommWords)
 
 BROADCAST_ID = 0xFE
 _INST_ACTION = 0x05
@@ -71,7 +71,6 @@ P2_ERRORS = {
     0x07: "access error (a read-only or undefined address, or an EEPROM item written while "
           "torque is on)",
 }
-P2_ALERT_WORDS = "hardware error (alert bit set; Hardware_Error_Status says which)"
 
 # Protocol 1.0 error flags: which are hardware conditions, which mean "not done".
 P1_HARDWARE = 0x01 | 0x04 | 0x20      # input voltage, overheating, overload

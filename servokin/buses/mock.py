@@ -20,7 +20,7 @@ from ..sim.bus import SimBus
 from ..sim.servo import Refused as SimRefused
 from ..sim.servo import SimServo
 from . import tables
-from .base import DEFAULT_BAUD, DEFAULT_RETRIES, Bus, Refused, TransientFault
+from .base import DEFAULT_BAUD, DEFAULT_RETRIES, P2_ALERT_WORDS, Bus, Refused, TransientFault
 
 # What a refusal means, in words (the simulator's reasons).
 _REFUSAL_WORDS = {
@@ -90,8 +90,7 @@ class MockBus(Bus):
         if not bits:
             self._note_faults(servo_id, ())
         elif self.protocol == "dxl2":
-            self._note_faults(servo_id, ("hardware error (alert bit set; Hardware_Error_Status "
-                                         "says which)",))
+            self._note_faults(servo_id, (P2_ALERT_WORDS,))
         else:
             self._note_faults(servo_id, servo.spec.fault_words(bits))
         return servo
