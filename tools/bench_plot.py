@@ -90,8 +90,6 @@ def paced_stream(plot, arm, seconds: float, rate_hz: float):
 
 def controller_loop_rate(arm, calibration, observers, moves: int = 6) -> tuple[float, int]:
     """Goals per second of unpaced move_joints on mock:// (the loop runs as fast as it can)."""
-    from servokin.arm import ArmController as _Controller  # noqa: F401
-
     controller = ArmController.open("mock://", arm, calibration,
                                     bus_options=mock_options(arm, calibration),
                                     sleep=lambda s: None, rate_hz=1000.0, speed_deg_s=30.0)
