@@ -27,25 +27,17 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))     # fault_campaign, beside this file
 
+from fault_campaign import calibration_for  # noqa: E402
 from servokin.buses import tables  # noqa: E402
 from servokin.buses.base import open_bus  # noqa: E402
-from servokin.calibration import load_calibration, parse_calibration  # noqa: E402
 from servokin.kinematics import load_arm, solve  # noqa: E402
 from servokin.sim import BUSES, SimBus, SimServo  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 WIRE_BPS = 1_000_000
 TARGET_HZ = 1000.0
-CALIBRATIONS = {"dxl2": "thesis-arm-xl430.toml", "feetech": "thesis-arm-sts3215.toml"}
-
-
-def calibration_for(protocol: str, arm):
-    if protocol == "dxl1":
-        sys.path.insert(0, str(ROOT / "tools"))
-        from fault_campaign import AX_CALIBRATION
-        return parse_calibration(AX_CALIBRATION).bind(arm)
-    return load_calibration(ROOT / "calibration" / CALIBRATIONS[protocol], arm)
 
 
 def open_loop_bus(kind: str, arm):
