@@ -30,6 +30,7 @@ EXIT_NOT_REACHED = 1
 EXIT_BAD_INPUT = 2
 EXIT_HARDWARE = 3
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 128 + 15     # SIGTERM, as a shell reports a terminated program
 
 
 class ServokinError(Exception):

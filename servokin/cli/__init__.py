@@ -17,7 +17,7 @@ import signal
 import sys
 
 from .. import __version__
-from ..errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, ServokinError
+from ..errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED, ServokinError
 from ..resources import DEFAULT_ARM
 
 # Command-group modules, in the order their commands appear in --help.
@@ -121,9 +121,6 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
-
-
-EXIT_TERMINATED = 128 + 15
 
 
 def _main(argv, terminated: list[int]) -> int:
