@@ -495,9 +495,8 @@ def port_hint(host: Host, device: str) -> str:
     except Exception:  # noqa: BLE001 - the hint must never hide the real error
         report = None
     if report is not None:
-        present = [f"{p.device} ({p.kind})" for p in report.ports]
-        parts.append("ports present: " + (", ".join(present) if present else "none"))
-        if report.brltty.relevant and not present:
+        parts.append("ports present: " + adapters_summary(report.ports))
+        if report.brltty.relevant and not report.ports:
             parts.append(report.brltty.advice().message)
     parts.append("`servokin ports` tells more")
     return "; ".join(parts)
