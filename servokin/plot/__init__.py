@@ -129,7 +129,6 @@ class LivePlot:
         self._dead = threading.Event()      # the pipe broke or the process ended
         self._ready = threading.Event()
         self._stats: dict = {}
-        self._info: dict = {}
         self._saves: dict[int, dict] = {}
         self._saved = threading.Condition()
         self._tokens = itertools.count(1)
@@ -506,7 +505,6 @@ class LivePlot:
                 continue
             kind = event.get("event")
             if kind == "ready":
-                self._info = event
                 self._ready.set()
             elif kind == "stats":
                 self._stats = event

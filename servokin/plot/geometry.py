@@ -33,7 +33,6 @@ class Skeleton:
 
     segments: tuple[tuple[str, str], ...]
     root_joints: tuple[str, ...]
-    tips: tuple[str, ...]
 
     @classmethod
     def of(cls, arm) -> "Skeleton":
@@ -45,7 +44,7 @@ class Skeleton:
                 roots.append(joint.name)
         for tip in arm.spec.tips:
             segments.append((tip.parent, tip.name))
-        return cls(tuple(segments), tuple(roots), tuple(arm.tips))
+        return cls(tuple(segments), tuple(roots))
 
     def points(self, fk) -> dict[str, tuple[float, float, float]]:
         """Every named point of a pose (``arm.fk(q)``), with the base at the origin."""
@@ -54,27 +53,23 @@ class Skeleton:
         points.update(fk.tips)
         return points
 
-    def link_array(self, fk, *, with_base: bool = False) -> np.ndarray:
-        """Shape (2 * links, 3): start and end of each link, consecutive rows paired (the
-        layout pyqtgraph draws with ``connect="pairs"``). Links from the base are left out
-        unless ``with_base``: they join the arm to the body, not to the joints."""
+    def _pairs(self, fk, *, from_base: bool) -> np.ndarray:
         points = self.points(fk)
         rows = []
         for start, end in self.segments:
-            if start == "base" and not with_base:
-                continue
-            rows.append(points[start])
-            rows.append(points[end])
+            if (start == "base") == from_base:
+                rows += [points[start], points[end]]
         return np.array(rows, dtype=float).reshape(-1, 3)
+
+    def link_array(self, fk) -> np.ndarray:
+        """Shape (2 * links, 3): start and end of each link, consecutive rows paired (the
+        layout pyqtgraph draws with ``connect="pairs"``). Links from the base are left out:
+        they join the arm to the body, not to the joints (:meth:`body_array` has them)."""
+        return self._pairs(fk, from_base=False)
 
     def body_array(self, fk) -> np.ndarray:
         """Shape (2 * root joints, 3): the links from the base to the root joints."""
-        points = self.points(fk)
-        rows = []
-        for start, end in self.segments:
-            if start == "base":
-                rows += [points[start], points[end]]
-        return np.array(rows, dtype=float).reshape(-1, 3)
+        return self._pairs(fk, from_base=True)
 
     def joint_array(self, fk) -> np.ndarray:
         """Shape (joints, 3): every joint position."""

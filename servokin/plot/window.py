@@ -40,7 +40,6 @@ TARGET_COLOUR = "#e0007a"
 TIP_MARK_COLOUR = "#00a0a0"
 GRID_COLOUR = "#d8d8d8"
 
-PANELS = ("joints", "tip", "side", "top", "turn")
 CURVE_WIDTH = 1.0
 TURN_STEP_DEG = 5.0
 ZOOM_STEP = 1.25
