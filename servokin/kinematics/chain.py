@@ -23,9 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from .codegen import compile_chain, compile_dls_step
-from .constants import (DLS_DAMPING_SCALE, DLS_ERROR_DAMPING, DLS_MANIPULABILITY_FRACTION,
-                        DLS_SINGULAR_FADE, MAX_STEP_RAD, MAX_STEP_REACH_FRACTION,
-                        NEAREST_PROBES, RESTART_SEEDS)
+from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, NEAREST_PROBES, RESTART_SEEDS
 from .model import IDENTITY, PRISMATIC, Joint, Tip
 
 # Per-joint motion codes.
@@ -201,10 +199,7 @@ class Chain:
         compiled, source = compile_chain(joints, tip.origin)
         tip_of = compiled["tip_position"]
         probe_tips = tuple(tip_of(pose) for pose in probes)
-        dls_step, dls_source = compile_dls_step(lower, upper, step_caps, reach, {
-            "DLS_MANIPULABILITY_FRACTION": DLS_MANIPULABILITY_FRACTION,
-            "DLS_ERROR_DAMPING": DLS_ERROR_DAMPING, "DLS_DAMPING_SCALE": DLS_DAMPING_SCALE,
-            "DLS_SINGULAR_FADE": DLS_SINGULAR_FADE})
+        dls_step, dls_source = compile_dls_step(lower, upper, step_caps, reach)
         return cls(tip.name, tuple(j.name for j in joints), indices, joints, tip.origin, records,
                    lower, upper, tuple(j.rest for j in joints),
                    tuple(j.revolute for j in joints), reach, seeds, probes, probe_tips, step_caps,

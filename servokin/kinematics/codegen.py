@@ -19,6 +19,8 @@ from __future__ import annotations
 import math
 import re
 
+from .constants import (DLS_DAMPING_SCALE, DLS_ERROR_DAMPING, DLS_MANIPULABILITY_FRACTION,
+                        DLS_SINGULAR_FADE)
 from .model import IDENTITY, PRISMATIC
 
 Value = float | str     # a folded constant, or the name of a variable in the generated code
@@ -192,7 +194,7 @@ def compile_chain(joints, tip_offset) -> tuple[dict, str]:
             ("tip_position", "tip_and_axes", "tip_and_jacobian")}, source
 
 
-def compile_dls_step(lower, upper, caps, reach: float, constants: dict) -> tuple:
+def compile_dls_step(lower, upper, caps, reach: float) -> tuple:
     """A damped-least-squares step for one chain, unrolled over its joints.
 
     The same arithmetic, in the same order, as
@@ -200,11 +202,10 @@ def compile_dls_step(lower, upper, caps, reach: float, constants: dict) -> tuple
     equal to), with the chain's limits, step caps and reach written in as numbers.
     ``step(q, jx, jy, jz, ex, ey, ez, err, gain)`` returns the new pose, or None when a joint
     resting on a limit is pushed further (the caller then takes the locking step).
-    ``constants``: DLS_MANIPULABILITY_FRACTION, DLS_ERROR_DAMPING, DLS_DAMPING_SCALE,
-    DLS_SINGULAR_FADE by name. Returns (function, source).
+    The DLS constants are written in as numbers too. Returns (function, source).
     """
     n = len(lower)
-    w0 = constants["DLS_MANIPULABILITY_FRACTION"] * reach * reach * reach
+    w0 = DLS_MANIPULABILITY_FRACTION * reach * reach * reach
     lines = ["def dls_step(q, jx, jy, jz, ex, ey, ez, err, gain):"]
     add = lines.append
     names = ", ".join(f"v{i}" for i in range(n))
@@ -227,10 +228,10 @@ def compile_dls_step(lower, upper, caps, reach: float, constants: dict) -> tuple
     add("    c00 = a11 * a22 - a12 * a12")
     add("    det = a00 * c00 + a01 * (a02 * a12 - a01 * a22) + a02 * (a01 * a12 - a02 * a11)")
     add("    w = sqrt(det) if det > 0.0 else 0.0")
-    add(f"    damping = {constants['DLS_ERROR_DAMPING']!r} * err * err")
+    add(f"    damping = {DLS_ERROR_DAMPING!r} * err * err")
     add(f"    if w < {w0!r}:")
-    add(f"        lam = {constants['DLS_DAMPING_SCALE']!r} * {reach!r} * (1.0 - w / {w0!r})")
-    add(f"        fade = err / ({constants['DLS_SINGULAR_FADE']!r} * {reach!r})")
+    add(f"        lam = {DLS_DAMPING_SCALE!r} * {reach!r} * (1.0 - w / {w0!r})")
+    add(f"        fade = err / ({DLS_SINGULAR_FADE!r} * {reach!r})")
     add("        damping += lam * lam * (fade if fade < 1.0 else 1.0)")
     add("    a00 += damping")
     add("    a11 += damping")
