@@ -16,7 +16,6 @@ from .session import (is_mock, load_arm_and_calibration, open_controller, open_p
 PROTOCOL_CHOICES = ("dxl1", "dxl2", "feetech", "all")
 
 
-_number = number
 _speed = positive_type("speed must be a positive number of degrees per second")
 # NaN would never compare as expired: a move that does not arrive would wait forever.
 _timeout = positive_type("the timeout must be a positive number of seconds")
@@ -85,7 +84,7 @@ def register(subparsers, common) -> None:
         example="servokin move 2.0 5.5 2.0\nservokin move 2.0 5.5 2.0 --solver ccd --stream "
                 "--json\nservokin move 2.0 5.5 2.0 --stream --save-plot move.png")
     for axis in "XYZ":
-        p.add_argument(axis, type=_number, help=f"target {axis.lower()}")
+        p.add_argument(axis, type=number, help=f"target {axis.lower()}")
     p.add_argument("--solver", default="auto",
                    help="auto, ccd, jacobian, pinv, transpose, dls or analytic (default auto)")
     p.add_argument("--stream", action="store_true",
@@ -103,7 +102,7 @@ def register(subparsers, common) -> None:
         description="Move every joint to the given angle in degrees, in the arm's joint "
                     "order. Angles beyond a joint's range are clamped to it (and reported).",
         example="servokin joints 30 0 45 --speed 20\nservokin joints 30 0 45 --plot")
-    p.add_argument("angles", nargs="+", type=_number, metavar="ANGLE",
+    p.add_argument("angles", nargs="+", type=number, metavar="ANGLE",
                    help="one angle per joint, degrees")
     _motion_options(p)
     add_plot_options(p)
