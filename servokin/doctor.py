@@ -28,7 +28,7 @@ from typing import Callable, Sequence
 
 from . import adapters
 from .buses import tables
-from .buses.base import Bus, Progress, ServoInfo
+from .buses.base import Bus, ServoInfo
 from .calibration import Calibration
 from .errors import CommunicationError, PortError, ServokinError
 from .probe import (FACTORY_ID, BusOpener, bauds_for, describe, info_json, plan, protocol_order,
@@ -503,10 +503,6 @@ class Doctor:
         finally:
             bus.close()
         return self.checks
-
-
-def run_doctor(calibration: Calibration, opener: BusOpener, **options) -> list[Check]:
-    return Doctor(calibration, opener, **options).run()
 
 
 def summary(checks: Sequence[Check]) -> str:
