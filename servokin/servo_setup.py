@@ -452,14 +452,13 @@ class NewServoBench:
     (one per protocol) to give :func:`servokin.probe.opener_for`.
     """
 
-    def __init__(self, calibration: Calibration, *, clock: Callable[[], float] = time.monotonic,
-                 new_per_joint: bool = True) -> None:
+    def __init__(self, calibration: Calibration, *,
+                 clock: Callable[[], float] = time.monotonic) -> None:
         from .sim.bus import SimBus
 
         self.protocol = calibration.protocol
         self.buses = {self.protocol: SimBus(self.protocol, [])}
         self.clock = clock
-        self.new_per_joint = new_per_joint
         self._joint: str | None = None
         self.plugged = 0
 
