@@ -107,7 +107,7 @@ def watch(controller, observe: Callable, *, duration_s: float | None, rate_hz: f
                 if now - torque_read_at >= TORQUE_CHECK_S:
                     torque = {i: v == 1 for i, v in bus.sync_read("Torque_Enable", ids).items()}
                     torque_read_at = now
-                present = calibration.ticks_to_angles(bus.read_positions(ids))
+                present = controller.present_deg()
                 goal_ticks = bus.sync_read("Goal_Position", ids)
             except CommunicationError:
                 failed += 1
