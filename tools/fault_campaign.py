@@ -176,7 +176,7 @@ class Campaign:
                     bus.close()
                 return
             for _ in range(min(moves_left, 400)):
-                if not self._one_move(controller, sim):
+                if not self._one_move(controller):
                     break
         except Exception:  # noqa: BLE001 - that is what is counted
             self.crashes.append(traceback.format_exc())
@@ -190,7 +190,7 @@ class Campaign:
             self._collect(sim, bus)
             self._recover_servos()
 
-    def _one_move(self, controller, sim) -> bool:
+    def _one_move(self, controller) -> bool:
         """One move; False when the session is over (the port is gone)."""
         kind, value = random_move(self.rng, self.calibration)
         self.moves += 1
@@ -213,7 +213,7 @@ class Campaign:
             else:
                 self.errors[name] += 1
         if controller.bus.is_open:
-            self._check_after_move(controller, sim)
+            self._check_after_move(controller)
         return controller.bus.is_open
 
     # -- checks on the simulator's side --------------------------------------------------------
@@ -221,7 +221,7 @@ class Campaign:
     def _faulted(self, servo) -> bool:
         return bool(servo.faults)
 
-    def _check_after_move(self, controller, sim) -> None:
+    def _check_after_move(self, controller) -> None:
         if controller._goal_deg is None:
             return
         goal_ticks, _ = controller.calibration.angles_to_ticks(controller._goal_deg)
