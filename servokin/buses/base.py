@@ -586,18 +586,15 @@ def usb_latency_ms(port: str) -> int | None:
 
 
 def _sim_adapter_latency_ms(url: str) -> float | None:
-    """The ``latency-ms`` option of a ``sim://`` URL, or None (absent or not a number: the
-    sim:// handler reports a bad value when the port opens)."""
-    import urllib.parse
+    """The ``latency-ms`` option of a ``sim://`` URL (0 when absent), read by the sim://
+    handler's own parser; None for a URL it refuses (it says why when the port opens)."""
+    from ..sim.options import OptionError
+    from ..sim.protocol_sim import parse_url
 
-    for key, value in urllib.parse.parse_qsl(urllib.parse.urlsplit(url).query,
-                                             keep_blank_values=True):
-        if key.strip().lower() == "latency-ms":
-            try:
-                return float(value)
-            except ValueError:
-                return None
-    return None
+    try:
+        return parse_url(url)[1].faults.latency_ms
+    except OptionError:
+        return None
 
 
 def default_latency_ms(port: str) -> float:
