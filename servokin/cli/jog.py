@@ -69,12 +69,8 @@ def register(subparsers, common) -> None:
 
 def _check_plot() -> None:
     """--plot fails before the port opens: the plot packages and a display are needed."""
-    try:
-        from ..plot import display_problem, require_plot
-    except ImportError as error:
-        raise UsageError(f"--plot: the live plot is not available ({error})",
-                         hint="install the plot extra (pip install 'servokin[plot]'), or jog "
-                              "without --plot") from None
+    from ..plot import display_problem, require_plot  # imports no Qt
+
     require_plot()
     problem = display_problem()
     if problem:

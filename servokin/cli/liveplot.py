@@ -13,7 +13,7 @@ import contextlib
 import sys
 from typing import Iterator
 
-from ..errors import ServokinError, UsageError
+from ..errors import ServokinError
 
 
 def add_plot_options(parser) -> None:
@@ -42,15 +42,6 @@ def check_plot_options(args) -> None:
                             hint="write the plot to an image instead with --save-plot FILE.png")
 
 
-def _plot_class():
-    try:
-        from ..plot import LivePlot
-    except ImportError as error:
-        raise UsageError(f"the live plot is not available ({error})",
-                         hint="install the plot extra: pip install 'servokin[plot]'") from None
-    return LivePlot
-
-
 @contextlib.contextmanager
 def live_plot(args, controller, *, title: str, keep_open: bool = False) -> Iterator[object]:
     """Attach the live plot to ``controller`` for the ``with`` block when ``--plot`` or
@@ -63,7 +54,8 @@ def live_plot(args, controller, *, title: str, keep_open: bool = False) -> Itera
     if not show and save is None:
         yield None
         return
-    LivePlot = _plot_class()
+    from ..plot import LivePlot  # imports no Qt; without the plot extra, start() says so
+
     arm = controller.arm
     try:
         plot = LivePlot.start(arm_file=arm,
