@@ -86,10 +86,10 @@ def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibrati
 
     # The calibration's models are what the servos should be; on another protocol than the
     # calibration's (scan --protocol all) nothing is known about what answers.
-    models = ({j.servo_id: j.model for j in calibration.joints}
-              if calibration is not None and calibration.protocol == protocol else None)
+    calibrated = calibration is not None and calibration.protocol == protocol
+    models = {j.servo_id: j.model for j in calibration.joints} if calibrated else None
     options = {}
-    if is_mock(args.port) and calibration is not None and calibration.protocol == protocol:
+    if is_mock(args.port) and calibrated:
         options = mock_options(arm, calibration) if arm is not None else {}
         if baud != calibration.baud:
             # The simulated servos run at the calibrated rate; at any other rate they are
