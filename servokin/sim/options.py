@@ -97,17 +97,13 @@ class SimOptions:
     def spec_for(self, index: int) -> tables.ModelSpec:
         if not self.models:
             return tables.model(tables.DEFAULT_MODELS[self.protocol])
-        return _model(self.models[0] if len(self.models) == 1 else self.models[index])
+        return _model(_for_servo(self.models, index))
 
     def baud_for(self, index: int) -> int | str:
-        if not self.bauds:
-            return DEFAULT_BAUD
-        return self.bauds[0] if len(self.bauds) == 1 else self.bauds[index]
+        return _for_servo(self.bauds, index) if self.bauds else DEFAULT_BAUD
 
     def position_for(self, index: int) -> float | None:
-        if not self.positions:
-            return None
-        return self.positions[0] if len(self.positions) == 1 else self.positions[index]
+        return _for_servo(self.positions, index) if self.positions else None
 
     def describe(self) -> str:
         """One line for people: what is on the bus."""
@@ -167,6 +163,11 @@ def parse_probability(name: str, text: str) -> float:
     if not 0.0 <= value <= 1.0:
         raise OptionError(f"{name}: expected a probability 0..1, not {text!r}")
     return value
+
+
+def _for_servo(values: tuple, index: int):
+    """The value of servo ``index`` from one value for all servos or one per servo."""
+    return values[0] if len(values) == 1 else values[index]
 
 
 def parse_number(name: str, text: str, kind=float, minimum: float = 0):
