@@ -30,7 +30,7 @@ from ..errors import EXIT_HARDWARE, EXIT_NOT_REACHED, EXIT_OK, PortError
 from . import add_command
 from .argtypes import positive_type
 from .output import emit_json, progress
-from .session import is_mock, load_arm_and_calibration
+from .session import is_mock, load_arm_and_calibration, mock_options
 
 PORTS_EXAMPLE = """\
 servokin ports
@@ -386,9 +386,9 @@ def arm_sim_bus(arm, calibration):
     from ..sim.bus import SimBus
     from ..sim.servo import SimServo
 
-    servos = [SimServo(j.spec, j.servo_id, baud=calibration.baud,
-                       position=j.angle_to_ticks(rest).ticks)
-              for j, rest in zip(calibration.joints, arm.rest_deg)]
+    positions = mock_options(arm, calibration)["positions"]
+    servos = [SimServo(j.spec, j.servo_id, baud=calibration.baud, position=positions[j.servo_id])
+              for j in calibration.joints]
     return SimBus(calibration.protocol, servos, host_baud=calibration.baud)
 
 
