@@ -328,14 +328,7 @@ class ArmController:
         return values
 
     def _clamp(self, angles_deg: Sequence[float]) -> tuple[tuple[float, ...], tuple[str, ...]]:
-        goal, clamped = [], []
-        for joint, angle in zip(self.calibration.joints, angles_deg):
-            lo, hi = joint.angle_range_deg
-            inside = min(max(angle, lo), hi)
-            if abs(inside - angle) > 1e-9:
-                clamped.append(joint.joint)
-            goal.append(inside)
-        return tuple(goal), tuple(clamped)
+        return self.calibration.clamp_angles(angles_deg)
 
     def _run(self, plan: list[tuple[float, ...]], *, requested, clamped, speed, wait,
              timeout_s, target, rate_hz=None, tip=None) -> MoveReport:

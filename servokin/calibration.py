@@ -213,6 +213,18 @@ class Calibration:
         return ({j.servo_id: g.ticks for j, g in zip(self.joints, goals)},
                 tuple(j.joint for j, g in zip(self.joints, goals) if g.clamped))
 
+    def clamp_angles(self, angles_deg: Sequence[float]) -> tuple[tuple[float, ...], tuple[str, ...]]:
+        """The pose moved into each joint's commandable range (its limits ∩ the calibrated
+        range), and the names of the joints that had to move (by more than 1e-9°)."""
+        pose, clamped = [], []
+        for joint, angle in zip(self.joints, angles_deg):
+            lo, hi = joint.angle_range_deg
+            inside = min(max(angle, lo), hi)
+            if abs(inside - angle) > 1e-9:
+                clamped.append(joint.joint)
+            pose.append(inside)
+        return tuple(pose), tuple(clamped)
+
     def ticks_to_angles(self, ticks: Mapping[int, float]) -> tuple[float, ...]:
         """Joint angles (degrees, arm order) for a reading ``{servo_id: tick}``."""
         return tuple(j.ticks_to_angle(ticks[j.servo_id]) for j in self.joints)

@@ -300,7 +300,7 @@ def play(controller, frames: KeyframeFile, *, speed_deg_s: float, loops: int | N
         for n, frame in enumerate(frames.keyframes, start=1):
             last = loops is not None and loop == loops and n == count
             t0 = clock()
-            goal = _clamped(controller.calibration, frame.pose_deg)
+            goal = controller.calibration.clamp_angles(frame.pose_deg)[0]
             delta = max(abs(a - b) for a, b in zip(goal, current))
             speed = speed_deg_s
             if frame.time_s is not None and delta > 0:
@@ -324,14 +324,6 @@ def play(controller, frames: KeyframeFile, *, speed_deg_s: float, loops: int | N
             if on_keyframe is not None:
                 on_keyframe(record)
     return played
-
-
-def _clamped(calibration, pose_deg) -> tuple[float, ...]:
-    out = []
-    for joint, angle in zip(calibration.joints, pose_deg):
-        lo, hi = joint.angle_range_deg
-        out.append(min(max(angle, lo), hi))
-    return tuple(out)
 
 
 def planned_duration_s(frames: KeyframeFile, start_deg: Sequence[float], speed_deg_s: float) -> float:

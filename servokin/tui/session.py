@@ -382,11 +382,7 @@ class JogSession:
     def _clamp(self, pose_deg) -> tuple[float, ...]:
         """Into each joint's calibrated range, as the controller will: the pose recorded as
         commanded is then the one the servos are really sent to."""
-        out = []
-        for joint, angle in zip(self.controller.calibration.joints, pose_deg):
-            lo, hi = joint.angle_range_deg
-            out.append(min(max(angle, lo), hi))
-        return tuple(out)
+        return self.controller.calibration.clamp_angles(pose_deg)[0]
 
     def _plot_call(self, name: str, *values) -> bool:
         if self.plot is None:
