@@ -20,14 +20,14 @@ from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.widgets import Static
 
-from ..errors import EXIT_HARDWARE, EXIT_INTERRUPTED, ServokinError
+from ..errors import EXIT_HARDWARE, EXIT_INTERRUPTED, EXIT_TERMINATED, ServokinError
 from .render import HELP, SKETCH_ROWS, render_fk, render_status
 from .session import TURN_DEG, ZOOM_FACTOR, JogSession
 
 REFRESH_S = 0.1
 # A signal from outside (kill -INT, kill, a closed terminal) ends the jog as q does, so the
 # session still leaves the arm holding and closes the port; the exit code says which.
-SIGNAL_CODES = {"SIGINT": EXIT_INTERRUPTED, "SIGTERM": 128 + 15, "SIGHUP": 128 + 1}
+SIGNAL_CODES = {"SIGINT": EXIT_INTERRUPTED, "SIGTERM": EXIT_TERMINATED, "SIGHUP": 128 + 1}
 
 
 def _keys(keys: str, action: str, description: str, *, show: bool = False) -> Binding:
