@@ -152,12 +152,17 @@ class Doctor:
 
     # -- 1. the port ---------------------------------------------------------------------
 
+    def _open_calibrated(self) -> Bus:
+        """The bus at the calibration's protocol and rate, with its servos' models."""
+        cal = self.calibration
+        return self.opener.open(cal.protocol, cal.baud,
+                                models={j.servo_id: j.model for j in cal.joints})
+
     def check_port(self) -> Bus | None:
         cal = self.calibration
         label = self.opener.label
         try:
-            bus = self.opener.open(cal.protocol, cal.baud,
-                                   models={j.servo_id: j.model for j in cal.joints})
+            bus = self._open_calibrated()
         except PortError as error:
             device = adapters.local_device(label)
             hint = error.hint
@@ -488,9 +493,7 @@ class Doctor:
             if not answering:
                 return self.checks
             if not bus.is_open:
-                cal = self.calibration
-                bus = self.opener.open(cal.protocol, cal.baud,
-                                       models={j.servo_id: j.model for j in cal.joints})
+                bus = self._open_calibrated()
             usable = self.check_models(bus, answering)
             self.check_voltage(bus, usable)
             self.check_temperature(bus, usable)
