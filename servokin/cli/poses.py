@@ -20,6 +20,7 @@ play
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
 import sys
 import time
@@ -277,7 +278,8 @@ def run_play(args) -> int:
                       flush=True)
         total = None if loops is None else count * loops
         long_play = planned_s is not None and planned_s > PROGRESS_AFTER_S
-        bar = progress("playing", total) if long_play and not args.json else _no_bar()
+        bar = (progress("playing", total) if long_play and not args.json
+               else contextlib.nullcontext(lambda done, total: None))
         title = f"servokin play: {Path(frames.path).name}"
         with live_plot(args, controller, title=title, keep_open=True), bar as update:
             def on_keyframe(record):
@@ -320,11 +322,3 @@ def run_play(args) -> int:
     if interrupted:
         raise KeyboardInterrupt
     return EXIT_NOT_REACHED if missed else 0
-
-
-class _no_bar:
-    def __enter__(self):
-        return lambda done, total: None
-
-    def __exit__(self, *exc):
-        return False
