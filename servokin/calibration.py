@@ -41,13 +41,13 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from .buses import tables
+from . import servos
 from .errors import ConfigError, InvalidTargetError
 from .fileio import atomic_write_text, read_toml
 from .fileio import toml_string as _toml_string
 from .resources import resolve
 
-PROTOCOLS = tables.PROTOCOLS
+PROTOCOLS = servos.PROTOCOLS
 DIRECTIONS = (1, -1)
 # A joint's calibrated range must span at least this many ticks to be usable (≈ 5.6° on X
 # series): anything smaller is almost certainly a calibration taken without moving the joint.
@@ -79,11 +79,11 @@ class JointCalibration:
     # Joint limits from the arm description, in degrees; None = only the calibrated range counts.
     lower_deg: float | None = None
     upper_deg: float | None = None
-    spec: tables.ModelSpec = field(init=False, repr=False, compare=False)
+    spec: servos.ModelSpec = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         try:
-            spec = tables.model(self.model)
+            spec = servos.model(self.model)
         except KeyError as error:
             raise ValueError(str(error).strip('"')) from None
         object.__setattr__(self, "spec", spec)

@@ -12,9 +12,9 @@ import io
 import json
 import sys
 
-from servokin.arm import ArmController
-from servokin.buses import tables
-from servokin.buses.mock import MockBus
+from servokin.controller import ArmController
+from servokin import servos as tables
+from servokin.sim.mockbus import MockBus
 from servokin.cli import main
 from servokin.sim.bus import SimBus
 from servokin.sim.servo import SimServo

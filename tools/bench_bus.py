@@ -24,7 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import dynamixel_sdk as dsdk  # noqa: E402
 import scservo_sdk as ssdk  # noqa: E402
 
-from servokin.buses import ports, tables  # noqa: E402
+from servokin.buses import ports  # noqa: E402
+from servokin import servos as tables  # noqa: E402
 
 IDS = (1, 2, 3)
 WIRE_BPS = 1_000_000

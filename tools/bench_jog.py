@@ -34,7 +34,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from servokin.arm import ArmController  # noqa: E402
+from servokin.controller import ArmController  # noqa: E402
 from servokin.cli.session import load_arm_and_calibration  # noqa: E402
 from servokin.sim import BUSES  # noqa: E402
 from servokin.tui.jog import JogApp  # noqa: E402

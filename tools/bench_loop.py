@@ -30,8 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))     # fault_campaign, beside this file
 
 from fault_campaign import calibration_for  # noqa: E402
-from servokin.buses import tables  # noqa: E402
-from servokin.buses.base import open_bus  # noqa: E402
+from servokin import servos as tables  # noqa: E402
+from servokin.buses.factory import open_bus  # noqa: E402
 from servokin.kinematics import load_arm, solve  # noqa: E402
 from servokin.sim import BUSES, SimBus, SimServo  # noqa: E402
 
@@ -49,7 +49,7 @@ def open_loop_bus(kind: str, arm):
     sim = SimBus(protocol, servos, host_baud=calibration.baud)
     models = {j.servo_id: j.model for j in calibration.joints}
     if kind == "mock":
-        from servokin.buses.mock import MockBus
+        from servokin.sim.mockbus import MockBus
         return MockBus(protocol=protocol, sim_bus=sim, models=models).open(), calibration, None
     BUSES.add(f"loop-{kind}", sim)
     return (open_bus(f"sim://loop-{kind}", protocol, baud=calibration.baud, models=models),

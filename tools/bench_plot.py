@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
-from servokin.arm import ArmController, Sample  # noqa: E402
+from servokin.controller import ArmController, Sample  # noqa: E402
 from servokin.calibration import load_calibration  # noqa: E402
 from servokin.cli.session import mock_options  # noqa: E402
 from servokin.kinematics import load_arm  # noqa: E402

@@ -44,9 +44,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from servokin.arm import ArmController  # noqa: E402
-from servokin.buses import tables  # noqa: E402
-from servokin.buses.base import open_bus  # noqa: E402
+from servokin.controller import ArmController  # noqa: E402
+from servokin import servos as tables  # noqa: E402
+from servokin.buses.factory import open_bus  # noqa: E402
 from servokin.calibration import load_calibration, parse_calibration  # noqa: E402
 from servokin.errors import PortError, ServoHardwareError, ServokinError  # noqa: E402
 from servokin.kinematics import load_arm  # noqa: E402

@@ -5,12 +5,12 @@
 
 The port is opened through :mod:`servokin.buses.ports`, so a device path and any pyserial URL
 work the same way. Register values are encoded and decoded here, from the typed tables
-(:mod:`servokin.buses.tables`); the SDK frames packets and checks CRCs/checksums.
+(:mod:`servokin.servos`); the SDK frames packets and checks CRCs/checksums.
 
 What this driver does around the SDK (reference §4, §5):
 
 * Timeouts: before every transaction the SDK's module-global ``LATENCY_TIMER`` is set to this
-  bus's ``latency_ms`` (see :func:`~servokin.buses.base.default_latency_ms`: the adapter's
+  bus's ``latency_ms`` (see :func:`~servokin.buses.timing.default_latency_ms`: the adapter's
   kernel latency timer for a USB adapter; 0.5 ms for ``sim://``, or its ``latency-ms``; else
   the SDK's 16 ms). The SDK waits 2 x that + 2 ms + the bytes' time for a reply, so a missing
   servo costs ~34 ms at 16.
@@ -41,7 +41,7 @@ What this driver does around the SDK (reference §4, §5):
   faster than pinging each id in turn.
 
 Each workaround can be switched off (``workarounds=...``, names in
-:data:`~servokin.buses.base.WORKAROUNDS`) for the tests that show the defect it prevents.
+:data:`~servokin.buses.sdk.WORKAROUNDS`) for the tests that show the defect it prevents.
 """
 
 from __future__ import annotations
@@ -49,9 +49,11 @@ from __future__ import annotations
 import dynamixel_sdk as sdk
 from dynamixel_sdk import port_handler as sdk_port
 
-from . import ports, tables
-from .base import (DEFAULT_BAUD, DEFAULT_RETRIES, P2_ALERT_WORDS, Refused, SdkBus, ServoInfo,
-                   TransientFault, _CommWords)
+from . import ports
+from .. import servos
+from .interface import DEFAULT_BAUD, DEFAULT_RETRIES, Refused, TransientFault
+from .status import P2_ALERT_WORDS, ServoInfo
+from .sdk import SdkBus, CommWords
 
 BROADCAST_ID = 0xFE
 _INST_ACTION = 0x05
@@ -80,14 +82,14 @@ P1_CHECKSUM = 0x10
 DXL_SDK_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
                  1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
 
-_COMM = _CommWords(sdk)
+_COMM = CommWords(sdk)
 
 
 class DynamixelBus(SdkBus):
     """DYNAMIXEL servos through ``dynamixel_sdk``; ``protocol`` is ``"dxl2"`` or ``"dxl1"``.
 
-    Options beyond :class:`~servokin.buses.base.Bus`: ``latency_ms`` and ``workarounds``
-    (see :class:`~servokin.buses.base.SdkBus`).
+    Options beyond :class:`~servokin.buses.interface.Bus`: ``latency_ms`` and ``workarounds``
+    (see :class:`~servokin.buses.sdk.SdkBus`).
     """
 
     protocols = ("dxl1", "dxl2")
@@ -174,7 +176,7 @@ class DynamixelBus(SdkBus):
                           "dynamixel-sdk does not do for instruction packets; send another "
                           "value")
 
-    def _refuse_unsendable(self, reg: tables.Register, data: list[int], *,
+    def _refuse_unsendable(self, reg: servos.Register, data: list[int], *,
                            sync: bool = False) -> None:
         # The instruction's parameters as they go on the wire: address (and for a sync
         # write the data length), then the data.

@@ -30,7 +30,7 @@ The other SDK defects it works around (reference §5):
   answered with all its bytes. Sync read exists for STS/SMS only; SCS models read each servo.
 * The status byte is the servo's status bits (voltage, angle sensor, overheating,
   over-current, overload): never a refusal (Feetech servos have no error codes; they clamp), it
-  is recorded for :meth:`~servokin.buses.base.Bus.reported_faults`, all of its bits
+  is recorded for :meth:`~servokin.buses.interface.Bus.reported_faults`, all of its bits
   (``getRxPacketError`` names only the first).
 * The ``is_using`` busy flag is reset after every transaction (an exception inside one leaves
   it set: "port is in use" for ever after).
@@ -50,8 +50,10 @@ import scservo_sdk as sdk
 from scservo_sdk import port_handler as sdk_port
 from scservo_sdk import scservo_def
 
-from . import ports, tables
-from .base import DEFAULT_BAUD, DEFAULT_RETRIES, SdkBus, _CommWords
+from . import ports
+from .. import servos as tables
+from .interface import DEFAULT_BAUD, DEFAULT_RETRIES
+from .sdk import SdkBus, CommWords
 
 BROADCAST_ID = 0xFE
 _INST_REBOOT = 0x08
@@ -60,15 +62,15 @@ _INST_REBOOT = 0x08
 FEETECH_SDK_BAUDS = (4800, 9600, 14400, 19200, 38400, 57600, 115200, 128000, 250000, 500000,
                      1000000)
 
-_COMM = _CommWords(sdk)
+_COMM = CommWords(sdk)
 _END = {"little": 0, "big": 1}
 
 
 class FeetechBus(SdkBus):
     """Feetech servos through ``scservo_sdk`` (``protocol="feetech"``).
 
-    Options beyond :class:`~servokin.buses.base.Bus`: ``latency_ms`` and ``workarounds``
-    (see :class:`~servokin.buses.base.SdkBus`).
+    Options beyond :class:`~servokin.buses.interface.Bus`: ``latency_ms`` and ``workarounds``
+    (see :class:`~servokin.buses.sdk.SdkBus`).
     """
 
     protocols = ("feetech",)

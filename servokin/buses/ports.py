@@ -40,8 +40,18 @@ SDK_SETTINGS = {"bytesize": serial.EIGHTBITS, "parity": serial.PARITY_NONE,
                 "stopbits": serial.STOPBITS_ONE, "timeout": 0}
 
 
-def _needs_simulator(url: str) -> bool:
-    return isinstance(url, str) and url.lower().startswith("sim://")
+#: pyserial URL schemes served by packages of servokin, ``{scheme: package}``. pyserial finds
+#: the handler (``package.protocol_<scheme>``) itself once the package is in
+#: ``serial.protocol_handler_packages``, so nothing is imported here.
+URL_HANDLER_PACKAGES = {"sim": "servokin.sim"}
+
+
+def _list_handler_package(url) -> None:
+    if not isinstance(url, str) or "://" not in url:
+        return
+    package = URL_HANDLER_PACKAGES.get(url.split("://", 1)[0].lower())
+    if package is not None and package not in serial.protocol_handler_packages:
+        serial.protocol_handler_packages.append(package)
 
 
 def open_port(url: str, baudrate: int = 1_000_000, **settings) -> serial.SerialBase:
@@ -49,8 +59,7 @@ def open_port(url: str, baudrate: int = 1_000_000, **settings) -> serial.SerialB
 
     Settings default to what the SDKs use (8N1, non-blocking reads); pass others as keywords.
     """
-    if _needs_simulator(url):
-        importlib.import_module("servokin.sim")      # registers the sim:// handler
+    _list_handler_package(url)
     return serial.serial_for_url(url, baudrate=baudrate, **{**SDK_SETTINGS, **settings})
 
 

@@ -24,7 +24,7 @@ from ..resources import DEFAULT_ARM
 COMMAND_MODULES = (
     "servokin.cli.demo",
     "servokin.cli.kin",
-    "servokin.cli.arm",
+    "servokin.cli.servos",
     "servokin.cli.jog",
     "servokin.cli.calibrate",
     "servokin.cli.poses",

@@ -1,4 +1,4 @@
-"""``servokin calibrate``: the calibration wizard in a terminal (steps in ``servokin.wizard``)."""
+"""``servokin calibrate``: the calibration wizard in a terminal (steps in ``servokin.workflows.calibration_wizard``)."""
 
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ def register(subparsers, common) -> None:
 # -- talking to a person --------------------------------------------------------------------------
 
 class ConsoleIO:
-    """The wizard's :class:`~servokin.wizard.WizardIO` on a terminal (or a pipe)."""
+    """The wizard's :class:`~servokin.workflows.calibration_wizard.WizardIO` on a terminal (or a pipe)."""
 
     def __init__(self, reader: LineReader, stream=None) -> None:
         from rich.console import Console
@@ -124,7 +124,7 @@ class ConsoleIO:
 
 
 class HandIO:
-    """Wraps an IO so that a :class:`~servokin.simhand.SimulatedHand` moves the servos at each
+    """Wraps an IO so that a :class:`~servokin.workflows.simulated_hand.SimulatedHand` moves the servos at each
     step before the person presses Enter (and the range step lasts until its sweep is done)."""
 
     def __init__(self, inner: ConsoleIO, hand) -> None:
@@ -221,9 +221,9 @@ def _named_sim_port(port: str) -> tuple[str, str, bool]:
 
 
 def simulated_hand(controller, port: str, sim_name: str | None):
-    """A :class:`~servokin.simhand.SimulatedHand` on the servos ``controller`` drives: those of
+    """A :class:`~servokin.workflows.simulated_hand.SimulatedHand` on the servos ``controller`` drives: those of
     its own ``mock://`` bus, or those of the sim:// bus named ``sim_name``."""
-    from ..simhand import SimulatedHand
+    from ..workflows.simulated_hand import SimulatedHand
 
     if is_mock(port):
         sim_bus = controller.bus.sim
@@ -237,7 +237,7 @@ def simulated_hand(controller, port: str, sim_name: str | None):
 
 def run_calibrate(args) -> int:
     from ..calibration import load_calibration, save_calibration
-    from ..wizard import CalibrationWizard
+    from ..workflows.calibration_wizard import CalibrationWizard
 
     arm, template = load_arm_and_calibration(args)
     mock = is_mock(args.port)

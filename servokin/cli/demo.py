@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 
-from ..demo import DEFAULT_TARGETS
+from ..workflows.demo import DEFAULT_TARGETS
 from ..errors import EXIT_NOT_REACHED, UsageError
 from . import add_command
 from .argtypes import positive as _positive
@@ -143,7 +143,7 @@ MAX_DEMO_TARGETS = 100_000  # about an hour of moves on the simulated arm
 
 
 def run_demo(args) -> int:
-    from ..demo import ball_path, run_demo as drive, summarise
+    from ..workflows.demo import ball_path, run_demo as drive, summarise
 
     solvers = _solvers(args.solvers)
     if args.targets < 3:

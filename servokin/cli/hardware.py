@@ -1,7 +1,7 @@
 """First contact with real hardware: ``servokin ports``, ``servokin setup``, ``servokin doctor``.
 
-The work is done in :mod:`servokin.adapters` (ports), :mod:`servokin.servo_setup` (setup) and
-:mod:`servokin.doctor` (doctor); this module only parses options, asks and prints.
+The work is done in :mod:`servokin.workflows.adapters` (ports), :mod:`servokin.workflows.setup` (setup) and
+:mod:`servokin.workflows.doctor` (doctor); this module only parses options, asks and prints.
 
 JSON contract (scripts rely on these keys; more may be added, none renamed):
 
@@ -162,7 +162,7 @@ def _advice_lines(advice, indent: str = "") -> list[str]:
 
 
 def run_ports(args, *, host=None, clock=None, sleep=None) -> int:
-    from .. import adapters
+    from ..workflows import adapters
 
     host = host or adapters.Host()
     if args.wait:
@@ -189,7 +189,7 @@ def run_ports(args, *, host=None, clock=None, sleep=None) -> int:
 def _wait(args, host, *, clock=None, sleep=None) -> int:
     import time
 
-    from .. import adapters
+    from ..workflows import adapters
 
     def on_change(event: str, device: str) -> None:
         if event == "gone" and not args.json:
@@ -293,8 +293,8 @@ class ScriptedSetupUI(TerminalSetupUI):
 
 
 def run_setup(args, *, ui=None, opener=None, on_connect=None) -> int:
-    from ..probe import opener_for
-    from ..servo_setup import NewServoBench, run_setup as procedure, targets
+    from ..workflows.probe import opener_for
+    from ..workflows.setup import NewServoBench, run_setup as procedure, targets
 
     arm, calibration = load_arm_and_calibration(args)
     targets(calibration, args.joint)      # bad --joint or an impossible rate: before anything
@@ -308,7 +308,7 @@ def run_setup(args, *, ui=None, opener=None, on_connect=None) -> int:
             on_connect = on_connect or bench.connect
             if not args.json:
                 first = calibration.joints[0].spec
-                from ..probe import factory_baud
+                from ..workflows.probe import factory_baud
 
                 print(f"mock:// is a simulated bench: each time a joint's servo is to be "
                       f"connected, a brand-new {first.name} (id 1, {factory_baud(first)} "
@@ -320,7 +320,7 @@ def run_setup(args, *, ui=None, opener=None, on_connect=None) -> int:
         report = procedure(calibration, opener, ui, joints=args.joint, on_connect=on_connect,
                            full_scan=args.full_scan)
     except PortError as error:
-        from .. import adapters
+        from ..workflows import adapters
 
         device = adapters.local_device(opener.label)
         if device is None:
@@ -395,9 +395,9 @@ def arm_sim_bus(arm, calibration):
 def run_doctor(args, *, opener=None, host=None, confirm=None, timer=None, sleep=None) -> int:
     import time
 
-    from .. import adapters
-    from ..doctor import Doctor, summary
-    from ..probe import opener_for
+    from ..workflows import adapters
+    from ..workflows.doctor import Doctor, summary
+    from ..workflows.probe import opener_for
 
     if args.reads < 1:
         from ..errors import UsageError

@@ -38,7 +38,7 @@ with --torque-off) and the port closed; the exit code is 0 for q and Esc, 130 fo
 
 
 def _speed(text: str) -> float:
-    from ..arm import MAX_SPEED_DEG_S
+    from ..controller import MAX_SPEED_DEG_S
 
     return positive_at_most(text, MAX_SPEED_DEG_S, f"at most {MAX_SPEED_DEG_S:g} degrees per "
                             "second (hobby servos cannot follow faster)")

@@ -79,10 +79,10 @@ def watch(controller, observe: Callable, *, duration_s: float | None, rate_hz: f
           clock: Callable[[], float] = time.monotonic,
           sleep: Callable[[float], object] = time.sleep) -> WatchResult:
     """Read present and goal positions every ``1 / rate_hz`` s and pass each reading to
-    ``observe`` as a :class:`servokin.arm.Sample`; reads only, never writes. Ends after
+    ``observe`` as a :class:`servokin.controller.Sample`; reads only, never writes. Ends after
     ``duration_s``, when ``keep_going()`` turns false, or at Ctrl-C (caught: the result says
     so). A run of bus errors longer than ``GIVE_UP_S`` raises the last one."""
-    from ..arm import Sample
+    from ..controller import Sample
 
     bus, calibration = controller.bus, controller.calibration
     ids = list(calibration.ids)

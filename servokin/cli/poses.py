@@ -1,5 +1,5 @@
 """``servokin record FILE`` and ``servokin play FILE``: keyframes in joint space (the file
-format and the timing rules are in :mod:`servokin.keyframes`).
+format and the timing rules are in :mod:`servokin.workflows.keyframes`).
 
 record
     Torque off; the user moves the arm by hand. Enter captures a keyframe (``q`` then Enter,
@@ -108,7 +108,7 @@ def _arm_name(arm) -> str | None:
 
 
 def run_record(args) -> int:
-    from ..keyframes import Recorder, save_keyframes
+    from ..workflows.keyframes import Recorder, save_keyframes
     from .calibrate import _forget_bus, _named_sim_port, simulated_hand
 
     if args.duration is not None and args.rate is None:
@@ -244,7 +244,7 @@ ROW_FMT = "{:>4}  {:>3}  {:<10}  {:<48}  {:>7}  {}"
 
 
 def run_play(args) -> int:
-    from ..keyframes import check_in_range, load_keyframes, planned_duration_s, play
+    from ..workflows.keyframes import check_in_range, load_keyframes, planned_duration_s, play
 
     check_plot_options(args)
     arm, calibration = load_arm_and_calibration(args)

@@ -70,8 +70,8 @@ def mock_options(arm, calibration: Calibration) -> dict:
 
 
 def open_controller(args: argparse.Namespace, **options):
-    """A connected :class:`~servokin.arm.ArmController` for the command-line options."""
-    from ..arm import ArmController
+    """A connected :class:`~servokin.controller.ArmController` for the command-line options."""
+    from ..controller import ArmController
 
     arm, calibration = load_arm_and_calibration(args)
     bus_options = mock_options(arm, calibration) if is_mock(args.port) else {}
@@ -82,7 +82,7 @@ def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibrati
                    arm=None):
     """A bus without a controller (scan, status): on ``mock://`` it holds the calibrated
     servos."""
-    from ..buses.base import open_bus
+    from ..buses.factory import open_bus
 
     # The calibration's models are what the servos should be; on another protocol than the
     # calibration's (scan --protocol all) nothing is known about what answers.

@@ -13,8 +13,8 @@ of reach: bounded Levenberg-Marquardt from ranked probe poses), ``solve`` (the o
 shape), ``constants`` (tolerances).
 """
 
-from .arm import Arm, ForwardKinematics, Workspace, load_arm
-from .model import ArmSpec, Joint, Tip, parse_arm
+from .armmodel import Arm, ForwardKinematics, Workspace, load_arm
+from .description import ArmSpec, Joint, Tip, parse_arm
 from .solve import SOLVERS, SolveResult, analytic_batch, solve
 
 __all__ = ["Arm", "ArmSpec", "ForwardKinematics", "Joint", "SOLVERS", "SolveResult", "Tip",

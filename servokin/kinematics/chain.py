@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 from .codegen import compile_chain, compile_dls_step
 from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, NEAREST_PROBES, RESTART_SEEDS
-from .model import IDENTITY, PRISMATIC, Joint, Tip
+from .description import IDENTITY, PRISMATIC, Joint, Tip
 
 # Per-joint motion codes.
 _ROT_X, _ROT_Y, _ROT_Z, _ROT_GENERAL, _SLIDE = range(5)

@@ -21,7 +21,7 @@ import re
 
 from .constants import (DLS_DAMPING_SCALE, DLS_ERROR_DAMPING, DLS_MANIPULABILITY_FRACTION,
                         DLS_SINGULAR_FADE)
-from .model import IDENTITY, PRISMATIC
+from .description import IDENTITY, PRISMATIC
 
 Value = float | str     # a folded constant, or the name of a variable in the generated code
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import KinematicsError, UnreachableError, UsageError
 from . import iterative
-from .arm import Arm
+from .armmodel import Arm
 from .checks import check_count, check_point, check_positive
 
 SOLVERS = ("auto", "analytic", "ccd", "jacobian", "pinv", "transpose", "dls")

@@ -244,7 +244,7 @@ class LivePlot:
     # -- what the controller calls -----------------------------------------------------------
 
     def observe(self, sample) -> None:
-        """Send one :class:`servokin.arm.Sample` to the plot. Never blocks, never raises: when
+        """Send one :class:`servokin.controller.Sample` to the plot. Never blocks, never raises: when
         the pipe to the plot is full the sample is dropped (and counted in :attr:`dropped`);
         after :meth:`close`, or when the plot process is gone, samples are ignored."""
         if self.closed or self._dead.is_set():

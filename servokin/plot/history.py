@@ -2,7 +2,7 @@
 what the time window can show (numpy only, no Qt).
 
 A sample here is the plain tuple ``(time_s, goal_deg, present_deg | None, target | None,
-tip | None)``, the fields of :class:`servokin.arm.Sample` in order (that is also what crosses
+tip | None)``, the fields of :class:`servokin.controller.Sample` in order (that is also what crosses
 the pipe to the plot process). Missing values are stored as NaN, which the curves draw as gaps.
 
 The tip curves show, for the target, the sample's ``target`` when it has one, else the tip of

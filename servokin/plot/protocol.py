@@ -57,7 +57,7 @@ def read_message(stream: BinaryIO):
 
 
 def sample_tuple(sample) -> tuple:
-    """A :class:`servokin.arm.Sample` (or anything with its fields, or already a tuple) as
+    """A :class:`servokin.controller.Sample` (or anything with its fields, or already a tuple) as
     the plain tuple that crosses the pipe."""
     if isinstance(sample, tuple) and len(sample) == 5:
         return sample

@@ -3,7 +3,7 @@
 Layers, each usable alone:
 
 * :mod:`.servo` - :class:`SimServo`, one servo: a control-table image from
-  :mod:`servokin.buses.tables`, motion on a clock, the rules real servos enforce, hardware
+  :mod:`servokin.servos`, motion on a clock, the rules real servos enforce, hardware
   faults. No bytes (the mock bus uses it directly).
 * :mod:`.framing` and :mod:`.engines` - the simulator's own packet parser, CRC-16 and
   checksum, and one protocol engine per protocol (Protocol 2.0, Protocol 1.0, Feetech).

@@ -21,7 +21,7 @@ import math
 
 from dataclasses import dataclass, field
 
-from ..buses import tables
+from .. import servos as tables
 from .faults import FaultConfig, HardwareErrorPlan
 
 OPTION_NAMES = ("protocol", "ids", "model", "baud", "drop", "corrupt", "late", "late-ms",

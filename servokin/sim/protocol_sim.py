@@ -97,6 +97,14 @@ class _BadURL(SerialException, ValueError):
     """A sim:// URL with a bad option."""
 
 
+#: The reply timeout a driver needs on sim:// (ms), told by the open port as ``latency_ms``:
+#: the in-process simulator answers before ``write`` returns, so a reply that is not there at
+#: once never comes (a dropped reply then costs ~3 ms, not the SDKs' 34). A bus with
+#: ``latency-ms=N`` (a simulated adapter's latency timer) tells N, as a real adapter whose
+#: latency timer the kernel reports.
+SIM_LATENCY_MS = 0.5
+
+
 class Serial(SerialBase):
     """A serial port whose far end is a :class:`~servokin.sim.bus.SimBus`."""
 
@@ -109,6 +117,15 @@ class Serial(SerialBase):
         self._rx: list[list] = []
         self._later: list[tuple[float, bytes]] = []
         super().__init__(*args, **kwargs)
+
+    @property
+    def latency_ms(self) -> float | None:
+        """How late a reply may come (ms): what a driver should allow for, like the latency
+        timer of a real adapter. None until the port has been opened."""
+        if self.sim_bus is None:
+            return None
+        adapter = self.sim_bus.faults.config.latency_ms
+        return max(SIM_LATENCY_MS, min(adapter, 1000.0))
 
     # -- opening -------------------------------------------------------------------------
 

@@ -1,4 +1,4 @@
-"""One simulated servo: a control-table image built from :mod:`servokin.buses.tables`, plus
+"""One simulated servo: a control-table image built from :mod:`servokin.servos`, plus
 motion that follows a clock, plus the rules real servos enforce. No bytes on a wire here: the
 protocol engines (and the mock bus) call this API.
 
@@ -41,7 +41,7 @@ import math
 import time
 from typing import Callable
 
-from ..buses.tables import ModelSpec, Register
+from ..servos import ModelSpec, Register
 
 Clock = Callable[[], float]
 

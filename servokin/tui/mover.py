@@ -1,6 +1,6 @@
 """The jog's motion thread: while the UI runs, the one place that talks to the bus.
 
-A serial bus carries one transaction at a time, and an :class:`~servokin.arm.ArmController`
+A serial bus carries one transaction at a time, and an :class:`~servokin.controller.ArmController`
 is not meant to be shared between threads, so every read and write of a jog session happens
 in this thread: the moves the UI asks for, and, between moves, polls of the present pose and
 of the servos' hardware-error flags. The UI only ever reads :attr:`Mover.view`, an immutable

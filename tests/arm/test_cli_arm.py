@@ -147,7 +147,7 @@ def test_the_so100_arm_has_a_shipped_calibration_and_moves(capsys):
 
 
 def test_an_interrupted_move_says_how_the_arm_was_left(capsys, monkeypatch):
-    from servokin.arm import ArmController
+    from servokin.controller import ArmController
 
     def interrupted(self, *args, **kwargs):
         self.enable()                   # torque on, as a move under way has it

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from servokin.arm import ArmController
+from servokin.controller import ArmController
 from servokin.errors import (InvalidTargetError, ModelMismatchError, NoReplyError, SafetyError,
                              ServoHardwareError, UnreachableError)
 
@@ -144,7 +144,7 @@ def test_torque_refused_when_a_joint_is_outside_its_range(controller, sim, calib
 
 
 def test_connect_reports_a_missing_servo(thesis, calibration, sim, clock):
-    from servokin.buses.mock import MockBus
+    from servokin.sim.mockbus import MockBus
 
     sim.remove(sim.servo(2))
     bus = MockBus(protocol=calibration.protocol, baud=calibration.baud, sim_bus=sim).open()
@@ -154,8 +154,8 @@ def test_connect_reports_a_missing_servo(thesis, calibration, sim, clock):
 
 
 def test_connect_reports_a_model_mismatch(thesis, calibration, sim, clock):
-    from servokin.buses import tables
-    from servokin.buses.mock import MockBus
+    from servokin import servos as tables
+    from servokin.sim.mockbus import MockBus
     from servokin.sim.servo import SimServo
 
     if calibration.protocol == "dxl2":
@@ -172,7 +172,7 @@ def test_connect_reports_a_model_mismatch(thesis, calibration, sim, clock):
 
 
 def test_connect_reports_a_hardware_fault(thesis, calibration, sim, clock):
-    from servokin.buses.mock import MockBus
+    from servokin.sim.mockbus import MockBus
 
     sim.servo(3).inject_fault("overload")
     bus = MockBus(protocol=calibration.protocol, baud=calibration.baud, sim_bus=sim).open()

@@ -16,8 +16,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from servokin.arm import ArmController
-from servokin.buses import tables
+from servokin.controller import ArmController
+from servokin import servos as tables
 from servokin.calibration import load_calibration
 from servokin.errors import InvalidTargetError, UnreachableError
 from servokin.kinematics import SOLVERS

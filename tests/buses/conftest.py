@@ -11,8 +11,8 @@ import itertools
 
 import pytest
 
-from servokin.buses import tables
-from servokin.buses.base import open_bus
+from servokin import servos as tables
+from servokin.buses.factory import open_bus
 from servokin.sim import BUSES, FaultConfig, SimBus, SimServo
 
 FAST_MS = 1

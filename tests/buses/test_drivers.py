@@ -9,8 +9,8 @@ import time
 import pytest
 import serial
 
-from servokin.buses import tables
-from servokin.buses.base import open_bus
+from servokin import servos as tables
+from servokin.buses.factory import open_bus
 from servokin.buses.dynamixel import DynamixelBus
 from servokin.buses.feetech import FeetechBus
 from servokin.errors import (BusError, CommunicationError, NoReplyError, PortError,
@@ -286,7 +286,7 @@ def test_sim_adapter_latency_option_sets_the_drivers_wait(protocol):
     bus = open_bus(f"sim://?protocol={protocol}&latency-ms=16", protocol)
     assert bus.latency_ms == 16
     assert bus.read_positions([1, 2, 3])
-    from servokin.buses.base import SIM_LATENCY_MS
+    from servokin.sim.protocol_sim import SIM_LATENCY_MS
 
     fast = open_bus(f"sim://?protocol={protocol}", protocol, retries=0)
     assert fast.latency_ms == SIM_LATENCY_MS < 16   # a missing servo costs ~3 ms, not 34

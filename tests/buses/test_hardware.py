@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from servokin.buses.base import open_bus
+from servokin.buses.factory import open_bus
 from servokin.errors import PortError
 
 pytestmark = pytest.mark.hardware

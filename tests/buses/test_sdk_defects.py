@@ -15,7 +15,7 @@ import pytest
 import scservo_sdk
 from scservo_sdk import scservo_def
 
-from servokin.buses import tables
+from servokin import servos as tables
 from servokin.buses.dynamixel import DynamixelBus
 from servokin.buses.feetech import FeetechBus
 from servokin.errors import CommunicationError, NoReplyError, PortError, ServokinError

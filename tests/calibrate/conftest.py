@@ -9,7 +9,7 @@ import pytest
 from helpers import THESIS_XL430, make_controller, make_sim
 from servokin.calibration import Calibration, JointCalibration, load_calibration
 from servokin.sim.servo import ManualClock
-from servokin.simhand import SimulatedHand
+from servokin.workflows.simulated_hand import SimulatedHand
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import servokin.cli.calibrate as calibrate_cli
-import servokin.simhand as simhand
+import servokin.workflows.simulated_hand as simhand
 from servokin.calibration import load_calibration
 from servokin.cli import main
 from servokin.kinematics import load_arm

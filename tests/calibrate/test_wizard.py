@@ -6,7 +6,8 @@ from __future__ import annotations
 import pytest
 
 from servokin.calibration import MIN_RANGE_TICKS
-from servokin.wizard import CalibrationRefused, CalibrationWizard, RangeSampler, measured_joint
+from servokin.workflows.calibration_wizard import (CalibrationRefused, CalibrationWizard,
+                                                   RangeSampler, measured_joint)
 
 
 class ScriptedPerson:

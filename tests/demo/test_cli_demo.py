@@ -112,7 +112,7 @@ def test_help_text(capsys):
 
 
 def test_ctrl_c_leaves_the_arm_holding_and_reports_the_interruption(run_cli, monkeypatch):
-    import servokin.demo as demo
+    import servokin.workflows.demo as demo
 
     real = demo.run_demo
 

@@ -7,7 +7,8 @@ import math
 
 import pytest
 
-from servokin.demo import DEFAULT_SOLVERS, ball_path, centre_pose_deg, run_demo, summarise
+from servokin.workflows.demo import (DEFAULT_SOLVERS, ball_path, centre_pose_deg, run_demo,
+                                     summarise)
 
 
 def test_path_is_a_closed_reachable_loop_of_the_asked_size(thesis, calibration):
@@ -84,7 +85,7 @@ def test_a_solver_that_does_not_converge_moves_nothing(controller):
 
 
 def test_summary_counts_and_medians():
-    from servokin.demo import DemoRow
+    from servokin.workflows.demo import DemoRow
 
     def row(index, solver, iterations, converged=True, error=0.001):
         return DemoRow(index=index, target=(0, 0, 0), solver=solver, iterations=iterations,

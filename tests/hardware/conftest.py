@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from servokin import adapters
+from servokin.workflows import adapters
 from servokin.sim import BUSES
 
 

@@ -7,11 +7,11 @@ import json
 
 import pytest
 
-from servokin import doctor as doctor_module
+from servokin.workflows import doctor as doctor_module
 from servokin.calibration import load_calibration
 from servokin.cli import main
-from servokin.doctor import Doctor, judge_round_trip, wire_time_s
-from servokin.probe import BusOpener, opener_for
+from servokin.workflows.doctor import Doctor, judge_round_trip, wire_time_s
+from servokin.workflows.probe import BusOpener, opener_for
 from servokin.resources import resolve
 from servokin.sim import BUSES
 
@@ -279,7 +279,7 @@ def test_a_fast_adapter_passes(capsys):
 
 
 def test_a_port_that_does_not_open_lists_what_is_there(capsys, computer, monkeypatch):
-    from servokin import adapters
+    from servokin.workflows import adapters
 
     computer.ports(u2d2())
     host = computer.host()

@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-from servokin import adapters
+from servokin.workflows import adapters
 from servokin.cli import main
 
 from .conftest import FakePortInfo, arduino, ch340, cp210x, ftdi, u2d2

@@ -11,13 +11,13 @@ from contextlib import contextmanager
 
 import pytest
 
-from servokin.buses.base import open_bus
+from servokin.buses.factory import open_bus
 from servokin.calibration import load_calibration
 from servokin.cli import main
 from servokin.errors import PortError
-from servokin.probe import BusOpener, opener_for
+from servokin.workflows.probe import BusOpener, opener_for
 from servokin.resources import resolve
-from servokin.servo_setup import SetupFailed, SetupProblem, run_setup
+from servokin.workflows.setup import SetupFailed, SetupProblem, run_setup
 from servokin.sim import BUSES
 
 XL430 = "calibration/thesis-arm-xl430.toml"

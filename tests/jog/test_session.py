@@ -322,8 +322,8 @@ def test_quitting_in_the_middle_of_a_move_stops_it_at_once_and_holds_there(thesi
     arm holding where it got to, not at the goal."""
     import time
 
-    from servokin.arm import ArmController
-    from servokin.buses.mock import MockBus
+    from servokin.controller import ArmController
+    from servokin.sim.mockbus import MockBus
 
     sim = make_sim(calibration, time.monotonic, start_deg=(0.0, 0.0, 60.0))
     bus = MockBus(protocol=calibration.protocol, baud=calibration.baud, sim_bus=sim,
@@ -359,8 +359,8 @@ def test_key_repeat_never_drives_a_joint_faster_than_the_speed_limit(thesis, cal
     its own schedule, which is its way of keeping the average speed."""
     import time
 
-    from servokin.arm import ArmController
-    from servokin.buses.mock import MockBus
+    from servokin.controller import ArmController
+    from servokin.sim.mockbus import MockBus
 
     sim = make_sim(calibration, time.monotonic, start_deg=(0.0, 0.0, 30.0))
     bus = MockBus(protocol=calibration.protocol, baud=calibration.baud, sim_bus=sim,

@@ -14,7 +14,7 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")   # before anything import
 
 import pytest  # noqa: E402
 
-from servokin.arm import Sample  # noqa: E402
+from servokin.controller import Sample  # noqa: E402
 from servokin.kinematics import load_arm  # noqa: E402
 
 ARM_FILE = "calibration/thesis-arm.toml"

@@ -15,9 +15,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from servokin.arm import ArmController
-from servokin.buses import tables
-from servokin.buses.mock import MockBus
+from servokin.controller import ArmController
+from servokin import servos as tables
+from servokin.sim.mockbus import MockBus
 from servokin.calibration import load_calibration
 from servokin.cli import build_parser, main
 from servokin.cli.liveplot import check_plot_options

@@ -200,7 +200,7 @@ def test_a_plot_that_cannot_start_says_why(tmp_path):
 
 
 def test_importing_servokin_and_the_plot_handle_imports_no_qt():
-    code = ("import sys, servokin, servokin.arm, servokin.plot, servokin.cli.liveplot, "
+    code = ("import sys, servokin, servokin.controller, servokin.plot, servokin.cli.liveplot, "
             "servokin.cli.plot, servokin.cli\n"
             "servokin.cli.build_parser()\n"
             "heavy = sorted(m for m in sys.modules if m.split('.')[0] in "

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 
 import servokin.cli.poses as poses_cli
-import servokin.simhand as simhand
+import servokin.workflows.simulated_hand as simhand
 from servokin.cli import main
-from servokin.keyframes import load_keyframes
+from servokin.workflows.keyframes import load_keyframes
 
 from helpers import json_lines, run_cli, spy_on_controllers
 
@@ -208,7 +208,7 @@ def test_record_on_sim_port(run, tmp_path):
 
 
 def test_ctrl_c_while_recording_saves_what_was_captured(run, tmp_path, monkeypatch):
-    from servokin.keyframes import Recorder
+    from servokin.workflows.keyframes import Recorder
 
     real = Recorder.capture
 
@@ -226,7 +226,7 @@ def test_ctrl_c_while_recording_saves_what_was_captured(run, tmp_path, monkeypat
 
 
 def test_ctrl_c_before_any_keyframe_writes_nothing(run, tmp_path, monkeypatch):
-    from servokin.keyframes import Recorder
+    from servokin.workflows.keyframes import Recorder
 
     def ctrl_c(self, **kw):
         raise KeyboardInterrupt

@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 from servokin.errors import ConfigError
-from servokin.keyframes import (Keyframe, KeyframeFile, check_in_range, dumps_keyframes,
-                                load_keyframes, out_of_range, parse_keyframes, save_keyframes)
+from servokin.workflows.keyframes import (Keyframe, KeyframeFile, check_in_range,
+                                          dumps_keyframes, load_keyframes, out_of_range,
+                                          parse_keyframes, save_keyframes)
 
 WALK = "thesis-arm-walk.keyframes.toml"
 

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from servokin.keyframes import Keyframe, KeyframeFile, Recorder, load_keyframes, play
+from servokin.workflows.keyframes import Keyframe, KeyframeFile, Recorder, load_keyframes, play
 
 
 def frames_of(*poses, smooth=False, **timing):

@@ -4,7 +4,7 @@ Ctrl-C) before the error; it was all lost."""
 from __future__ import annotations
 
 from servokin.cli import main
-from servokin.keyframes import load_keyframes
+from servokin.workflows.keyframes import load_keyframes
 
 
 def test_a_lost_port_keeps_the_keyframes_captured_so_far(tmp_path, capsys):

@@ -7,7 +7,7 @@ import os
 import signal
 import threading
 
-from servokin.buses.base import open_bus
+from servokin.buses.factory import open_bus
 from servokin.cli import main
 
 PORT = "sim://qa-sigterm?protocol=dxl2"  # named: the same servos when opened again

@@ -7,7 +7,7 @@ import random
 
 import pytest
 
-from servokin.buses import tables
+from servokin import servos as tables
 from servokin.sim import SimBus, SimServo
 from servokin.sim.framing import (crc16, crc16_bitwise, extract_p1, extract_p2, p1_checksum,
                                   p1_packet, p2_packet, stuff, unstuff)

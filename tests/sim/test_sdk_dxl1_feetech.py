@@ -8,7 +8,7 @@ import dynamixel_sdk as dsdk
 import pytest
 import scservo_sdk as ssdk
 
-from servokin.buses import tables
+from servokin import servos as tables
 from servokin.sim.framing import p1_packet
 
 from .conftest import dxl, scs

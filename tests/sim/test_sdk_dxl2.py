@@ -7,7 +7,7 @@ import time
 import dynamixel_sdk as sdk
 import pytest
 
-from servokin.buses import tables
+from servokin import servos as tables
 from servokin.sim import BUSES, SimBus, SimServo
 from servokin.sim.framing import p2_packet
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from servokin.buses import tables
+from servokin import servos as tables
 from servokin.sim import ManualClock, Refused, SimServo
 
 

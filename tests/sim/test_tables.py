@@ -8,9 +8,9 @@ import dataclasses
 import pytest
 from hypothesis import given, strategies as st
 
-from servokin.buses import tables
-from servokin.buses.tables import (MODELS, Register, decode_sign_magnitude,
-                                   encode_sign_magnitude, model, model_by_number)
+from servokin import servos as tables
+from servokin.servos import (MODELS, Register, decode_sign_magnitude, encode_sign_magnitude,
+                             model, model_by_number)
 
 
 def test_sign_magnitude_reference_vectors():
@@ -149,7 +149,7 @@ def test_register_validation():
 def test_importing_buses_and_tables_imports_no_sdk():
     import subprocess
     import sys
-    code = ("import sys, servokin.buses, servokin.buses.tables; "
+    code = ("import sys, servokin.buses, servokin.servos; "
             "print([m for m in sys.modules if m.split('.')[0] in "
             "('serial', 'dynamixel_sdk', 'scservo_sdk')])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -10,7 +10,8 @@ import dynamixel_sdk
 import pytest
 import serial
 
-from servokin.buses import ports, tables
+from servokin.buses import ports
+from servokin import servos as tables
 from servokin.sim import BUSES, OptionError, SimBus, SimServo
 from servokin.sim.protocol_sim import URL_FORM, parse_url
 

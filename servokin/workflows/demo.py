@@ -28,7 +28,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Iterable, Sequence
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 Point = tuple[float, float, float]
 
@@ -167,10 +167,10 @@ def run_demo(controller, targets: Iterable[Sequence[float]], *,
     """Solve each target with each solver in turn from the same start pose, move the arm to
     each converged answer, and return (and pass to ``on_row``) one row per solve.
 
-    ``controller`` is a connected :class:`~servokin.arm.ArmController`; its clock paces the
+    ``controller`` is a connected :class:`~servokin.controller.ArmController`; its clock paces the
     moves (inject one to run in simulated time); ``timer`` times the solves only.
     """
-    from .kinematics import solve
+    from ..kinematics import solve
 
     arm = controller.arm
     names = arm.joint_names

@@ -32,10 +32,11 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, ContextManager, Iterator, Protocol, Sequence
 
-from .buses import tables
-from .buses.base import Progress, ServoInfo
-from .calibration import Calibration
-from .errors import BusError, CommunicationError, ConfigError, ServokinError, UsageError
+from .. import servos as tables
+from ..buses.interface import Progress
+from ..buses.status import ServoInfo
+from ..calibration import Calibration
+from ..errors import BusError, CommunicationError, ConfigError, ServokinError, UsageError
 from .probe import (FACTORY_ID, ID_RANGES, BusOpener, SearchResult, bauds_for, describe,
                     factory_baud, info_json, plan, protocol_order, search, second_servo,
                     total_pings)
@@ -449,12 +450,12 @@ class NewServoBench:
     Each time a joint's servo is "connected", the previous servo is unplugged and a brand-new
     one of the joint's model is plugged in: id 1, the model's factory rate, resting a little
     off centre (two real servos never sit at the same tick). ``buses`` are the simulated buses
-    (one per protocol) to give :func:`servokin.probe.opener_for`.
+    (one per protocol) to give :func:`servokin.workflows.probe.opener_for`.
     """
 
     def __init__(self, calibration: Calibration, *,
                  clock: Callable[[], float] = time.monotonic) -> None:
-        from .sim.bus import SimBus
+        from ..sim.bus import SimBus
 
         self.protocol = calibration.protocol
         self.buses = {self.protocol: SimBus(self.protocol, [])}
@@ -467,7 +468,7 @@ class NewServoBench:
         return self.buses[self.protocol]
 
     def connect(self, target: JointTarget) -> None:
-        from .sim.servo import SimServo
+        from ..sim.servo import SimServo
 
         if target.joint == self._joint:
             return   # asked again for the same joint: the same servo is still plugged in

@@ -34,11 +34,11 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
-from .errors import ConfigError
-from .calibration import joints_mismatch
-from .fileio import atomic_write_text, read_toml
-from .fileio import toml_string as _toml_string
-from .resources import resolve
+from ..errors import ConfigError
+from ..calibration import joints_mismatch
+from ..fileio import atomic_write_text, read_toml
+from ..fileio import toml_string as _toml_string
+from ..resources import resolve
 
 _TOP_KEYS = ("arm", "joints", "smooth", "keyframes")
 _FRAME_KEYS = ("name", "pose_deg", "time_s", "hold_s")

@@ -27,10 +27,11 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 from . import adapters
-from .buses import tables
-from .buses.base import Bus, ServoInfo
-from .calibration import Calibration
-from .errors import CommunicationError, PortError, ServokinError
+from .. import servos
+from ..buses.interface import Bus
+from ..buses.status import ServoInfo
+from ..calibration import Calibration
+from ..errors import CommunicationError, PortError, ServokinError
 from .probe import (FACTORY_ID, BusOpener, bauds_for, describe, info_json, plan, protocol_order,
                     search, second_servo, total_pings)
 
@@ -121,7 +122,7 @@ class Doctor:
 
     ``confirm(question)`` asks whether to reboot a servo (None: never ask; ``fix`` reboots
     without asking). ``timer`` times the reads, ``sleep`` waits for a rebooted servo; ``host``
-    is how the operating system is asked about ports (:class:`servokin.adapters.Host`).
+    is how the operating system is asked about ports (:class:`servokin.workflows.adapters.Host`).
     """
 
     def __init__(self, calibration: Calibration, opener: BusOpener, *,
@@ -312,7 +313,7 @@ class Doctor:
                                 "connect the servo it names",
                            data={"model": info.model, "expected": joint.spec.name}))
             if info.model is not None:
-                spec = tables.model(info.model)
+                spec = servos.model(info.model)
                 bus.set_model(joint.servo_id, spec)
                 usable.append((joint, spec))   # its own limits still tell its health
         return usable

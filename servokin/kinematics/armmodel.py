@@ -18,7 +18,7 @@ from .analytic import ClosedForm
 from .chain import BASE_FRAME, Chain, joint_frame, point_in_frame
 from .checks import check_angles, check_point, check_vector
 from .constants import FAR_PROXY_REACH
-from .model import BASE, ArmSpec, read_arm_spec
+from .description import BASE, ArmSpec, read_arm_spec
 
 Point = tuple[float, float, float]
 

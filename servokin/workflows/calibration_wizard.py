@@ -1,6 +1,6 @@
 """The calibration wizard's steps, without a terminal.
 
-A person (or, on ``mock://``, a :class:`~servokin.simhand.SimulatedHand`) moves the arm with
+A person (or, on ``mock://``, a :class:`~servokin.workflows.simulated_hand.SimulatedHand`) moves the arm with
 its torque off while the wizard reads the servos:
 
 1. torque off;
@@ -29,8 +29,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping, Protocol
 
-from .calibration import MIN_RANGE_TICKS, Calibration, JointCalibration
-from .errors import UsageError
+from ..calibration import MIN_RANGE_TICKS, Calibration, JointCalibration
+from ..errors import UsageError
 
 SAMPLE_HZ = 50.0            # readings per second during the range step
 MIN_MOVE_DEG = 2.0          # the direction step needs at least this much movement
@@ -135,7 +135,7 @@ def _axis_words(axis) -> str:
 
 class CalibrationWizard:
     """The steps of the module docstring for the arm of ``controller`` (a connected
-    :class:`~servokin.arm.ArmController`)."""
+    :class:`~servokin.controller.ArmController`)."""
 
     def __init__(self, controller, io: WizardIO, *, sample_hz: float = SAMPLE_HZ,
                  direction_tries: int = DIRECTION_TRIES) -> None:

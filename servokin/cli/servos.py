@@ -120,7 +120,7 @@ def register(subparsers, common) -> None:
 # -- scan ---------------------------------------------------------------------------------
 
 def _bauds_for(protocol: str, choice: str | None, default: int) -> list[int]:
-    from ..buses import tables
+    from .. import servos as tables
 
     if choice is None:
         return [default]
@@ -165,7 +165,7 @@ def run_scan(args) -> int:
             finally:
                 bus.close()
             done_before += len(ids)
-    from ..probe import merge_aliases
+    from ..workflows.probe import merge_aliases
 
     # a Feetech servo also answers a Protocol 1.0 ping (as "unknown model 3"): one servo
     found = merge_aliases(found)

@@ -5,7 +5,7 @@ a new servo ships at id 1 and a factory baud rate (57600 for X series, 1 Mbps fo
 STS3215), a servo set up for another arm sits wherever that arm wanted it. A servo listening at
 another rate never answers (it hears noise), so the only way to find it is to try each rate.
 
-* :class:`BusOpener` opens a :class:`~servokin.buses.base.Bus` on one port at any protocol and
+* :class:`BusOpener` opens a :class:`~servokin.buses.interface.Bus` on one port at any protocol and
   rate, one at a time (a serial port has one rate at a time). Through it the simulated ports
   keep their servos across re-opening: ``mock://`` shares one in-memory simulated bus per
   protocol, and a ``sim://`` URL without a name is given one, so a servo whose rate was changed
@@ -27,9 +27,11 @@ import urllib.parse
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Mapping, Sequence
 
-from .buses import tables
-from .buses.base import DEFAULT_RETRIES, Bus, Progress, ServoInfo, open_bus
-from .errors import CommunicationError, NoReplyError, UsageError
+from .. import servos as tables
+from ..buses.interface import DEFAULT_RETRIES, Bus, Progress
+from ..buses.status import ServoInfo
+from ..buses.factory import open_bus
+from ..errors import CommunicationError, NoReplyError, UsageError
 
 #: ids that exist on each protocol (Protocol 2.0 reserves 253; 254 is broadcast everywhere)
 ID_RANGES = {"dxl2": range(0, 253), "dxl1": range(0, 254), "feetech": range(0, 254)}
@@ -62,7 +64,7 @@ class BusOpener:
     """Opens buses on one ``port`` at any protocol and rate.
 
     ``open_bus`` is the bus factory (injectable in tests: any callable with the signature of
-    :func:`servokin.buses.base.open_bus`); ``bus_options[protocol]`` are extra keywords for it
+    :func:`servokin.buses.factory.open_bus`); ``bus_options[protocol]`` are extra keywords for it
     (``{"sim_bus": ...}`` for ``mock://``). Use :func:`opener_for` for the usual cases.
     """
 
@@ -104,12 +106,12 @@ def opener_for(port: str, *, sim_buses: Mapping[str, object] | None = None,
       (``{protocol: SimBus}``); a protocol without one gets an empty bus (nobody answers).
     * ``sim://?options`` (no name): published under a fresh name for the opener's lifetime,
       so every re-opening reaches the same simulated servos; ``sim://NAME?...`` as it is.
-      Either way a ``latency-ms`` option sets the bus's reply timeout to match.
+      Either way the open port tells the driver its ``latency-ms`` (the reply timeout).
     * anything else (a device, ``socket://``...): as it is.
     """
     text = str(port)
     if text.startswith("mock://"):
-        from .sim.bus import SimBus
+        from ..sim.bus import SimBus
 
         buses = dict(sim_buses or {})
         for protocol in tables.PROTOCOLS:
@@ -118,37 +120,17 @@ def opener_for(port: str, *, sim_buses: Mapping[str, object] | None = None,
                          bus_options={p: {"sim_bus": b} for p, b in buses.items()})
     parts = urllib.parse.urlsplit(text)
     if parts.scheme.lower() == "sim":
-        options = _sim_bus_options(parts.query)
         if parts.netloc:
-            return BusOpener(text, open_bus=open_bus, retries=retries, bus_options=options)
-        from .sim import BUSES
+            return BusOpener(text, open_bus=open_bus, retries=retries)
+        from ..sim import BUSES
 
         name = f"{purpose}-{next(_names)}"
         while name in BUSES:
             name = f"{purpose}-{next(_names)}"
         named = urllib.parse.urlunsplit(("sim", name, parts.path, parts.query, ""))
         return BusOpener(named, open_bus=open_bus, retries=retries, label=text,
-                         bus_options=options, cleanup=lambda: BUSES.remove(name))
+                         cleanup=lambda: BUSES.remove(name))
     return BusOpener(text, open_bus=open_bus, retries=retries)
-
-
-def _sim_bus_options(query: str) -> dict[str, dict]:
-    """Bus options for a ``sim://`` URL: with ``latency-ms=N`` (a simulated adapter whose
-    latency timer is N ms) the driver waits for replies as long as it does on a real adapter
-    whose latency timer it reads from the kernel; otherwise it would give up before the reply
-    came and take the late reply as the answer to the next request."""
-    from .buses.base import SIM_LATENCY_MS
-
-    for key, value in urllib.parse.parse_qsl(query, keep_blank_values=True):
-        if key.strip().lower() != "latency-ms":
-            continue
-        try:
-            latency = float(value)
-        except ValueError:
-            return {}    # the sim:// handler reports the bad value when the port opens
-        if latency > SIM_LATENCY_MS:
-            return {p: {"latency_ms": min(latency, 1000.0)} for p in tables.PROTOCOLS}
-    return {}
 
 
 # -- searching ------------------------------------------------------------------------------

@@ -24,7 +24,8 @@ import time
 from dataclasses import dataclass, replace
 from typing import Callable, Iterable, Mapping, Sequence
 
-from .buses.base import Bus, open_bus
+from .buses.interface import Bus
+from .buses.factory import open_bus
 from .calibration import Calibration
 from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelMismatchError,
                      NoReplyError, SafetyError, ServokinError, UnreachableError)

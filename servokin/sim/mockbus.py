@@ -16,11 +16,12 @@ import time
 from typing import Callable, Mapping
 
 from ..errors import PortError
-from ..sim.bus import SimBus
-from ..sim.servo import Refused as SimRefused
-from ..sim.servo import SimServo
-from . import tables
-from .base import DEFAULT_BAUD, DEFAULT_RETRIES, P2_ALERT_WORDS, Bus, Refused, TransientFault
+from .bus import SimBus
+from .servo import Refused as SimRefused
+from .servo import SimServo
+from .. import servos as tables
+from ..buses.interface import DEFAULT_BAUD, DEFAULT_RETRIES, Bus, Refused, TransientFault
+from ..buses.status import P2_ALERT_WORDS
 
 # What a refusal means, in words (the simulator's reasons).
 _REFUSAL_WORDS = {

@@ -1,0 +1,483 @@
+"""The bus interface: one abstract :class:`Bus`, one subclass per vendor (and the simulator's
+mock bus, found through :mod:`servokin.buses.factory`).
+
+A bus knows protocols and control tables, not arms: it reads and writes registers *by name*
+(the names of :mod:`servokin.servos`, the same on every model) on servos by id. What is
+common to every vendor lives here: retries, turning failures into one clear error, scanning,
+status decoding, the order of steps for changing an id or a baud rate. A subclass provides
+the few primitives (``_open``, ``_close``, ``_ping``, ``_read``, ``_write`` and, where the
+protocol has them, ``_sync_read``, ``_sync_write``, ``_reboot``).
+
+Failures of one transaction are reported by the primitives as
+
+* :class:`TransientFault`: no reply, a garbled or late reply. Retried ``retries`` times
+  (default 2); what is left becomes a :class:`~servokin.errors.NoReplyError` or
+  :class:`~servokin.errors.CommunicationError` naming the servo, the port, the instruction and
+  the cause, with a hint at the likely reasons.
+* :class:`Refused`: the servo answered with an error (e.g. an EEPROM write while torque is on).
+  Not retried: the same request would be refused again.
+* :class:`~servokin.errors.PortError`: the port is gone (adapter unplugged). Not retried; the
+  bus is marked closed so that later calls fail at once instead of hanging.
+
+Hardware faults a servo reports *in its status packets* (the Protocol 2.0 alert bit, the
+Protocol 1.0 error flags for voltage, heat and load, the Feetech status byte) do not make a
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Callable, ClassVar, Iterable, Mapping
+
+from .. import servos
+from ..errors import (BusError, CommunicationError, NoReplyError, PortError, ServoHardwareError,
+                      UsageError)
+from .status import ServoInfo, ServoStatus
+
+DEFAULT_RETRIES = 2
+DEFAULT_BAUD = 1_000_000
+
+Progress = Callable[[int, int], None]  # (done, total)
+
+
+class TransientFault(Exception):
+    """A transaction failed in a way worth retrying; ``cause`` says how, in words.
+    ``servo_id`` names the servo that failed when the transaction addressed several (a sync
+    read), so that the final error can name it."""
+
+    def __init__(self, cause: str, *, servo_id: int | None = None) -> None:
+        super().__init__(cause)
+        self.cause = cause
+        self.servo_id = servo_id
+
+
+class Refused(Exception):
+    """The servo answered, with an error status; ``cause`` says which, in words."""
+
+    def __init__(self, cause: str) -> None:
+        super().__init__(cause)
+        self.cause = cause
+
+
+
+def no_reply_hint(servo_id: int, baud: int) -> str:
+    return (f"check that the servo has power, that it is at id {servo_id} and {baud} bps "
+            "(`servokin scan --baud all --protocol all` finds it at any id, rate and protocol), "
+            "and the cable")
+
+
+class Bus(abc.ABC):
+    """A serial bus of servos of one protocol.
+
+    ``port`` is a device path or pyserial URL (opened through ``serial.serial_for_url``:
+    ``/dev/ttyUSB0``, ``COM3``, ``sim://...``, ``socket://host:port``, ``spy://...``).
+    ``models`` tells which model sits at which id (``{1: "XL430-W250"}``); a servo that is
+    not named there is taken to be the protocol's default model until a ping says otherwise.
+    """
+
+    #: the protocols a subclass can speak
+    protocols: ClassVar[tuple[str, ...]] = servos.PROTOCOLS
+
+    def __init__(self, port: str, *, protocol: str, baud: int = DEFAULT_BAUD,
+                 retries: int = DEFAULT_RETRIES,
+                 models: Mapping[int, str | servos.ModelSpec] | None = None) -> None:
+        if protocol not in self.protocols:
+            raise UsageError(f"{type(self).__name__} speaks {', '.join(self.protocols)}, "
+                             f"not {protocol!r}")
+        self.protocol = protocol
+        if retries < 0:
+            raise UsageError(f"retries must be 0 or more, not {retries}")
+        self.port = str(port)
+        self.baud = int(baud)
+        self.retries = int(retries)
+        self._models: dict[int, servos.ModelSpec] = {}
+        for servo_id, spec in (models or {}).items():
+            self.set_model(servo_id, spec)
+        self._open_now = False
+        # Hardware faults seen in the latest status packet of each servo (see _note_faults).
+        self._reported: dict[int, tuple[str, ...]] = {}
+        # Counters for campaigns and `status`: transactions (attempts), retried (attempts
+        # after the first), recovered (transactions that succeeded after a transient fault),
+        # transient (transient faults seen), failed (transactions that ended in an error).
+        self.stats = {"transactions": 0, "retried": 0, "recovered": 0, "transient": 0,
+                      "failed": 0}
+
+    # -- lifecycle ----------------------------------------------------------------------
+
+    def open(self) -> "Bus":
+        if not self._open_now:
+            self._open()
+            self._open_now = True
+        return self
+
+    def close(self) -> None:
+        """Close the port. Safe to call twice, and after the port vanished."""
+        if self._open_now:
+            self._open_now = False
+            self._close()
+
+    def reopen(self, *, baud: int | None = None) -> "Bus":
+        """Close and open again, at ``baud`` when given (after :meth:`change_baud`, or after
+        the adapter was plugged back in)."""
+        if baud is not None:
+            self._check_baud(int(baud))
+        self.close()
+        if baud is not None:
+            self.baud = int(baud)
+        return self.open()
+
+    @property
+    def is_open(self) -> bool:
+        return self._open_now
+
+    def __enter__(self) -> "Bus":
+        return self.open()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.port!r}, protocol={self.protocol}, baud={self.baud})"
+
+    #: Bit rates the bus can be opened at (None: any the servos have).
+    supported_bauds: ClassVar[tuple[int, ...] | None] = None
+
+    def _check_baud(self, bps: int) -> None:
+        if self.supported_bauds is not None and bps not in self.supported_bauds:
+            raise UsageError(f"{type(self).__name__} cannot open a port at {bps} bps; it can: "
+                             + ", ".join(str(b) for b in self.supported_bauds))
+
+    # -- models -------------------------------------------------------------------------
+
+    def set_model(self, servo_id: int, spec: str | servos.ModelSpec) -> None:
+        spec = servos.model(spec) if isinstance(spec, str) else spec
+        if spec.protocol != self.protocol:
+            raise UsageError(f"servo {servo_id}: a {spec.name} speaks {spec.protocol}, "
+                             f"not {self.protocol}")
+        self._models[servo_id] = spec
+
+    def spec(self, servo_id: int) -> servos.ModelSpec:
+        spec = self._models.get(servo_id)
+        if spec is None:
+            spec = servos.model(servos.DEFAULT_MODELS[self.protocol])
+        return spec
+
+    def register(self, servo_id: int, name: str) -> servos.Register:
+        spec = self.spec(servo_id)
+        if name not in spec:
+            raise UsageError(f"servo {servo_id} ({spec.name}) has no register {name!r}")
+        return spec.register(name)
+
+    # -- the retry and error policy -----------------------------------------------------
+
+    def _check_open(self) -> None:
+        if not self._open_now:
+            raise PortError(f"{self.port} is not open", port=self.port,
+                            hint="it was closed, or the adapter was unplugged; reconnect")
+
+    def _transact(self, servo_id: int | None, instruction: str, call: Callable[[], object], *,
+                  retries: int | None = None):
+        """Run one transaction with the retry policy; returns what ``call`` returns."""
+        self._check_open()
+        attempts = 1 + (self.retries if retries is None else retries)
+        faults: list[TransientFault] = []
+        stats = self.stats
+        for attempt in range(attempts):
+            stats["transactions"] += 1
+            if attempt:
+                stats["retried"] += 1
+            try:
+                result = call()
+            except TransientFault as fault:
+                stats["transient"] += 1
+                faults.append(fault)
+                continue
+            except Refused as refusal:
+                stats["failed"] += 1
+                raise CommunicationError(servo_id=servo_id, port=self.port,
+                                         instruction=instruction,
+                                         cause=f"the servo refused: {refusal.cause}") from None
+            except PortError:
+                stats["failed"] += 1
+                self._open_now = False
+                try:
+                    self._close()
+                except Exception:  # noqa: BLE001 - the port is already gone; closing is best effort
+                    pass
+                raise
+            if faults:
+                stats["recovered"] += 1
+            return result
+        stats["failed"] += 1
+        # A group transaction names the servo that failed, when it was always the same one.
+        culprits = {fault.servo_id for fault in faults}
+        if servo_id is None and len(culprits) == 1:
+            servo_id = culprits.pop()
+        causes = [fault.cause for fault in faults]
+        tries = f" ({attempts} tries)" if attempts > 1 else ""
+        if all(c == causes[0] for c in causes) and causes[0].startswith("no reply"):
+            raise NoReplyError(servo_id=servo_id, port=self.port, instruction=instruction,
+                               cause=causes[0] + tries,
+                               hint=no_reply_hint(servo_id, self.baud) if servo_id is not None
+                               else None)
+        raise CommunicationError(servo_id=servo_id, port=self.port, instruction=instruction,
+                                 cause="; ".join(dict.fromkeys(causes)) + tries,
+                                 hint="a noisy or loose cable, two servos at the same id, or "
+                                      "a return delay too long for the timeout")
+
+    # -- hardware faults reported in status packets ---------------------------------------
+
+    def _note_faults(self, servo_id: int, words: tuple[str, ...]) -> None:
+        """Record the hardware faults the latest status packet of ``servo_id`` reported
+        (empty: none). Drivers call this for every status packet they decode."""
+        if words:
+            self._reported[servo_id] = tuple(words)
+        elif servo_id in self._reported:
+            del self._reported[servo_id]
+
+    def reported_faults(self, servo_id: int) -> tuple[str, ...]:
+        """The hardware faults, in words, that the latest status packet from ``servo_id``
+        reported (the alert bit on Protocol 2.0 says only that there is one: read
+        :meth:`hardware_error` for which)."""
+        return self._reported.get(servo_id, ())
+
+    @property
+    def alerted_ids(self) -> tuple[int, ...]:
+        """The servos whose latest status packet reported a hardware fault: a cheap check
+        for a control loop, with no transaction."""
+        return tuple(sorted(self._reported))
+
+    # -- discovery ------------------------------------------------------------------------
+
+    def ping(self, servo_id: int, *, retries: int | None = None) -> ServoInfo | None:
+        """Who is at ``servo_id``, or None when nobody answers. A known model number also
+        teaches the bus which table to use for that id."""
+        try:
+            model_number, firmware = self._transact(
+                servo_id, "ping", lambda: self._ping(servo_id), retries=retries)
+        except NoReplyError:
+            return None
+        return self._info(servo_id, model_number, firmware)
+
+    def _info(self, servo_id: int, model_number: int, firmware: int | None) -> ServoInfo:
+        try:
+            spec = servos.model_by_number(model_number, self.protocol)
+        except KeyError:
+            name = None
+        else:
+            self._models.setdefault(servo_id, spec)
+            name = spec.name
+        return ServoInfo(servo_id=servo_id, model_number=model_number, model=name,
+                         firmware=firmware, protocol=self.protocol, baud=self.baud)
+
+    def scan(self, ids: Iterable[int], *, progress: Progress | None = None,
+             retries: int = 0) -> list[ServoInfo]:
+        """Ping each id once (no retries by default: a scan is many pings of empty ids).
+        A garbled answer means somebody is there: that id is pinged again with the bus's
+        retries before the scan gives up on it (and then raises, naming the id)."""
+        ids = list(ids)
+        found = []
+        for done, servo_id in enumerate(ids, 1):
+            try:
+                info = self.ping(servo_id, retries=retries)
+            except CommunicationError:
+                info = self.ping(servo_id)
+            if info is not None:
+                found.append(info)
+            if progress:
+                progress(done, len(ids))
+        return found
+
+    # -- registers ------------------------------------------------------------------------
+
+    def read(self, servo_id: int, name: str) -> int:
+        reg = self.register(servo_id, name)
+        return self._transact(servo_id, f"read {name}", lambda: self._read(servo_id, reg))
+
+    def write(self, servo_id: int, name: str, value: int) -> None:
+        reg = self.register(servo_id, name)
+        self._check_value(servo_id, reg, value)
+        self._transact(servo_id, f"write {name}={value}",
+                       lambda: self._write(servo_id, reg, int(value)))
+
+    def sync_read(self, name: str, ids: Iterable[int]) -> dict[int, int]:
+        """``{id: value}`` for every id; raises unless *every* servo answered (a missing servo
+        is never reported as a value)."""
+        ids = list(ids)
+        if not ids:
+            return {}
+        reg = self._group_register(name, ids)
+        return self._transact(ids[0] if len(ids) == 1 else None, f"sync read {name} {ids}",
+                              lambda: self._sync_read(reg, ids))
+
+    def sync_write(self, name: str, values: Mapping[int, int]) -> None:
+        if not values:
+            return
+        reg = self._group_register(name, list(values))
+        for servo_id, value in values.items():
+            self._check_value(servo_id, reg, value)
+        values = {i: int(v) for i, v in values.items()}
+        self._transact(None, f"sync write {name}", lambda: self._sync_write(reg, values),
+                       retries=0)
+
+    def reg_write(self, servo_id: int, name: str, value: int) -> None:
+        """Store a write in the servo without carrying it out (Reg Write); :meth:`action`
+        carries it out. The servo confirms the stored write as it does a write."""
+        reg = self.register(servo_id, name)
+        self._check_value(servo_id, reg, value)
+        self._transact(servo_id, f"reg write {name}={value}",
+                       lambda: self._reg_write(servo_id, reg, int(value)))
+
+    def action(self, servo_id: int | None = None) -> None:
+        """Carry out the registered writes: of one servo, or (``None``) of every servo at
+        once, with a broadcast that nobody answers. Not retried: a lost confirmation of an
+        Action that was carried out would make the retry fail."""
+        what = "action" if servo_id is None else f"action (servo {servo_id})"
+        self._transact(servo_id, what, lambda: self._action(servo_id), retries=0)
+
+    def _group_register(self, name: str, ids: list[int]) -> servos.Register:
+        regs = {self.register(i, name) for i in ids}
+        if len(regs) > 1:
+            raise UsageError(f"{name} is not at the same address on servos {ids}: "
+                             "read them one at a time")
+        return regs.pop()
+
+    def _check_value(self, servo_id: int, reg: servos.Register, value: int) -> None:
+        if not reg.writable:
+            raise UsageError(f"{reg.name} is read-only on servo {servo_id}")
+        low, high = reg.value_range
+        if (isinstance(value, bool) or int(value) != value or not reg.accepts(int(value))
+                or not low <= int(value) <= high):
+            raise UsageError(f"{value!r} is not a valid {reg.name} for servo {servo_id} "
+                             f"({self.spec(servo_id).name})")
+
+    # -- conveniences every caller wants ----------------------------------------------------
+
+    def read_positions(self, ids: Iterable[int]) -> dict[int, int]:
+        return self.sync_read("Present_Position", ids)
+
+    def write_goals(self, goals: Mapping[int, int]) -> None:
+        self.sync_write("Goal_Position", goals)
+
+    def set_torque(self, ids: Iterable[int], on: bool) -> None:
+        """Torque on or off for each id (one write each: the servo confirms every one)."""
+        for servo_id in ids:
+            self.write(servo_id, "Torque_Enable", 1 if on else 0)
+
+    def hardware_error(self, servo_id: int) -> int:
+        spec = self.spec(servo_id)
+        if "Hardware_Error_Status" in spec:
+            return self.read(servo_id, "Hardware_Error_Status")
+        return self._last_error_flags(servo_id)
+
+    def _last_error_flags(self, servo_id: int) -> int:
+        """Protocol 1.0 has no error register: the error flags of the latest status packet.
+        Subclasses that can see them override this."""
+        return 0
+
+    def status(self, servo_id: int) -> ServoStatus:
+        spec = self.spec(servo_id)
+        raw_load = None
+        if "Present_Load" in spec:
+            raw_load = self.read(servo_id, "Present_Load")
+        errors = self.hardware_error(servo_id)
+        volts = spec.register("Present_Voltage")
+        temp = spec.register("Present_Temperature")
+        load_reg = spec.registers.get("Present_Load")
+        return ServoStatus(
+            servo_id=servo_id, model=spec.name,
+            position_ticks=self.read(servo_id, "Present_Position"),
+            temperature_c=round(temp.to_physical(self.read(servo_id, "Present_Temperature")),
+                                3),
+            voltage_v=round(volts.to_physical(self.read(servo_id, "Present_Voltage")), 3),
+            load_pct=None if raw_load is None else round(load_reg.to_physical(raw_load), 3),
+            torque_on=bool(self.read(servo_id, "Torque_Enable")),
+            moving=bool(self.read(servo_id, "Moving")),
+            hardware_error=errors, faults=spec.fault_words(errors))
+
+    def check_healthy(self, servo_id: int) -> None:
+        """Raise :class:`ServoHardwareError` when the servo reports a hardware fault."""
+        errors = self.hardware_error(servo_id)
+        if errors:
+            spec = self.spec(servo_id)
+            words = spec.fault_words(errors)
+            raise ServoHardwareError(
+                f"servo {servo_id} on {self.port} reports: {', '.join(words)}",
+                servo_id=servo_id, faults=words,
+                hint=("once the cause is gone, `servokin doctor --fix` reboots it to clear it"
+                      if self.can_reboot
+                      else "power-cycle the servo once the cause is gone"))
+
+    # -- setting up servos ----------------------------------------------------------------
+
+    @property
+    def can_reboot(self) -> bool:
+        return type(self)._reboot is not Bus._reboot
+
+    def reboot(self, servo_id: int) -> None:
+        self._transact(servo_id, "reboot", lambda: self._reboot(servo_id))
+
+    def change_id(self, servo_id: int, new_id: int) -> None:
+        """Give the servo at ``servo_id`` the id ``new_id`` (torque goes off: ID is EEPROM)."""
+        reg = self.register(servo_id, "ID")
+        if not reg.accepts(new_id):
+            raise UsageError(f"{new_id} is not a valid id for a {self.spec(servo_id).name}")
+        if new_id != servo_id and self.ping(new_id) is not None:
+            raise UsageError(f"id {new_id} is already taken on {self.port}: "
+                             "connect only the servo you are setting up")
+        self.set_torque([servo_id], False)
+        self.write(servo_id, "ID", new_id)
+        self._models[new_id] = self._models.pop(servo_id, self.spec(servo_id))
+
+    def change_baud(self, servo_id: int, bps: int) -> None:
+        """Set the servo's baud rate. It answers at the new rate afterwards: reopen the bus at
+        ``bps`` to talk to it again."""
+        spec = self.spec(servo_id)
+        try:
+            code = spec.baud_code(bps)
+        except ValueError as error:
+            raise UsageError(str(error)) from None
+        # A rate this bus cannot open would leave the servo unreachable from here.
+        self._check_baud(int(bps))
+        self.set_torque([servo_id], False)
+        # No reply is expected to be reliable at the old rate once the servo switched.
+        self._transact(servo_id, f"write Baud_Rate={code}",
+                       lambda: self._write(servo_id, spec.register("Baud_Rate"), code),
+                       retries=0)
+
+    # -- primitives -------------------------------------------------------------------------
+
+    @abc.abstractmethod
+    def _open(self) -> None: ...
+
+    @abc.abstractmethod
+    def _close(self) -> None: ...
+
+    @abc.abstractmethod
+    def _ping(self, servo_id: int) -> tuple[int, int | None]:
+        """(model number, firmware or None); TransientFault when nobody answers."""
+
+    @abc.abstractmethod
+    def _read(self, servo_id: int, reg: servos.Register) -> int:
+        """The decoded value of ``reg``."""
+
+    @abc.abstractmethod
+    def _write(self, servo_id: int, reg: servos.Register, value: int) -> None:
+        """Write ``value`` (already validated) and wait for the servo's confirmation."""
+
+    def _sync_read(self, reg: servos.Register, ids: list[int]) -> dict[int, int]:
+        """Protocols without a group read fall back to one read per servo."""
+        return {servo_id: self._read(servo_id, reg) for servo_id in ids}
+
+    def _sync_write(self, reg: servos.Register, values: dict[int, int]) -> None:
+        for servo_id, value in values.items():
+            self._write(servo_id, reg, value)
+
+    def _reboot(self, servo_id: int) -> None:
+        raise BusError(f"{self.protocol} servos cannot be rebooted over the bus: "
+                       "power-cycle them instead")
+
+    def _reg_write(self, servo_id: int, reg: servos.Register, value: int) -> None:
+        raise BusError(f"{type(self).__name__} has no Reg Write")
+
+    def _action(self, servo_id: int | None) -> None:
+        raise BusError(f"{type(self).__name__} has no Action")

@@ -1,0 +1,359 @@
+"""The common ground of the two drivers over the vendor SDKs (``dynamixel_sdk``,
+``scservo_sdk``), whose port handlers are the same code: opening through
+:mod:`servokin.buses.ports`, the SDK's ``LATENCY_TIMER``, the guard around every SDK call (a
+vanished port becomes a :class:`~servokin.errors.PortError`, the SDK's sticky busy flag is
+reset), and the SDK defects worked around (:data:`WORKAROUNDS`). It imports no SDK.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, ClassVar, Iterable, Mapping
+
+from .. import servos
+from ..errors import BusError, PortError, PortURLError, UsageError
+from .interface import DEFAULT_BAUD, DEFAULT_RETRIES, Bus, TransientFault
+from .timing import SDK_LATENCY_MS, default_latency_ms
+
+#: The vendor SDKs' defects that :class:`SdkBus` subclasses work around. Each can be
+#: switched off (``workarounds=...``) only so that a test can show the defect it prevents.
+WORKAROUNDS = {
+    "flush-input": "discard stale input before every transaction (the Feetech SDK's "
+                   "clearPort only flushes output, so a late reply is taken as the next answer)",
+    "busy-flag": "reset the SDK's is_using flag after every transaction (an exception "
+                 "inside one leaves it set: 'port is in use' for ever after)",
+    "sync-read-check": "a sync read raises unless every servo answered with all its bytes "
+                       "(GroupSyncRead reports 0 for a servo it never heard)",
+    "byte-order": "set the Feetech SDK's process-wide byte order (SCS_END) before every "
+                  "transaction (any PacketHandler created elsewhere flips it)",
+    "error-decoding": "decode the whole status error byte (getRxPacketError names only the "
+                      "first bit, and on Protocol 2.0 hides the error number behind the "
+                      "alert bit)",
+    "action-status": "read the status of a unicast Protocol 2.0 Action (the SDK never does, "
+                     "and the reply is then taken as the answer to the next request)",
+}
+
+
+def port_errors() -> tuple[type[BaseException], ...]:
+    """The exceptions that mean the port itself failed (not a servo)."""
+    import serial
+
+    errors: list[type[BaseException]] = [serial.SerialException, OSError]
+    try:
+        import termios
+    except ImportError:  # Windows
+        pass
+    else:
+        errors.append(termios.error)  # tcflush on a pty whose other side is gone
+    return tuple(errors)
+
+
+
+def open_hint(port: str) -> str:
+    if port.lower().startswith(("sim://", "socket://", "rfc2217://", "loop://")):
+        return "check the URL"
+    return ("check that the adapter is plugged in and the path is right (ls /dev/ttyUSB* "
+            "/dev/ttyACM* on Linux; COM ports in the Device Manager on Windows), that you may "
+            "use it (Linux: the dialout group), and that no other program (brltty grabs CH340 "
+            "adapters) has it open")
+
+
+class SdkBus(Bus):
+    """A bus over a vendor SDK (``dynamixel_sdk``, ``scservo_sdk``): the parts both drivers
+    share. Their ``PortHandler`` is the same code in both SDKs.
+
+    ``latency_ms`` is what the SDK's module-global ``LATENCY_TIMER`` is set to before every
+    transaction of this bus (it is read at call time; the SDK waits 2 x it + 2 ms + the bytes'
+    time for a reply; default :func:`default_latency_ms`). ``workarounds`` are the names of
+    :data:`WORKAROUNDS` to apply (default: all that concern the subclass's SDK).
+
+    Subclasses set ``WORKAROUNDS`` and ``supported_bauds``, provide ``_make_port_handler``,
+    ``_sdk_module``, ``_sdk_port_module``, ``_comm``, ``packets`` (the SDK's packet handler) and
+    ``_status`` (the vendor's status byte); every exchange with the SDK goes through
+    :meth:`_guarded`. The primitives the two packet handlers share (ping, read, write, Reg
+    Write, sync read and write) are here, with hooks for where the vendors differ.
+    """
+
+    WORKAROUNDS: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, port: str, *, protocol: str, baud: int = DEFAULT_BAUD,
+                 retries: int = DEFAULT_RETRIES,
+                 models: Mapping[int, str | servos.ModelSpec] | None = None,
+                 latency_ms: float | None = None,
+                 workarounds: Iterable[str] | None = None) -> None:
+        super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
+        if latency_ms is not None:
+            try:
+                latency_ms = float(latency_ms)
+            except (TypeError, ValueError):
+                raise UsageError(f"latency_ms must be a number of milliseconds, "
+                                 f"not {latency_ms!r}") from None
+            if not 0 <= latency_ms <= 1000:
+                raise UsageError(f"latency_ms must be 0..1000 ms, not {latency_ms}")
+        # None: decided when the port is open (the port may know its adapter's latency).
+        self._latency_given = latency_ms
+        self.latency_ms = latency_ms if latency_ms is not None else float(SDK_LATENCY_MS)
+        wanted = set(self.WORKAROUNDS if workarounds is None else workarounds)
+        unknown = wanted - set(self.WORKAROUNDS)
+        if unknown:
+            raise UsageError(f"{type(self).__name__} has no workaround "
+                             f"{', '.join(sorted(unknown))}; it has: {', '.join(self.WORKAROUNDS)}")
+        self.workarounds = frozenset(wanted)
+        self._reset_busy = "busy-flag" in self.workarounds
+        self._port_failures = port_errors()
+        self._handler = None
+
+    # -- for subclasses -------------------------------------------------------------------
+
+    def _make_port_handler(self, port: str):
+        """A ``PortHandler`` of the SDK for ``port`` (through :mod:`servokin.buses.ports`)."""
+        raise NotImplementedError
+
+    _sdk_module = None       # the SDK's package (dynamixel_sdk, scservo_sdk)
+    _sdk_port_module = None  # the SDK's port_handler module (it holds LATENCY_TIMER)
+
+    def _before(self, handler, servo_id: int | None) -> Callable[[], None] | None:
+        """Hook run right before each transaction (Feetech: byte order, stale input); may
+        return a function that undoes it, run after the transaction."""
+        return None
+
+    # -- what the two SDKs' packet handlers share (same calls, same replies) -----------------
+
+    #: the SDK's communication results in words (a :class:`CommWords` of the subclass's SDK)
+    _comm: ClassVar["CommWords"]
+    #: arguments of the SDK's ``syncReadTx`` after the id list (dynamixel-sdk: fast_option)
+    _sync_read_tx_extra: ClassVar[tuple] = ()
+
+    def _status(self, servo_id: int, error: int) -> None:
+        """Decode the error byte of a status packet from ``servo_id`` (per vendor)."""
+        raise NotImplementedError
+
+    def _sdk_error_words(self, error: int) -> str:
+        """What the SDK's ``getRxPacketError`` says of a status error byte (the workaround
+        "error-decoding" off), without its ``[RxPacketError]`` prefix."""
+        return self.packets.getRxPacketError(error).replace("[RxPacketError] ", "").strip()
+
+    def _refuse_unsendable(self, reg: servos.Register, data: list[int], *,
+                           sync: bool = False) -> None:
+        """Hook: raise :class:`Refused` for a write the SDK would send mangled (Dynamixel
+        Protocol 2.0: no byte stuffing). ``data`` is the encoded value, or for a sync write
+        (``sync``) the id-and-bytes parameters."""
+
+    def _group_guard_id(self, ids: list[int]) -> int | None:
+        """The servo id a group transaction is run under (what :meth:`_before` is given)."""
+        return None
+
+    def _has_sync_read(self, ids: list[int]) -> bool:
+        """Whether the servos ``ids`` answer one sync read (else one read per servo)."""
+        return True
+
+    def _ping(self, servo_id: int) -> tuple[int, int | None]:
+        def exchange(port):
+            model_number, result, error = self.packets.ping(port, servo_id)
+            self._comm.check(result, servo_id)
+            self._status(servo_id, error)
+            return model_number
+
+        model_number = self._guarded(servo_id, exchange)
+        try:
+            spec = servos.model_by_number(model_number, self.protocol)
+        except KeyError:
+            return model_number, None
+        return model_number, self._read_with(servo_id, spec, spec.register("Firmware_Version"))
+
+    def _read(self, servo_id: int, reg: servos.Register) -> int:
+        return self._read_with(servo_id, self.spec(servo_id), reg)
+
+    def _read_with(self, servo_id: int, spec: servos.ModelSpec, reg: servos.Register) -> int:
+        def exchange(port):
+            data, result, error = self.packets.readTxRx(port, servo_id, reg.address, reg.size)
+            self._comm.check(result, servo_id)
+            self._status(servo_id, error)
+            return data
+
+        data = self._guarded(servo_id, exchange)
+        if len(data) != reg.size:
+            raise TransientFault(f"short reply ({len(data)} of {reg.size} bytes)",
+                                 servo_id=servo_id)
+        return reg.decode(data, spec.byteorder)
+
+    def _encode(self, servo_id: int, reg: servos.Register, value: int) -> list[int]:
+        try:
+            return list(reg.encode(value, self.spec(servo_id).byteorder))
+        except ValueError as error:
+            raise UsageError(f"servo {servo_id}: {error}") from None
+
+    def _write(self, servo_id: int, reg: servos.Register, value: int) -> None:
+        self._write_with(servo_id, reg, value, self.packets.writeTxRx)
+
+    def _reg_write(self, servo_id: int, reg: servos.Register, value: int) -> None:
+        self._write_with(servo_id, reg, value, self.packets.regWriteTxRx)
+
+    def _write_with(self, servo_id: int, reg: servos.Register, value: int, send) -> None:
+        # ``send``: the packet handler's writeTxRx or regWriteTxRx (the same arguments).
+        data = self._encode(servo_id, reg, value)
+        self._refuse_unsendable(reg, data)
+
+        def exchange(port):
+            result, error = send(port, servo_id, reg.address, reg.size, data)
+            self._comm.check(result, servo_id)
+            self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def _sync_write(self, reg: servos.Register, values: dict[int, int]) -> None:
+        params: list[int] = []
+        for servo_id, value in values.items():
+            params.append(servo_id)
+            params += self._encode(servo_id, reg, value)
+        self._refuse_unsendable(reg, params, sync=True)
+
+        def exchange(port):
+            self._comm.check(self.packets.syncWriteTxOnly(port, reg.address, reg.size, params,
+                                                          len(params)), None)
+
+        self._guarded(self._group_guard_id(list(values)), exchange)
+
+    def _sync_read(self, reg: servos.Register, ids: list[int]) -> dict[int, int]:
+        if not self._has_sync_read(ids):
+            return super()._sync_read(reg, ids)     # one read per servo
+        if "sync-read-check" not in self.workarounds:
+            return self._sync_read_trusting_the_sdk(reg, ids)
+        packets = self.packets
+        size = reg.size
+        comm = self._comm
+
+        def exchange(port):
+            comm.check(packets.syncReadTx(port, reg.address, size, ids, len(ids),
+                                          *self._sync_read_tx_extra), None)
+            replies = []
+            for servo_id in ids:
+                data, result, error = packets.readRx(port, servo_id, size)
+                comm.check(result, servo_id, "to the sync read")
+                replies.append((servo_id, data, error))
+            return replies
+
+        values = {}
+        for servo_id, data, error in self._guarded(self._group_guard_id(ids), exchange):
+            self._status(servo_id, error)
+            if len(data) != size:
+                raise TransientFault(f"short reply from servo {servo_id} to the sync read "
+                                     f"({len(data)} of {size} bytes)", servo_id=servo_id)
+            values[servo_id] = reg.decode(data, self.spec(servo_id).byteorder)
+        return values
+
+    def _sync_read_trusting_the_sdk(self, reg: servos.Register, ids: list[int]) -> dict[int, int]:
+        # The unpatched path (workaround "sync-read-check" off): GroupSyncRead as its
+        # examples use it, the result printed and the data taken.
+        group_sync_read = self._sdk_module.GroupSyncRead
+
+        def exchange(port):
+            group = group_sync_read(port, self.packets, reg.address, reg.size)
+            for servo_id in ids:
+                group.addParam(servo_id)
+            group.txRxPacket()
+            return {i: group.getData(i, reg.address, reg.size) for i in ids}
+
+        raw = self._guarded(self._group_guard_id(ids), exchange)
+        return {i: reg.from_raw(value) for i, value in raw.items()}
+
+    # -- opening --------------------------------------------------------------------------
+
+    def _open(self) -> None:
+        self._check_baud(self.baud)
+        failures = self._port_failures + (ValueError,)
+        if self._handler is None:
+            self._handler = self._make_port_handler(self.port)
+        handler = self._handler
+        if self._reset_busy:
+            handler.is_using = False
+        try:
+            opened = handler.setBaudRate(self.baud)
+        except ValueError as error:
+            # A malformed URL (an unknown scheme, a bad sim:// option) is bad input (exit 2),
+            # not an adapter to go and check.
+            raise PortURLError(f"cannot open {self.port}: {error}", port=self.port,
+                               hint="a port is a device path (/dev/ttyUSB0, COM3) or a pyserial "
+                                    "URL (sim://..., socket://host:port, spy://...)") from None
+        except failures as error:
+            raise PortError(f"cannot open {self.port}: {error}", port=self.port,
+                            hint=open_hint(self.port)) from None
+        if not opened:
+            raise UsageError(f"the SDK cannot open {self.port} at {self.baud} bps")
+        if self._latency_given is None:
+            self.latency_ms = default_latency_ms(self.port, getattr(handler, "ser", None))
+
+    def _close(self) -> None:
+        handler = self._handler
+        if handler is None or getattr(handler, "ser", None) is None:
+            return
+        try:
+            handler.closePort()
+        except self._port_failures:
+            pass  # the port is gone already
+
+    # -- every exchange with the SDK ---------------------------------------------------------
+
+    def _guarded(self, servo_id: int | None, exchange: Callable[[object], object]):
+        """Run ``exchange(port_handler)`` (one transaction: one or a few SDK calls) with the
+        SDK's latency timer set for this bus, and the failures of the port turned into
+        :class:`~servokin.errors.PortError`."""
+        handler = self._handler
+        if handler is None:
+            raise PortError(f"{self.port} is not open", port=self.port)
+        # The SDK's timer is a module global: set for this transaction, then put back, so
+        # that other users of the SDK in the process (another bus, a test) keep theirs.
+        module = self._sdk_port_module
+        latency_before = module.LATENCY_TIMER
+        module.LATENCY_TIMER = self.latency_ms
+        undo = None
+        try:
+            undo = self._before(handler, servo_id)
+            return exchange(handler)
+        except self._port_failures as error:
+            raise PortError(f"lost the port {self.port}: {error}", port=self.port,
+                            hint="the adapter was unplugged, lost power or was taken by "
+                                 "another program; plug it back in and run the command "
+                                 "again") from None
+        except IndexError:
+            # The SDKs index into a status packet without checking its length (reference
+            # §1.8): a reply shorter than the request (e.g. another transaction's) lands here.
+            raise TransientFault("malformed reply (a status packet too short for the "
+                                 "request)", servo_id=servo_id) from None
+        finally:
+            module.LATENCY_TIMER = latency_before
+            if undo is not None:
+                undo()
+            if self._reset_busy:
+                handler.is_using = False
+
+
+class CommWords:
+    """An SDK's communication result codes, in words (both SDKs: 0 is success)."""
+
+    def __init__(self, sdk) -> None:
+        self.transient = {
+            sdk.COMM_RX_TIMEOUT: "no reply (there is no status packet)",
+            sdk.COMM_RX_CORRUPT: "corrupt reply (bad checksum, or cut short)",
+            sdk.COMM_RX_FAIL: "no complete status packet",
+            sdk.COMM_RX_WAITING: "no complete status packet",
+            sdk.COMM_TX_FAIL: "the adapter did not take the whole instruction packet",
+            sdk.COMM_PORT_BUSY: "the port is in use (the SDK's busy flag is set)",
+        }
+        self.too_long = sdk.COMM_TX_ERROR
+        self.not_available = sdk.COMM_NOT_AVAILABLE
+
+    def check(self, result: int, servo_id: int | None, what: str = "") -> None:
+        """Raise what an unsuccessful ``result`` means; return for success."""
+        if result == 0:
+            return
+        words = self.transient.get(result)
+        if words is not None:
+            if servo_id is not None and what:
+                words = f"{words} from servo {servo_id} {what}"
+            raise TransientFault(words, servo_id=servo_id)
+        if result == self.too_long:
+            raise UsageError("the instruction packet is too long for the SDK: address fewer "
+                             "servos at once")
+        if result == self.not_available:
+            raise BusError("the SDK does not offer this instruction for this protocol")
+        raise TransientFault(f"unknown SDK result {result}", servo_id=servo_id)
