@@ -53,7 +53,7 @@ from . import ports
 from .. import servos
 from .interface import DEFAULT_BAUD, DEFAULT_RETRIES, Refused, TransientFault
 from .status import P2_ALERT_WORDS, ServoInfo
-from .sdk import SdkBus, CommWords
+from .sdk import P1_REPLY, P2_REPLY, SdkBus, CommWords, recording_packet_handler
 
 BROADCAST_ID = 0xFE
 _INST_ACTION = 0x05
@@ -94,7 +94,8 @@ class DynamixelBus(SdkBus):
 
     protocols = ("dxl1", "dxl2")
     supported_bauds = DXL_SDK_BAUDS
-    WORKAROUNDS = ("busy-flag", "sync-read-check", "error-decoding", "action-status")
+    WORKAROUNDS = ("busy-flag", "sync-read-check", "error-decoding", "action-status",
+                   "quiet-line", "reply-check")
     _sdk_module = sdk
     _sdk_port_module = sdk_port
     _comm = _COMM
@@ -106,7 +107,11 @@ class DynamixelBus(SdkBus):
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models,
                          latency_ms=latency_ms, workarounds=workarounds)
         self._p2 = protocol == "dxl2"
-        self.packets = sdk.PacketHandler(2.0 if self._p2 else 1.0)
+        # The SDK's own packet handler, keeping the last status packet for the reply checks.
+        handler = sdk.Protocol2PacketHandler if self._p2 else sdk.Protocol1PacketHandler
+        self.packets = recording_packet_handler(handler)()
+        self._reply_layout = P2_REPLY if self._p2 else P1_REPLY
+        self._ping_reply_params = 3 if self._p2 else 2
         self._decode_all = "error-decoding" in self.workarounds
         self._p1_flags: dict[int, int] = {}
 
@@ -197,6 +202,7 @@ class DynamixelBus(SdkBus):
                 packet = [0, 0, target, 2, _INST_ACTION, 0]
                 _, result, error = self.packets.txRxPacket(port, packet)
                 _COMM.check(result, servo_id)
+                self._check_reply(servo_id, 0, " to the Action")
                 self._status(servo_id, error)
                 return
             _COMM.check(self.packets.action(port, target), servo_id)
@@ -204,6 +210,7 @@ class DynamixelBus(SdkBus):
                 port.setPacketTimeout(11)     # an empty status packet
                 _, result, error = self.packets.readRx(port, servo_id, 0)
                 _COMM.check(result, servo_id, "to the Action")
+                self._check_reply(servo_id, 0, " to the Action")
                 self._status(servo_id, error)
 
         self._guarded(servo_id, exchange)
@@ -221,6 +228,7 @@ class DynamixelBus(SdkBus):
         def exchange(port):
             result, error = self.packets.reboot(port, servo_id)
             _COMM.check(result, servo_id)
+            self._check_reply(servo_id, 0, " to the Reboot")
             self._status(servo_id, error)
 
         self._guarded(servo_id, exchange)

@@ -53,7 +53,7 @@ from scservo_sdk import scservo_def
 from . import ports
 from .. import servos as tables
 from .interface import DEFAULT_BAUD, DEFAULT_RETRIES
-from .sdk import SdkBus, CommWords
+from .sdk import P1_REPLY, SdkBus, CommWords, recording_packet_handler
 
 BROADCAST_ID = 0xFE
 _INST_REBOOT = 0x08
@@ -76,10 +76,11 @@ class FeetechBus(SdkBus):
     protocols = ("feetech",)
     supported_bauds = FEETECH_SDK_BAUDS
     WORKAROUNDS = ("flush-input", "busy-flag", "sync-read-check", "byte-order",
-                   "error-decoding")
+                   "error-decoding", "quiet-line", "reply-check")
     _sdk_module = sdk
     _sdk_port_module = sdk_port
     _comm = _COMM
+    _reply_layout = P1_REPLY
 
     def __init__(self, port: str, *, protocol: str = "feetech", baud: int = DEFAULT_BAUD,
                  retries: int = DEFAULT_RETRIES, models=None, latency_ms: float | None = None,
@@ -89,8 +90,10 @@ class FeetechBus(SdkBus):
         self._flush = "flush-input" in self.workarounds
         self._own_byte_order = "byte-order" in self.workarounds
         self._decode_all = "error-decoding" in self.workarounds
-        # PacketHandler(end) sets the process-wide SCS_END, as the SDK always does.
-        self.packets = sdk.PacketHandler(self._end(None))
+        # What sdk.PacketHandler(end) does (it sets the process-wide SCS_END), with the
+        # handler keeping the last status packet for the reply checks.
+        scservo_def.SCS_SETEND(self._end(None))
+        self.packets = recording_packet_handler(sdk.protocol_packet_handler)()
 
     def _make_port_handler(self, port: str):
         return ports.feetech_port_handler(port)
@@ -156,6 +159,7 @@ class FeetechBus(SdkBus):
             packet = [0, 0, servo_id, 2, _INST_REBOOT, 0]
             _, result, error = self.packets.txRxPacket(port, packet)
             _COMM.check(result, servo_id)
+            self._check_reply(servo_id, 0, " to the Reboot")
             self._status(servo_id, error)
 
         self._guarded(servo_id, exchange)

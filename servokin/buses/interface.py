@@ -100,6 +100,8 @@ class Bus(abc.ABC):
         # transient (transient faults seen), failed (transactions that ended in an error).
         self.stats = {"transactions": 0, "retried": 0, "recovered": 0, "transient": 0,
                       "failed": 0}
+        # Set when a transaction was cut short: the line is settled before the next one.
+        self._line_unsettled = False
 
     # -- lifecycle ----------------------------------------------------------------------
 
@@ -186,10 +188,16 @@ class Bus(abc.ABC):
             if attempt:
                 stats["retried"] += 1
             try:
+                if self._line_unsettled:
+                    self._settle_line()
                 result = call()
             except TransientFault as fault:
                 stats["transient"] += 1
                 faults.append(fault)
+                # The reply that did not come (or came garbled) may still be on its way:
+                # once it lands it would be taken as the answer to the next request, so the
+                # next request waits for the line to go quiet.
+                self._line_unsettled = True
                 continue
             except Refused as refusal:
                 stats["failed"] += 1
@@ -203,6 +211,11 @@ class Bus(abc.ABC):
                     self._close()
                 except Exception:  # noqa: BLE001 - the port is already gone; closing is best effort
                     pass
+                raise
+            except BaseException:
+                # Interrupted inside a transaction (Ctrl-C, SIGTERM): its reply may still
+                # come. Whoever sends next waits for the line to go quiet first.
+                self._line_unsettled = True
                 raise
             if faults:
                 stats["recovered"] += 1
@@ -223,6 +236,12 @@ class Bus(abc.ABC):
                                  cause="; ".join(dict.fromkeys(causes)) + tries,
                                  hint="a noisy or loose cable, two servos at the same id, or "
                                       "a return delay too long for the timeout")
+
+    def _settle_line(self) -> None:
+        """Wait until no reply can still be on its way and discard whatever arrived, so that
+        a late reply is never taken as the answer to the next request. Buses over a real
+        line override this (:meth:`SdkBus._settle_line`); the default has nothing to wait for."""
+        self._line_unsettled = False
 
     # -- hardware faults reported in status packets ---------------------------------------
 

@@ -7,7 +7,9 @@ reset), and the SDK defects worked around (:data:`WORKAROUNDS`). It imports no S
 
 from __future__ import annotations
 
-from typing import Callable, ClassVar, Iterable, Mapping
+import functools
+import time
+from typing import Callable, ClassVar, Iterable, Mapping, NamedTuple
 
 from .. import servos
 from ..errors import BusError, PortError, PortURLError, UsageError
@@ -30,6 +32,12 @@ WORKAROUNDS = {
                       "alert bit)",
     "action-status": "read the status of a unicast Protocol 2.0 Action (the SDK never does, "
                      "and the reply is then taken as the answer to the next request)",
+    "quiet-line": "after a transaction that failed, wait until the line has been quiet for as "
+                  "long as a late reply can take and discard what came (the SDKs send the "
+                  "next request at once and take the late reply as its answer)",
+    "reply-check": "check every status packet against its request: servo id, parameter "
+                   "length, a value the register can hold (the SDKs check only the id, and "
+                   "slice the bytes they want out of any status packet)",
 }
 
 
@@ -46,6 +54,54 @@ def port_errors() -> tuple[type[BaseException], ...]:
         errors.append(termios.error)  # tcflush on a pty whose other side is gone
     return tuple(errors)
 
+
+
+#: How much longer than the adapter's latency and the reply's own bytes a late reply may take
+#: to land (the servo's return delay, the host's scheduler), in ms; the margin is at least
+#: one more latency, as the SDKs' own timeout allows two.
+QUIET_MARGIN_MS = 5.0
+#: The longest reply the drivers ask for (a sync read of a few servos' positions), in bytes:
+#: how long the line must stay quiet after a failure covers this much at the baud rate.
+LONGEST_REPLY_BYTES = 64
+#: A line that never goes quiet (noise, an echoing adapter) is given up on after this many
+#: quiet windows; the reply checks then stop whatever is left from being taken as an answer.
+QUIET_GIVE_UP_WINDOWS = 10
+
+
+class ReplyLayout(NamedTuple):
+    """Where a protocol's status packet keeps the servo id and the length field, and how
+    many bytes the length counts beyond the parameters (error byte, checksum or CRC, and on
+    Protocol 2.0 the instruction byte)."""
+
+    id_at: int
+    length_at: tuple[int, ...]      # little-endian bytes of the length field
+    overhead: int
+
+
+#: ROBOTIS e-Manual, Protocol 2.0, Status Packet: FF FF FD 00 ID LEN_L LEN_H 0x55 ERR P.. CRC CRC
+P2_REPLY = ReplyLayout(id_at=4, length_at=(5, 6), overhead=4)
+#: ROBOTIS e-Manual, Protocol 1.0, Status Packet (and Feetech's, the same frame):
+#: FF FF ID LEN ERR P.. CHECKSUM
+P1_REPLY = ReplyLayout(id_at=2, length_at=(3,), overhead=2)
+
+
+@functools.cache
+def recording_packet_handler(handler_class: type) -> type:
+    """``handler_class`` (an SDK's packet handler) with the last status packet it decoded
+    kept in ``last_reply`` (None after a failed one), so that the driver can check every
+    reply against its request: the SDKs check only the id, and slice the data they were
+    asked for out of any status packet that has it."""
+
+    class Recording(handler_class):
+        last_reply: list[int] | None = None
+
+        def rxPacket(self, port, *args):   # noqa: N802 - the SDK's name
+            packet, result = super().rxPacket(port, *args)
+            self.last_reply = packet if result == 0 else None
+            return packet, result
+
+    Recording.__name__ = Recording.__qualname__ = "Recording" + handler_class.__name__
+    return Recording
 
 
 def open_hint(port: str) -> str:
@@ -99,6 +155,8 @@ class SdkBus(Bus):
                              f"{', '.join(sorted(unknown))}; it has: {', '.join(self.WORKAROUNDS)}")
         self.workarounds = frozenset(wanted)
         self._reset_busy = "busy-flag" in self.workarounds
+        self._quiet_line = "quiet-line" in self.workarounds
+        self._reply_checks = "reply-check" in self.workarounds
         self._port_failures = port_errors()
         self._handler = None
 
@@ -120,6 +178,9 @@ class SdkBus(Bus):
 
     #: the SDK's communication results in words (a :class:`CommWords` of the subclass's SDK)
     _comm: ClassVar["CommWords"]
+    #: parameter bytes of the last status packet of the SDK's ping (Protocol 2.0: model
+    #: number and firmware; Protocol 1.0 and Feetech: the read of the model number after it)
+    _ping_reply_params: ClassVar[int] = 2
     #: arguments of the SDK's ``syncReadTx`` after the id list (dynamixel-sdk: fast_option)
     _sync_read_tx_extra: ClassVar[tuple] = ()
 
@@ -150,6 +211,7 @@ class SdkBus(Bus):
         def exchange(port):
             model_number, result, error = self.packets.ping(port, servo_id)
             self._comm.check(result, servo_id)
+            self._check_reply(servo_id, self._ping_reply_params)
             self._status(servo_id, error)
             return model_number
 
@@ -167,6 +229,7 @@ class SdkBus(Bus):
         def exchange(port):
             data, result, error = self.packets.readTxRx(port, servo_id, reg.address, reg.size)
             self._comm.check(result, servo_id)
+            self._check_reply(servo_id, reg.size)
             self._status(servo_id, error)
             return data
 
@@ -174,7 +237,7 @@ class SdkBus(Bus):
         if len(data) != reg.size:
             raise TransientFault(f"short reply ({len(data)} of {reg.size} bytes)",
                                  servo_id=servo_id)
-        return reg.decode(data, spec.byteorder)
+        return self._check_plausible(servo_id, reg, reg.decode(data, spec.byteorder))
 
     def _encode(self, servo_id: int, reg: servos.Register, value: int) -> list[int]:
         try:
@@ -196,6 +259,7 @@ class SdkBus(Bus):
         def exchange(port):
             result, error = send(port, servo_id, reg.address, reg.size, data)
             self._comm.check(result, servo_id)
+            self._check_reply(servo_id, 0)
             self._status(servo_id, error)
 
         self._guarded(servo_id, exchange)
@@ -229,6 +293,7 @@ class SdkBus(Bus):
             for servo_id in ids:
                 data, result, error = packets.readRx(port, servo_id, size)
                 comm.check(result, servo_id, "to the sync read")
+                self._check_reply(servo_id, size, " to the sync read")
                 replies.append((servo_id, data, error))
             return replies
 
@@ -238,7 +303,9 @@ class SdkBus(Bus):
             if len(data) != size:
                 raise TransientFault(f"short reply from servo {servo_id} to the sync read "
                                      f"({len(data)} of {size} bytes)", servo_id=servo_id)
-            values[servo_id] = reg.decode(data, self.spec(servo_id).byteorder)
+            values[servo_id] = self._check_plausible(
+                servo_id, reg, reg.decode(data, self.spec(servo_id).byteorder),
+                " in the sync read")
         return values
 
     def _sync_read_trusting_the_sdk(self, reg: servos.Register, ids: list[int]) -> dict[int, int]:
@@ -255,6 +322,83 @@ class SdkBus(Bus):
 
         raw = self._guarded(self._group_guard_id(ids), exchange)
         return {i: reg.from_raw(value) for i, value in raw.items()}
+
+    # -- every reply checked against its request ---------------------------------------------
+
+    #: the status packet's layout (subclasses: :data:`P2_REPLY` or :data:`P1_REPLY`)
+    _reply_layout: ClassVar[ReplyLayout] = P1_REPLY
+
+    def _check_reply(self, servo_id: int, params: int, what: str = "") -> None:
+        """Raise :class:`TransientFault` unless the status packet the SDK just decoded comes
+        from ``servo_id`` and carries ``params`` bytes of parameters: anything else is a late
+        or stray reply to another request (the SDKs take any status packet from the right id,
+        and slice the bytes they want out of it). Called before the error byte is looked at,
+        so that a hardware fault is believed only from a reply that answers its request."""
+        if not self._reply_checks:
+            return
+        reply = getattr(self.packets, "last_reply", None)
+        layout = self._reply_layout
+        if reply is None or len(reply) <= max(layout.length_at):
+            raise TransientFault(f"no complete status packet{what}", servo_id=servo_id)
+        got_id = reply[layout.id_at]
+        got = sum(reply[i] << (8 * k) for k, i in enumerate(layout.length_at)) - layout.overhead
+        if got_id != servo_id or got != params:
+            raise TransientFault(
+                f"a reply that does not answer the request{what} (from id {got_id} with {got} "
+                f"parameter bytes; servo {servo_id} was asked for {params}): a late or stray "
+                "reply", servo_id=servo_id)
+
+    def _check_plausible(self, servo_id: int, reg: servos.Register, value: int,
+                         what: str = "") -> int:
+        """``value`` when the model says a servo can hold it in ``reg``; else the reply is
+        garbled or another request's (e.g. a Torque_Enable of 25): a transient fault."""
+        if not self._reply_checks:
+            return value
+        stated = reg.minimum is not None or reg.maximum is not None or reg.choices is not None
+        if stated and not reg.accepts(value):
+            raise TransientFault(f"an implausible {reg.name} of {value}{what} (the model "
+                                 "cannot hold it): a garbled or stray reply", servo_id=servo_id)
+        return value
+
+    # -- the line after a failure ------------------------------------------------------------
+
+    def quiet_window_ms(self) -> float:
+        """How long the line must stay quiet before no reply can still be on its way (ms):
+        the adapter's latency, the longest reply at the baud rate, a margin."""
+        margin_ms = max(QUIET_MARGIN_MS, self.latency_ms)
+        return self.latency_ms + LONGEST_REPLY_BYTES * 10_000.0 / self.baud + margin_ms
+
+    def _settle_line(self) -> None:
+        """Wait until the line has been quiet for :meth:`quiet_window_ms`, discarding what
+        arrives meanwhile (a late or cut-off reply of the transaction that failed)."""
+        super()._settle_line()
+        handler = self._handler
+        ser = getattr(handler, "ser", None)
+        if ser is None or not self._quiet_line:
+            return
+        window_s = self.quiet_window_ms() / 1000.0
+        poll_s = min(0.001, window_s / 4)
+        start = last = time.monotonic()
+        try:
+            while True:
+                waiting = ser.in_waiting
+                now = time.monotonic()
+                if waiting:
+                    ser.read(waiting)
+                    self.stats["discarded_bytes"] = self.stats.get("discarded_bytes", 0) + waiting
+                    last = now
+                elif now - last >= window_s:
+                    return
+                if now - start >= QUIET_GIVE_UP_WINDOWS * window_s:
+                    return
+                time.sleep(poll_s)
+        except self._port_failures as error:
+            raise self._lost(error) from None
+
+    def _lost(self, error: BaseException) -> PortError:
+        return PortError(f"lost the port {self.port}: {error}", port=self.port,
+                         hint="the adapter was unplugged, lost power or was taken by "
+                              "another program; plug it back in and run the command again")
 
     # -- opening --------------------------------------------------------------------------
 
@@ -310,10 +454,7 @@ class SdkBus(Bus):
             undo = self._before(handler, servo_id)
             return exchange(handler)
         except self._port_failures as error:
-            raise PortError(f"lost the port {self.port}: {error}", port=self.port,
-                            hint="the adapter was unplugged, lost power or was taken by "
-                                 "another program; plug it back in and run the command "
-                                 "again") from None
+            raise self._lost(error) from None
         except IndexError:
             # The SDKs index into a status packet without checking its length (reference
             # §1.8): a reply shorter than the request (e.g. another transaction's) lands here.

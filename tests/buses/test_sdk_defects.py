@@ -66,7 +66,7 @@ def test_late_reply_is_not_taken_as_the_next_answer():
 
 
 def test_late_reply_defect_shows_without_the_input_flush():
-    read, truth = late_reply_scenario(without("feetech", "flush-input"))
+    read, truth = late_reply_scenario(without("feetech", "flush-input", "quiet-line"))
     assert read == 1000 != truth          # the SDK returned the stale position as success
 
 
