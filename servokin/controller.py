@@ -15,6 +15,15 @@ every path:
 * :meth:`close` (also on Ctrl-C, through ``with``) stops sending, leaves the arm holding
   where it is (torque on, goal = present position) or, when asked, with torque off, and
   closes the port. Nothing is ever written to the arm or calibration files here.
+
+Transient faults (a lost, garbled or late reply that survived the bus's retries) never abort
+a move: a read that fails is tried again a control period later (the sample is skipped and
+counted in :attr:`ArmController.faults_absorbed`), torque writes are idempotent and sent
+again, and the final goal is read back and sent again when a servo does not hold it. A move
+fails only when a servo has given no good reply for ``fault_patience_s`` (or
+``fault_patience_tries`` failed transactions in a row): :class:`ServoSilentError`, naming
+the servo, since when and how many tries. A servo's refusal, a vanished port and a hardware
+fault still stop the move at once.
 """
 
 from __future__ import annotations
@@ -28,7 +37,8 @@ from .buses.interface import Bus
 from .buses.factory import open_bus
 from .calibration import Calibration
 from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelMismatchError,
-                     NoReplyError, SafetyError, ServokinError, UnreachableError)
+                     NoReplyError, RefusedError, SafetyError, ServoSilentError, ServokinError,
+                     UnreachableError)
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
@@ -38,6 +48,8 @@ SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may 
 OBSERVE_PERIOD_S = 1 / 30       # present positions for the live plot while driving: 30 Hz,
 OBSERVE_COST_FACTOR = 10        # or less often, so that those reads take <= 1/10 of the time
 OUT_OF_RANGE_SLACK_TICKS = 3    # a joint this far outside its range is only round-off
+DEFAULT_FAULT_PATIENCE_S = 0.5  # how long a servo may give no good reply before a move fails
+GOAL_CONFIRM_ATTEMPTS = 3       # times the final goal is sent again when the servos lack it
 
 # What the controller tells its observers (the live plot); callbacks must not block.
 Observer = Callable[["Sample"], None]
@@ -106,6 +118,8 @@ class ArmController:
     def __init__(self, arm, calibration: Calibration, bus: Bus, *,
                  speed_deg_s: float = DEFAULT_SPEED_DEG_S, rate_hz: float = DEFAULT_RATE_HZ,
                  settle_ticks: int = DEFAULT_SETTLE_TICKS, torque_off_on_exit: bool = False,
+                 fault_patience_s: float = DEFAULT_FAULT_PATIENCE_S,
+                 fault_patience_tries: int | None = None,
                  clock: Callable[[], float] = time.monotonic,
                  sleep: Callable[[float], object] = time.sleep) -> None:
         if not all(getattr(arm, "revolute", ())):
@@ -123,6 +137,20 @@ class ArmController:
         self.rate_hz = float(rate_hz)
         self.settle_ticks = int(settle_ticks)
         self.torque_off_on_exit = torque_off_on_exit
+        if not (isinstance(fault_patience_s, (int, float)) and math.isfinite(fault_patience_s)
+                and fault_patience_s >= 0):
+            raise InvalidTargetError(f"the fault patience must be 0 or more seconds, not "
+                                     f"{fault_patience_s!r}")
+        if fault_patience_tries is not None and int(fault_patience_tries) < 1:
+            raise InvalidTargetError(f"the fault patience in tries must be 1 or more, not "
+                                     f"{fault_patience_tries!r}")
+        self.fault_patience_s = float(fault_patience_s)
+        self.fault_patience_tries = (None if fault_patience_tries is None
+                                     else int(fault_patience_tries))
+        #: transient faults absorbed (a failed transaction tried again instead of failing)
+        self.faults_absorbed = 0
+        #: final goals sent again because a servo did not hold them when read back
+        self.goals_resent = 0
         self.clock = clock
         self.sleep = sleep
         self.observers: list[Observer] = []
@@ -138,8 +166,10 @@ class ArmController:
 
     @classmethod
     def open(cls, port: str, arm, calibration: Calibration, *, retries: int | None = None,
-             bus_options: Mapping | None = None, **options) -> "ArmController":
-        """Open the bus the calibration describes on ``port``, and connect."""
+             bus_options: Mapping | None = None, require_healthy: bool = True,
+             **options) -> "ArmController":
+        """Open the bus the calibration describes on ``port``, and connect (see
+        :meth:`connect` for ``require_healthy``)."""
         calibration = calibration.bind(arm)
         kwargs = dict(bus_options or {})
         if retries is not None:
@@ -148,24 +178,18 @@ class ArmController:
                        models={j.servo_id: j.model for j in calibration.joints}, **kwargs)
         controller = cls(arm, calibration, bus, **options)
         try:
-            controller.connect()
+            controller.connect(require_healthy=require_healthy)
         except BaseException:
             bus.close()
             raise
         return controller
 
-    def connect(self) -> tuple[float, ...]:
-        """Ping every servo of the arm, check its model and health; returns the present pose
-        in degrees."""
+    def connect(self, *, require_healthy: bool = True) -> tuple[float, ...]:
+        """Ping every servo of the arm, check its model and (``require_healthy``) its
+        health; returns the present pose in degrees. Without ``require_healthy`` a servo
+        that reports a hardware fault is connected anyway (to turn its torque off)."""
         for joint in self.calibration.joints:
-            info = self.bus.ping(joint.servo_id)
-            if info is None:
-                raise NoReplyError(
-                    servo_id=joint.servo_id, port=self.bus.port, instruction="ping",
-                    cause=f"no reply from the servo of joint {joint.joint}",
-                    hint=f"check its power and cable, and that it is at id {joint.servo_id} "
-                         f"and {self.bus.baud} bps (`servokin scan --baud all --protocol all` "
-                         "finds it at any id, rate and protocol)")
+            info = self._patiently("ping", lambda: self._ping_joint(joint))
             if info.model_number != joint.spec.model_number:
                 found = info.model or f"an unknown model (number {info.model_number})"
                 raise ModelMismatchError(
@@ -173,12 +197,27 @@ class ArmController:
                     f"calibration says joint {joint.joint} is a {joint.model}",
                     hint="fix the model in the calibration file, or connect the right servo")
             self.bus.set_model(joint.servo_id, joint.spec)
-            self.bus.check_healthy(joint.servo_id)
-        self.torque_on = all(self.bus.read(i, "Torque_Enable") == 1 for i in self.calibration.ids)
+            if require_healthy:
+                self._patiently("read Hardware_Error_Status",
+                                lambda: self.bus.check_healthy(joint.servo_id))
+        self.torque_on = all(self._patiently("read Torque_Enable",
+                                             lambda: self.bus.read(i, "Torque_Enable")) == 1
+                             for i in self.calibration.ids)
         self.connected = True
         pose = self.present_deg()
         self._goal_deg = pose if self.torque_on else None
         return pose
+
+    def _ping_joint(self, joint):
+        info = self.bus.ping(joint.servo_id)
+        if info is None:
+            raise NoReplyError(
+                servo_id=joint.servo_id, port=self.bus.port, instruction="ping",
+                cause=f"no reply from the servo of joint {joint.joint}",
+                hint=f"check its power and cable, and that it is at id {joint.servo_id} "
+                     f"and {self.bus.baud} bps (`servokin scan --baud all --protocol all` "
+                     "finds it at any id, rate and protocol)")
+        return info
 
     @staticmethod
     def _check_speed(speed_deg_s) -> float:
@@ -188,10 +227,55 @@ class ArmController:
                                      f"degrees per second, not {speed_deg_s!r}")
         return speed
 
+    # -- patience with transient faults ------------------------------------------------------
+
+    def _patiently(self, what: str, call: Callable[[], object]):
+        """``call()``, tried again a control period later whenever it fails with a transient
+        fault (a :class:`CommunicationError` other than a refusal), until the failing servo
+        has given no good reply for ``fault_patience_s`` (or ``fault_patience_tries``
+        failures in a row): then :class:`ServoSilentError`. Anything else (a refusal, a
+        vanished port, a hardware fault, bad input) propagates at once."""
+        started = self.clock()
+        wall_start = time.time()
+        tries = 0
+        while True:
+            try:
+                return call()
+            except (RefusedError, ServoSilentError):
+                raise
+            except CommunicationError as error:
+                tries += 1
+                silent_s = max(0.0, self.clock() - started)
+                out_of_tries = (self.fault_patience_tries is not None
+                                and tries >= self.fault_patience_tries)
+                if silent_s >= self.fault_patience_s or out_of_tries:
+                    who = (f"servo {error.servo_id}" if error.servo_id is not None
+                           else "a servo (the bus)")
+                    since = time.strftime("%H:%M:%S", time.localtime(wall_start))
+                    raise ServoSilentError(
+                        f"{who} on {self.bus.port} gave no good reply to {what} for "
+                        f"{silent_s:.2f} s (since {since}, {tries} tries of "
+                        f"{1 + self.bus.retries} attempts each); last: {error.cause or error}",
+                        silent_s=silent_s, tries=tries, since=wall_start,
+                        servo_id=error.servo_id, port=self.bus.port, instruction=what,
+                        cause=error.cause,
+                        hint=error.hint or "a noisy or loose cable, or the servo lost power"
+                    ) from None
+                self.faults_absorbed += 1
+                self.sleep(min(1.0 / self.rate_hz,
+                               max(0.0, self.fault_patience_s - silent_s)) or 0.001)
+
     # -- reading -----------------------------------------------------------------------------
 
-    def present_ticks(self) -> dict[int, int]:
-        return self.bus.read_positions(self.calibration.ids)
+    def present_ticks(self, *, patient: bool = True) -> dict[int, int]:
+        """The servos' present positions (ticks by id). ``patient``: transient faults are
+        absorbed within the controller's fault patience (see :meth:`_patiently`); else the
+        first failed transaction raises."""
+        ids = self.calibration.ids
+        if not patient:
+            return self.bus.read_positions(ids)
+        return self._patiently("read Present_Position",
+                               lambda: self.bus.read_positions(ids))
 
     def confirmed_ticks(self, attempts: int = 3) -> dict[int, int]:
         """Present positions that two readings in a row agree on (within the settle
@@ -222,8 +306,9 @@ class ArmController:
     # -- torque ------------------------------------------------------------------------------
 
     def enable(self) -> tuple[float, ...]:
-        """Torque on without a jump: the goal is set to the present position first."""
-        ticks = self.confirmed_ticks()
+        """Torque on without a jump: the goal is set to the present position first (and read
+        back: a goal packet lost on the way would make torque-on a jump to the old goal)."""
+        ticks = self._patiently("read Present_Position", self.confirmed_ticks)
         goals = {}
         for joint in self.calibration.joints:
             tick = ticks[joint.servo_id]
@@ -235,15 +320,52 @@ class ArmController:
                     hint="move the joint back into its range by hand, or recalibrate")
             goals[joint.servo_id] = min(max(tick, joint.min_tick), joint.max_tick)
         self._write_goals(goals)
-        self.bus.set_torque(self.calibration.ids, True)
+        if not self._confirm_goals(goals):
+            raise SafetyError("the servos do not hold the goal set to their present position "
+                              "(read back); torque stays off",
+                              hint="a noisy or loose cable; try again")
+        self._set_torque(True)
         self.torque_on = True
         self._goal_deg = self.calibration.ticks_to_angles(goals)
         return self._goal_deg
 
     def disable(self) -> None:
-        self.bus.set_torque(self.calibration.ids, False)
+        """Torque off on every servo, whatever any of them reports (a hardware fault never
+        keeps torque on); each servo is tried even when another one fails, and the first
+        failure is raised after all were tried."""
+        self._set_torque(False)
         self.torque_on = False
         self._goal_deg = None
+
+    def _set_torque(self, on: bool) -> None:
+        first: ServokinError | None = None
+        for servo_id in self.calibration.ids:
+            try:
+                self._patiently("write Torque_Enable",
+                                lambda: self.bus.set_torque([servo_id], on))
+            except ServokinError as error:
+                if on:
+                    raise
+                first = first or error
+        if first is not None:
+            raise first
+
+    def _confirm_goals(self, goals: Mapping[int, int]) -> bool:
+        """Read the goals back and send them again where a servo does not hold them (a goal
+        packet that was lost or garbled on the way): True once every servo holds its goal,
+        False after :data:`GOAL_CONFIRM_ATTEMPTS` sendings that did not take."""
+        ids = list(goals)
+        for attempt in range(GOAL_CONFIRM_ATTEMPTS + 1):
+            held = self._patiently("read Goal_Position",
+                                   lambda: self.bus.sync_read("Goal_Position", ids))
+            missing = {i: goals[i] for i in ids if held[i] != goals[i]}
+            if not missing:
+                return True
+            if attempt == GOAL_CONFIRM_ATTEMPTS:
+                return False
+            self.goals_resent += 1
+            self._send_goals(goals)
+        return False
 
     # -- moving ------------------------------------------------------------------------------
 
@@ -341,6 +463,8 @@ class ArmController:
         sent = self._drive(plan, speed, rate, target)
         goal_deg = self._goal_deg
         goal_ticks, _ = self.calibration.angles_to_ticks(goal_deg)
+        # The last goal has no later one to supersede it if it was lost: read it back.
+        self._confirm_goals(goal_ticks)
         planned = self.clock() - t0
         reached = True
         if wait:
@@ -375,7 +499,7 @@ class ArmController:
             for k in range(1, steps + 1):
                 pose = tuple(a + d * k / steps for a, d in zip(start, delta))
                 goals, _ = self.calibration.angles_to_ticks(pose)
-                self._write_goals(goals)
+                self._send_goals(goals)
                 self._goal_deg = pose
                 sent += 1
                 self._notify(pose, None, target)         # the goal, as soon as it is sent
@@ -407,8 +531,9 @@ class ArmController:
             return None
         self._last_observed = now
         try:
-            return self.calibration.ticks_to_angles(self.present_ticks())
+            return self.calibration.ticks_to_angles(self.present_ticks(patient=False))
         except CommunicationError:
+            self.faults_absorbed += 1
             return None
         finally:
             cost = max(0.0, self.clock() - now)
@@ -443,6 +568,18 @@ class ArmController:
                                   f"{joint.min_tick}..{joint.max_tick}")
         self.bus.write_goals(goals)
 
+    def _send_goals(self, goals: Mapping[int, int]) -> None:
+        """Write goals inside a move or stream: a goal that failed to go out (the adapter
+        did not take the packet) is counted and left to the next goal, which supersedes it;
+        the last one is read back (:meth:`_confirm_goals`). Refusals and a vanished port
+        still raise."""
+        try:
+            self._write_goals(goals)
+        except RefusedError:
+            raise
+        except CommunicationError:
+            self.faults_absorbed += 1
+
     def _notify(self, goal_deg, present_deg, target) -> None:
         if not self.observers:
             return
@@ -457,7 +594,7 @@ class ArmController:
 
     def hold(self) -> None:
         """Stop where the arm is now: goal = present position (inside the range)."""
-        ticks = self.confirmed_ticks()
+        ticks = self._patiently("read Present_Position", self.confirmed_ticks)
         goals = {j.servo_id: min(max(ticks[j.servo_id], j.min_tick), j.max_tick)
                  for j in self.calibration.joints}
         self._write_goals(goals)

@@ -14,7 +14,11 @@
     │   │   └── PortURLError         --port is a malformed URL (also a UsageError: exit 2)
     │   ├── CommunicationError       a transaction failed after its retries: names the servo
     │   │   │                        id, the port, the instruction and the cause
-    │   │   └── NoReplyError         the servo never answered (with the likely reasons)
+    │   │   ├── NoReplyError         the servo never answered (with the likely reasons)
+    │   │   │   └── ServoSilentError a servo gave no good reply for longer than the
+    │   │   │                        controller's patience (a move or stream gave up)
+    │   │   └── RefusedError         the servo answered with an error: not carried out
+    │   ├── PortBusyError            the port is in use by another process (names it)
     │   ├── ServoHardwareError       a servo reports a hardware fault (overload, heat, ...)
     │   └── ModelMismatchError       the servo at an id is not the model the calibration names
     └── SafetyError                  a command was refused because it would be unsafe   (exit 3)
@@ -148,6 +152,35 @@ class CommunicationError(BusError):
 
 class NoReplyError(CommunicationError):
     """The servo never answered."""
+
+
+class RefusedError(CommunicationError):
+    """The servo answered with an error status: the instruction was not carried out (an
+    EEPROM write with torque on, a value out of range). Sending it again would not help."""
+
+
+class ServoSilentError(NoReplyError):
+    """Inside a move or a stream, a servo gave no good reply for longer than the
+    controller's patience: ``silent_s`` seconds, ``tries`` failed transactions in a row,
+    since ``since`` (wall-clock time, seconds since the epoch)."""
+
+    def __init__(self, message: str | None = None, *, silent_s: float = 0.0, tries: int = 0,
+                 since: float | None = None, **details) -> None:
+        self.silent_s = silent_s
+        self.tries = tries
+        self.since = since
+        super().__init__(message, **details)
+
+
+class PortBusyError(BusError):
+    """The port is in use by another process (``owner``: its pid and command line, where
+    the system tells them). Nothing was sent."""
+
+    def __init__(self, message: str, *, port: str | None = None, owner: str | None = None,
+                 hint: str | None = None) -> None:
+        super().__init__(message, hint=hint)
+        self.port = port
+        self.owner = owner
 
 
 class ServoHardwareError(BusError):

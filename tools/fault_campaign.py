@@ -15,7 +15,11 @@ the simulator's side:
   after ``close()``, the state it names is the servos' state ("holding": torque on, goal
   where the servo is; "torque off": torque off), the port is closed and the SDK not left
   busy (must be 0);
-* crashes: any exception that is not a :class:`~servokin.errors.ServokinError` (must be 0).
+* crashes: any exception that is not a :class:`~servokin.errors.ServokinError` (must be 0);
+* moves aborted by transient faults: a move that ended in a
+  :class:`~servokin.errors.CommunicationError` (a lost, garbled or late reply the bus's
+  retries and the controller's patience did not absorb) rather than an unplug or a hardware
+  fault (must be 0).
 
 It prints the transactions, the faults injected by kind (the simulator's counters), the
 transient faults recovered by retry (the drivers' counters), the errors surfaced by kind,
@@ -48,7 +52,8 @@ from servokin.controller import ArmController  # noqa: E402
 from servokin import servos as tables  # noqa: E402
 from servokin.buses.factory import open_bus  # noqa: E402
 from servokin.calibration import load_calibration, parse_calibration  # noqa: E402
-from servokin.errors import PortError, ServoHardwareError, ServokinError  # noqa: E402
+from servokin.errors import (CommunicationError, PortError, RefusedError,  # noqa: E402
+                             ServoHardwareError, ServokinError)
 from servokin.kinematics import load_arm  # noqa: E402
 from servokin.sim import BUSES, FaultConfig, HardwareErrorPlan, SimBus  # noqa: E402
 from servokin.sim.recording import RecordingServo  # noqa: E402
@@ -127,6 +132,9 @@ class Campaign:
         self.outside = 0
         self.reached = 0
         self.refused_input = 0
+        self.aborted_transient = 0
+        self.absorbed = 0
+        self.goals_resent = 0
 
     # -- one session: connect, move until a fault ends it or the session's moves are done --
 
@@ -187,7 +195,7 @@ class Campaign:
                 except Exception:  # noqa: BLE001 - a crash while closing is a crash too
                     self.crashes.append(traceback.format_exc())
                     self.undefined.append(f"session {self.sessions}: close() crashed")
-            self._collect(sim, bus)
+            self._collect(sim, bus, controller)
             self._recover_servos()
 
     def _one_move(self, controller) -> bool:
@@ -212,6 +220,8 @@ class Campaign:
                 self.refused_input += 1
             else:
                 self.errors[name] += 1
+                if isinstance(error, CommunicationError) and not isinstance(error, RefusedError):
+                    self.aborted_transient += 1
         if controller.bus.is_open:
             self._check_after_move(controller)
         return controller.bus.is_open
@@ -270,7 +280,10 @@ class Campaign:
                 self.undefined.append(f"session {self.sessions}: close() said torque off "
                                       f"but servo {servo.id} has torque on")
 
-    def _collect(self, sim, bus) -> None:
+    def _collect(self, sim, bus, controller=None) -> None:
+        if controller is not None:
+            self.absorbed += controller.faults_absorbed
+            self.goals_resent += controller.goals_resent
         counts = sim.counts
         self.transactions += counts["transactions"]
         for kind in ("drop", "corrupt", "late", "hw-error", "unplug", "echo"):
@@ -299,12 +312,15 @@ class Campaign:
             "faults_injected": dict(self.faults),
             "transient_faults_seen_by_driver": self.driver["transient"],
             "recovered_by_retry": self.driver["recovered"],
+            "absorbed_by_controller": self.absorbed,
+            "final_goals_resent": self.goals_resent,
             "surfaced_as_errors": dict(self.errors),
             "bad_input_refused": self.refused_input,
             "moves_reached": self.reached,
             "crashes": len(self.crashes),
             "goals_outside_calibrated_range": self.outside,
             "moves_ending_undefined": len(self.undefined),
+            "moves_aborted_by_transient_faults": self.aborted_transient,
         }
 
 
@@ -342,7 +358,8 @@ def main(argv=None) -> int:
         campaigns.append(campaign)
         results.append(campaign.summary())
     elapsed = time.perf_counter() - started
-    must_be_zero = ("crashes", "goals_outside_calibrated_range", "moves_ending_undefined")
+    must_be_zero = ("crashes", "goals_outside_calibrated_range", "moves_ending_undefined",
+                    "moves_aborted_by_transient_faults")
     bad = {key: sum(r[key] for r in results) for key in must_be_zero}
     if args.json:
         print(json.dumps({"seed": args.seed, "seconds": round(elapsed, 1), "results": results,
@@ -358,12 +375,15 @@ def main(argv=None) -> int:
             print("  faults injected:     " + ", ".join(f"{k} {v}" for k, v in
                                                        r["faults_injected"].items()))
             print(f"  transient faults the driver saw: {r['transient_faults_seen_by_driver']}, "
-                  f"transactions recovered by retry: {r['recovered_by_retry']}")
+                  f"transactions recovered by retry: {r['recovered_by_retry']}, failed "
+                  f"transactions absorbed by the controller: {r['absorbed_by_controller']}, "
+                  f"final goals sent again: {r['final_goals_resent']}")
             print("  surfaced as errors:  " + (", ".join(
                 f"{k} {v}" for k, v in sorted(r["surfaced_as_errors"].items())) or "none"))
             print(f"  crashes {r['crashes']} | goals outside the calibrated range "
                   f"{r['goals_outside_calibrated_range']} | moves ending in an undefined "
-                  f"state {r['moves_ending_undefined']}   (all must be 0)")
+                  f"state {r['moves_ending_undefined']} | moves aborted by transient faults "
+                  f"{r['moves_aborted_by_transient_faults']}   (all must be 0)")
         print("\nOK: all must-be-0 counts are 0" if not any(bad.values())
               else f"\nFAILED: {bad}")
     for campaign in campaigns:

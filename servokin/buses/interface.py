@@ -29,8 +29,8 @@ import abc
 from typing import Callable, ClassVar, Iterable, Mapping
 
 from .. import servos
-from ..errors import (BusError, CommunicationError, NoReplyError, PortError, ServoHardwareError,
-                      UsageError)
+from ..errors import (BusError, CommunicationError, NoReplyError, PortError, RefusedError,
+                      ServoHardwareError, UsageError)
 from .status import ServoInfo, ServoStatus
 
 DEFAULT_RETRIES = 2
@@ -201,9 +201,8 @@ class Bus(abc.ABC):
                 continue
             except Refused as refusal:
                 stats["failed"] += 1
-                raise CommunicationError(servo_id=servo_id, port=self.port,
-                                         instruction=instruction,
-                                         cause=f"the servo refused: {refusal.cause}") from None
+                raise RefusedError(servo_id=servo_id, port=self.port, instruction=instruction,
+                                   cause=f"the servo refused: {refusal.cause}") from None
             except PortError:
                 stats["failed"] += 1
                 self._open_now = False

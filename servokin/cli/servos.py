@@ -337,7 +337,10 @@ def run_joints(args) -> int:
 
 
 def run_torque(args) -> int:
-    with open_controller(args, torque_off_on_exit=args.state == "off") as controller:
+    # Turning torque off is always allowed: a servo that reports a hardware fault is the
+    # first one a user wants limp.
+    with open_controller(args, torque_off_on_exit=args.state == "off",
+                         require_healthy=args.state == "on") as controller:
         if args.state == "on":
             pose = controller.enable()
         else:
