@@ -271,11 +271,22 @@ class ArmController:
         """The servos' present positions (ticks by id). ``patient``: transient faults are
         absorbed within the controller's fault patience (see :meth:`_patiently`); else the
         first failed transaction raises."""
-        ids = self.calibration.ids
         if not patient:
-            return self.bus.read_positions(ids)
-        return self._patiently("read Present_Position",
-                               lambda: self.bus.read_positions(ids))
+            return self.bus.read_positions(self.calibration.ids)
+        return self._read_each("Present_Position", self.calibration.ids)
+
+    def _read_each(self, name: str, ids: Sequence[int]) -> dict[int, int]:
+        """``{id: value}`` of register ``name``: one group read, and when that fails (one
+        late reply spoils it for all), one patient read per servo, so that each servo is
+        given the whole patience and the one that stays silent is the one named."""
+        try:
+            return self.bus.sync_read(name, ids)
+        except RefusedError:
+            raise
+        except CommunicationError:
+            self.faults_absorbed += 1
+        return {i: self._patiently(f"read {name}", lambda: self.bus.read(i, name))
+                for i in ids}
 
     def confirmed_ticks(self, attempts: int = 3) -> dict[int, int]:
         """Present positions that two readings in a row agree on (within the settle
@@ -356,8 +367,7 @@ class ArmController:
         False after :data:`GOAL_CONFIRM_ATTEMPTS` sendings that did not take."""
         ids = list(goals)
         for attempt in range(GOAL_CONFIRM_ATTEMPTS + 1):
-            held = self._patiently("read Goal_Position",
-                                   lambda: self.bus.sync_read("Goal_Position", ids))
+            held = self._read_each("Goal_Position", ids)
             missing = {i: goals[i] for i in ids if held[i] != goals[i]}
             if not missing:
                 return True

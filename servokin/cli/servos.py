@@ -201,6 +201,24 @@ def run_scan(args) -> int:
 
 # -- status -------------------------------------------------------------------------------
 
+STATUS_ATTEMPTS = 3      # a status is ~8 transactions: one lost reply should not cost it
+
+
+def _status_of(bus, servo_id: int):
+    """The servo's status, asked again (up to STATUS_ATTEMPTS times) when a transaction of it
+    failed in a way worth retrying; a refusal is raised at once."""
+    from ..errors import CommunicationError, RefusedError
+
+    for attempt in range(STATUS_ATTEMPTS):
+        try:
+            return bus.status(servo_id)
+        except RefusedError:
+            raise
+        except CommunicationError:
+            if attempt == STATUS_ATTEMPTS - 1:
+                raise
+
+
 def run_status(args) -> int:
     from ..errors import CommunicationError
 
@@ -210,7 +228,7 @@ def run_status(args) -> int:
     try:
         for joint in calibration.joints:
             try:
-                s = bus.status(joint.servo_id)
+                s = _status_of(bus, joint.servo_id)
             except CommunicationError as error:
                 rows.append({"id": joint.servo_id, "joint": joint.joint, "model": joint.model,
                              "error": str(error)})
