@@ -27,14 +27,24 @@ ENOENT (reference §4.1). This module gives three ways around it, from the clean
     that only when it is named (``sim://NAME?...``, see :mod:`servokin.sim.registry`).
 
 Nothing here imports an SDK until a port handler is asked for.
+
+**One owner per port.** A device path (not a URL) is opened with pyserial's ``exclusive=True``
+on POSIX: an advisory ``flock`` on the device, which the kernel drops when the owning process
+ends however it ends, so a killed process never leaves a stale lock. A second process that
+opens the same device gets :class:`~servokin.errors.PortBusyError` naming the owner (its pid
+and command line, from ``/proc/locks`` on Linux) before anything is sent or the port's
+settings are touched. (Windows opens serial ports exclusively anyway.)
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 from types import SimpleNamespace
 
 import serial
+
+from ..errors import PortBusyError
 
 SDK_SETTINGS = {"bytesize": serial.EIGHTBITS, "parity": serial.PARITY_NONE,
                 "stopbits": serial.STOPBITS_ONE, "timeout": 0}
@@ -54,13 +64,88 @@ def _list_handler_package(url) -> None:
         serial.protocol_handler_packages.append(package)
 
 
+def is_device_path(url) -> bool:
+    """Whether ``url`` names a device (``/dev/ttyUSB0``, ``COM3``) rather than a URL."""
+    return isinstance(url, str) and "://" not in url
+
+
+def lock_owner(path: str) -> str | None:
+    """Who holds the ``flock`` on the device ``path``: ``"pid N: command line"`` (Linux,
+    from ``/proc/locks`` and ``/proc/N/cmdline``), ``"pid N"`` when the command line cannot
+    be read, or None when the system does not tell."""
+    try:
+        st = os.stat(path)
+        with open("/proc/locks") as handle:
+            lines = handle.read().splitlines()
+    except OSError:
+        return None
+    wanted = (os.major(st.st_dev), os.minor(st.st_dev), st.st_ino)
+    for line in lines:
+        fields = line.split()
+        # "1: FLOCK  ADVISORY  WRITE 4242 00:19:7 0 EOF" (a blocked waiter's line has "->"
+        # in the second field: not an owner)
+        if len(fields) < 6 or fields[1] != "FLOCK":
+            continue
+        try:
+            major, minor, inode = fields[5].split(":")
+            where = (int(major, 16), int(minor, 16), int(inode))
+            pid = int(fields[4])
+        except ValueError:
+            continue
+        if where != wanted:
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as handle:
+                words = handle.read().split(b"\0")
+        except OSError:
+            return f"pid {pid}"
+        command = " ".join(w.decode(errors="replace") for w in words if w)
+        return f"pid {pid}: {command}" if command else f"pid {pid}"
+    return None
+
+
+def _busy(path: str, error: BaseException) -> PortBusyError:
+    owner = lock_owner(path)
+    if owner and owner.split(":")[0] == f"pid {os.getpid()}":
+        who = f"this process ({owner}): it is open twice"
+    else:
+        who = f"another process ({owner})" if owner else "another process"
+    return PortBusyError(f"{path} is in use by {who}; nothing was sent", port=path,
+                         owner=owner, hint="stop the other program, or wait until it is done")
+
+
+def _is_lock_failure(error: BaseException) -> bool:
+    return "exclusively lock" in str(error)
+
+
 def open_port(url: str, baudrate: int = 1_000_000, **settings) -> serial.SerialBase:
     """An open pyserial port for ``url`` (a device path or any pyserial URL).
 
     Settings default to what the SDKs use (8N1, non-blocking reads); pass others as keywords.
+    A device path is opened exclusively (POSIX): :class:`~servokin.errors.PortBusyError`
+    when another process has it.
     """
     _list_handler_package(url)
-    return serial.serial_for_url(url, baudrate=baudrate, **{**SDK_SETTINGS, **settings})
+    options = {**SDK_SETTINGS, **settings}
+    if is_device_path(url) and os.name == "posix":
+        options.setdefault("exclusive", True)
+    try:
+        return serial.serial_for_url(url, baudrate=baudrate, **options)
+    except serial.SerialException as error:
+        if _is_lock_failure(error):
+            raise _busy(url, error) from None
+        raise
+
+
+def reopen(port: serial.SerialBase) -> None:
+    """Open a closed port object again (its lock too): PortBusyError when another process
+    took the device meanwhile."""
+    try:
+        port.open()
+    except serial.SerialException as error:
+        if _is_lock_failure(error):
+            raise _busy(str(port.port), error) from None
+        raise
 
 
 def _url_setup_port(self, cflag_baud) -> bool:
@@ -72,7 +157,7 @@ def _url_setup_port(self, cflag_baud) -> bool:
         if ser.baudrate != self.baudrate:
             ser.baudrate = self.baudrate
         if not ser.is_open:
-            ser.open()
+            reopen(ser)
     self.is_open = True
     self.ser.reset_input_buffer()
     self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
