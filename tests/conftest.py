@@ -10,7 +10,7 @@ import os
 
 import pytest
 
-from helpers import THESIS_ARM, THESIS_XL430
+from helpers import THESIS_ARM, THESIS_XL430, make_controller, make_sim, run_cli as _run_cli
 from servokin.calibration import load_calibration
 from servokin.kinematics import load_arm
 from servokin.sim.servo import ManualClock
@@ -30,8 +30,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return
     skip = pytest.mark.skip(reason="needs a real arm: pass --port /dev/ttyUSB0 (or similar)")
     for item in items:
-        # the marker, not the keyword: a test under tests/hardware/ has "hardware" among its
-        # keywords (the folder name) without needing an arm
+        # the marker, not the keyword: a keyword can also come from a folder's or a test's name
         if item.get_closest_marker("hardware") is not None:
             item.add_marker(skip)
 
@@ -52,6 +51,23 @@ def calibration(thesis):
 @pytest.fixture
 def clock():
     return ManualClock(1000.0)
+
+
+@pytest.fixture
+def controller(thesis, calibration):
+    """A controller on the thesis arm's simulated servos (mock bus), starting at the arm's rest
+    pose, in simulated time of its own (sleeping advances it)."""
+    clock = ManualClock(100.0)
+    ctl = make_controller(thesis, calibration, make_sim(calibration, clock, thesis.rest_deg),
+                          clock, speed_deg_s=90.0)
+    yield ctl
+    ctl.close()
+
+
+@pytest.fixture
+def run_cli(capsys):
+    """Run ``servokin ARGS`` in-process; returns (exit code, stdout, stderr)."""
+    return lambda *argv: _run_cli(capsys, argv)
 
 
 @pytest.fixture

@@ -17,6 +17,7 @@ from servokin import servos as tables
 from servokin.sim.mockbus import MockBus
 from servokin.cli import main
 from servokin.sim.bus import SimBus
+from servokin.sim.faults import FaultConfig
 from servokin.sim.servo import SimServo
 
 THESIS_ARM = "calibration/thesis-arm.toml"
@@ -76,3 +77,15 @@ def spy_on_controllers(monkeypatch, module) -> list:
 
 def json_lines(text: str) -> list[dict]:
     return [json.loads(line) for line in text.splitlines() if line.strip()]
+
+
+def make_protocol_sim(protocol: str, ids=(1, 2, 3), *, model: str | tables.ModelSpec | None = None,
+             faults: FaultConfig | None = None, clock=None, baud: int = 1_000_000,
+             servo_class=SimServo) -> SimBus:
+    """``ids`` servos of one model (default: the protocol's default model) on a simulated bus
+    of ``protocol``, at the centre tick: for tests of a bus or driver, where no arm is needed."""
+    spec = model if isinstance(model, tables.ModelSpec) else tables.model(
+        model or tables.DEFAULT_MODELS[protocol])
+    extra = {} if clock is None else {"clock": clock}
+    servos = [servo_class(spec, i, baud=baud, **extra) for i in ids]
+    return SimBus(protocol, servos, faults=faults, host_baud=baud)

@@ -11,9 +11,9 @@ import itertools
 
 import pytest
 
-from servokin import servos as tables
 from servokin.buses.factory import open_bus
-from servokin.sim import BUSES, FaultConfig, SimBus, SimServo
+from helpers import make_protocol_sim
+from servokin.sim import BUSES, SimBus
 
 FAST_MS = 1
 PROTOCOLS = ("dxl2", "dxl1", "feetech")
@@ -35,16 +35,6 @@ def publish(sim: SimBus) -> str:
     return f"sim://{name}"
 
 
-def make_sim(protocol: str, ids=(1, 2, 3), *, model: str | tables.ModelSpec | None = None,
-             faults: FaultConfig | None = None, clock=None, baud: int = 1_000_000,
-             servo_class=SimServo) -> SimBus:
-    spec = model if isinstance(model, tables.ModelSpec) else tables.model(
-        model or tables.DEFAULT_MODELS[protocol])
-    extra = {} if clock is None else {"clock": clock}
-    servos = [servo_class(spec, i, baud=baud, **extra) for i in ids]
-    return SimBus(protocol, servos, faults=faults, host_baud=baud)
-
-
 def driver(sim: SimBus, **options):
     """A driver (DynamixelBus or FeetechBus) on ``sim``, opened, with short timeouts."""
     options.setdefault("latency_ms", FAST_MS)
@@ -59,7 +49,7 @@ def protocol(request) -> str:
 
 @pytest.fixture
 def sim(protocol) -> SimBus:
-    return make_sim(protocol)
+    return make_protocol_sim(protocol)
 
 
 @pytest.fixture

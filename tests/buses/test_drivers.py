@@ -17,7 +17,8 @@ from servokin.errors import (BusError, CommunicationError, NoReplyError, PortErr
                              ServoHardwareError, UsageError)
 from servokin.sim import FaultConfig, ManualClock
 
-from .conftest import driver, make_sim, publish
+from helpers import make_protocol_sim as make_sim
+from .conftest import driver, publish
 
 
 def test_open_bus_gives_the_vendor_driver(bus, protocol):

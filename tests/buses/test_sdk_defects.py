@@ -15,14 +15,14 @@ import pytest
 import scservo_sdk
 from scservo_sdk import scservo_def
 
-from servokin import servos as tables
 from servokin.buses.dynamixel import DynamixelBus
 from servokin.buses.feetech import FeetechBus
 from servokin.errors import CommunicationError, NoReplyError, PortError, ServokinError
 from servokin.sim import FaultConfig, HardwareErrorPlan
 from servokin.sim.faults import FaultInjector
 
-from .conftest import driver, make_sim
+from helpers import make_protocol_sim as make_sim
+from .conftest import driver
 
 
 def without(protocol: str, *names: str) -> tuple[str, ...]:

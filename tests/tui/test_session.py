@@ -12,7 +12,9 @@ from servokin.tui.mover import Mover
 from servokin.tui.session import THESIS_AXES, Axes, JogSession, default_step, step_ladder
 from servokin.tui.sketch import side_and_top
 
-from .conftest import make_controller, make_sim
+from helpers import make_controller, make_sim
+
+from .conftest import START_DEG
 
 
 def test_thesis_axes_are_the_documented_directions():
@@ -165,7 +167,7 @@ def _wait_for(condition, seconds=5.0):
 def test_mover_polls_pose_torque_and_faults_between_moves(thesis, calibration, clock):
     from servokin.tui.render import render_status
 
-    sim = make_sim(calibration, clock)
+    sim = make_sim(calibration, clock, START_DEG)
     ctl = make_controller(thesis, calibration, sim, clock)
     mover = Mover(ctl, poll_s=0.01, health_s=0.01).start()
     try:
@@ -395,7 +397,7 @@ def test_a_request_during_the_health_reads_ends_them_and_moves_at_once(thesis, c
                                                                        clock, monkeypatch):
     """The health round is 2 reads per servo (~0.1 s behind a 16 ms USB latency): a key that
     comes in meanwhile must not wait for the rest of it."""
-    sim = make_sim(calibration, clock)
+    sim = make_sim(calibration, clock, START_DEG)
     ctl = make_controller(thesis, calibration, sim, clock)
     events = []
     mover = Mover(ctl, poll_s=0.01, health_s=0.0)

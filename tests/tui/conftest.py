@@ -13,20 +13,15 @@ import re
 
 import pytest
 
-import helpers
-from helpers import make_controller  # noqa: F401 - the tests import it from here
+from helpers import make_controller, make_sim
 
 START_DEG = (0.0, 0.0, 60.0)
 SIZE = (130, 45)
 
 
-def make_sim(calibration, clock, start_deg=START_DEG):
-    return helpers.make_sim(calibration, clock, start_deg)
-
-
 @pytest.fixture
 def sim(calibration, clock):
-    return make_sim(calibration, clock)
+    return make_sim(calibration, clock, START_DEG)
 
 
 @pytest.fixture

@@ -10,7 +10,7 @@ import pytest
 
 from helpers import IK_KEYS, run_cli
 
-from .test_solvers import SO100_OUT_OF_LIMITS
+from kinematics.test_solvers import SO100_OUT_OF_LIMITS
 
 def run(capsys, *argv):
     return run_cli(capsys, argv)

@@ -8,7 +8,9 @@ import pytest
 
 from servokin.tui.session import JogSession
 
-from .conftest import FakePlot, make_controller, make_sim, run_app, screen_text, settle
+from helpers import make_controller, make_sim
+
+from .conftest import FakePlot, run_app, screen_text, settle
 
 # The documented directions for the thesis arm: (key, axis index, sign).
 KEYS = [("up", 1, 1), ("down", 1, -1), ("left", 0, 1), ("right", 0, -1),

@@ -1,6 +1,6 @@
 """The thesis arm on the mock bus in simulated time, a "true" calibration of the simulated arm
 that differs from the file the controller was opened with, and a simulated hand that knows the
-truth, so that the wizard has something real to measure."""
+truth, so that the wizard has something real to measure. Imported by the wizard's tests only."""
 
 from __future__ import annotations
 

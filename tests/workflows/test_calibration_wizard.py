@@ -9,6 +9,9 @@ from servokin.calibration import MIN_RANGE_TICKS
 from servokin.workflows.calibration_wizard import (CalibrationRefused, CalibrationWizard,
                                                    RangeSampler, measured_joint)
 
+# the wizard's own arm, "true" calibration and simulated hand (not the folder's fixtures)
+from .wizard_fixtures import clock, controller, hand, sim, template, truth  # noqa: F401
+
 
 class ScriptedPerson:
     """A WizardIO: does what each step asks with the simulated hand, then "presses Enter".
