@@ -409,8 +409,9 @@ def _x_series(*, name: str, model_number: int, firmware: int, baud_max: int, dri
         ("Position_P_Gain", 84, 2, "RW", pp, {"minimum": 0, "maximum": 16383}),
         ("Feedforward_2nd_Gain", 88, 2, "RW", 0, {"minimum": 0, "maximum": 16383}),
         ("Feedforward_1st_Gain", 90, 2, "RW", 0, {"minimum": 0, "maximum": 16383}),
-        ("Bus_Watchdog", 98, 1, "RW", 0, {"minimum": 0, "maximum": 127, "unit": "ms",
-                                          "scale": 20.0}),
+        # 1..127 x 20 ms, 0 = off; the servo sets -1 when it expired (Bus Watchdog Error)
+        ("Bus_Watchdog", 98, 1, "RW", 0, {"encoding": "signed", "minimum": -1, "maximum": 127,
+                                          "unit": "ms", "scale": 20.0}),
         ("Goal_PWM", 100, 2, "RW", 885, {**_S, "minimum": -885, "maximum": 885}),
         *(() if not current_126 else
           (("Goal_Current", 102, 2, "RW", 1750, {**_S, "minimum": -1750, "maximum": 1750,

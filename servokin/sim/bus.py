@@ -149,6 +149,9 @@ class SimBus:
             if echo:
                 self.faults.counts["echo"] += 1
                 out.append((0.0, packet.raw))
+            for servo in self.servos:
+                if self.hears(servo):
+                    servo.heard_packet()
             for reply in self.engine.execute(packet, self):
                 shaped = self.faults.shape(reply)
                 if shaped is not None:

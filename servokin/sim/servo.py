@@ -28,6 +28,9 @@ temperature outside their limits set their bits while the condition lasts. A bit
 set in the Shutdown item cuts the torque, latches, and keeps the torque off until a reboot
 (or power cycle) finds the condition gone.
 
+Bus Watchdog (X series, item 98): see :mod:`servokin.sim.watchdog`; the bus tells each servo
+of every instruction packet it hears (:meth:`SimServo.heard_packet`).
+
 Motion: with torque on, the position moves toward the goal at the model's speed (profile
 velocity / Moving_Speed / Goal_Speed where set, capped at the model's no-load speed), with the
 profile acceleration where set; ``Moving`` is 1 while it moves. With torque off the servo holds
@@ -42,6 +45,7 @@ import time
 from typing import Callable
 
 from ..servos import ModelSpec, Register
+from .watchdog import TRIPPED, BusWatchdog
 
 Clock = Callable[[], float]
 
@@ -111,6 +115,7 @@ class SimServo:
         self._timed_speed: float | None = None
         self._conditions = 0
         self._dynamic = self._dynamic_items()
+        self._watchdog = BusWatchdog(self._t) if "Bus_Watchdog" in self._regs else None
         self._configure()
         self.poke("ID", servo_id)
         if baud is not None:
@@ -140,6 +145,8 @@ class SimServo:
         self._pending = None
         self._vel = 0.0
         self._timed_speed = None
+        if self._watchdog is not None:
+            self._watchdog.set_units(0, self._t)
         self._configure()
         self._set_raw("Goal_Position", self._clamp_goal(round(self._present())))
         self._configure()
@@ -229,7 +236,34 @@ class SimServo:
         return self._torque_reg == 1
 
     def _advance(self) -> None:
-        now = self._clock()
+        dog = self._watchdog
+        if dog is not None:
+            due = dog.due(self.torque)
+            if due is not None and self._clock() >= due:
+                self._advance_to(due)
+                self._trip_watchdog(due)
+        self._advance_to(self._clock())
+
+    def _trip_watchdog(self, at: float) -> None:
+        """The Bus Watchdog expired at ``at``: the servo stops where it is."""
+        self._watchdog.trip(at)
+        self._set_raw("Goal_Position", self._clamp_goal(round(self._present())))
+        self._set_raw("Bus_Watchdog", TRIPPED)
+        self._vel = 0.0
+        self._configure()
+
+    def heard_packet(self) -> None:
+        """An instruction packet reached this servo (for the Bus Watchdog)."""
+        if self._watchdog is not None:
+            self._advance()
+            self._watchdog.heard(self._clock())
+
+    @property
+    def watchdog_tripped_at(self) -> float | None:
+        """When the Bus Watchdog expired (on the servo's clock), or None."""
+        return None if self._watchdog is None else self._watchdog.tripped_at
+
+    def _advance_to(self, now: float) -> None:
         dt = now - self._t
         if dt <= 0:
             return
@@ -486,6 +520,9 @@ class SimServo:
                 raise Refused("length", f"{reg.name} is {reg.size} bytes")
             if not reg.writable:
                 raise Refused("access", f"{reg.name} is read-only")
+            if self._watchdog is not None and self._watchdog.refuses(reg.name):
+                raise Refused("range", f"{reg.name}: the Bus Watchdog expired; write 0 to "
+                                       "Bus_Watchdog first")
             if at < self._eeprom_size:
                 if self._family == "dxl2" and self._torque_reg:
                     raise Refused("access", f"{reg.name} is EEPROM and torque is on")
@@ -514,6 +551,8 @@ class SimServo:
                 if family == "dxl1":
                     raise Refused("angle", f"goal {value} outside {low}..{high}")
                 value = max(low, min(high, value))
+        if reg.name == "Bus_Watchdog" and value == TRIPPED:
+            raise Refused("range", "Bus_Watchdog = -1 is the servo's to set")
         if not reg.accepts(value):
             if family == "feetech":
                 if reg.choices is not None:
@@ -552,6 +591,10 @@ class SimServo:
                 eeprom_touched = True
             if name == "Goal_Position":
                 goal_written = True
+            if name == "Bus_Watchdog" and self._watchdog is not None:
+                self._watchdog.set_units(value, self._t)
+            if name == "Torque_Enable" and value == 1 and self._watchdog is not None:
+                self._watchdog.heard(self._t)        # watching starts with torque on
         if eeprom_touched:
             self._persist_eeprom()
         if goal_written and self._family == "dxl2" and self._get("Drive_Mode") & 0x04:
