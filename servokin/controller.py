@@ -50,6 +50,7 @@ OBSERVE_COST_FACTOR = 10        # or less often, so that those reads take <= 1/1
 OUT_OF_RANGE_SLACK_TICKS = 3    # a joint this far outside its range is only round-off
 DEFAULT_FAULT_PATIENCE_S = 0.5  # how long a servo may give no good reply before a move fails
 GOAL_CONFIRM_ATTEMPTS = 3       # times the final goal is sent again when the servos lack it
+WATCHDOG_MARGIN_S = 0.3         # the servos' watchdog: the fault patience and this much more
 
 # What the controller tells its observers (the live plot); callbacks must not block.
 Observer = Callable[["Sample"], None]
@@ -151,6 +152,10 @@ class ArmController:
         self.faults_absorbed = 0
         #: final goals sent again because a servo did not hold them when read back
         self.goals_resent = 0
+        #: times a servo's own watchdog was found expired (the host went silent too long)
+        self.watchdog_expiries = 0
+        self._watchdog_ids: tuple[int, ...] = ()
+        self._watchdog_s: float | None = None
         self.clock = clock
         self.sleep = sleep
         self.observers: list[Observer] = []
@@ -348,6 +353,84 @@ class ArmController:
         self.torque_on = False
         self._goal_deg = None
 
+    # -- the servos' own watchdog -------------------------------------------------------------
+
+    def arm_watchdog(self, timeout_s: float | None = None) -> tuple[int, ...]:
+        """Arm the servos' own bus watchdog where the model has one (DYNAMIXEL X), so that
+        they stop if this process freezes or dies: for ``timeout_s`` (default the fault
+        patience + :data:`WATCHDOG_MARGIN_S`, so that a fault being ridden out never trips
+        it). The caller must keep talking to the servos (a stream, a poll) more often than
+        that. Returns the ids armed; :meth:`close` clears it."""
+        timeout = self.fault_patience_s + WATCHDOG_MARGIN_S if timeout_s is None else timeout_s
+        if not (math.isfinite(timeout) and timeout > 0):
+            raise InvalidTargetError(f"the watchdog time must be above 0 s, not {timeout_s!r}")
+        ids = tuple(i for i in self.calibration.ids if self.bus.has_watchdog(i))
+        for servo_id in ids:
+            self._patiently("write Bus_Watchdog",
+                            lambda: self.bus.set_watchdog(servo_id, timeout))
+        self._watchdog_ids = ids
+        self._watchdog_s = timeout
+        return ids
+
+    def disarm_watchdog(self) -> None:
+        """Clear the servos' watchdog (expired or not); each servo is tried, the first
+        failure raised after."""
+        first: ServokinError | None = None
+        for servo_id in self._watchdog_ids:
+            try:
+                self._patiently("write Bus_Watchdog",
+                                lambda: self.bus.set_watchdog(servo_id, None))
+            except ServokinError as error:
+                first = first or error
+        self._watchdog_ids = ()
+        self._watchdog_s = None
+        if first is not None:
+            raise first
+
+    def pause(self, seconds: float) -> None:
+        """Sleep ``seconds`` (on the controller's clock); with the servos' watchdog armed,
+        in steps of a third of its time, each followed by a read of the present positions,
+        so that a pause (a keyframe's hold) never lets it expire. A read that fails still
+        fed it (the servos heard the request) and costs nothing else."""
+        end = self.clock() + max(0.0, float(seconds))
+        while True:
+            left = end - self.clock()
+            if left <= 0:
+                return
+            if not self._watchdog_ids:
+                self.sleep(left)
+                return
+            self.sleep(min(left, self._watchdog_s / 3))
+            try:
+                self.present_ticks(patient=False)
+            except RefusedError:
+                raise
+            except CommunicationError:
+                self.faults_absorbed += 1
+
+    def _recover_watchdog(self) -> bool:
+        """After goals were not held: when a servo's watchdog expired (this process was
+        silent too long, and the servo stopped where it was), clear it, hold every servo
+        where it is now and arm it again. True when that happened: the move is then over,
+        not reached; the next one starts from where the arm stopped."""
+        if not self._watchdog_ids:
+            return False
+        expired = [i for i in self._watchdog_ids
+                   if self._patiently("read Bus_Watchdog",
+                                      lambda: self.bus.watchdog_expired(i))]
+        if not expired:
+            return False
+        self.watchdog_expiries += 1
+        timeout = self._watchdog_s
+        for servo_id in expired:
+            self._patiently("write Bus_Watchdog",
+                            lambda: self.bus.set_watchdog(servo_id, None))
+        self.hold()
+        for servo_id in expired:
+            self._patiently("write Bus_Watchdog",
+                            lambda: self.bus.set_watchdog(servo_id, timeout))
+        return True
+
     def _set_torque(self, on: bool) -> None:
         first: ServokinError | None = None
         for servo_id in self.calibration.ids:
@@ -474,10 +557,10 @@ class ArmController:
         goal_deg = self._goal_deg
         goal_ticks, _ = self.calibration.angles_to_ticks(goal_deg)
         # The last goal has no later one to supersede it if it was lost: read it back.
-        self._confirm_goals(goal_ticks)
+        expired = not self._confirm_goals(goal_ticks) and self._recover_watchdog()
         planned = self.clock() - t0
-        reached = True
-        if wait:
+        reached = not expired
+        if wait and not expired:
             limit = planned + SETTLE_MARGIN_S if timeout_s is None else float(timeout_s)
             reached = self._settle(goal_ticks, t0, limit, target)
             if not reached:
@@ -635,8 +718,15 @@ class ArmController:
         if self.connected and not self.bus.is_open:
             # the adapter vanished mid-session: not "closed", which read as a chosen state
             state = "unknown (the port was lost: the servos keep the goal and torque they had)"
+        watchdog_left = None
         try:
             if self.connected and self.bus.is_open:
+                if self._watchdog_ids:
+                    # first: an expired watchdog would refuse the goal that holds the arm
+                    try:
+                        self.disarm_watchdog()
+                    except ServokinError as error:
+                        watchdog_left = error
                 if torque_off:
                     self.disable()
                     state = "torque off"
@@ -644,6 +734,9 @@ class ArmController:
                     state = self._hold_for_exit()
                 else:
                     state = "torque off"
+                if watchdog_left is not None:
+                    state += (f"; the servos' watchdog is still armed (clearing it failed: "
+                              f"{watchdog_left})")
         except ServokinError as error:
             state = f"unknown ({error})"
         finally:

@@ -26,6 +26,7 @@ Protocol 1.0 error flags for voltage, heat and load, the Feetech status byte) do
 from __future__ import annotations
 
 import abc
+import math
 from typing import Callable, ClassVar, Iterable, Mapping
 
 from .. import servos
@@ -380,6 +381,26 @@ class Bus(abc.ABC):
         """Torque on or off for each id (one write each: the servo confirms every one)."""
         for servo_id in ids:
             self.write(servo_id, "Torque_Enable", 1 if on else 0)
+
+    def has_watchdog(self, servo_id: int) -> bool:
+        """Whether the servo's model has its own bus watchdog (DYNAMIXEL X: Bus_Watchdog)."""
+        return "Bus_Watchdog" in self.spec(servo_id)
+
+    def set_watchdog(self, servo_id: int, timeout_s: float | None) -> None:
+        """Arm the servo's bus watchdog for ``timeout_s`` (rounded up to its unit, 20 ms on
+        DYNAMIXEL X, within 1..127 units), or clear it (None): an expired watchdog is cleared
+        too. ROBOTIS e-Manual, X series, Bus Watchdog (98): with torque on, a servo that
+        hears no instruction packet for that long stops and refuses goals until cleared."""
+        reg = self.register(servo_id, "Bus_Watchdog")
+        if timeout_s is None:
+            self.write(servo_id, "Bus_Watchdog", 0)
+            return
+        units = math.ceil(float(timeout_s) * 1000.0 / reg.scale - 1e-9)
+        self.write(servo_id, "Bus_Watchdog", max(1, min(reg.maximum, units)))
+
+    def watchdog_expired(self, servo_id: int) -> bool:
+        """Whether the servo's bus watchdog expired (it then reads -1)."""
+        return self.read(servo_id, "Bus_Watchdog") < 0
 
     def hardware_error(self, servo_id: int) -> int:
         spec = self.spec(servo_id)

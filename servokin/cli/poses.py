@@ -259,6 +259,9 @@ def run_play(args) -> int:
     interrupted = False
     with open_controller(args, speed_deg_s=args.speed,
                          torque_off_on_exit=args.torque_off) as controller:
+        # The servos stop by themselves if this process freezes or dies mid-play (pauses
+        # keep it fed); close() clears it.
+        controller.arm_watchdog()
         start_deg = controller.present_deg()
         # The first pass starts from wherever the arm is; the others from the last keyframe.
         first_s = planned_duration_s(frames, start_deg, args.speed)

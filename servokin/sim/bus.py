@@ -149,9 +149,7 @@ class SimBus:
             if echo:
                 self.faults.counts["echo"] += 1
                 out.append((0.0, packet.raw))
-            for servo in self.servos:
-                if self.hears(servo):
-                    servo.heard_packet()
+            self.instruction_heard()
             for reply in self.engine.execute(packet, self):
                 shaped = self.faults.shape(reply)
                 if shaped is not None:
@@ -163,6 +161,13 @@ class SimBus:
                 self.unplugged = True
                 break
         return out
+
+    def instruction_heard(self) -> None:
+        """An instruction packet went out on the wire: every servo that understands the host
+        received it (what their Bus Watchdog counts)."""
+        for servo in self.servos:
+            if self.hears(servo):
+                servo.heard_packet()
 
     def plug_in(self) -> None:
         """Plug the adapter back in after ``unplug-after`` fired (the servos kept their state)."""

@@ -79,6 +79,7 @@ class MockBus(Bus):
         if self.sim.unplugged:
             raise PortError(f"{self.port} vanished (the simulated adapter was unplugged)",
                             port=self.port, hint="plug it back in and run the command again")
+        self.sim.instruction_heard()
         servos = self.sim.listeners(servo_id)
         if not servos:
             raise TransientFault("no reply (there is no status packet)")
@@ -117,6 +118,7 @@ class MockBus(Bus):
 
     def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
         # A broadcast: servos that are missing or refuse stay silent, as on a real bus.
+        self.sim.instruction_heard()
         for servo_id, value in values.items():
             for servo in self.sim.listeners(servo_id):
                 try:
@@ -133,6 +135,7 @@ class MockBus(Bus):
 
     def _action(self, servo_id: int | None) -> None:
         if servo_id is None:
+            self.sim.instruction_heard()
             for servo in self.sim.hearing():
                 servo.action()
             return

@@ -261,7 +261,10 @@ class SimServo:
     @property
     def watchdog_tripped_at(self) -> float | None:
         """When the Bus Watchdog expired (on the servo's clock), or None."""
-        return None if self._watchdog is None else self._watchdog.tripped_at
+        if self._watchdog is None:
+            return None
+        self._advance()
+        return self._watchdog.tripped_at
 
     def _advance_to(self, now: float) -> None:
         dt = now - self._t

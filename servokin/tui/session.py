@@ -198,6 +198,9 @@ class JogSession:
         if not self.mover.started:
             if not self.controller.torque_on:
                 self.controller.enable()
+            # The servos stop by themselves if this process freezes or dies while jogging;
+            # the motion thread's polls between moves keep it fed.
+            self.controller.arm_watchdog()
             self.mover.resync()
         self.mover.start()
         return self

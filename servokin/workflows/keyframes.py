@@ -290,7 +290,7 @@ def play(controller, frames: KeyframeFile, *, speed_deg_s: float, loops: int | N
     if tuple(frames.joints) != tuple(controller.arm.joint_names):
         frames = frames.for_arm(controller.arm)
     smooth = frames.smooth if smooth is None else smooth
-    clock, sleep = controller.clock, controller.sleep
+    clock = controller.clock
     played: list[PlayedKeyframe] = []
     count = len(frames.keyframes)
     current = tuple(controller.present_deg())
@@ -311,9 +311,9 @@ def play(controller, frames: KeyframeFile, *, speed_deg_s: float, loops: int | N
             if frame.time_s is not None:
                 left = frame.time_s - (clock() - t0)
                 if left > 0:
-                    sleep(left)
+                    controller.pause(left)
             if frame.hold_s:
-                sleep(frame.hold_s)
+                controller.pause(frame.hold_s)
             record = PlayedKeyframe(
                 loop=loop, index=n, name=frame.name, requested_deg=tuple(frame.pose_deg),
                 commanded_deg=tuple(report.commanded_deg),
