@@ -155,6 +155,7 @@ class ArmController:
         #: times a servo's own watchdog was found expired (the host went silent too long)
         self.watchdog_expiries = 0
         self._watchdog_ids: tuple[int, ...] = ()
+        self._last_stream_s: float | None = None     # when stream_goal last sent a goal
         self._watchdog_s: float | None = None
         self.clock = clock
         self.sleep = sleep
@@ -461,6 +462,36 @@ class ArmController:
         return False
 
     # -- moving ------------------------------------------------------------------------------
+
+    def stream_goal(self, angles_deg: Sequence[float], *,
+                    speed_deg_s: float | None = None) -> tuple[float, ...]:
+        """Send one goal of a stream at once (joint angles, degrees, arm order), without
+        interpolation, read-back or waiting: the caller paces the stream (e.g. 100 Hz). The
+        goal is clamped into each joint's range, and the step from the previous goal to at
+        most what ``speed_deg_s`` (default the controller's) allows in the time since it
+        (one control period for the first goal, at most three after a stall: the servo
+        then catches up over a few goals), so no joint moves faster than that. A goal that
+        failed to go out is counted in :attr:`faults_absorbed`: the next one supersedes
+        it. Returns the goal sent (degrees)."""
+        requested = self._check_angles(angles_deg)
+        speed = self.speed_deg_s if speed_deg_s is None else self._check_speed(speed_deg_s)
+        goal, _ = self._clamp(requested)
+        if not self.torque_on:
+            self.enable()
+            self._last_stream_s = None
+        now = self.clock()
+        last = self._goal_deg
+        period = 1.0 / self.rate_hz
+        since = period if self._last_stream_s is None else min(
+            max(0.0, now - self._last_stream_s), 3 * period)
+        max_step = speed * since
+        pose = tuple(a + max(-max_step, min(max_step, b - a)) for a, b in zip(last, goal))
+        ticks, _ = self.calibration.angles_to_ticks(pose)
+        self._send_goals(ticks)
+        self._goal_deg = pose
+        self._last_stream_s = now
+        self._notify(pose, None, None)
+        return pose
 
     def move_joints(self, angles_deg: Sequence[float], *, speed_deg_s: float | None = None,
                     wait: bool = True, timeout_s: float | None = None,
