@@ -480,6 +480,12 @@ class ArmController:
             self.enable()
             self._last_stream_s = None
         now = self.clock()
+        if (self._watchdog_ids and self._last_stream_s is not None
+                and now - self._last_stream_s >= 0.8 * self._watchdog_s):
+            # This process was silent about as long as the servos' watchdog: if it expired
+            # they stopped and refuse goals; they are held where they stopped, and the stream
+            # goes on from there.
+            self._recover_watchdog()
         last = self._goal_deg
         period = 1.0 / self.rate_hz
         since = period if self._last_stream_s is None else min(

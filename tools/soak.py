@@ -10,7 +10,8 @@ delays replies. It prints, every ``--report-s`` and at the end:
 * the loop period (time between two goals sent): p50, p99, max;
 * faults absorbed (the driver's transient faults; failed reads and goals the controller
   skipped) and goals/reads aborted (errors that reached the loop: must be 0);
-* the servos' watchdog expiries seen by the sim-port (must be 0 while the host lives).
+* the servos' watchdog expiries the controller found (the loop stalled longer than the
+  watchdog: the arm stopped, and the stream went on from where it stopped).
 
 Nothing may grow without bound: the tool exits 1 when a move aborted, or when RSS or the fd
 count grew by more than ``--max-rss-growth-mb`` / 0 between the first report and the end.
@@ -141,6 +142,9 @@ def main(argv=None) -> int:
                         help="RSS growth after the first report that fails the run [5]")
     args = parser.parse_args(argv)
 
+    def on_sigterm(signum, frame):
+        raise KeyboardInterrupt     # the same clean-up as Ctrl-C: the sim-port is stopped
+    signal.signal(signal.SIGTERM, on_sigterm)
     sim, path = start_sim_port(args)
     arm = load_arm(ARM)
     calibration = load_calibration(CALIBRATIONS[args.protocol], arm)
@@ -168,7 +172,8 @@ def main(argv=None) -> int:
               f"{periods.quantile(0.5) * 1e3:.2f} ms, p99 {periods.quantile(0.99) * 1e3:.2f} "
               f"ms, max {periods.max_s * 1e3:.1f} ms; faults absorbed: driver "
               f"{bus['transient']} transient ({bus['recovered']} recovered by retry), "
-              f"controller {controller.faults_absorbed}; aborted "
+              f"controller {controller.faults_absorbed}; watchdog expiries "
+              f"{controller.watchdog_expiries}; aborted "
               f"{sum(aborted.values())} {aborted or ''}", flush=True)
 
     try:
@@ -205,6 +210,9 @@ def main(argv=None) -> int:
             else:
                 next_time = time.monotonic()
         report(final=True)
+    except KeyboardInterrupt:
+        report(final=True)
+        print("interrupted")
     finally:
         state = controller.close()
         summary = stop_sim_port(sim)

@@ -53,7 +53,7 @@ from . import ports
 from .. import servos
 from .interface import DEFAULT_BAUD, DEFAULT_RETRIES, Refused, TransientFault
 from .status import P2_ALERT_WORDS, ServoInfo
-from .sdk import P1_REPLY, P2_REPLY, SdkBus, CommWords, recording_packet_handler
+from .sdk import QUIET_MARGIN_MS, P1_REPLY, P2_REPLY, SdkBus, CommWords, recording_packet_handler
 
 BROADCAST_ID = 0xFE
 _INST_ACTION = 0x05
@@ -103,9 +103,10 @@ class DynamixelBus(SdkBus):
 
     def __init__(self, port: str, *, protocol: str, baud: int = DEFAULT_BAUD,
                  retries: int = DEFAULT_RETRIES, models=None, latency_ms: float | None = None,
-                 workarounds=None) -> None:
+                 workarounds=None, quiet_margin_ms: float = QUIET_MARGIN_MS) -> None:
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models,
-                         latency_ms=latency_ms, workarounds=workarounds)
+                         latency_ms=latency_ms, workarounds=workarounds,
+                         quiet_margin_ms=quiet_margin_ms)
         self._p2 = protocol == "dxl2"
         # The SDK's own packet handler, keeping the last status packet for the reply checks.
         handler = sdk.Protocol2PacketHandler if self._p2 else sdk.Protocol1PacketHandler

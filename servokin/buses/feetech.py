@@ -53,7 +53,7 @@ from scservo_sdk import scservo_def
 from . import ports
 from .. import servos as tables
 from .interface import DEFAULT_BAUD, DEFAULT_RETRIES
-from .sdk import P1_REPLY, SdkBus, CommWords, recording_packet_handler
+from .sdk import QUIET_MARGIN_MS, P1_REPLY, SdkBus, CommWords, recording_packet_handler
 
 BROADCAST_ID = 0xFE
 _INST_REBOOT = 0x08
@@ -84,9 +84,10 @@ class FeetechBus(SdkBus):
 
     def __init__(self, port: str, *, protocol: str = "feetech", baud: int = DEFAULT_BAUD,
                  retries: int = DEFAULT_RETRIES, models=None, latency_ms: float | None = None,
-                 workarounds=None) -> None:
+                 workarounds=None, quiet_margin_ms: float = QUIET_MARGIN_MS) -> None:
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models,
-                         latency_ms=latency_ms, workarounds=workarounds)
+                         latency_ms=latency_ms, workarounds=workarounds,
+                         quiet_margin_ms=quiet_margin_ms)
         self._flush = "flush-input" in self.workarounds
         self._own_byte_order = "byte-order" in self.workarounds
         self._decode_all = "error-decoding" in self.workarounds

@@ -119,7 +119,8 @@ class SdkBus(Bus):
 
     ``latency_ms`` is what the SDK's module-global ``LATENCY_TIMER`` is set to before every
     transaction of this bus (it is read at call time; the SDK waits 2 x it + 2 ms + the bytes'
-    time for a reply; default :func:`default_latency_ms`). ``workarounds`` are the names of
+    time for a reply; default :func:`default_latency_ms`). ``quiet_margin_ms`` is the margin
+    of the quiet-line wait after a failure (:meth:`quiet_window_ms`; at least the latency). ``workarounds`` are the names of
     :data:`WORKAROUNDS` to apply (default: all that concern the subclass's SDK).
 
     Subclasses set ``WORKAROUNDS`` and ``supported_bauds``, provide ``_make_port_handler``,
@@ -135,8 +136,12 @@ class SdkBus(Bus):
                  retries: int = DEFAULT_RETRIES,
                  models: Mapping[int, str | servos.ModelSpec] | None = None,
                  latency_ms: float | None = None,
-                 workarounds: Iterable[str] | None = None) -> None:
+                 workarounds: Iterable[str] | None = None,
+                 quiet_margin_ms: float = QUIET_MARGIN_MS) -> None:
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
+        if not (isinstance(quiet_margin_ms, (int, float)) and 0 <= quiet_margin_ms <= 1000):
+            raise UsageError(f"quiet_margin_ms must be 0..1000 ms, not {quiet_margin_ms!r}")
+        self.quiet_margin_ms = float(quiet_margin_ms)
         if latency_ms is not None:
             try:
                 latency_ms = float(latency_ms)
@@ -365,7 +370,7 @@ class SdkBus(Bus):
     def quiet_window_ms(self) -> float:
         """How long the line must stay quiet before no reply can still be on its way (ms):
         the adapter's latency, the longest reply at the baud rate, a margin."""
-        margin_ms = max(QUIET_MARGIN_MS, self.latency_ms)
+        margin_ms = max(self.quiet_margin_ms, self.latency_ms)
         return self.latency_ms + LONGEST_REPLY_BYTES * 10_000.0 / self.baud + margin_ms
 
     def _settle_line(self) -> None:
@@ -452,7 +457,12 @@ class SdkBus(Bus):
         undo = None
         try:
             undo = self._before(handler, servo_id)
-            return exchange(handler)
+            result = exchange(handler)
+            if self._quiet_line and handler.ser.in_waiting:
+                # bytes beyond the reply (a duplicate, another's late reply): the next
+                # request waits for the line to go quiet instead of reading them
+                self._line_unsettled = True
+            return result
         except self._port_failures as error:
             raise self._lost(error) from None
         except IndexError:

@@ -97,9 +97,10 @@ def test_bus_works_again_after_an_exception_inside_a_transaction(protocol):
 
 @pytest.mark.parametrize("protocol", ["dxl2", "dxl1", "feetech"])
 def test_busy_flag_defect_shows_without_the_reset(protocol):
-    # On Feetech the driver's own input flush is what meets the vanished port first (outside
-    # the SDK); without it the SDK's write fails inside the transaction.
-    off = ("busy-flag", "flush-input") if protocol == "feetech" else ("busy-flag",)
+    # The driver's own look at the port after each reply (quiet-line) and, on Feetech, its
+    # input flush are what meet the vanished port first (outside the SDK); without them the
+    # SDK's write fails inside the transaction.
+    off = ("busy-flag", "quiet-line") + (("flush-input",) if protocol == "feetech" else ())
     assert "port is in use" in unplug_scenario(protocol, without(protocol, *off))
 
 

@@ -50,3 +50,37 @@ def test_models_without_a_watchdog_are_left_alone(thesis, clock):
     assert controller.arm_watchdog() == ()
     assert controller.move_joints([10.0, 0.0, 80.0]).reached
     controller.close()
+
+
+def test_a_stalled_stream_finds_the_expiry_and_goes_on_from_where_the_arm_stopped(thesis,
+                                                                                  clock):
+    controller, sim = rig(thesis, clock, "dxl2", FaultConfig())
+    controller.connect()
+    pose = list(controller.enable())
+    controller.arm_watchdog(0.2)
+    for _ in range(10):
+        pose[0] += 0.5
+        controller.stream_goal(pose)
+        clock.advance(0.01)
+    clock.advance(1.0)                             # the stream stalls: the servos stop
+    stopped = {s.id: s.position for s in sim.servos}
+    sent = controller.stream_goal([pose[0] + 0.5, *pose[1:]])
+    assert controller.watchdog_expiries == 1
+    assert all(s.read("Bus_Watchdog") == 10 for s in sim.servos)          # armed again
+    ticks, _ = controller.calibration.angles_to_ticks(sent)
+    assert {s.id: s.goal for s in sim.servos} == ticks                     # goals accepted
+    assert all(abs(s.goal - stopped[s.id]) <= 20 for s in sim.servos)      # from there
+    controller.close()
+
+
+def test_stream_goal_keeps_to_the_speed_limit(thesis, clock):
+    controller, sim = rig(thesis, clock, "dxl2", FaultConfig())
+    controller.connect()
+    controller.speed_deg_s = 30.0
+    start = controller.enable()
+    sent = controller.stream_goal([start[0] + 40.0, start[1], start[2]])
+    assert sent[0] - start[0] == pytest.approx(30.0 / controller.rate_hz)
+    clock.advance(5.0)                             # a stall allows at most three periods
+    again = controller.stream_goal([start[0] + 40.0, start[1], start[2]])
+    assert again[0] - sent[0] == pytest.approx(3 * 30.0 / controller.rate_hz)
+    controller.close()
