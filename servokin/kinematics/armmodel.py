@@ -18,7 +18,8 @@ from .analytic import ClosedForm
 from .chain import BASE_FRAME, Chain, joint_frame, point_in_frame
 from .checks import check_angles, check_point, check_vector
 from .constants import FAR_PROXY_REACH
-from .description import BASE, ArmSpec, read_arm_spec
+from .armfile import read_arm_spec
+from .description import BASE, ArmSpec
 
 Point = tuple[float, float, float]
 
@@ -54,7 +55,11 @@ class Workspace:
 
 
 class Arm:
-    """An arm: joints in a tree with named tips. Build one with :func:`load_arm`."""
+    """An arm: joints in a tree with named tips. Build one with :func:`load_arm`.
+
+    ``joints``/``joint_names`` are the driven joints (a URDF's mimic joints follow them and
+    are not among them); ``tips`` the end effectors, the default one first when the file names
+    one (``default_tip``); ``tools`` the joints that work a tool (a gripper)."""
 
     def __init__(self, spec: ArmSpec) -> None:
         self.spec = spec
@@ -63,33 +68,50 @@ class Arm:
         self.units = spec.units
         self.tolerance = spec.tolerance
         self.path = spec.path
-        self.joints = spec.joints
-        self.joint_names = tuple(j.name for j in spec.joints)
+        self.default_tip = spec.default_tip
+        self.tools = spec.tools
+        self.joints = tuple(j for j in spec.joints if j.mimic is None)
+        self.joint_names = tuple(j.name for j in self.joints)
         self.tips = tuple(t.name for t in spec.tips)
-        self.revolute = tuple(j.revolute for j in spec.joints)
-        self.limits_rad = tuple((j.lower, j.upper) for j in spec.joints)
-        self.limits_deg = tuple(_to_deg(j.revolute, (j.lower, j.upper)) for j in spec.joints)
-        self.rest_rad = tuple(j.rest for j in spec.joints)
+        self.revolute = tuple(j.revolute for j in self.joints)
+        self.limits_rad = tuple((j.lower, j.upper) for j in self.joints)
+        self.limits_deg = tuple(_to_deg(j.revolute, (j.lower, j.upper)) for j in self.joints)
+        self.rest_rad = tuple(j.rest for j in self.joints)
         self.rest_deg = _to_deg(self.revolute, self.rest_rad)
 
         index = {name: i for i, name in enumerate(self.joint_names)}
+        every = {j.name: j for j in spec.joints}
         self._chains: dict[str, Chain] = {}
         self._closed: dict[str, ClosedForm | None] = {}
         self._workspaces: dict[str, Workspace] = {}
+        # Tips without a chain of their own: why not (fixed to the base, behind a mimic joint).
+        self._no_chain: dict[str, str] = {}
         for tip in spec.tips:
             names = []
             parent = tip.parent
             while parent != BASE:
                 names.append(parent)
-                parent = spec.joints[index[parent]].parent
+                parent = every[parent].parent
+            followers = [n for n in names if every[n].mimic is not None]
+            if not names:
+                self._no_chain[tip.name] = "no joint moves it"
+                continue
+            if followers:
+                self._no_chain[tip.name] = (
+                    f"its chain passes through {followers[-1]!r}, which follows "
+                    f"{every[followers[-1]].mimic.joint!r} (a mimic joint); inverse kinematics "
+                    "through mimic joints is not supported")
+                continue
             indices = tuple(sorted(index[n] for n in names))
-            chain = Chain.build(tuple(spec.joints[i] for i in indices), indices, tip)
+            chain = Chain.build(tuple(self.joints[i] for i in indices), indices, tip)
             closed = ClosedForm.for_chain(chain)
             self._chains[tip.name] = chain
             self._closed[tip.name] = closed
             self._workspaces[tip.name] = _workspace(chain, closed)
-        self._parts = {name: (self._chains[name], self._closed[name]) for name in self.tips}
+        self._parts = {name: (self._chains[name], self._closed[name]) for name in self._chains}
         self._tip_offsets = {t.name: (t.parent, t.origin) for t in spec.tips}
+        self._followers = tuple((j, index[j.mimic.joint]) for j in spec.joints
+                                if j.mimic is not None)
 
     def __repr__(self) -> str:
         return (f"Arm({self.name!r}, joints={list(self.joint_names)}, tips={list(self.tips)}, "
@@ -99,11 +121,19 @@ class Arm:
 
     def _tip_name(self, tip: str | None) -> str:
         if tip is None:
-            return self.tips[0]
+            tip = self.tips[0]
         if tip not in self._chains:
+            if tip in self._no_chain:
+                raise KinematicsError(f"arm {self.name!r}: tip {tip!r} cannot be solved for: "
+                                      f"{self._no_chain[tip]}")
             raise KinematicsError(f"arm {self.name!r} has no end effector {tip!r}",
                                   hint="its end effectors: " + ", ".join(self.tips))
         return tip
+
+    def has_chain(self, tip: str) -> bool:
+        """Whether inverse kinematics can be solved for ``tip`` (some joint moves it, and no
+        mimic joint lies on its chain)."""
+        return tip in self._chains
 
     def chain(self, tip: str | None = None) -> Chain:
         """The compiled chain from the root to ``tip`` (default: the first tip)."""
@@ -138,11 +168,17 @@ class Arm:
     # -- kinematics ---------------------------------------------------------------------------
 
     def fk(self, q_rad) -> ForwardKinematics:
-        """Every joint's and every tip's position for joint values over all ``joint_names``."""
+        """Every joint's and every tip's position for joint values over all ``joint_names``
+        (mimic joints follow theirs, and are in ``joints`` too)."""
         values = check_angles(q_rad, len(self.joint_names))
+        if self._followers:
+            given = dict(zip(self.joint_names, values))
+            for joint, master in self._followers:
+                given[joint.name] = joint.mimic.multiplier * values[master] + joint.mimic.offset
+            values = [given[j.name] for j in self.spec.joints]
         frames = {BASE: BASE_FRAME}
         joints = {}
-        for joint, value in zip(self.joints, values):
+        for joint, value in zip(self.spec.joints, values):
             frame = joint_frame(frames[joint.parent], joint, value)
             frames[joint.name] = frame
             joints[joint.name] = (frame[9], frame[10], frame[11])
@@ -173,7 +209,7 @@ class Arm:
         """Whether some pose within the joint limits puts a tip (that one, or any when None)
         within the arm's tolerance of ``point``."""
         point = check_point(point)
-        names = self.tips if tip is None else (self._tip_name(tip),)
+        names = tuple(self._chains) if tip is None else (self._tip_name(tip),)
         return any(self._reachable_by(point, name) for name in names)
 
     def nearest_reachable(self, point, tip: str | None = None) -> Point:
@@ -184,7 +220,7 @@ class Arm:
         :mod:`~servokin.kinematics.nearest`), so it is the nearest point found, a local search.
         """
         point = check_point(point)
-        names = self.tips if tip is None else (self._tip_name(tip),)
+        names = tuple(self._chains) if tip is None else (self._tip_name(tip),)
         best = min((self.nearest_pose(point, name) for name in names), key=lambda r: r[2])
         return best[1]
 

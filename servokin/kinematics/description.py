@@ -20,6 +20,23 @@ An arm file (see ``calibration/thesis-arm.toml``) holds::
     name = "hand"
     parent = "elbow"
     origin = [0, 0, 1.5]
+    rpy_deg = [0, 0, 0]          # optional orientation of the tip's frame
+
+Optional top-level keys: ``tip = "hand"`` (the default end effector: commands and solves that
+name none use it, instead of choosing among several by their workspaces) and
+``tools = ["gripper"]`` (joints that work a tool rather than place the tip). A joint may have
+``kind = "continuous"``: revolute, with ``limits_deg`` the range the servo is allowed.
+
+An arm file may instead take its joints and tips from a URDF beside it (see
+:mod:`~servokin.kinematics.urdf`) and add only what URDF lacks::
+
+    name = "so101-arm"
+    urdf = "so101.urdf"          # relative to this file (or a shipped file of that name)
+    tip = "gripper_frame_link"   # default end effector (a link of the URDF)
+    tolerance = 0.0005           # in the URDF's metres
+    tools = ["gripper"]
+    [rest_deg]                   # rest pose per joint (default: 0, or the middle of the range)
+    shoulder_lift = -30
 
 A joint's frame is its parent's frame, moved by ``origin``, turned by ``rpy_deg`` and then by
 the joint itself (about or along ``axis``). Adding a joint is a table in the file: forward
@@ -30,27 +47,41 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..resources import resolve
 
 REVOLUTE = "revolute"
+CONTINUOUS = "continuous"
 PRISMATIC = "prismatic"
 BASE = "base"
+KINDS = (REVOLUTE, CONTINUOUS, PRISMATIC)
 
-_TOP_KEYS = {"name", "description", "units", "tolerance", "joints", "tips"}
-_JOINT_KEYS = {"name", "parent", "kind", "axis", "origin", "rpy_deg", "limits_deg", "rest_deg",
-               "limits", "rest"}
-_TIP_KEYS = {"name", "parent", "origin"}
+_TOP_KEYS = {"name", "description", "units", "tolerance", "joints", "tips", "tip", "tools"}
+_URDF_TOP_KEYS = {"name", "description", "units", "tolerance", "urdf", "tip", "tools",
+                  "rest_deg", "rest"}
+_JOINT_KEYS = {"name", "parent", "kind", "axis", "origin", "rpy_deg", "rotation", "limits_deg",
+               "rest_deg", "limits", "rest"}
+_TIP_KEYS = {"name", "parent", "origin", "rpy_deg", "rotation"}
+
+
+@dataclass(frozen=True)
+class Mimic:
+    """A joint that follows another: its value is ``multiplier * value(joint) + offset``
+    (radians or units, as the joints are)."""
+
+    joint: str
+    multiplier: float = 1.0
+    offset: float = 0.0
 
 
 @dataclass(frozen=True)
 class Joint:
-    """One joint. ``lower``/``upper``/``rest`` are radians (revolute) or units (prismatic);
-    ``axis`` is a unit vector in the joint's frame; ``rotation`` the fixed frame rotation as a
-    row-major 3x3 tuple (identity when the file gives no ``rpy_deg``)."""
+    """One joint. ``lower``/``upper``/``rest`` are radians (revolute, continuous) or units
+    (prismatic); ``axis`` is a unit vector in the joint's frame; ``rotation`` the fixed frame
+    rotation as a row-major 3x3 tuple (identity when the file gives none); ``mimic`` set when
+    the joint is not driven itself but follows another (URDF ``<mimic>``)."""
 
     name: str
     parent: str
@@ -61,29 +92,63 @@ class Joint:
     lower: float
     upper: float
     rest: float
+    mimic: Mimic | None = None
 
     @property
     def revolute(self) -> bool:
-        return self.kind == REVOLUTE
+        return self.kind != PRISMATIC
 
 
 @dataclass(frozen=True)
 class Tip:
-    """A named end effector: a point fixed in its parent joint's frame."""
+    """A named frame fixed to a joint's frame (``parent``, or ``"base"``): an end effector, or
+    in a URDF arm any link. ``origin`` is its position and ``rotation`` (row-major 3x3) its
+    orientation in the parent's frame."""
 
     name: str
     parent: str
     origin: tuple[float, float, float]
+    rotation: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+#: How far from orthonormal (largest entry of RᵀR − I) a ``rotation`` in a file may be.
+ROTATION_TOLERANCE = 1e-9
+
+
+def rpy_from_rotation(rotation) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) in radians of a row-major rotation, the inverse of
+    :func:`rotation_from_rpy` (pitch in [-pi/2, pi/2]; at pitch = ±pi/2 yaw is 0)."""
+    r00, _, _, r10, r11, r12, r20, r21, r22 = rotation
+    pitch = math.atan2(-r20, math.hypot(r00, r10))
+    if math.hypot(r00, r10) < 1e-12:
+        return math.atan2(-r12, r11), pitch, 0.0
+    return math.atan2(r21, r22), pitch, math.atan2(r10, r00)
+
+
+def rotation_error(rotation) -> float:
+    """Largest entry of RᵀR − I and of det(R) − 1: zero for a proper rotation."""
+    r = rotation
+    worst = 0.0
+    for i in range(3):
+        for j in range(3):
+            dot = sum(r[3 * k + i] * r[3 * k + j] for k in range(3))
+            worst = max(worst, abs(dot - (1.0 if i == j else 0.0)))
+    det = (r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6])
+           + r[2] * (r[3] * r[7] - r[4] * r[6]))
+    return max(worst, abs(det - 1.0))
 
 
 def rotation_from_rpy_deg(roll: float, pitch: float, yaw: float) -> tuple[float, ...]:
     """Row-major R = Rz(yaw)·Ry(pitch)·Rx(roll) (the URDF convention), angles in degrees."""
-    cr, sr = math.cos(math.radians(roll)), math.sin(math.radians(roll))
-    cp, sp = math.cos(math.radians(pitch)), math.sin(math.radians(pitch))
-    cy, sy = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+    return rotation_from_rpy(math.radians(roll), math.radians(pitch), math.radians(yaw))
+
+
+def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, ...]:
+    """Row-major R = Rz(yaw)·Ry(pitch)·Rx(roll): URDF's fixed-axis roll-pitch-yaw, radians."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
     return (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
             sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
             -sp, cp * sr, cp * cr)
@@ -139,6 +204,24 @@ class _Reader:
             self.fail(field, f"must be a list of {size} numbers, not {value!r}")
         return tuple(self.number(v, f"{field}[{i}]") for i, v in enumerate(value))
 
+    def frame_rotation(self, table: dict, field: str) -> tuple[float, ...]:
+        """The fixed rotation of a joint or tip: ``rpy_deg`` (roll, pitch, yaw) or ``rotation``
+        (three rows of a rotation matrix; exact where degrees would round), else identity."""
+        if "rpy_deg" in table and "rotation" in table:
+            self.fail(f"{field}.rotation", "give rpy_deg or rotation, not both")
+        if "rpy_deg" in table:
+            return rotation_from_rpy_deg(*self.vector(table["rpy_deg"], f"{field}.rpy_deg"))
+        if "rotation" not in table:
+            return IDENTITY
+        rows = table["rotation"]
+        if not isinstance(rows, list) or len(rows) != 3:
+            self.fail(f"{field}.rotation", "must be three rows of three numbers")
+        rotation = tuple(v for i, row in enumerate(rows)
+                         for v in self.vector(row, f"{field}.rotation[{i}]"))
+        if rotation_error(rotation) > ROTATION_TOLERANCE:
+            self.fail(f"{field}.rotation", "is not a rotation matrix (orthonormal, det = 1)")
+        return rotation
+
 
 def _field(group: str, index: int, raw) -> str:
     """``joints.elbow`` when the entry has a usable name, else ``joints[2]``."""
@@ -160,19 +243,18 @@ def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
         reader.fail(f"{field}.parent", f"unknown parent {parent!r}",
                     hint="a parent must be 'base' or a joint listed above this one")
     kind = reader.text(table.get("kind", REVOLUTE), f"{field}.kind")
-    if kind not in (REVOLUTE, PRISMATIC):
-        reader.fail(f"{field}.kind", f"must be 'revolute' or 'prismatic', not {kind!r}")
+    if kind not in KINDS:
+        reader.fail(f"{field}.kind",
+                    f"must be 'revolute', 'continuous' or 'prismatic', not {kind!r}")
     axis = reader.vector(reader.required(table, "axis", field), f"{field}.axis")
     norm = math.sqrt(sum(v * v for v in axis))
     if norm < 1e-12:
         reader.fail(f"{field}.axis", "must not be the zero vector")
     axis = tuple(v / norm for v in axis)
     origin = reader.vector(table.get("origin", [0.0, 0.0, 0.0]), f"{field}.origin")
-    rotation = IDENTITY
-    if "rpy_deg" in table:
-        rotation = rotation_from_rpy_deg(*reader.vector(table["rpy_deg"], f"{field}.rpy_deg"))
+    rotation = reader.frame_rotation(table, field)
 
-    if kind == REVOLUTE:
+    if kind != PRISMATIC:
         limits_key, rest_key, to_internal = "limits_deg", "rest_deg", math.radians
         wrong = [k for k in ("limits", "rest") if k in table]
     else:
@@ -205,12 +287,16 @@ def _read_tip(reader: _Reader, raw, index: int, joints: set[str], tips: set[str]
         reader.fail(f"{field}.parent", f"unknown joint {parent!r}",
                     hint="a tip hangs from a joint of the arm")
     origin = reader.vector(table.get("origin", [0.0, 0.0, 0.0]), f"{field}.origin")
-    return Tip(name, parent, origin)
+    return Tip(name, parent, origin, reader.frame_rotation(table, field))
 
 
 @dataclass(frozen=True)
 class ArmSpec:
-    """What an arm file says, validated (the :class:`~servokin.kinematics.Arm` adds the maths)."""
+    """What an arm file says, validated (the :class:`~servokin.kinematics.Arm` adds the maths).
+
+    ``tips`` lists the default end effector first when ``default_tip`` is set (then commands
+    that name no tip use it); ``tools`` are joints that work a tool (a gripper) rather than
+    place a tip; ``urdf`` the URDF file the joints and tips were read from, if any."""
 
     name: str
     description: str
@@ -219,6 +305,9 @@ class ArmSpec:
     joints: tuple[Joint, ...]
     tips: tuple[Tip, ...]
     path: str | None = None
+    default_tip: str | None = None
+    tools: tuple[str, ...] = ()
+    urdf: str | None = None
 
 
 def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
@@ -255,12 +344,86 @@ def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
         tip = _read_tip(reader, raw, index, names, tip_names)
         tips.append(tip)
         tip_names.add(tip.name)
-    return ArmSpec(name, description, units, tolerance, tuple(joints), tuple(tips), str(path))
+    default_tip = _default_tip(reader, data, tip_names)
+    return ArmSpec(name, description, units, tolerance, tuple(joints),
+                   _default_first(tuple(tips), default_tip), str(path), default_tip,
+                   _tools(reader, data, names))
 
 
-def read_arm_spec(path: str | Path) -> ArmSpec:
-    """Read and validate an arm file (user path, or a shipped file of the same name)."""
-    file = resolve(path, what="arm description")
+def _default_tip(reader: _Reader, data: dict, tips) -> str | None:
+    if "tip" not in data:
+        return None
+    tip = reader.text(data["tip"], "tip")
+    if tip not in tips:
+        reader.fail("tip", f"no end effector {tip!r}",
+                    hint="known: " + ", ".join(sorted(tips)))
+    return tip
+
+
+def _default_first(tips: tuple[Tip, ...], default: str | None) -> tuple[Tip, ...]:
+    if default is None:
+        return tips
+    return tuple(sorted(tips, key=lambda t: t.name != default))
+
+
+def _tools(reader: _Reader, data: dict, joints) -> tuple[str, ...]:
+    raw = data.get("tools", [])
+    if not isinstance(raw, list):
+        reader.fail("tools", f"must be a list of joint names, not {raw!r}")
+    tools = tuple(reader.text(v, f"tools[{i}]") for i, v in enumerate(raw))
+    for i, tool in enumerate(tools):
+        if tool not in joints:
+            reader.fail(f"tools[{i}]", f"no joint {tool!r}",
+                        hint="known: " + ", ".join(sorted(joints)))
+    return tools
+
+
+def parse_urdf_arm(data: dict, path: str | Path, urdf_spec: ArmSpec | None) -> ArmSpec:
+    """An arm file that points at a URDF (``urdf = "..."``): the URDF's joints and tips
+    (``urdf_spec``, None when ``urdf`` is not a file name), with the file's name, tolerance,
+    default tip, tools and rest pose."""
+    reader = _Reader(Path(path))
+    if urdf_spec is None:
+        reader.text(data.get("urdf"), "urdf")
+    reader.table(data, "", _URDF_TOP_KEYS)
+    name = reader.name(data.get("name", Path(path).stem), "name")
+    description = data.get("description", urdf_spec.description)
+    if not isinstance(description, str):
+        reader.fail("description", "must be a string")
+    if "units" in data and reader.text(data["units"], "units") != urdf_spec.units:
+        reader.fail("units", f"a URDF is in {urdf_spec.units}, not {data['units']!r}",
+                    hint=f'leave units out or write units = "{urdf_spec.units}"')
+    tolerance = urdf_spec.tolerance
+    if "tolerance" in data:
+        tolerance = reader.number(data["tolerance"], "tolerance", positive=True)
+    tip_names = {t.name for t in urdf_spec.tips}
+    default_tip = _default_tip(reader, data, tip_names) or urdf_spec.default_tip
+    by_name = {j.name: j for j in urdf_spec.joints}
+    joints = list(urdf_spec.joints)
+    for key, to_internal in (("rest_deg", math.radians), ("rest", float)):
+        rests = reader.table(data.get(key, {}), key, set(by_name))
+        for joint_name, raw in rests.items():
+            joint = by_name[joint_name]
+            field = f"{key}.{joint_name}"
+            if (key == "rest_deg") != joint.revolute:
+                reader.fail(field, f"does not apply to a {joint.kind} joint",
+                            hint="rest_deg for revolute joints, rest (in units) for prismatic")
+            if joint.mimic is not None:
+                reader.fail(field, f"joint {joint_name!r} follows {joint.mimic.joint!r} "
+                            "(a mimic joint) and has no rest of its own")
+            rest = to_internal(reader.number(raw, field))
+            if not joint.lower <= rest <= joint.upper:
+                shown = math.degrees if joint.revolute else float
+                reader.fail(field, f"{reader.number(raw, field):g} is outside the limits "
+                            f"[{shown(joint.lower):g}, {shown(joint.upper):g}]")
+            joints[joints.index(joint)] = replace(joint, rest=rest)
+    return ArmSpec(name, description, urdf_spec.units, tolerance, tuple(joints),
+                   _default_first(urdf_spec.tips, default_tip), str(path), default_tip,
+                   _tools(reader, data, set(by_name)), urdf_spec.urdf)
+
+
+def read_toml(file: Path) -> dict:
+    """The parsed TOML document of an arm file; unreadable or invalid TOML is a ConfigError."""
     try:
         data = tomllib.loads(file.read_text(encoding="utf-8"))
     except UnicodeDecodeError as error:
@@ -269,4 +432,4 @@ def read_arm_spec(path: str | Path) -> ArmSpec:
         raise ConfigError(f"not valid TOML: {error}", path=file) from None
     except OSError as error:
         raise ConfigError(f"cannot read: {error.strerror}", path=file) from None
-    return parse_arm(data, file)
+    return data

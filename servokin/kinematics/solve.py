@@ -130,9 +130,9 @@ def _pick_tip(arm: Arm, target, tip: str | None) -> str | None:
     """The tip to solve for: the named one; else the only one; else, nearest chain root
     first, the first whose workspace holds the target (the study's two-arm behaviour);
     None when no tip can reach it."""
-    if tip is not None or len(arm.tips) == 1:
+    if tip is not None or len(arm.tips) == 1 or arm.default_tip is not None:
         return arm._tip_name(tip)
-    order = sorted(arm.tips, key=lambda name: math.dist(arm.workspace(name).center, target))
+    order = sorted((name for name in arm.tips if arm.has_chain(name)), key=lambda name: math.dist(arm.workspace(name).center, target))
     for name in order:
         if arm._reachable_by(target, name):
             return name
@@ -220,12 +220,13 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     if solver not in _SOLVER_SET:
         raise UsageError(f"unknown solver {solver!r}", hint="one of " + ", ".join(SOLVERS))
     tol = arm.tolerance if tol is None else check_positive(tol, "tolerance")
-    if tip is None and len(arm.tips) == 1:
-        tip_name = arm.tips[0]
+    if tip is None and (len(arm.tips) == 1 or arm.default_tip is not None):
+        tip_name = arm._tip_name(None)
     else:
         tip_name = _pick_tip(arm, target, tip)
         if tip_name is None:
-            found = _unreachable(arm, target, arm.tips, None, best_effort, solver, tol,
+            found = _unreachable(arm, target, tuple(n for n in arm.tips if arm.has_chain(n)),
+                                 None, best_effort, solver, tol,
                                  keep_path)
             if isinstance(found, SolveResult):
                 return found
