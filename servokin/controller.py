@@ -216,8 +216,11 @@ class ArmController:
     def present_deg(self) -> tuple[float, ...]:
         return self.calibration.ticks_to_angles(self.present_ticks())
 
-    def tip_at(self, angles_deg: Sequence[float]) -> tuple[float, float, float]:
-        return tuple(self.arm.fk([math.radians(a) for a in angles_deg]).tip)
+    def tip_at(self, angles_deg: Sequence[float],
+               tip: str | None = None) -> tuple[float, float, float]:
+        """Where a tip (default: the arm's first) is for a pose over every joint, degrees."""
+        fk = self.arm.fk([math.radians(a) for a in angles_deg])
+        return tuple(fk.tip if tip is None else fk.tips[tip])
 
     # -- torque ------------------------------------------------------------------------------
 
@@ -350,8 +353,7 @@ class ArmController:
                 self._raise_reported_faults()
         achieved_ticks = self.present_ticks()
         achieved_deg = self.calibration.ticks_to_angles(achieved_ticks)
-        tip_now = self.tip_at(achieved_deg) if tip is None else tuple(
-            self.arm.fk([math.radians(a) for a in achieved_deg]).tips[tip])
+        tip_now = self.tip_at(achieved_deg, tip)
         return MoveReport(
             target=None if target is None else tuple(float(v) for v in target),
             requested_deg=tuple(requested), commanded_deg=goal_deg,

@@ -24,6 +24,7 @@ from ..resources import DEFAULT_ARM
 COMMAND_MODULES = (
     "servokin.cli.demo",
     "servokin.cli.kin",
+    "servokin.cli.arm",
     "servokin.cli.servos",
     "servokin.cli.jog",
     "servokin.cli.calibrate",
@@ -63,7 +64,7 @@ def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> N
                        help="serial port or pyserial URL: /dev/ttyUSB0, COM3, sim://..., "
                             "socket://host:port; default mock:// (the simulated arm)")
     group.add_argument("--arm", metavar="FILE", default=default(DEFAULT_ARM),
-                       help=f"arm description (TOML); default {DEFAULT_ARM}")
+                       help=f"arm description (TOML or URDF); default {DEFAULT_ARM}")
     group.add_argument("--calibration", metavar="FILE", default=default(None),
                        help="calibration file (servo ids, zero ticks, ranges)")
     group.add_argument("--json", action="store_true", default=default(False),

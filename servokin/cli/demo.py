@@ -49,7 +49,8 @@ def register(subparsers, common) -> None:
                         "jacobian; default: each solver's own)")
     p.add_argument("--max-iter", type=_positive_int, default=None, metavar="N",
                    help="iteration budget per solve (default: each solver's own)")
-    p.add_argument("--tip", default=None, help="end effector (default: the arm's first)")
+    p.add_argument("--tip", default=None, help="end effector, or any link of a URDF arm "
+                                               "(default: the arm file's tip, else its first)")
     p.add_argument("--torque-off", action="store_true",
                    help="turn torque off when done (the arm goes limp); default: hold")
     add_plot_options(p)

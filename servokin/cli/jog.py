@@ -60,6 +60,9 @@ def register(subparsers, common) -> None:
                         "(default +y,+x,+z, the thesis arm; +z,+y,+x for so100-arm.toml)")
     p.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
                    help="top joint speed in degrees per second (default 30)")
+    p.add_argument("--tip", default=None, metavar="NAME",
+                   help="end effector the keys move, or any link of a URDF arm (default: the "
+                        "arm file's)")
     p.add_argument("--torque-off", action="store_true",
                    help="turn torque off on exit (the arm goes limp); default: hold")
     p.add_argument("--plot", action="store_true",
@@ -121,7 +124,7 @@ def run_jog(args) -> int:
         if args.plot:
             plot = _start_plot(controller)
         session = JogSession(controller, step=args.step, solver=args.solver, axes=axes,
-                             plot=plot)
+                             plot=plot, tip=args.tip)
     except BaseException:
         try:
             if plot is not None:

@@ -2,7 +2,8 @@
 
 JSON contract (scripts rely on these keys; more may be added, none renamed):
 
-    fk: {"tip": [x, y, z], "joints": {name: [x, y, z], ...}, "tips": {...}, "units": "..."}
+    fk: {"tip": [x, y, z], "tip_name": "...", "joints": {name: [x, y, z], ...},
+         "tips": {...}, "units": "..."}
     ik: {"target": [...], "angles_deg": [...], "tip": [...], "error": e, "iterations": n,
          "converged": true|false, "solver": "...", "joint_names": [...], "tip_name": "...",
          "restarts": n, "searches": n, "tolerance": t, "units": "...", "message": "..."}
@@ -27,7 +28,8 @@ from .output import _fixed, fmt_point
 FK_EXAMPLE = """\
 servokin fk 30 0 45
 servokin fk 0 20 90 --json
-servokin fk 10 20 30 0 0 0 --arm calibration/upper-body.toml"""
+servokin fk 10 20 30 0 0 0 --arm calibration/upper-body.toml
+servokin fk 0 0 0 0 0 0 --arm so101-arm.toml --tip wrist_link"""
 
 IK_EXAMPLE = """\
 servokin ik 2.0 5.5 2.0
@@ -50,6 +52,9 @@ def register(subparsers, common) -> None:
         example=FK_EXAMPLE)
     fk.add_argument("angles", nargs="+", type=float, metavar="ANGLE",
                     help="one angle in degrees per joint, in the arm file's order")
+    fk.add_argument("--tip", metavar="NAME",
+                    help="the end effector (any link of a URDF arm) that 'tip' reports "
+                         "(default: the arm file's)")
     fk.set_defaults(run=run_fk)
 
     ik = add_command(
@@ -79,7 +84,8 @@ def register(subparsers, common) -> None:
     ik.add_argument("--start", nargs="+", type=float, metavar="A",
                     help="start pose in degrees (default: the rest pose)")
     ik.add_argument("--tip", metavar="NAME",
-                    help="end effector (default: the only one, or the arm that can reach)")
+                    help="end effector, or any link of a URDF arm (default: the arm file's "
+                         "tip; on an arm with several and none named, the one that can reach)")
     ik.add_argument("--best-effort", action="store_true",
                     help="for a target out of reach, print the closest pose instead of an error")
     ik.add_argument("--path", action="store_true",
@@ -116,10 +122,15 @@ def run_fk(args) -> int:
         if not math.isfinite(value):
             raise UsageError(f"joint {name}: {value} is not a finite number")
     pose = arm.fk(q)
+    tip_name = arm.tips[0] if args.tip is None else args.tip
+    if tip_name not in pose.tips:
+        raise UsageError(f"--tip: arm {arm.name!r} has no end effector or link {tip_name!r}",
+                         hint="its end effectors: " + ", ".join(arm.tips))
     outside = [name for value, (lo, hi), name in zip(q, arm.limits_rad, arm.joint_names)
                if not lo <= value <= hi]
     if args.json:
-        out = {"tip": _vec(pose.tip), "joints": {n: _vec(p) for n, p in pose.joints.items()},
+        out = {"tip": _vec(pose.tips[tip_name]), "tip_name": tip_name,
+               "joints": {n: _vec(p) for n, p in pose.joints.items()},
                "tips": {n: _vec(p) for n, p in pose.tips.items()}, "units": arm.units,
                "outside_limits": outside}
         print(json.dumps(out))
@@ -128,8 +139,9 @@ def run_fk(args) -> int:
                        for n, v, r in zip(arm.joint_names, args.angles, arm.revolute))
     print(f"{arm.name} at {angles}")
     width = max(len(n) for n in (*arm.joint_names, *arm.tips))
-    for name, point in pose.tips.items():
-        print(f"  {name:<{width}}  {fmt_point(point, 4)} {arm.units}   (end effector)")
+    for name, point in sorted(pose.tips.items(), key=lambda item: item[0] != tip_name):
+        what = "tip" if name == tip_name else "end effector" if arm.spec.urdf is None else "link"
+        print(f"  {name:<{width}}  {fmt_point(point, 4)} {arm.units}   ({what})")
     for name, point in pose.joints.items():
         print(f"  {name:<{width}}  {fmt_point(point, 4)} {arm.units}")
     if outside:

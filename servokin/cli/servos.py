@@ -90,9 +90,9 @@ def register(subparsers, common) -> None:
     p.add_argument("--stream", action="store_true",
                    help="send every solver iteration to the servos, like the study's "
                         "animation of the iterations")
-    p.add_argument("--tip", default=None, help="end effector to move (default: the arm's "
-                                               "first, or the one whose workspace holds "
-                                               "the target)")
+    p.add_argument("--tip", default=None, help="end effector to move, or any link of a URDF "
+                                               "arm (default: the arm file's tip; without one, "
+                                               "the one whose workspace holds the target)")
     _motion_options(p)
     add_plot_options(p)
     p.set_defaults(run=run_move)
@@ -315,7 +315,7 @@ def run_move(args) -> int:
                     raise
                 present = controller.present_deg()
                 emit_json({"target": list(target), "angles_deg": None, "ticks": None,
-                           "achieved": list(controller.tip_at(present)),
+                           "achieved": list(controller.tip_at(present, args.tip)),
                            "error": error.distance, "converged": False,
                            "nearest": list(error.nearest or ()) or None,
                            "message": str(error)})

@@ -135,6 +135,10 @@ class Arm:
         mimic joint lies on its chain)."""
         return tip in self._chains
 
+    def chain_problem(self, tip: str) -> str | None:
+        """Why ``tip`` has no chain to solve for, or None when it has one (or is unknown)."""
+        return self._no_chain.get(tip)
+
     def chain(self, tip: str | None = None) -> Chain:
         """The compiled chain from the root to ``tip`` (default: the first tip)."""
         chain = self._chains.get(self.tips[0] if tip is None else tip)

@@ -25,7 +25,10 @@ An arm file (see ``calibration/thesis-arm.toml``) holds::
 Optional top-level keys: ``tip = "hand"`` (the default end effector: commands and solves that
 name none use it, instead of choosing among several by their workspaces) and
 ``tools = ["gripper"]`` (joints that work a tool rather than place the tip). A joint may have
-``kind = "continuous"``: revolute, with ``limits_deg`` the range the servo is allowed.
+``kind = "continuous"`` (revolute, with ``limits_deg`` the range the servo is allowed),
+``rotation = [[...], [...], [...]]`` (the fixed rotation as matrix rows, instead of
+``rpy_deg``) and ``mimic = {joint = "finger_l", multiplier = -1, offset = 0}`` (it follows
+that joint and is not driven itself, as URDF's ``<mimic>``).
 
 An arm file may instead take its joints and tips from a URDF beside it (see
 :mod:`~servokin.kinematics.urdf`) and add only what URDF lacks::
@@ -51,6 +54,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import ConfigError
+from ..fileio import toml_string
 
 REVOLUTE = "revolute"
 CONTINUOUS = "continuous"
@@ -62,7 +66,8 @@ _TOP_KEYS = {"name", "description", "units", "tolerance", "joints", "tips", "tip
 _URDF_TOP_KEYS = {"name", "description", "units", "tolerance", "urdf", "tip", "tools",
                   "rest_deg", "rest"}
 _JOINT_KEYS = {"name", "parent", "kind", "axis", "origin", "rpy_deg", "rotation", "limits_deg",
-               "rest_deg", "limits", "rest"}
+               "rest_deg", "limits", "rest", "mimic"}
+_MIMIC_KEYS = {"joint", "multiplier", "offset"}
 _TIP_KEYS = {"name", "parent", "origin", "rpy_deg", "rotation"}
 
 
@@ -271,8 +276,15 @@ def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
     rest = reader.number(table.get(rest_key, 0.0), f"{field}.{rest_key}")
     if not lower <= rest <= upper:
         reader.fail(f"{field}.{rest_key}", f"{rest:g} is outside the limits [{lower:g}, {upper:g}]")
+    mimic = None
+    if "mimic" in table:
+        raw_mimic = reader.table(table["mimic"], f"{field}.mimic", _MIMIC_KEYS)
+        mimic = Mimic(reader.name(reader.required(raw_mimic, "joint", f"{field}.mimic"),
+                                  f"{field}.mimic.joint"),
+                      reader.number(raw_mimic.get("multiplier", 1.0), f"{field}.mimic.multiplier"),
+                      reader.number(raw_mimic.get("offset", 0.0), f"{field}.mimic.offset"))
     return Joint(name, parent, kind, axis, origin, rotation,
-                 to_internal(lower), to_internal(upper), to_internal(rest))
+                 to_internal(lower), to_internal(upper), to_internal(rest), mimic)
 
 
 def _read_tip(reader: _Reader, raw, index: int, joints: set[str], tips: set[str]) -> Tip:
@@ -334,6 +346,12 @@ def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
         joint = _read_joint(reader, raw, index, names)
         joints.append(joint)
         names.add(joint.name)
+    driven = {j.name for j in joints if j.mimic is None}
+    for joint in joints:
+        if joint.mimic is not None and joint.mimic.joint not in driven:
+            reader.fail(f"joints.{joint.name}.mimic.joint",
+                        f"{joint.mimic.joint!r} is not a joint of the arm that is driven itself",
+                        hint="a mimic joint follows a joint without a mimic of its own")
 
     raw_tips = data.get("tips")
     if not isinstance(raw_tips, list) or not raw_tips:
@@ -433,3 +451,75 @@ def read_toml(file: Path) -> dict:
     except OSError as error:
         raise ConfigError(f"cannot read: {error.strerror}", path=file) from None
     return data
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, str):
+        return toml_string(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    number = float(value)
+    return repr(0.0 if number == 0.0 else number)       # no "-0.0"
+
+
+def arm_to_toml(spec: ArmSpec, *, comment: str = "") -> str:
+    """``spec`` in servokin's own TOML format: reading the text back gives the same forward
+    kinematics (to rounding: rotations are written as roll-pitch-yaw in degrees where that
+    reproduces them to 1e-15, else as matrix rows).
+
+    Raises
+    ------
+    ConfigError
+        When a tip (a URDF link) has the name of a joint: the TOML format needs distinct names.
+    """
+    joint_names = {j.name for j in spec.joints}
+    for tip in spec.tips:
+        if tip.name in joint_names:
+            raise ConfigError(f"link {tip.name!r} has the name of a joint; servokin's TOML "
+                              "format needs distinct names", path=spec.path, field=tip.name)
+        if tip.parent == BASE:
+            raise ConfigError(f"tip {tip.name!r} is fixed to the base; servokin's TOML format "
+                              "hangs tips from joints", path=spec.path, field=tip.name)
+    lines = [f"# {line}".rstrip() for line in comment.splitlines()]
+    lines += [f"name = {_toml_value(spec.name)}"]
+    if spec.description:
+        lines.append(f"description = {_toml_value(spec.description)}")
+    lines += [f"units = {_toml_value(spec.units)}", f"tolerance = {_toml_value(spec.tolerance)}"]
+    if spec.default_tip is not None:
+        lines.append(f"tip = {_toml_value(spec.default_tip)}")
+    if spec.tools:
+        lines.append(f"tools = {_toml_value(list(spec.tools))}")
+    for joint in spec.joints:
+        lines += ["", "[[joints]]", f"name = {_toml_value(joint.name)}",
+                  f"parent = {_toml_value(joint.parent)}",
+                  f"kind = {_toml_value(joint.kind)}",
+                  f"axis = {_toml_value(joint.axis)}",
+                  f"origin = {_toml_value(joint.origin)}"]
+        lines += _rotation_lines(joint.rotation)
+        if joint.revolute:
+            limits = [math.degrees(joint.lower), math.degrees(joint.upper)]
+            lines += [f"limits_deg = {_toml_value(limits)}",
+                      f"rest_deg = {_toml_value(math.degrees(joint.rest))}"]
+        else:
+            lines += [f"limits = {_toml_value([joint.lower, joint.upper])}",
+                      f"rest = {_toml_value(joint.rest)}"]
+        if joint.mimic is not None:
+            lines.append(f"mimic = {{ joint = {_toml_value(joint.mimic.joint)}, multiplier = "
+                         f"{_toml_value(joint.mimic.multiplier)}, offset = "
+                         f"{_toml_value(joint.mimic.offset)} }}")
+    for tip in spec.tips:
+        lines += ["", "[[tips]]", f"name = {_toml_value(tip.name)}",
+                  f"parent = {_toml_value(tip.parent)}", f"origin = {_toml_value(tip.origin)}"]
+        lines += _rotation_lines(tip.rotation)
+    return "\n".join(lines) + "\n"
+
+
+def _rotation_lines(rotation) -> list[str]:
+    if rotation == IDENTITY:
+        return []
+    rpy_deg = [math.degrees(v) for v in rpy_from_rotation(rotation)]
+    again = rotation_from_rpy_deg(*rpy_deg)
+    if max(abs(a - b) for a, b in zip(again, rotation)) <= 1e-15:
+        return [f"rpy_deg = {_toml_value(rpy_deg)}"]
+    rows = [list(rotation[3 * i:3 * i + 3]) for i in range(3)]
+    return [f"rotation = {_toml_value(rows)}"]

@@ -162,15 +162,16 @@ class JogSession:
 
     def __init__(self, controller, *, step: float | None = None, solver: str = "ccd",
                  axes: Axes = THESIS_AXES, plot=None, track: bool = True,
-                 mover: Mover | None = None) -> None:
+                 mover: Mover | None = None, tip: str | None = None) -> None:
         if solver not in JOG_SOLVERS:
             raise UsageError(f"the jog switches between {' and '.join(JOG_SOLVERS)}, not "
                              f"{solver!r}")
         self.controller = controller
         self.arm = controller.arm
+        self.tip = self.arm.chain(tip).tip_name    # an unknown tip fails here, before the UI
         self.axes = axes
         self.solver = solver
-        reach = self.arm.workspace().r_max
+        reach = self.arm.workspace(self.tip).r_max
         self.step = default_step(reach) if step is None else _check_step(step)
         self.track = bool(track)
         self.show_fk = False
@@ -179,7 +180,7 @@ class JogSession:
         if plot is not None:
             controller.observers.append(plot.observe)
         present = self.mover.view.present_deg
-        self.target = tuple(float(v) for v in controller.tip_at(present))
+        self.target = tuple(float(v) for v in controller.tip_at(present, self.tip))
         self.commanded_deg: tuple[float, ...] | None = None
         self.last: SolveInfo | None = None
         self.message = self._ready_message()
@@ -291,7 +292,7 @@ class JogSession:
             arm_name=self.arm.name, units=self.arm.units,
             joint_names=tuple(self.controller.calibration.joint_names),
             ids=tuple(self.controller.calibration.ids), target=self.target,
-            tip=tuple(fk.tip), solver=self.solver, step=self.step, track=self.track,
+            tip=tuple(fk.tips[self.tip]), solver=self.solver, step=self.step, track=self.track,
             show_fk=self.show_fk, last=self.last, bus=view, plot_open=self.plot is not None,
             message=self.message, fk_joints=dict(fk.joints), fk_tips=dict(fk.tips))
 
@@ -330,8 +331,8 @@ class JogSession:
         start_rad = [math.radians(a) for a in start_deg]
         t0 = time.perf_counter()
         try:
-            result = solve(self.arm, self.target, solver=self.solver, start_rad=start_rad,
-                           max_iter=max_iter)
+            result = solve(self.arm, self.target, tip=self.tip, solver=self.solver,
+                           start_rad=start_rad, max_iter=max_iter)
         except UnreachableError as error:
             seconds = time.perf_counter() - t0
             nearest = error.nearest
@@ -361,7 +362,7 @@ class JogSession:
         if kind == "step":
             self.message = (f"one {SOLVER_WORDS[self.solver]} step: error "
                             f"{result.error:.4g} {self.arm.units}")
-            before = math.dist(self.controller.tip_at(start_deg), self.target)
+            before = math.dist(self.controller.tip_at(start_deg, self.tip), self.target)
             if before <= self.arm.tolerance:
                 self.message += " (already within tolerance)"
             elif result.error >= before * (1 - 1e-6):

@@ -1,0 +1,180 @@
+"""``servokin arm show`` and ``servokin arm convert``: what an arm file describes, and a URDF
+in servokin's own format.
+
+JSON contract of ``arm show --json`` (more keys may be added, none renamed)::
+
+    {"name": "...", "path": "...", "urdf": "..." | null, "units": "m", "tolerance": t,
+     "default_tip": "..." | null, "tools": [...],
+     "joints": [{"name", "kind", "parent", "axis", "origin", "limits" (degrees for revolute
+                 and continuous joints, units for prismatic), "limit_units", "rest",
+                 "mimic": {"joint", "multiplier", "offset"} | null, "tool": bool}],
+     "tips": [{"name", "parent", "origin", "chain": [joint names] | null, "reach": r | null,
+               "reach_exact": bool | null, "reach_from": [x, y, z] | null,
+               "why_no_chain": "..." | null}]}
+
+``reach`` is the workspace bound of the tip's chain: exact for a shoulder-elbow chain, else an
+upper bound (the sum of the link lengths), before joint limits.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ..errors import UsageError
+from . import add_command
+from .output import emit_json, fmt_point
+
+SHOW_EXAMPLE = """\
+servokin arm show
+servokin arm show so101-arm.toml
+servokin arm show my-robot.urdf --json
+servokin --arm so101-arm.toml arm show"""
+
+CONVERT_EXAMPLE = """\
+servokin arm convert my-robot.urdf -o my-robot.toml
+servokin arm convert so101.urdf -o so101-own.toml --force"""
+
+
+def register(subparsers, common) -> None:
+    group = add_command(
+        subparsers, common, "arm", help="look at an arm file; convert a URDF to TOML",
+        description="What an arm file describes (show), or a URDF written out in servokin's "
+                    "own TOML format (convert).",
+        example=SHOW_EXAMPLE + "\n" + CONVERT_EXAMPLE)
+    actions = group.add_subparsers(dest="arm_command", metavar="ACTION", title="actions")
+
+    show = add_command(
+        actions, common, "show", help="joints, limits, tips and reach of an arm file",
+        description="Print the joints of an arm file (servokin's TOML, a URDF, or a TOML "
+                    "file pointing at a URDF) with their types, limits and rest values, and "
+                    "its tips with the joints that move each and how far each reaches. "
+                    "Without FILE, the --arm file.",
+        example=SHOW_EXAMPLE)
+    show.add_argument("file", nargs="?", metavar="FILE",
+                      help="arm file (default: the --arm file)")
+    show.set_defaults(run=run_show)
+
+    convert = add_command(
+        actions, common, "convert", help="write a URDF arm in servokin's own TOML format",
+        description="Write an arm file (a URDF, or a TOML file pointing at one) in servokin's "
+                    "own TOML format, to read and edit by hand: fixed joints folded into the "
+                    "next joint's origin and rotation, every link a tip, the same forward "
+                    "kinematics to 1e-12. Without -o, the TOML goes to standard output.",
+        example=CONVERT_EXAMPLE)
+    convert.add_argument("file", metavar="FILE", help="the URDF (or arm file) to convert")
+    convert.add_argument("-o", "--output", metavar="FILE.toml",
+                         help="where to write (default: standard output)")
+    convert.add_argument("--force", action="store_true",
+                         help="replace the output file if it exists")
+    convert.set_defaults(run=run_convert)
+    group.set_defaults(run=lambda args: _no_action(group))
+
+
+def _no_action(parser) -> int:
+    raise UsageError("arm needs an action: show or convert",
+                     hint="servokin arm show --help, servokin arm convert --help")
+
+
+def describe(arm) -> dict:
+    """The JSON form of ``arm show``: joints, tips, chains and reach of an arm."""
+    spec = arm.spec
+    joints = []
+    for joint in spec.joints:
+        scale = math.degrees if joint.revolute else float
+        joints.append({
+            "name": joint.name, "kind": joint.kind, "parent": joint.parent,
+            "axis": list(joint.axis), "origin": list(joint.origin),
+            "limits": [scale(joint.lower), scale(joint.upper)],
+            "limit_units": "deg" if joint.revolute else arm.units,
+            "rest": scale(joint.rest),
+            "mimic": None if joint.mimic is None else {
+                "joint": joint.mimic.joint, "multiplier": joint.mimic.multiplier,
+                "offset": joint.mimic.offset},
+            "tool": joint.name in arm.tools})
+    tips = []
+    for tip in spec.tips:
+        entry = {"name": tip.name, "parent": tip.parent, "origin": list(tip.origin),
+                 "chain": None, "reach": None, "reach_exact": None, "reach_from": None,
+                 "why_no_chain": None}
+        if arm.has_chain(tip.name):
+            space = arm.workspace(tip.name)
+            entry.update(chain=list(arm.chain(tip.name).joint_names), reach=space.r_max,
+                         reach_exact=space.exact, reach_from=list(space.center))
+        else:
+            entry["why_no_chain"] = arm.chain_problem(tip.name)
+        tips.append(entry)
+    return {"name": arm.name, "path": arm.path, "urdf": spec.urdf, "units": arm.units,
+            "tolerance": arm.tolerance, "default_tip": arm.default_tip,
+            "tools": list(arm.tools), "joints": joints, "tips": tips}
+
+
+def run_show(args) -> int:
+    from ..kinematics import load_arm
+
+    arm = load_arm(args.file or args.arm)
+    data = describe(arm)
+    if args.json:
+        emit_json(data)
+        return 0
+    units = arm.units
+    source = f" from {data['urdf']}" if data["urdf"] and data["urdf"] != data["path"] else ""
+    print(f"{arm.name}: {data['path']}{source}")
+    if arm.description:
+        print(f"  {arm.description}")
+    print(f"units {units}, tolerance {arm.tolerance:g} {units}")
+    print(f"joints ({len(arm.joint_names)} driven, in command order):")
+    width = max(len(j["name"]) for j in data["joints"])
+    for joint in data["joints"]:
+        unit = "°" if joint["limit_units"] == "deg" else f" {units}"
+        lo, hi = joint["limits"]
+        notes = []
+        if joint["tool"]:
+            notes.append("tool")
+        if joint["mimic"]:
+            m = joint["mimic"]
+            notes.append(f"follows {m['joint']} x {m['multiplier']:g} + {m['offset']:g}")
+        notes.append(f"after {joint['parent']}")
+        print(f"  {joint['name']:<{width}}  {joint['kind']:<10}  {lo:9.2f}{unit} .. "
+              f"{hi:8.2f}{unit}  rest {joint['rest']:g}{unit}  axis "
+              f"{fmt_point(joint['axis'], 3)}  ({', '.join(notes)})")
+    print(f"tips ({len(data['tips'])}; default {arm.tips[0]}):")
+    width = max(len(t["name"]) for t in data["tips"])
+    for tip in data["tips"]:
+        if tip["chain"] is None:
+            print(f"  {tip['name']:<{width}}  no chain: {tip['why_no_chain']}")
+            continue
+        bound = "" if tip["reach_exact"] else "at most "
+        count = len(tip["chain"])
+        print(f"  {tip['name']:<{width}}  {count} joint{'' if count == 1 else 's'} "
+              f"({', '.join(tip['chain'])}); reach {bound}{tip['reach']:.4g} {units} from "
+              f"{fmt_point(tip['reach_from'], 4)}")
+    return 0
+
+
+def run_convert(args) -> int:
+    from ..fileio import atomic_write_text
+    from ..kinematics.armfile import read_arm_spec
+    from ..kinematics.description import arm_to_toml
+
+    spec = read_arm_spec(args.file)
+    comment = (f"{spec.name}: converted by `servokin arm convert` from {Path(spec.path).name}"
+               + (f" (URDF {Path(spec.urdf).name})" if spec.urdf and spec.urdf != spec.path
+                  else "") + ".\n"
+               "Fixed joints are folded into the next joint's origin and rotation; every "
+               "link a joint moves\nis a tip. Lengths in the URDF's metres; angles in degrees.")
+    text = arm_to_toml(spec, comment=comment)
+    if args.output is None:
+        print(text, end="")
+        return 0
+    out = Path(args.output)
+    if out.exists() and not args.force:
+        raise UsageError(f"{out} exists; nothing was written",
+                         hint="choose another -o FILE, or add --force to replace it")
+    atomic_write_text(out, text)
+    if args.json:
+        emit_json({"written": str(out), "joints": len(spec.joints), "tips": len(spec.tips)})
+    else:
+        print(f"wrote {out}: {len(spec.joints)} joints, {len(spec.tips)} tips "
+              f"(servokin --arm {out} arm show)")
+    return 0
