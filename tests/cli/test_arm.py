@@ -165,3 +165,23 @@ def test_move_with_tip_reports_that_tips_position(capsys):
 def test_a_urdf_arm_needs_only_its_tolerance_from_the_default(tmp_path):
     arm = Arm(parse_urdf(TILTED, "t.urdf"))
     assert arm.tolerance == 0.0005 and arm.units == "m"
+
+
+SIM_ARMS = [
+    ("so101-arm.toml", "sim://?protocol=feetech&ids=1,2,3,4,5,6"),
+    ("koch-arm.toml", "sim://?protocol=dxl2&ids=1,2,3,4,5,6&model=XL430-W250,XL430-W250,"
+                      "XL330-M288,XL330-M288,XL330-M288,XL330-M288"),
+]
+
+
+@pytest.mark.parametrize("arm, port", SIM_ARMS, ids=["so101", "koch"])
+def test_demo_runs_the_shipped_arm_on_the_byte_level_simulator(capsys, arm, port):
+    code, stdout, err = run_cli(capsys, ["--port", port, "--arm", arm, "demo", "--targets", "3",
+                                         "--speed", "360", "--json"])
+    assert code == 0, err
+    rows = [json.loads(line) for line in stdout.splitlines() if line.startswith("{")]
+    moves = [r for r in rows if r.get("type") == "row"]
+    assert len(moves) == 6
+    assert all(r["converged"] and r["moved"] for r in moves)
+    # the servos' own positions, read back through the vendor SDK, put the tip on target
+    assert all(r["achieved_error"] < 3 * 0.0005 for r in moves)

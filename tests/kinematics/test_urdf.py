@@ -147,14 +147,15 @@ SHOULDER_ELBOW = """<robot name="shoulder_elbow">
 </robot>"""
 
 SO101 = resolve("calibration/so101.urdf").read_text(encoding="utf-8")
+KOCH = resolve("calibration/koch.urdf").read_text(encoding="utf-8")
 
 
 def _random_values(arm: Arm, rng: random.Random) -> list[float]:
     return [rng.uniform(lo, hi) for lo, hi in arm.limits_rad]
 
 
-@pytest.mark.parametrize("text", [TILTED, MIMIC, SHOULDER_ELBOW, SO101],
-                         ids=["tilted", "mimic", "shoulder_elbow", "so101"])
+@pytest.mark.parametrize("text", [TILTED, MIMIC, SHOULDER_ELBOW, SO101, KOCH],
+                         ids=["tilted", "mimic", "shoulder_elbow", "so101", "koch"])
 def test_fk_of_every_link_matches_an_independent_reading(text):
     arm = Arm(parse_urdf(text, "test.urdf"))
     rng = random.Random(13)
@@ -278,10 +279,29 @@ def test_so101_calibration_covers_the_limits_and_no_more(so101):
     calibration = load_calibration(resolve("calibration/so101-arm-sts3215.toml")).bind(so101)
     assert calibration.protocol == "feetech" and calibration.baud == 1_000_000
     assert [j.servo_id for j in calibration.joints] == [1, 2, 3, 4, 5, 6]
+    assert {j.model for j in calibration.joints} == {"STS3215"}
     for joint, (lo, hi) in zip(calibration.joints, so101.limits_deg):
         assert joint.angle_to_ticks(lo).angle_deg == pytest.approx(lo, abs=0.05)
         assert joint.angle_to_ticks(hi).angle_deg == pytest.approx(hi, abs=0.05)
         assert joint.angle_to_ticks(hi + 5).ticks - joint.angle_to_ticks(hi).ticks == 0
+
+
+def test_koch_arm_files():
+    from servokin.calibration import load_calibration
+
+    koch = load_arm("calibration/koch-arm.toml")
+    assert koch.joint_names == ("shoulder_pan", "shoulder_lift", "elbow_flex", "wrist_flex",
+                                "wrist_roll", "gripper")
+    assert koch.tips[0] == "gripper_tcp" and koch.tools == ("gripper",)
+    assert koch.chain().joint_names == koch.joint_names[:5]
+    assert koch.rest_deg == pytest.approx((0, 60, 90, 0, 0, 0))
+    calibration = load_calibration(resolve("calibration/koch-arm-xl430-xl330.toml")).bind(koch)
+    assert (calibration.protocol, calibration.baud) == ("dxl2", 1_000_000)
+    assert [(j.servo_id, j.model) for j in calibration.joints] == [
+        (1, "XL430-W250"), (2, "XL430-W250"), (3, "XL330-M288"), (4, "XL330-M288"),
+        (5, "XL330-M288"), (6, "XL330-M288")]
+    for joint, rest in zip(calibration.joints, koch.rest_deg):
+        assert not joint.angle_to_ticks(rest).clamped
 
 
 ITERATIVE = ("ccd", "jacobian", "pinv", "transpose", "dls")
