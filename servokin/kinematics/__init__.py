@@ -5,8 +5,10 @@
     result = solve(arm, (2.0, 5.5, 2.0))          # closed form where possible
     result.angles_deg, result.error, result.converged, result.message
 
-Modules: ``model`` (the file format and its validation), ``chain`` (a chain compiled to flat
-constants: FK and Jacobian in plain floats), ``arm`` (:class:`Arm`, workspace), ``analytic``
+Modules: ``description`` (servokin's TOML format and its validation), ``urdf`` (reading a
+URDF into the same description), ``armfile`` (reading either), ``chain`` (a chain compiled to
+flat constants: FK and Jacobian in plain floats), ``armmodel`` (:class:`Arm`, workspace),
+``analytic``
 (closed form, scalar and vectorised), ``iterative`` (CCD and the Jacobian family with limits,
 stall detection and seeded restarts), ``nearest`` (the nearest reachable point of a target out
 of reach: bounded Levenberg-Marquardt from ranked probe poses), ``solve`` (the one call
