@@ -13,6 +13,7 @@ Which calibration goes with which arm, when not both are given:
 from __future__ import annotations
 
 import argparse
+import tomllib
 from pathlib import Path
 
 from ..calibration import Calibration, load_calibration
@@ -23,14 +24,24 @@ DEFAULT_CALIBRATION = "calibration/thesis-arm-xl430.toml"
 
 
 def _calibration_for_arm(arm_file: Path) -> Path:
-    # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too; they are not calibrations
+    # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too, and beside a URDF
+    # (so101.urdf) the arm files that point at it (so101-arm.toml): none is a calibration,
+    # which says its protocol
     candidates = sorted(p for p in arm_file.parent.glob(f"{arm_file.stem}-*.toml")
-                        if p.is_file() and not p.name.endswith(".keyframes.toml"))
+                        if p.is_file() and not p.name.endswith(".keyframes.toml")
+                        and _says_protocol(p))
     if len(candidates) == 1:
         return candidates[0]
     names = ", ".join(p.name for p in candidates) or "none"
     raise ConfigError(f"which calibration goes with this arm? Found beside it: {names}",
                       path=arm_file, hint="give one with --calibration FILE")
+
+
+def _says_protocol(path: Path) -> bool:
+    try:
+        return "protocol" in tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return True             # a broken calibration is still a candidate: loading says why
 
 
 def load_arm_and_calibration(args: argparse.Namespace):

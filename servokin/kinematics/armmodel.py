@@ -81,9 +81,13 @@ class Arm:
 
         index = {name: i for i, name in enumerate(self.joint_names)}
         every = {j.name: j for j in spec.joints}
+        # Chains are compiled when first asked for (a URDF arm has a tip per link, and
+        # compiling all of them would cost every command that loads the arm).
+        self._chain_joints: dict[str, tuple] = {}      # tip: (Tip, joint indices)
         self._chains: dict[str, Chain] = {}
         self._closed: dict[str, ClosedForm | None] = {}
         self._workspaces: dict[str, Workspace] = {}
+        self._parts: dict[str, tuple[Chain, ClosedForm | None]] = {}
         # Tips without a chain of their own: why not (fixed to the base, behind a mimic joint).
         self._no_chain: dict[str, str] = {}
         for tip in spec.tips:
@@ -102,13 +106,10 @@ class Arm:
                     f"{every[followers[-1]].mimic.joint!r} (a mimic joint); inverse kinematics "
                     "through mimic joints is not supported")
                 continue
-            indices = tuple(sorted(index[n] for n in names))
-            chain = Chain.build(tuple(self.joints[i] for i in indices), indices, tip)
-            closed = ClosedForm.for_chain(chain)
-            self._chains[tip.name] = chain
-            self._closed[tip.name] = closed
-            self._workspaces[tip.name] = _workspace(chain, closed)
-        self._parts = {name: (self._chains[name], self._closed[name]) for name in self._chains}
+            self._chain_joints[tip.name] = (tip, tuple(sorted(index[n] for n in names)))
+        for name in self.tips[:1] if spec.default_tip is not None else self.tips:
+            if name in self._chain_joints:
+                self._compile(name)
         self._tip_offsets = {t.name: (t.parent, t.origin) for t in spec.tips}
         self._followers = tuple((j, index[j.mimic.joint]) for j in spec.joints
                                 if j.mimic is not None)
@@ -119,21 +120,36 @@ class Arm:
 
     # -- structure ----------------------------------------------------------------------------
 
+    def _compile(self, name: str) -> Chain:
+        """Compile the chain of tip ``name`` (one with joints, and no mimic joint on it)."""
+        tip, indices = self._chain_joints[name]
+        chain = Chain.build(tuple(self.joints[i] for i in indices), indices, tip)
+        closed = ClosedForm.for_chain(chain)
+        self._closed[name] = closed
+        self._workspaces[name] = _workspace(chain, closed)
+        self._parts[name] = (chain, closed)
+        self._chains[name] = chain
+        return chain
+
     def _tip_name(self, tip: str | None) -> str:
+        """The name of a tip that has a chain, compiled (default: the first tip)."""
         if tip is None:
             tip = self.tips[0]
-        if tip not in self._chains:
-            if tip in self._no_chain:
-                raise KinematicsError(f"arm {self.name!r}: tip {tip!r} cannot be solved for: "
-                                      f"{self._no_chain[tip]}")
-            raise KinematicsError(f"arm {self.name!r} has no end effector {tip!r}",
-                                  hint="its end effectors: " + ", ".join(self.tips))
-        return tip
+        if tip in self._chains:
+            return tip
+        if tip in self._chain_joints:
+            self._compile(tip)
+            return tip
+        if tip in self._no_chain:
+            raise KinematicsError(f"arm {self.name!r}: tip {tip!r} cannot be solved for: "
+                                  f"{self._no_chain[tip]}")
+        raise KinematicsError(f"arm {self.name!r} has no end effector {tip!r}",
+                              hint="its end effectors: " + ", ".join(self.tips))
 
     def has_chain(self, tip: str) -> bool:
         """Whether inverse kinematics can be solved for ``tip`` (some joint moves it, and no
         mimic joint lies on its chain)."""
-        return tip in self._chains
+        return tip in self._chain_joints
 
     def chain_problem(self, tip: str) -> str | None:
         """Why ``tip`` has no chain to solve for, or None when it has one (or is unknown)."""
@@ -213,7 +229,7 @@ class Arm:
         """Whether some pose within the joint limits puts a tip (that one, or any when None)
         within the arm's tolerance of ``point``."""
         point = check_point(point)
-        names = tuple(self._chains) if tip is None else (self._tip_name(tip),)
+        names = self._solvable() if tip is None else (self._tip_name(tip),)
         return any(self._reachable_by(point, name) for name in names)
 
     def nearest_reachable(self, point, tip: str | None = None) -> Point:
@@ -224,11 +240,16 @@ class Arm:
         :mod:`~servokin.kinematics.nearest`), so it is the nearest point found, a local search.
         """
         point = check_point(point)
-        names = tuple(self._chains) if tip is None else (self._tip_name(tip),)
+        names = self._solvable() if tip is None else (self._tip_name(tip),)
         best = min((self.nearest_pose(point, name) for name in names), key=lambda r: r[2])
         return best[1]
 
+    def _solvable(self) -> tuple[str, ...]:
+        """Every tip that has a chain, each compiled."""
+        return tuple(self._tip_name(name) for name in self.tips if name in self._chain_joints)
+
     def _reachable_by(self, point: Point, tip: str) -> bool:
+        tip = self._tip_name(tip)
         if not self._workspaces[tip].contains(point, self.tolerance):
             return False
         closed = self._closed[tip]
@@ -239,6 +260,7 @@ class Arm:
 
     def nearest_pose(self, point: Point, tip: str, start=None) -> tuple[tuple, Point, float]:
         """(pose, tip position, distance) of the closest pose found to ``point``."""
+        tip = self._tip_name(tip)
         chain = self._chains[tip]
         closed = self._closed[tip]
         start = chain.rest if start is None else tuple(start)

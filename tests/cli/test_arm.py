@@ -185,3 +185,11 @@ def test_demo_runs_the_shipped_arm_on_the_byte_level_simulator(capsys, arm, port
     assert all(r["converged"] and r["moved"] for r in moves)
     # the servos' own positions, read back through the vendor SDK, put the tip on target
     assert all(r["achieved_error"] < 3 * 0.0005 for r in moves)
+
+
+def test_a_urdf_alone_finds_its_calibration_beside_it(capsys):
+    # beside so101.urdf: so101-arm.toml (an arm file pointing at it) and
+    # so101-arm-sts3215.toml (the calibration); only the second is a calibration
+    code, stdout, err = run_cli(capsys, ["--arm", "so101.urdf", "status", "--json"])
+    assert code == 0, err
+    assert "shoulder_pan" in stdout and "gripper" in stdout
