@@ -7,7 +7,7 @@ import threading
 
 import pytest
 
-from servokin.errors import UsageError
+from servokin.errors import KinematicsError, UsageError
 from servokin.tui.mover import Mover
 from servokin.tui.session import THESIS_AXES, Axes, JogSession, default_step, step_ladder
 from servokin.tui.sketch import side_and_top
@@ -427,3 +427,31 @@ def test_a_request_during_the_health_reads_ends_them_and_moves_at_once(thesis, c
         ctl.close()
     first = events.index("request")
     assert events[first + 1] == "goal", events[:first + 4]   # no more health reads first
+
+
+def test_the_jog_moves_the_named_tip_of_a_urdf_arm(clock):
+    from servokin.calibration import load_calibration
+    from servokin.kinematics import load_arm
+    from servokin.resources import resolve
+
+    arm = load_arm("so101-arm.toml")
+    calibration = load_calibration(resolve("so101-arm-sts3215.toml")).bind(arm)
+    start = (0.0, 20.0, 30.0, 10.0, 0.0, 0.0)
+    ctl = make_controller(arm, calibration, make_sim(calibration, clock, start), clock,
+                          speed_deg_s=90.0)
+    try:
+        with JogSession(ctl, solver="ccd", axes=Axes.parse("+z,+y,+x"), step=0.01,
+                        tip="wrist_link") as session:
+            present = arm.fk([math.radians(a) for a in session.current_pose_deg()])
+            assert session.target == pytest.approx(present.tips["wrist_link"])
+            before = session.target
+            session.nudge("up")
+            assert session.mover.wait_idle()
+            assert session.last.converged
+            after = arm.fk([math.radians(a) for a in ctl.present_deg()]).tips["wrist_link"]
+            assert after[2] - before[2] == pytest.approx(0.01, abs=0.002)
+            assert session.snapshot().tip == pytest.approx(after)
+        with pytest.raises(KinematicsError, match="no end effector .nowhere."):
+            JogSession(ctl, tip="nowhere")
+    finally:
+        ctl.close()
