@@ -8,7 +8,8 @@
   from the design's assets in https://github.com/jess-moss/koch-v1-1 with joint limits and axes
   fixed "to reflect real world behavior"; both are under the Apache License 2.0. The joints are
   renamed to LeRobot's motor names (ManiSkill's joint_1 .. joint_6 are shoulder_pan,
-  shoulder_lift, elbow_flex, wrist_flex, wrist_roll, gripper); the links keep their names.
+  shoulder_lift, elbow_flex, wrist_flex, wrist_roll, gripper); the links keep their names but
+  one: the moving jaw, ManiSkill's link "gripper", is gripper_jaw here, apart from the joint.
 
   Frames are that URDF's: base_link is the base, z up; the arm reaches along -y. The joint
   zeros are that URDF's too (shoulder_lift, elbow_flex at one end of their range), not the
@@ -23,7 +24,7 @@
   <link name="link_4"/>
   <link name="link_5"/>
   <link name="link_6"/>
-  <link name="gripper"/>
+  <link name="gripper_jaw"/>
   <link name="gripper_tcp"/>
 
   <!-- the first servo's mount on the base -->
@@ -88,7 +89,7 @@
   <!-- joint_6: the moving jaw (XL330-M288, id 6); it does not move gripper_tcp -->
   <joint name="gripper" type="revolute">
     <parent link="link_6"/>
-    <child link="gripper"/>
+    <child link="gripper_jaw"/>
     <origin xyz="0.007429 -0.017441 -0.013336" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="0" upper="1.6" effort="1" velocity="1"/>

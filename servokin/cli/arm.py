@@ -164,6 +164,7 @@ def run_convert(args) -> int:
                "Fixed joints are folded into the next joint's origin and rotation; every "
                "link a joint moves\nis a tip. Lengths in the URDF's metres; angles in degrees.")
     text = arm_to_toml(spec, comment=comment)
+    worst_m = _round_trip_error(spec, text)
     if args.output is None:
         print(text, end="")
         return 0
@@ -173,8 +174,43 @@ def run_convert(args) -> int:
                          hint="choose another -o FILE, or add --force to replace it")
     atomic_write_text(out, text)
     if args.json:
-        emit_json({"written": str(out), "joints": len(spec.joints), "tips": len(spec.tips)})
+        emit_json({"written": str(out), "joints": len(spec.joints), "tips": len(spec.tips),
+                   "fk_difference": worst_m, "fk_poses": ROUND_TRIP_POSES})
     else:
-        print(f"wrote {out}: {len(spec.joints)} joints, {len(spec.tips)} tips "
-              f"(servokin --arm {out} arm show)")
+        print(f"wrote {out}: {len(spec.joints)} joints, {len(spec.tips)} tips; forward "
+              f"kinematics as the original's to {worst_m:.1e} {spec.units} at "
+              f"{ROUND_TRIP_POSES} poses (servokin --arm {out} arm show)")
     return 0
+
+
+#: Seeded poses at which a conversion is checked against the original.
+ROUND_TRIP_POSES = 50
+#: The largest tip difference a conversion may have, in the arm's units.
+ROUND_TRIP_TOLERANCE = 1e-12
+
+
+def _round_trip_error(spec, text: str) -> float:
+    """Read the converted text back and compare every tip with the original's at seeded poses
+    within the limits; the worst distance. Refuses a conversion that does not read back or
+    that moves a tip by more than ROUND_TRIP_TOLERANCE."""
+    import random
+    import tomllib
+
+    from ..errors import ConfigError
+    from ..kinematics import Arm, parse_arm
+
+    try:
+        converted = Arm(parse_arm(tomllib.loads(text), spec.path))
+    except ConfigError as error:
+        raise ConfigError(f"cannot be written in servokin's TOML format: {error}") from None
+    original = Arm(spec)
+    rng = random.Random(0)
+    worst = 0.0
+    for _ in range(ROUND_TRIP_POSES):
+        q = [rng.uniform(lo, hi) for lo, hi in original.limits_rad]
+        a, b = original.fk(q), converted.fk(q)
+        worst = max(worst, *(math.dist(a.tips[t], b.tips[t]) for t in original.tips))
+    if worst > ROUND_TRIP_TOLERANCE:
+        raise ConfigError(f"the conversion moves a tip by {worst:.3g} {spec.units}",
+                          path=spec.path)
+    return worst

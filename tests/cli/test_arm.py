@@ -193,3 +193,21 @@ def test_a_urdf_alone_finds_its_calibration_beside_it(capsys):
     code, stdout, err = run_cli(capsys, ["--arm", "so101.urdf", "status", "--json"])
     assert code == 0, err
     assert "shoulder_pan" in stdout and "gripper" in stdout
+
+
+def test_convert_says_the_round_trip_and_refuses_what_toml_cannot_hold(tmp_path, capsys):
+    out = tmp_path / "koch.toml"
+    code, stdout, _ = run_cli(capsys, ["arm", "convert", "koch.urdf", "-o", str(out), "--json"])
+    report = json.loads(stdout)
+    assert code == 0 and report["fk_difference"] < 1e-12 and report["fk_poses"] == 50
+    clash = tmp_path / "clash.urdf"
+    clash.write_text(TILTED.replace('name="tool"', 'name="j1"').replace('link="tool"',
+                                                                        'link="j1"'))
+    code, _, err = run_cli(capsys, ["arm", "convert", str(clash), "-o", str(tmp_path / "c.toml")])
+    assert code == 2 and "link 'j1' has the name of a joint" in err
+    dotted = tmp_path / "dotted.urdf"
+    dotted.write_text(TILTED.replace('"tool"', '"tool.1"'))
+    assert load_arm(dotted).tips[0] == "tool.1"          # fine as a URDF arm
+    code, _, err = run_cli(capsys, ["arm", "convert", str(dotted)])
+    assert code == 2 and "cannot be written in servokin's TOML format" in err
+    assert not (tmp_path / "c.toml").exists()
