@@ -19,6 +19,7 @@ upper bound (the sum of the link lengths), before joint limits.
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 from ..errors import UsageError
@@ -39,17 +40,17 @@ servokin arm convert so101.urdf -o so101-own.toml --force"""
 def register(subparsers, common) -> None:
     group = add_command(
         subparsers, common, "arm", help="look at an arm file; convert a URDF to TOML",
-        description="What an arm file describes (show), or a URDF written out in servokin's "
-                    "own TOML format (convert).",
+        description=_wrap("What an arm file describes (show), or a URDF written out in "
+                          "servokin's own TOML format (convert)."),
         example=SHOW_EXAMPLE + "\n" + CONVERT_EXAMPLE)
     actions = group.add_subparsers(dest="arm_command", metavar="ACTION", title="actions")
 
     show = add_command(
         actions, common, "show", help="joints, limits, tips and reach of an arm file",
-        description="Print the joints of an arm file (servokin's TOML, a URDF, or a TOML "
-                    "file pointing at a URDF) with their types, limits and rest values, and "
-                    "its tips with the joints that move each and how far each reaches. "
-                    "Without FILE, the --arm file.",
+        description=_wrap("Print the joints of an arm file (servokin's TOML, a URDF, or a "
+                          "TOML file pointing at a URDF) with their types, limits and rest "
+                          "values, and its tips with the joints that move each and how far "
+                          "each reaches. Without FILE, the --arm file."),
         example=SHOW_EXAMPLE)
     show.add_argument("file", nargs="?", metavar="FILE",
                       help="arm file (default: the --arm file)")
@@ -57,10 +58,12 @@ def register(subparsers, common) -> None:
 
     convert = add_command(
         actions, common, "convert", help="write a URDF arm in servokin's own TOML format",
-        description="Write an arm file (a URDF, or a TOML file pointing at one) in servokin's "
-                    "own TOML format, to read and edit by hand: fixed joints folded into the "
-                    "next joint's origin and rotation, every link a tip, the same forward "
-                    "kinematics to 1e-12. Without -o, the TOML goes to standard output.",
+        description=_wrap("Write an arm file (a URDF, or a TOML file pointing at one) in "
+                          "servokin's own TOML format, to read and edit by hand: fixed joints "
+                          "folded into the next joint's origin and rotation, every link a "
+                          "tip. What is written is read back and every tip checked against "
+                          "the original at 50 poses (refused above 1e-12). Without -o, the "
+                          "TOML goes to standard output."),
         example=CONVERT_EXAMPLE)
     convert.add_argument("file", metavar="FILE", help="the URDF (or arm file) to convert")
     convert.add_argument("-o", "--output", metavar="FILE.toml",
@@ -68,10 +71,14 @@ def register(subparsers, common) -> None:
     convert.add_argument("--force", action="store_true",
                          help="replace the output file if it exists")
     convert.set_defaults(run=run_convert)
-    group.set_defaults(run=lambda args: _no_action(group))
+    group.set_defaults(run=_no_action)
 
 
-def _no_action(parser) -> int:
+def _wrap(text: str) -> str:
+    return textwrap.fill(text, width=88)
+
+
+def _no_action(args) -> int:
     raise UsageError("arm needs an action: show or convert",
                      hint="servokin arm show --help, servokin arm convert --help")
 
