@@ -35,9 +35,10 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 from .buses.interface import Bus
 from .buses.factory import open_bus
+from .buses.ports import find_by_serial_number as ports_by_serial
 from .calibration import Calibration
 from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelMismatchError,
-                     NoReplyError, RefusedError, SafetyError, ServoSilentError, ServokinError,
+                     NoReplyError, PortError, RefusedError, SafetyError, ServoSilentError, ServokinError,
                      UnreachableError)
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
@@ -156,6 +157,9 @@ class ArmController:
         self.watchdog_expiries = 0
         self._watchdog_ids: tuple[int, ...] = ()
         self._last_stream_s: float | None = None     # when stream_goal last sent a goal
+        #: servos found with torque off after a reconnect that had it on (a brown-out or a
+        #: reboot): not re-enabled until :meth:`enable` is called (the user's decision)
+        self.lost_torque: tuple[int, ...] = ()
         self._watchdog_s: float | None = None
         self.clock = clock
         self.sleep = sleep
@@ -195,14 +199,7 @@ class ArmController:
         health; returns the present pose in degrees. Without ``require_healthy`` a servo
         that reports a hardware fault is connected anyway (to turn its torque off)."""
         for joint in self.calibration.joints:
-            info = self._patiently("ping", lambda: self._ping_joint(joint))
-            if info.model_number != joint.spec.model_number:
-                found = info.model or f"an unknown model (number {info.model_number})"
-                raise ModelMismatchError(
-                    f"servo {joint.servo_id} on {self.bus.port} is {found}, but the "
-                    f"calibration says joint {joint.joint} is a {joint.model}",
-                    hint="fix the model in the calibration file, or connect the right servo")
-            self.bus.set_model(joint.servo_id, joint.spec)
+            self._check_servo(joint)
             if require_healthy:
                 self._patiently("read Hardware_Error_Status",
                                 lambda: self.bus.check_healthy(joint.servo_id))
@@ -213,6 +210,68 @@ class ArmController:
         pose = self.present_deg()
         self._goal_deg = pose if self.torque_on else None
         return pose
+
+    def _check_servo(self, joint) -> None:
+        """The servo of ``joint`` answers and is the calibration's model."""
+        info = self._patiently("ping", lambda: self._ping_joint(joint))
+        if info.model_number != joint.spec.model_number:
+            found = info.model or f"an unknown model (number {info.model_number})"
+            raise ModelMismatchError(
+                f"servo {joint.servo_id} on {self.bus.port} is {found}, but the "
+                f"calibration says joint {joint.joint} is a {joint.model}",
+                hint="fix the model in the calibration file, or connect the right servo")
+        self.bus.set_model(joint.servo_id, joint.spec)
+
+    def reconnect(self, *, retry_s: float = 0.5, timeout_s: float | None = None,
+                  keep_waiting: Callable[[], bool] = lambda: True) -> tuple[int, ...]:
+        """After the adapter vanished (a :class:`PortError`): open the port again once it is
+        back (the same path, or the same USB serial number on another path), trying every
+        ``retry_s`` until ``timeout_s`` (None: for ever) or until ``keep_waiting()`` says
+        no (then the last :class:`PortError` is raised). The servos are checked (ids,
+        models); where torque was on, the arm is held where it is now (no jump), and the
+        servos' watchdog cleared and armed again. Returns the ids of servos that had torque
+        on and were found with it off (a brown-out or a reboot): they are not re-enabled;
+        moves are refused (:class:`SafetyError`) until :meth:`enable` is called."""
+        bus = self.bus
+        watchdog_s = self._watchdog_s if self._watchdog_ids else None
+        self._watchdog_ids = ()
+        was_on = self.torque_on
+        started = self.clock()
+        while True:
+            try:
+                bus.reopen()
+                break
+            except PortError:
+                moved = (ports_by_serial(bus.usb_serial_number)
+                         if bus.usb_serial_number else None)
+                if moved is not None and moved != bus.port:
+                    bus.use_port(moved)
+                    continue
+                waited = self.clock() - started
+                if (timeout_s is not None and waited >= timeout_s) or not keep_waiting():
+                    raise
+                self.sleep(retry_s)
+        for joint in self.calibration.joints:
+            self._check_servo(joint)
+        on = {i: self._patiently("read Torque_Enable",
+                                 lambda: self.bus.read(i, "Torque_Enable")) == 1
+              for i in self.calibration.ids}
+        if watchdog_s is not None:
+            for servo_id in self.calibration.ids:
+                if bus.has_watchdog(servo_id):       # expired while nobody talked: clear
+                    self._patiently("write Bus_Watchdog",
+                                    lambda: bus.set_watchdog(servo_id, None))
+        lost = tuple(i for i in self.calibration.ids if was_on and not on[i])
+        self.lost_torque = lost
+        self.torque_on = all(on.values())
+        if any(on.values()):
+            self.hold()                    # goal = where each servo is now
+        else:
+            self._goal_deg = None
+        if watchdog_s is not None and any(on.values()):
+            self.arm_watchdog(watchdog_s)
+        self.connected = True
+        return lost
 
     def _ping_joint(self, joint):
         info = self.bus.ping(joint.servo_id)
@@ -327,7 +386,8 @@ class ArmController:
 
     def enable(self) -> tuple[float, ...]:
         """Torque on without a jump: the goal is set to the present position first (and read
-        back: a goal packet lost on the way would make torque-on a jump to the old goal)."""
+        back: a goal packet lost on the way would make torque-on a jump to the old goal).
+        Also the user's answer to servos that lost torque (:attr:`lost_torque`)."""
         ticks = self._patiently("read Present_Position", self.confirmed_ticks)
         goals = {}
         for joint in self.calibration.joints:
@@ -346,8 +406,17 @@ class ArmController:
                               hint="a noisy or loose cable; try again")
         self._set_torque(True)
         self.torque_on = True
+        self.lost_torque = ()
         self._goal_deg = self.calibration.ticks_to_angles(goals)
         return self._goal_deg
+
+    def _refuse_if_torque_lost(self) -> None:
+        if self.lost_torque:
+            ids = ", ".join(str(i) for i in self.lost_torque)
+            raise SafetyError(
+                f"servo(s) {ids} on {self.bus.port} lost torque while the adapter was away "
+                "(a brown-out or a reboot) and stay limp until torque is turned on again; "
+                "the arm did not move", hint="turn torque on again once the arm is safe")
 
     def disable(self) -> None:
         """Torque off on every servo, whatever any of them reports (a hardware fault never
@@ -479,6 +548,7 @@ class ArmController:
         requested = self._check_angles(angles_deg)
         speed = self.speed_deg_s if speed_deg_s is None else self._check_speed(speed_deg_s)
         goal, _ = self._clamp(requested)
+        self._refuse_if_torque_lost()
         if not self.torque_on:
             self.enable()
             self._last_stream_s = None
@@ -591,6 +661,7 @@ class ArmController:
         speed = self.speed_deg_s if speed is None else self._check_speed(speed)
         rate = self.rate_hz if rate_hz is None else float(rate_hz)
         t0 = self.clock()
+        self._refuse_if_torque_lost()
         if not self.torque_on:
             self.enable()
         sent = self._drive(plan, speed, rate, target)
@@ -769,10 +840,13 @@ class ArmController:
                 if torque_off:
                     self.disable()
                     state = "torque off"
-                elif self.torque_on:
+                elif self.torque_on or self.lost_torque:
                     state = self._hold_for_exit()
                 else:
                     state = "torque off"
+                if self.lost_torque and not torque_off:
+                    state += (f"; servos {', '.join(map(str, self.lost_torque))} lost torque "
+                              "and were left limp")
                 if watchdog_left is not None:
                     state += (f"; the servos' watchdog is still armed (clearing it failed: "
                               f"{watchdog_left})")

@@ -128,6 +128,19 @@ class Bus(abc.ABC):
             self.baud = int(baud)
         return self.open()
 
+    def use_port(self, port: str) -> None:
+        """Close, and open ``port`` from now on (the same adapter on another path, after it
+        was plugged back in)."""
+        self.close()
+        self.port = str(port)
+        self._forget_port()
+
+    def _forget_port(self) -> None:
+        """Hook: drop what was made for the previous port (SdkBus: its port handler)."""
+
+    #: the USB serial number of the adapter, where the system tells it (set when opened)
+    usb_serial_number: str | None = None
+
     @property
     def is_open(self) -> bool:
         return self._open_now

@@ -104,6 +104,31 @@ def lock_owner(path: str) -> str | None:
     return None
 
 
+def usb_serial_number(device: str) -> str | None:
+    """The USB serial number of the adapter at ``device`` (``/dev/ttyUSB0``, ``COM3``), or
+    None when it has none or is no USB adapter (pyserial's ``list_ports``)."""
+    if not is_device_path(device):
+        return None
+    from serial.tools import list_ports
+
+    real = os.path.realpath(device)
+    for info in list_ports.comports():
+        if info.device in (device, real) and info.serial_number:
+            return info.serial_number
+    return None
+
+
+def find_by_serial_number(serial_number: str) -> str | None:
+    """The device path of the adapter with this USB serial number now, or None (an adapter
+    plugged back in may come back on another path: ``/dev/ttyUSB1`` instead of ``0``)."""
+    from serial.tools import list_ports
+
+    for info in list_ports.comports():
+        if info.serial_number == serial_number:
+            return info.device
+    return None
+
+
 def _busy(path: str, error: BaseException) -> PortBusyError:
     owner = lock_owner(path)
     if owner and owner.split(":")[0] == f"pid {os.getpid()}":

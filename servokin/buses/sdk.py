@@ -13,6 +13,7 @@ from typing import Callable, ClassVar, Iterable, Mapping, NamedTuple
 
 from .. import servos
 from ..errors import BusError, PortError, PortURLError, UsageError
+from . import ports
 from .interface import DEFAULT_BAUD, DEFAULT_RETRIES, Bus, TransientFault
 from .timing import SDK_LATENCY_MS, default_latency_ms
 
@@ -430,6 +431,11 @@ class SdkBus(Bus):
             raise UsageError(f"the SDK cannot open {self.port} at {self.baud} bps")
         if self._latency_given is None:
             self.latency_ms = default_latency_ms(self.port, getattr(handler, "ser", None))
+        if self.usb_serial_number is None:
+            self.usb_serial_number = ports.usb_serial_number(self.port)
+
+    def _forget_port(self) -> None:
+        self._handler = None
 
     def _close(self) -> None:
         handler = self._handler
