@@ -26,7 +26,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import EXIT_NOT_REACHED, BusError, UsageError
+from ..errors import EXIT_NOT_REACHED, BusError, PortError, UsageError
 from . import add_command
 from .argtypes import positive as _positive
 from .argtypes import positive_int as _passes
@@ -243,6 +243,22 @@ def run_record(args) -> int:
 ROW_FMT = "{:>4}  {:>3}  {:<10}  {:<48}  {:>7}  {}"
 
 
+def wait_for_adapter(args, controller, error: PortError) -> None:
+    """The adapter vanished: say so, wait for it (until Ctrl-C), say when it is back and
+    which servos lost torque (they stay limp: the next move then refuses to go on)."""
+    if args.json:
+        emit_json({"type": "adapter", "state": "gone", "error": str(error)})
+    else:
+        print(f"adapter gone, waiting ({error}); Ctrl-C to give up", flush=True)
+    lost = controller.reconnect()
+    if args.json:
+        emit_json({"type": "adapter", "state": "reconnected", "lost_torque": list(lost)})
+    else:
+        print("reconnected" + (f"; servo(s) {', '.join(map(str, lost))} lost torque and stay "
+                               "limp (`servokin torque on` once the arm is safe)"
+                               if lost else ""), flush=True)
+
+
 def run_play(args) -> int:
     from ..workflows.keyframes import check_in_range, load_keyframes, planned_duration_s, play
 
@@ -302,9 +318,18 @@ def run_play(args) -> int:
                 if total is not None:
                     update(len(played), total)
 
+            remaining = loops
             try:
-                play(controller, frames, speed_deg_s=args.speed, loops=loops,
-                     on_keyframe=on_keyframe)
+                while True:
+                    try:
+                        play(controller, frames, speed_deg_s=args.speed, loops=remaining,
+                             on_keyframe=on_keyframe)
+                        break
+                    except PortError as error:
+                        wait_for_adapter(args, controller, error)
+                        # the pass that was cut short is played again from its start
+                        done = sum(1 for r in played if r.index == count)
+                        remaining = None if loops is None else max(1, loops - done)
             except KeyboardInterrupt:
                 interrupted = True
         state = controller.close()

@@ -27,6 +27,8 @@ from ..errors import PortError, ServokinError
 POLL_S = 0.1        # present pose read between moves (10 Hz)
 HEALTH_S = 1.0      # hardware-error flags read between moves
 JOIN_S = 5.0        # how long stop() waits for a move's last bus transaction
+RECONNECT_S = 0.5   # while the adapter is gone: how often to look for it
+ADAPTER_GONE = "adapter gone, waiting"
 
 
 class Superseded(Exception):
@@ -261,7 +263,11 @@ class Mover:
         now = time.monotonic()
         self._next_poll = now + self.poll_s
         if not self._view.connected:
-            self._next_poll = now + 3600.0  # nothing to read; wait for a request or stop
+            if self._view.move == ADAPTER_GONE:
+                self._next_poll = now + RECONNECT_S
+                self._try_reconnect()
+            else:
+                self._next_poll = now + 3600.0  # nothing to read; wait for a request or stop
             return
         controller = self.controller
         try:
@@ -295,6 +301,30 @@ class Mover:
         return dict(faults=faults, torque_by_id=torque)
 
     def _failed(self, error: ServokinError, **changes) -> None:
-        connected = self._view.connected and not isinstance(error, PortError)
+        gone = isinstance(error, PortError)
+        connected = self._view.connected and not gone
+        if gone:
+            # the adapter vanished: look for it between polls until it is back (or q)
+            changes["move"] = ADAPTER_GONE
+            self._next_poll = time.monotonic() + RECONNECT_S
         self._publish(errors=self._view.errors + 1, last_error=str(error), connected=connected,
                       **changes)
+
+    def _try_reconnect(self) -> None:
+        """One look for the adapter; once it is back, the servos are checked and held where
+        they are (see :meth:`ArmController.reconnect`); servos that lost torque are named."""
+        try:
+            lost = self.controller.reconnect(timeout_s=0.0)
+        except PortError:
+            return                          # still gone
+        except ServokinError as error:      # back, but a servo is missing or not the model
+            self._publish(errors=self._view.errors + 1, last_error=str(error))
+            return
+        note = (f"reconnected; servo(s) {', '.join(map(str, lost))} lost torque and stay limp "
+                "until torque is turned on again" if lost else "reconnected")
+        ticks = self.controller.present_ticks()
+        self._publish(connected=True, move="reconnected", last_error=note,
+                      torque_on=bool(self.controller.torque_on), torque_by_id=None,
+                      present_ticks=dict(ticks),
+                      present_deg=self.controller.calibration.ticks_to_angles(ticks))
+        self._next_health = 0.0

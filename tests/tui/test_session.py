@@ -455,3 +455,25 @@ def test_the_jog_moves_the_named_tip_of_a_urdf_arm(clock):
             JogSession(ctl, tip="nowhere")
     finally:
         ctl.close()
+
+
+def test_mover_waits_for_a_vanished_adapter_and_reconnects(thesis, calibration, clock):
+    from servokin.tui.mover import ADAPTER_GONE
+
+    sim = make_sim(calibration, clock, START_DEG)
+    ctl = make_controller(thesis, calibration, sim, clock)
+    ctl.enable()
+    mover = Mover(ctl, poll_s=0.01, health_s=0.01).start()
+    try:
+        sim.unplugged = True                               # the USB cable is pulled
+        assert _wait_for(lambda: mover.view.move == ADAPTER_GONE)
+        assert not mover.view.connected
+        sim.plug_in()
+        assert _wait_for(lambda: mover.view.move == "reconnected", seconds=5.0)
+        assert mover.view.connected and mover.view.torque_on
+        assert all(s.torque and s.goal == s.position for s in sim.servos)   # no jump
+        mover.request((0.0, 0.0, 50.0))
+        assert mover.wait_idle() and mover.view.move == "arrived"
+    finally:
+        mover.stop()
+        ctl.close()
