@@ -69,6 +69,27 @@ def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> N
                        help="calibration file (servo ids, zero ticks, ranges)")
     group.add_argument("--json", action="store_true", default=default(False),
                        help="print machine-readable JSON instead of text")
+    group.add_argument("--patience", metavar="S", type=_seconds, default=default(None),
+                       help="how long a servo may give no good reply before a move or "
+                            "stream gives up (lost or garbled replies are retried until "
+                            "then); default 0.5")
+    group.add_argument("--patience-tries", metavar="N", type=_tries, default=default(None),
+                       help="or give up after N failed transactions in a row")
+
+
+def _seconds(text: str) -> float:
+    from .argtypes import number
+
+    value = number(text)
+    if not 0 <= value <= 3600:
+        raise argparse.ArgumentTypeError(f"a time in seconds, 0..3600, not {text!r}")
+    return value
+
+
+def _tries(text: str) -> int:
+    from .argtypes import positive_int
+
+    return positive_int(text)
 
 
 class _Formatter(argparse.RawDescriptionHelpFormatter):

@@ -86,6 +86,10 @@ def open_controller(args: argparse.Namespace, **options):
 
     arm, calibration = load_arm_and_calibration(args)
     bus_options = mock_options(arm, calibration) if is_mock(args.port) else {}
+    if getattr(args, "patience", None) is not None:
+        options.setdefault("fault_patience_s", args.patience)
+    if getattr(args, "patience_tries", None) is not None:
+        options.setdefault("fault_patience_tries", args.patience_tries)
     return ArmController.open(args.port, arm, calibration, bus_options=bus_options, **options)
 
 
