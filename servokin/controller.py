@@ -327,8 +327,9 @@ class ArmController:
                         hint=error.hint or "a noisy or loose cable, or the servo lost power"
                     ) from None
                 self.faults_absorbed += 1
-                self.sleep(min(1.0 / self.rate_hz,
-                               max(0.0, self.fault_patience_s - silent_s)) or 0.001)
+                # one control period (less when the patience ends sooner), at least 1 ms
+                self.sleep(max(0.001, min(1.0 / self.rate_hz,
+                                          self.fault_patience_s - silent_s)))
 
     # -- reading -----------------------------------------------------------------------------
 
