@@ -207,9 +207,21 @@ class ArmController:
                                              lambda: self.bus.read(i, "Torque_Enable")) == 1
                              for i in self.calibration.ids)
         self.connected = True
-        pose = self.present_deg()
+        ticks = self.present_ticks()
+        pose = self.calibration.ticks_to_angles(ticks)
         self._goal_deg = pose if self.torque_on else None
+        if self.torque_on and self._inside_range(ticks):
+            # The servos may still be on their way to a goal this controller never sent (a
+            # session that ended with the port lost mid-move): hold where they are, so that
+            # the last goal it believes in is the one they have. (Outside the range, holding
+            # would be a move back into it: left as it is.)
+            self.hold()
+            return self._goal_deg
         return pose
+
+    def _inside_range(self, ticks: Mapping[int, int]) -> bool:
+        return all(j.min_tick - OUT_OF_RANGE_SLACK_TICKS <= ticks[j.servo_id]
+                   <= j.max_tick + OUT_OF_RANGE_SLACK_TICKS for j in self.calibration.joints)
 
     def _check_servo(self, joint) -> None:
         """The servo of ``joint`` answers and is the calibration's model."""
@@ -374,8 +386,9 @@ class ArmController:
             cause=f"{attempts + 1} readings in a row disagree (late or garbled replies)",
             hint="a noisy or loose cable, or a return delay too long for the timeout")
 
-    def present_deg(self) -> tuple[float, ...]:
-        return self.calibration.ticks_to_angles(self.present_ticks())
+    def present_deg(self, *, patient: bool = True) -> tuple[float, ...]:
+        """The present pose in degrees (``patient``: see :meth:`present_ticks`)."""
+        return self.calibration.ticks_to_angles(self.present_ticks(patient=patient))
 
     def tip_at(self, angles_deg: Sequence[float],
                tip: str | None = None) -> tuple[float, float, float]:

@@ -107,7 +107,8 @@ def watch(controller, observe: Callable, *, duration_s: float | None, rate_hz: f
                 if now - torque_read_at >= TORQUE_CHECK_S:
                     torque = {i: v == 1 for i, v in bus.sync_read("Torque_Enable", ids).items()}
                     torque_read_at = now
-                present = controller.present_deg()
+                # not patient: a failed reading is counted here and costs one sample
+                present = controller.present_deg(patient=False)
                 goal_ticks = bus.sync_read("Goal_Position", ids)
             except CommunicationError:
                 failed += 1
