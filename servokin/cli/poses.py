@@ -184,31 +184,24 @@ def run_record(args) -> int:
             return ready and not (reader.ended and args.duration is not None)
 
         try:
-            while True:
-                try:
-                    if args.rate is None:
-                        step = [0.0]
+            if args.rate is None:
+                step = [0.0]
 
-                        def hand_moves():
-                            step[0] += HAND_STEP_S
-                            hand.glide(hand.swing_ticks(step[0]))
+                def hand_moves():
+                    step[0] += HAND_STEP_S
+                    hand.glide(hand.swing_ticks(step[0]))
 
-                        recorder.on_enter(reader.read_line, shown,
-                                          before_capture=hand_moves if hand else None)
-                    else:
-                        t0 = controller.clock()
+                recorder.on_enter(reader.read_line, shown,
+                                  before_capture=hand_moves if hand else None)
+            else:
+                t0 = controller.clock()
 
-                        def hand_follows():
-                            hand.put(hand.swing_ticks(controller.clock() - t0))
+                def hand_follows():
+                    hand.put(hand.swing_ticks(controller.clock() - t0))
 
-                        recorder.at_rate(args.rate, stop=stop, duration_s=args.duration,
-                                         on_capture=shown,
-                                         before_capture=hand_follows if hand else None)
-                    break
-                except PortError as error:
-                    # the adapter vanished: wait for it, then go on recording (what
-                    # was captured is kept)
-                    wait_for_adapter(args, controller, error)
+                recorder.at_rate(args.rate, stop=stop, duration_s=args.duration,
+                                 on_capture=shown,
+                                 before_capture=hand_follows if hand else None)
         except KeyboardInterrupt:
             interrupted = True
         except BusError as error:  # the adapter vanished, a servo stopped answering

@@ -41,30 +41,3 @@ def test_play_waits_for_the_adapter_and_goes_on(capsys, tmp_path):
     assert out.index("adapter gone") < out.index("reconnected")
     assert sim.counts["unplug"] == 1
     assert all(servo.torque for servo in sim.servos)        # holding at the end
-
-
-def test_record_waits_for_the_adapter_and_keeps_recording(capsys, tmp_path):
-    sim = SimBus("dxl2", [SimServo(tables.XL430_W250, i, baud=1_000_000) for i in (1, 2, 3)],
-                 faults=FaultConfig(unplug_after=30))
-    BUSES.add("replugrec", sim)
-
-    def plug_back():
-        while not sim.unplugged:
-            time.sleep(0.01)
-        time.sleep(0.5)
-        sim.plug_in()
-
-    helper = threading.Thread(target=plug_back, daemon=True)
-    helper.start()
-    target = tmp_path / "rec.toml"
-    try:
-        code, out, err = run_cli(capsys, ["--port", "sim://replugrec", "--calibration",
-                                          "calibration/thesis-arm-xl430.toml", "record",
-                                          str(target), "--rate", "20", "--duration", "1.5",
-                                          "--simulate-hand"])
-    finally:
-        helper.join(timeout=5)
-        BUSES.reset()
-    assert code == 0, err
-    assert "adapter gone, waiting" in out and "reconnected" in out, sim.counts
-    assert sim.counts["unplug"] == 1 and target.exists()
