@@ -11,7 +11,12 @@ every path:
 * Torque is enabled with the goal set to the present position first, so nothing jumps; a
   joint found outside its calibrated range refuses torque instead (moving it back would be
   a jump the user did not ask for).
-* A Cartesian target that cannot be reached moves nothing.
+* Cartesian targets are solved within the joint limits ∩ the calibrated range (the range
+  the servos may really go to), so the answer is a pose the arm can take; a target that
+  needs more moves nothing (:class:`UnreachableError` with the nearest point reachable
+  within that range). ``reached`` means the servos arrived *and*, for a Cartesian target, the
+  tip is within tolerance of it (the arm's tolerance plus what the servos' settle tolerance
+  moves the tip), never only that the servos reached their goals.
 * :meth:`close` (also on Ctrl-C, through ``with``) stops sending, leaves the arm holding
   where it is (torque on, goal = present position) or, when asked, with torque off, and
   closes the port. Nothing is ever written to the arm or calibration files here.
@@ -67,12 +72,15 @@ class MoveReport:
     achieved_ticks: dict[int, int]
     achieved_tip: tuple[float, float, float]
     error: float | None                        # distance from target to achieved tip
-    reached: bool                              # all joints arrived before the timeout
+    reached: bool                              # all joints arrived before the timeout and,
+                                               # with a target, error <= tolerance
     converged: bool                            # the solver converged (True for joint moves)
     solver: str | None = None
     iterations: int | None = None
     duration_s: float = 0.0
     goals_sent: int = 0
+    arrived: bool = True                       # all joints arrived before the timeout
+    tolerance: float | None = None             # what error counted as reached (arm units)
 
     def to_json(self) -> dict:
         """The ``servokin move --json`` object (fields relied on by scripts)."""
@@ -87,7 +95,8 @@ class MoveReport:
         data.update(reached=self.reached, achieved_deg=list(self.achieved_deg),
                     requested_deg=list(self.requested_deg), clamped=list(self.clamped),
                     solver=self.solver, iterations=self.iterations,
-                    duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent)
+                    duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent,
+                    arrived=self.arrived, tolerance=self.tolerance)
         return data
 
 
@@ -133,6 +142,50 @@ class ArmController:
         self.torque_on = False
         self._goal_deg: tuple[float, ...] | None = None  # the last goal written
         self._closed = False
+
+    @property
+    def commandable_limits_rad(self) -> tuple[tuple[float, float], ...]:
+        """Per joint (arm order), the angles it may be commanded to in radians: its limits ∩
+        its calibrated range. What every solve for this arm must stay inside."""
+        return tuple((math.radians(lo), math.radians(hi))
+                     for lo, hi in (j.angle_range_deg for j in self.calibration.joints))
+
+    def solve(self, target: Sequence[float], **options):
+        """:func:`servokin.kinematics.solve` for this arm within :attr:`commandable_limits_rad`
+        (``options`` as there; ``limits`` is not one of them). An unreachable target raises
+        :class:`UnreachableError` naming the nearest point reachable within that range."""
+        from .kinematics import solve
+
+        limits = self.commandable_limits_rad
+        narrower = any(lo > a + 1e-12 or hi < b - 1e-12
+                       for (lo, hi), (a, b) in zip(limits, self.arm.limits_rad))
+        try:
+            return solve(self.arm, target, limits=limits, **options)
+        except UnreachableError as error:
+            if not narrower:
+                raise
+            raise UnreachableError(
+                error.message.replace(": the nearest reachable point",
+                                      " within the calibrated range: the nearest reachable point",
+                                      1),
+                target=error.target, nearest=error.nearest, distance=error.distance,
+                hint="the calibration allows " + ", ".join(
+                    f"{j.joint} {j.angle_range_deg[0]:.1f}..{j.angle_range_deg[1]:.1f}°"
+                    for j in self.calibration.joints)) from None
+
+    def tip_tolerance(self, angles_deg: Sequence[float], tip: str | None = None) -> float:
+        """How far from a target the tip may end and the move still count as reached, at the
+        pose ``angles_deg``: the arm's tolerance plus how far the tip moves when every joint
+        is off by the settle tolerance and half a tick (first order, from the Jacobian)."""
+        chain = self.arm.chain(tip)
+        q_rad = [math.radians(a) for a in angles_deg]
+        _, jx, jy, jz = chain.tip_and_jacobian(self.arm.chain_pose(q_rad, chain.tip_name))
+        slack = 0.0
+        for k, index in enumerate(chain.indices):
+            joint = self.calibration.joints[index]
+            step_rad = math.radians((self.settle_ticks + 0.5) / joint.ticks_per_deg)
+            slack += math.sqrt(jx[k] ** 2 + jy[k] ** 2 + jz[k] ** 2) * step_rad
+        return self.arm.tolerance + slack
 
     # -- opening -----------------------------------------------------------------------------
 
@@ -264,12 +317,10 @@ class ArmController:
         :class:`UnreachableError` and moves nothing. With ``stream``, every solver iteration
         is sent as a goal (at ``stream_rate_hz``, default the controller's rate), like the
         study's animation of the iterations."""
-        from .kinematics import solve
-
         start = self._start_rad()
         try:
-            result = solve(self.arm, target, tip=tip, start_rad=start, solver=solver,
-                           keep_path=stream, **solve_options)
+            result = self.solve(target, tip=tip, start_rad=start, solver=solver,
+                                keep_path=stream, **solve_options)
         except OverflowError:
             # A finite but enormous target (1e154) overflows the solvers' arithmetic: it is
             # out of reach, and must be one clear error, not a traceback.
@@ -352,13 +403,19 @@ class ArmController:
         achieved_deg = self.calibration.ticks_to_angles(achieved_ticks)
         tip_now = self.tip_at(achieved_deg) if tip is None else tuple(
             self.arm.fk([math.radians(a) for a in achieved_deg]).tips[tip])
+        arrived = reached
+        error = tolerance = None
+        if target is not None:
+            error = _distance(tip_now, target)
+            tolerance = self.tip_tolerance(achieved_deg, tip)
+            reached = arrived and error <= tolerance
         return MoveReport(
             target=None if target is None else tuple(float(v) for v in target),
             requested_deg=tuple(requested), commanded_deg=goal_deg,
             commanded_ticks=goal_ticks, clamped=tuple(clamped),
             achieved_deg=achieved_deg, achieved_ticks=achieved_ticks, achieved_tip=tip_now,
-            error=None if target is None else _distance(tip_now, target),
-            reached=reached, converged=True, duration_s=self.clock() - t0, goals_sent=sent)
+            error=error, reached=reached, converged=True, duration_s=self.clock() - t0,
+            goals_sent=sent, arrived=arrived, tolerance=tolerance)
 
     def _drive(self, plan: Iterable[tuple[float, ...]], speed: float, rate: float,
                target) -> int:

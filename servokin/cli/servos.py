@@ -296,7 +296,13 @@ def _print_report(args, controller, report, state: str) -> None:
     lines.append(tip)
     if report.clamped:
         lines.append("clamped   " + ", ".join(report.clamped) + " (outside the joint's range)")
-    verdict = "arrived" if report.reached else "did NOT arrive before the timeout"
+    if report.reached:
+        verdict = "arrived"
+    elif report.arrived:
+        verdict = (f"the servos reached their goals, but the tip is NOT within tolerance "
+                   f"({report.tolerance:.3g} {controller.arm.units}) of the target; done")
+    else:
+        verdict = "did NOT arrive before the timeout"
     lines.append(f"{verdict} in {report.duration_s:.2f} s; the arm is left {state}")
     print("\n".join(lines))
 

@@ -7,7 +7,7 @@ position is in the arm's units, in the base frame of the file.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -90,6 +90,9 @@ class Arm:
             self._workspaces[tip.name] = _workspace(chain, closed)
         self._parts = {name: (self._chains[name], self._closed[name]) for name in self.tips}
         self._tip_offsets = {t.name: (t.parent, t.origin) for t in spec.tips}
+        # The arms with narrower limits this one handed out (with_limits), by their limits:
+        # a controller asks for the same ones on every move, and building one costs ~10 ms.
+        self._narrowed: dict[tuple, Arm] = {}
 
     def __repr__(self) -> str:
         return (f"Arm({self.name!r}, joints={list(self.joint_names)}, tips={list(self.tips)}, "
@@ -134,6 +137,59 @@ class Arm:
             f"{what} must be {chain.size} numbers (for {', '.join(chain.joint_names)})"
             + (f" or {len(self.joint_names)} (every joint)" if len(self.joint_names) != chain.size
                else "") + f", got {len(values)}")
+
+    def with_limits(self, limits) -> "Arm":
+        """This arm with each joint's limits narrowed to ``limits`` ∩ its own (the range its
+        servos may really go to, e.g. a calibrated range): every solver, workspace test and
+        nearest-point search on the result stays inside them.
+
+        Parameters
+        ----------
+        limits : sequence of (lower, upper), shape (len(joint_names), 2)
+            Radians for revolute joints, the arm's units for prismatic ones. None for a
+            joint keeps its own limits.
+
+        Returns
+        -------
+        Arm
+            ``self`` when nothing narrows; a rest pose outside the new limits is moved onto
+            the nearest one.
+
+        Raises
+        ------
+        KinematicsError
+            Wrong count, a non-finite bound, or limits that do not overlap the joint's own.
+        """
+        limits = tuple(limits)
+        if len(limits) != len(self.joints):
+            raise KinematicsError(f"{len(limits)} joint limits given; the arm has "
+                                  f"{len(self.joints)} joints ({', '.join(self.joint_names)})")
+        narrowed = []
+        for joint, bounds in zip(self.joints, limits):
+            if bounds is None:
+                narrowed.append((joint.lower, joint.upper))
+                continue
+            lower, upper = (float(v) for v in bounds)
+            if not (math.isfinite(lower) and math.isfinite(upper)):
+                raise KinematicsError(f"joint {joint.name}: limits must be finite numbers, not "
+                                      f"{bounds!r}")
+            lower, upper = max(lower, joint.lower), min(upper, joint.upper)
+            if not lower < upper:
+                raise KinematicsError(f"joint {joint.name}: the limits {bounds!r} do not "
+                                      f"overlap the arm's ({joint.lower:g}, {joint.upper:g})")
+            narrowed.append((lower, upper))
+        key = tuple(narrowed)
+        if all(lo == j.lower and hi == j.upper for (lo, hi), j in zip(key, self.joints)):
+            return self
+        arm = self._narrowed.get(key)
+        if arm is None:
+            joints = tuple(replace(j, lower=lo, upper=hi, rest=min(max(j.rest, lo), hi))
+                           for j, (lo, hi) in zip(self.joints, key))
+            arm = Arm(replace(self.spec, joints=joints))
+            if len(self._narrowed) >= 8:        # a handful of calibrations per arm at most
+                self._narrowed.clear()
+            self._narrowed[key] = arm
+        return arm
 
     # -- kinematics ---------------------------------------------------------------------------
 

@@ -173,7 +173,7 @@ def _unreachable(arm: Arm, target, tips, start, best_effort: bool, solver: str, 
 def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: str = "auto",
           tol: float | None = None, max_iter: int | None = None, gain: float | None = None,
           best_effort: bool = False, keep_path: bool = False,
-          path: bool | None = None) -> SolveResult:
+          path: bool | None = None, limits=None) -> SolveResult:
     """Joint angles that put a tip at ``target``.
 
     Parameters
@@ -201,7 +201,12 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     keep_path : bool
         Record every intermediate pose in ``SolveResult.path``.
     path : bool, optional
-        The same as ``keep_path`` (the name the issue's call shape uses).
+        The same as ``keep_path``.
+    limits : sequence of (lower, upper), shape (len(arm.joint_names), 2), optional
+        Narrower joint limits to solve within (radians; the arm's units for prismatic
+        joints), intersected with the arm's own: e.g. the range the servos are calibrated to,
+        so the answer is a pose the arm can really take. Reachability, the nearest reachable
+        point and every returned pose then respect them. Default: the arm's limits.
 
     Raises
     ------
@@ -215,6 +220,8 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         ``analytic`` on a chain without a closed form, or an unknown tip.
     """
     target = check_point(target)
+    if limits is not None:
+        arm = arm.with_limits(limits)
     if path is not None:
         keep_path = keep_path or bool(path)
     if solver not in _SOLVER_SET:

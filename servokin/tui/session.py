@@ -323,15 +323,14 @@ class JogSession:
         return tuple(view.present_deg)
 
     def _solve(self, *, max_iter: int | None) -> None:
-        from ..kinematics import solve
-
         kind = "step" if max_iter == 1 else "solve"
         start_deg = self.current_pose_deg()
         start_rad = [math.radians(a) for a in start_deg]
         t0 = time.perf_counter()
         try:
-            result = solve(self.arm, self.target, solver=self.solver, start_rad=start_rad,
-                           max_iter=max_iter)
+            # within the calibrated range: a pose the arm can take, or the nearest point
+            result = self.controller.solve(self.target, solver=self.solver,
+                                           start_rad=start_rad, max_iter=max_iter)
         except UnreachableError as error:
             seconds = time.perf_counter() - t0
             nearest = error.nearest

@@ -170,8 +170,6 @@ def run_demo(controller, targets: Iterable[Sequence[float]], *,
     ``controller`` is a connected :class:`~servokin.controller.ArmController`; its clock paces the
     moves (inject one to run in simulated time); ``timer`` times the solves only.
     """
-    from ..kinematics import solve
-
     arm = controller.arm
     names = arm.joint_names
     pose_deg = tuple(controller.present_deg())
@@ -182,8 +180,8 @@ def run_demo(controller, targets: Iterable[Sequence[float]], *,
         start_rad = [math.radians(a) if r else a for a, r in zip(start_deg, arm.revolute)]
         for solver in solvers:
             t0 = timer()
-            result = solve(arm, target, tip=tip, start_rad=start_rad, solver=solver, tol=tol,
-                           max_iter=max_iter, gain=gain)
+            result = controller.solve(target, tip=tip, start_rad=start_rad, solver=solver,
+                                      tol=tol, max_iter=max_iter, gain=gain)
             solve_s = timer() - t0
             angles = _full_pose(names, start_deg, result.joint_names, result.angles_deg)
             if result.converged:
