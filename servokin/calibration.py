@@ -44,6 +44,7 @@ from typing import Mapping, Sequence
 from . import servos
 from .errors import ConfigError, InvalidTargetError
 from .fileio import atomic_write_text, read_toml
+from .fileio import toml_key as _toml_key
 from .fileio import toml_string as _toml_string
 from .resources import resolve
 
@@ -54,6 +55,10 @@ DIRECTIONS = (1, -1)
 MIN_RANGE_TICKS = 64
 # Angles closer than this to a limit count as inside it (no "clamped" report for round-off).
 ANGLE_EPS_DEG = 1e-9
+
+
+class BaudError(ValueError):
+    """A calibration's baud rate is not one every servo model in it can run at."""
 
 
 @dataclass(frozen=True)
@@ -182,6 +187,13 @@ class Calibration:
             if joint.spec.protocol != self.protocol:
                 raise ValueError(f"joint {joint.joint}: a {joint.model} speaks "
                                  f"{joint.spec.protocol}, but the bus is {self.protocol}")
+        for joint in self.joints:
+            # checked here, not when a command opens the bus: a typo (100000) is bad input
+            rates = sorted(rate for _, rate in joint.spec.baud_codes)
+            if self.baud not in rates:
+                raise BaudError(f"{self.baud} bps is not a rate the {joint.model} of joint "
+                                f"{joint.joint} can run at; it can: "
+                                + ", ".join(str(r) for r in rates))
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -302,9 +314,13 @@ def parse_calibration(data: Mapping, *, path: str | None = None) -> Calibration:
         except ValueError as error:
             raise ConfigError(str(error), path=path, field=where) from None
     try:
-        return Calibration(joints=tuple(joints), protocol=protocol, baud=baud, arm=arm, path=path)
+        calibration = Calibration(joints=tuple(joints), protocol=protocol, baud=baud, arm=arm,
+                                  path=path)
+    except BaudError as error:
+        raise ConfigError(str(error), path=path, field="baud") from None
     except ValueError as error:
         raise ConfigError(str(error), path=path, field="joints") from None
+    return calibration
 
 
 def joints_mismatch(given: Sequence[str], arm_names: Sequence[str]) -> str:
@@ -353,7 +369,3 @@ def save_calibration(calibration: Calibration, path: str | Path, *,
     parse_calibration(tomllib.loads(text), path=str(target))
     return atomic_write_text(target, text)
 
-
-def _toml_key(name: str) -> str:
-    bare = name and all(c.isalnum() or c in "-_" for c in name)
-    return name if bare else _toml_string(name)

@@ -22,9 +22,19 @@ def read_toml(file: Path) -> dict:
 
 
 def toml_string(value: str) -> str:
-    """``value`` as a TOML basic string (quotes, backslashes and newlines escaped)."""
-    escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    """``value`` as a TOML basic string: quotes and backslashes escaped, and every control
+    character other than tab (which TOML does not allow raw in a basic string) as ``\\uXXXX``."""
+    escaped = value.replace("\\", "\\\\").replace('"', '\\"')
+    escaped = "".join(f"\\u{ord(c):04X}" if (ord(c) < 0x20 and c != "\t") or ord(c) == 0x7F
+                      else c for c in escaped)
     return f'"{escaped}"'
+
+
+def toml_key(name: str) -> str:
+    """``name`` as a TOML key: bare when TOML allows it (ASCII letters, digits, ``-`` and
+    ``_`` only), else quoted (``"schulter_äöü"``, ``"肩"``)."""
+    bare = name and all(c.isascii() and (c.isalnum() or c in "-_") for c in name)
+    return name if bare else toml_string(name)
 
 
 def atomic_write_text(target: str | Path, text: str) -> Path:

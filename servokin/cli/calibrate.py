@@ -6,10 +6,11 @@ import argparse
 import datetime
 import os
 import sys
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from ..errors import UsageError
+from ..errors import ServokinError, UsageError
 from ..resources import DEFAULT_ARM, resolve
 from . import add_command
 from .lineinput import LineReader, check_output
@@ -286,11 +287,16 @@ def run_calibrate(args) -> int:
         calibration = replace(calibration, arm=_arm_reference(args, arm, template, output))
         stamp = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
         how = f"a simulated hand on {shown_port}" if simulated else f"by hand on {shown_port}"
-        save_calibration(calibration, output, comment=(
+        comment = (
             f"Calibration of {arm.name}, measured with `servokin calibrate` ({how}), {stamp}.\n"
             "zero_tick: the tick at joint angle 0; direction: 1 when the ticks grow with the "
             "angle, -1 otherwise;\nmin_tick..max_tick: the range the joint was moved through. "
-            "Commands never leave it."))
+            "Commands never leave it.")
+        try:
+            save_calibration(calibration, output, comment=comment)
+        except ServokinError as error:
+            controller.close(torque_off=True)
+            _keep_measurement(calibration, comment, output, error)
         saved = load_calibration(output, arm)
         state = controller.close(torque_off=True)
     finally:
@@ -315,6 +321,30 @@ def run_calibrate(args) -> int:
     io.say(f"wrote {output} (the arm is left with its {state}); use it with "
            f"--calibration {output}")
     return 0
+
+
+def _keep_measurement(calibration, comment: str, output: Path, error: ServokinError):
+    """The save failed (a read-only folder, a full disk): a measurement is never lost. Print
+    it as TOML on standard error and write it to a fallback file (the current folder, else
+    the temporary folder), then raise the failure naming where it went."""
+    from ..calibration import dumps_calibration
+    from ..fileio import atomic_write_text
+
+    text = dumps_calibration(calibration, comment=comment)
+    print(f"--- the measured calibration ({output} could not be written) ---\n{text}"
+          "--- end ---", file=sys.stderr)
+    name = f"{output.stem}.unsaved-{datetime.datetime.now():%Y%m%d-%H%M%S}.toml"
+    kept = None
+    for folder in (Path.cwd(), Path(tempfile.gettempdir())):
+        try:
+            kept = atomic_write_text(folder / name, text)
+            break
+        except ServokinError:
+            continue
+    where = (f"saved to {kept} and printed above" if kept is not None
+             else "printed above (no fallback file could be written either)")
+    raise type(error)(f"{error.message}; the measurement is not lost: {where}",
+                      hint="copy it where you want it, then use it with --calibration FILE")
 
 
 def _forget_bus(name: str | None) -> None:
