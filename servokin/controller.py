@@ -37,6 +37,7 @@ from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelM
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
+MIN_SPEED_DEG_S = 0.1           # below, a move across a joint's range takes half an hour
 DEFAULT_RATE_HZ = 50.0          # goal updates per second while moving
 DEFAULT_SETTLE_TICKS = 3        # a joint this close to its goal has arrived
 SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may take
@@ -236,9 +237,10 @@ class ArmController:
     @staticmethod
     def _check_speed(speed_deg_s) -> float:
         speed = float(speed_deg_s)
-        if not (math.isfinite(speed) and 0 < speed <= MAX_SPEED_DEG_S):
-            raise InvalidTargetError(f"speed must be above 0 and at most {MAX_SPEED_DEG_S:g} "
-                                     f"degrees per second, not {speed_deg_s!r}")
+        if not (math.isfinite(speed) and MIN_SPEED_DEG_S <= speed <= MAX_SPEED_DEG_S):
+            raise InvalidTargetError(f"the speed must be from {MIN_SPEED_DEG_S:g} to "
+                                     f"{MAX_SPEED_DEG_S:g} degrees per second, not "
+                                     f"{speed_deg_s!r}")
         return speed
 
     # -- reading -----------------------------------------------------------------------------
@@ -386,19 +388,26 @@ class ArmController:
              timeout_s, target, rate_hz=None, tip=None) -> MoveReport:
         speed = self.speed_deg_s if speed is None else self._check_speed(speed)
         rate = self.rate_hz if rate_hz is None else float(rate_hz)
+        if timeout_s is not None:
+            timeout_s = float(timeout_s)
+            if not (math.isfinite(timeout_s) and timeout_s > 0):
+                raise InvalidTargetError(f"the timeout must be a positive number of seconds, "
+                                         f"not {timeout_s!r}")
         t0 = self.clock()
         if not self.torque_on:
             self.enable()
-        sent = self._drive(plan, speed, rate, target)
+        # --timeout bounds the whole move: sending the goals as well as waiting for them
+        deadline = None if timeout_s is None else t0 + timeout_s
+        sent, complete = self._drive(plan, speed, rate, target, deadline)
         goal_deg = self._goal_deg
         goal_ticks, _ = self.calibration.angles_to_ticks(goal_deg)
         planned = self.clock() - t0
-        reached = True
-        if wait:
-            limit = planned + SETTLE_MARGIN_S if timeout_s is None else float(timeout_s)
+        reached = complete
+        if wait and complete:
+            limit = planned + SETTLE_MARGIN_S if timeout_s is None else timeout_s
             reached = self._settle(goal_ticks, t0, limit, target)
-            if not reached:
-                self._raise_reported_faults()
+        if wait and not reached:
+            self._raise_reported_faults()
         achieved_ticks = self.present_ticks()
         achieved_deg = self.calibration.ticks_to_angles(achieved_ticks)
         tip_now = self.tip_at(achieved_deg) if tip is None else tuple(
@@ -418,9 +427,10 @@ class ArmController:
             goals_sent=sent, arrived=arrived, tolerance=tolerance)
 
     def _drive(self, plan: Iterable[tuple[float, ...]], speed: float, rate: float,
-               target) -> int:
+               target, deadline: float | None = None) -> tuple[int, bool]:
         """Send interpolated goals along ``plan`` (joint poses, degrees, already clamped);
-        returns the number of goal packets sent."""
+        returns the number of goal packets sent and whether the whole plan was sent (False:
+        ``deadline`` passed first, and the arm holds the last goal sent)."""
         sent = 0
         period = 1.0 / rate
         max_step = speed * period
@@ -430,6 +440,8 @@ class ArmController:
             delta = [b - a for a, b in zip(start, waypoint)]
             steps = max(1, math.ceil(max(abs(d) for d in delta) / max_step - 1e-9))
             for k in range(1, steps + 1):
+                if deadline is not None and self.clock() > deadline:
+                    return sent, False
                 pose = tuple(a + d * k / steps for a, d in zip(start, delta))
                 goals, _ = self.calibration.angles_to_ticks(pose)
                 self._write_goals(goals)
@@ -448,7 +460,7 @@ class ArmController:
                     # instead of sending the missed goals back to back, which would drive
                     # the joints faster than the speed limit.
                     next_time = self.clock()
-        return sent
+        return sent, True
 
     def _observed_present(self) -> tuple[float, ...] | None:
         """The present pose for the observers (the live plot, the jog's screen) while

@@ -70,18 +70,30 @@ def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> N
                        help="print machine-readable JSON instead of text")
 
 
+class _Parser(argparse.ArgumentParser):
+    """Bad options are one line, like every other error (no usage dump above it: a value
+    out of range reads the same whether argparse or the command finds it), and end with
+    where to read more."""
+
+    def error(self, message: str):
+        from .output import QUOTE_LIMIT, shown
+
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {shown(message, 4 * QUOTE_LIMIT)} "
+                                  f"(see {self.prog} --help)\n")
+
+
 class _Formatter(argparse.RawDescriptionHelpFormatter):
     def __init__(self, prog: str) -> None:
         super().__init__(prog, max_help_position=32)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="servokin", description=DESCRIPTION, epilog=EPILOG,
-                                     formatter_class=_Formatter)
+    parser = _Parser(prog="servokin", description=DESCRIPTION, epilog=EPILOG,
+                     formatter_class=_Formatter)
     parser.add_argument("--version", action="version", version=f"servokin {__version__}")
     _add_global_options(parser, suppress=False)
 
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     _add_global_options(common, suppress=True)
 
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")

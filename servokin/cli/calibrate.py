@@ -14,7 +14,7 @@ from ..errors import ServokinError, UsageError
 from ..resources import DEFAULT_ARM, resolve
 from . import add_command
 from .lineinput import LineReader, check_output
-from .output import emit_json, table
+from .output import emit_json, left_words, table
 from .session import is_mock, load_arm_and_calibration, open_controller
 
 _SPINNER = "⠋⠙⠹⠸⠼⠴⠦⠧⠇⠏"
@@ -318,7 +318,7 @@ def run_calibrate(args) -> int:
         t.add_row(j.joint, str(j.servo_id), str(j.zero_tick), f"{j.direction:+d}",
                   str(j.min_tick), str(j.max_tick), f"{lo:.1f}..{hi:.1f}")
     io.console.print(t)
-    io.say(f"wrote {output} (the arm is left with its {state}); use it with "
+    io.say(f"wrote {output} (the arm is left {left_words(state)}); use it with "
            f"--calibration {output}")
     return 0
 

@@ -8,16 +8,21 @@ import time
 from ..workflows.demo import DEFAULT_TARGETS
 from ..errors import EXIT_NOT_REACHED, UsageError
 from . import add_command
-from .argtypes import positive as _positive
-from .argtypes import positive_int as _positive_int
+from .argtypes import gain as _gain
+from .argtypes import max_iter as _max_iter
+from .argtypes import speed as _speed
+from .argtypes import tolerance as _tol
+from .argtypes import positive_int as _count
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_point, table
+from .output import emit_json, fmt_point, left_words, table
 from .session import is_mock, open_controller
 
 # A real arm moves gently by default; the simulated one (mock://, sim://) faster, so that the
 # README's first command shows the whole loop in about three seconds.
 DEMO_SPEED_DEG_S = 30.0
 SIM_DEMO_SPEED_DEG_S = 90.0
+
+
 
 
 def register(subparsers, common) -> None:
@@ -31,24 +36,27 @@ def register(subparsers, common) -> None:
                     "code 1 when a solver failed to converge or the arm did not arrive.",
         example="servokin demo\nservokin demo --targets 12 --solvers ccd,jacobian,dls --json\n"
                 "servokin demo --save-plot demo.png")
-    p.add_argument("--targets", type=_positive_int, default=DEFAULT_TARGETS, metavar="N",
-                   help=f"targets per lap around the loop (default {DEFAULT_TARGETS}; at least "
-                        "3)")
-    p.add_argument("--laps", type=_positive_int, default=1, metavar="N",
+    p.add_argument("--targets", type=_count, default=DEFAULT_TARGETS, metavar="N",
+                   help=f"targets per lap around the loop, at least 3 (default "
+                        f"{DEFAULT_TARGETS}; at most 100000 targets in all laps)")
+    p.add_argument("--laps", type=_count, default=1, metavar="N",
                    help="times round the loop (default 1)")
-    p.add_argument("--speed", type=_positive, default=None, metavar="DEG_S",
-                   help=f"top joint speed in degrees per second (default {DEMO_SPEED_DEG_S:g} "
+    p.add_argument("--speed", type=_speed, default=None, metavar="DEG_S",
+                   help=f"top joint speed, {_speed.range_text} "
+                        f"(default {DEMO_SPEED_DEG_S:g} "
                         f"on a real arm, {SIM_DEMO_SPEED_DEG_S:g} on mock:// and sim://)")
     p.add_argument("--solvers", default="ccd,jacobian", metavar="LIST",
                    help="comma-separated solvers to compare, in turn (default ccd,jacobian; "
                         "also auto, analytic, pinv, transpose, dls)")
-    p.add_argument("--tol", type=_positive, default=None, metavar="T",
-                   help="tip-to-target distance that counts as reached (default: the arm's)")
-    p.add_argument("--gain", type=_positive, default=None, metavar="G",
-                   help="step gain for every solver (the study's convergence coefficient for "
-                        "jacobian; default: each solver's own)")
-    p.add_argument("--max-iter", type=_positive_int, default=None, metavar="N",
-                   help="iteration budget per solve (default: each solver's own)")
+    p.add_argument("--tol", type=_tol, default=None, metavar="T",
+                   help=f"tip-to-target distance that counts as reached, {_tol.range_text} "
+                        "(default: the arm's)")
+    p.add_argument("--gain", type=_gain, default=None, metavar="G",
+                   help=f"step gain for every solver, {_gain.range_text} (the study's "
+                        "convergence coefficient for jacobian; default: each solver's own)")
+    p.add_argument("--max-iter", type=_max_iter, default=None, metavar="N",
+                   help=f"iteration budget per solve, {_max_iter.range_text} (default: each "
+                        "solver's own)")
     p.add_argument("--tip", default=None, help="end effector (default: the arm's first)")
     p.add_argument("--torque-off", action="store_true",
                    help="turn torque off when done (the arm goes limp); default: hold")
@@ -106,11 +114,6 @@ def _print_header(arm, port: str, n: int, solvers, speed: float, path) -> None:
           f"each from where the arm was; joints at up to {speed:g}°/s", flush=True)
     print("error: the solver's residual; tip error: the servos' tip (after rounding to ticks) "
           "to the target; ms: solve time", flush=True)
-
-
-def left_words(state: str) -> str:
-    """The controller's closing state after "the arm is left ..."."""
-    return "with its torque off" if state == "torque off" else state
 
 
 def _print_summary(summary: dict, units: str, duration_s: float, state: str) -> None:

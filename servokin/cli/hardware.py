@@ -28,7 +28,7 @@ from typing import Callable
 
 from ..errors import EXIT_HARDWARE, EXIT_NOT_REACHED, EXIT_OK, PortError
 from . import add_command
-from .argtypes import positive_type
+from .argtypes import timeout as _seconds
 from .output import emit_json, progress
 from .session import is_mock, load_arm_and_calibration, mock_options
 
@@ -48,8 +48,7 @@ servokin doctor --port /dev/ttyUSB0 --fix --json
 servokin doctor --port "sim://?baud=57600,1000000,1000000&voltage=3:5.2\""""
 
 
-_seconds = positive_type("the timeout must be a positive number of seconds",
-                         what="a number of seconds")
+MAX_READS = 10_000
 
 
 def register(subparsers, common) -> None:
@@ -65,7 +64,7 @@ def register(subparsers, common) -> None:
     p.add_argument("--wait", action="store_true",
                    help="wait until an adapter is plugged in (or re-plugged) and name it")
     p.add_argument("--timeout", type=_seconds, default=60.0, metavar="S",
-                   help="how long --wait waits, in seconds (default 60)")
+                   help=f"how long --wait waits, in seconds, {_seconds.range_text} (default 60)")
     p.set_defaults(run=run_ports)
 
     p = add_command(
@@ -103,7 +102,8 @@ def register(subparsers, common) -> None:
                    help="reboot servos that report a hardware error, without asking (their "
                         "torque goes off: support the arm)")
     p.add_argument("--reads", type=int, default=10, metavar="N",
-                   help="reads to time for the round-trip check (default 10)")
+                   help=f"reads to time for the round-trip check, 1 to {MAX_READS} "
+                        "(default 10)")
     p.set_defaults(run=run_doctor)
 
 
@@ -399,10 +399,11 @@ def run_doctor(args, *, opener=None, host=None, confirm=None, timer=None, sleep=
     from ..workflows.doctor import Doctor, summary
     from ..workflows.probe import opener_for
 
-    if args.reads < 1:
+    if not 1 <= args.reads <= MAX_READS:
         from ..errors import UsageError
 
-        raise UsageError(f"--reads must be at least 1, not {args.reads}")
+        raise UsageError(f"--reads must be at least 1 and at most {MAX_READS}, not "
+                         f"{args.reads}")
     arm, calibration = load_arm_and_calibration(args)
     if opener is None:
         if is_mock(args.port):

@@ -10,9 +10,9 @@ import sys
 
 from ..errors import ServokinError, UsageError
 from . import add_command
-from .argtypes import positive as _positive
-from .argtypes import positive_at_most
-from .output import emit_json, fmt_angles, fmt_point
+from .argtypes import Range, within
+from .argtypes import speed as _speed
+from .output import emit_json, fmt_angles, fmt_point, left_words
 from .session import open_controller
 
 DESCRIPTION = """\
@@ -37,11 +37,7 @@ way out (q, Esc, Ctrl-C, kill, a closed terminal) the arm is left holding where 
 with --torque-off) and the port closed; the exit code is 0 for q and Esc, 130 for Ctrl-C."""
 
 
-def _speed(text: str) -> float:
-    from ..controller import MAX_SPEED_DEG_S
-
-    return positive_at_most(text, MAX_SPEED_DEG_S, f"at most {MAX_SPEED_DEG_S:g} degrees per "
-                            "second (hobby servos cannot follow faster)")
+_step = within(Range(0.0, 1e5, "arm units"))
 
 
 def register(subparsers, common) -> None:
@@ -52,14 +48,15 @@ def register(subparsers, common) -> None:
                 "--speed 20 --plot")
     p.add_argument("--solver", choices=("ccd", "jacobian"), default="ccd",
                    help="solver at start (2 switches; default ccd)")
-    p.add_argument("--step", type=_positive, default=None, metavar="S",
-                   help="target step in the arm's units (default about 1/30 of its reach: "
-                        "0.1 for the thesis arm)")
+    p.add_argument("--step", type=_step, default=None, metavar="S",
+                   help=f"target step in the arm's units, {_step.range_text} (default about "
+                        "1/30 of its reach: 0.1 for the thesis arm)")
     p.add_argument("--axes", default="+y,+x,+z", metavar="UP,LEFT,FORWARD",
                    help="the arm-frame axes the keys move along: up, left, forward "
                         "(default +y,+x,+z, the thesis arm; +z,+y,+x for so100-arm.toml)")
     p.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
-                   help="top joint speed in degrees per second (default 30)")
+                   help=f"top joint speed, {_speed.range_text} "
+                        "(default 30)")
     p.add_argument("--torque-off", action="store_true",
                    help="turn torque off on exit (the arm goes limp); default: hold")
     p.add_argument("--plot", action="store_true",
@@ -137,7 +134,7 @@ def run_jog(args) -> int:
     if app.failure is not None:
         error = app.failure
         raise ServokinError(f"the jog stopped on an unexpected error ({type(error).__name__}: "
-                            f"{error}); the arm is left {state} and {args.port} is closed",
+                            f"{error}); the arm is left {left_words(state)} and {args.port} is closed",
                             hint="please report this with the command you ran")
     code = app.return_code or 0
     _print_summary(args, session, state)
@@ -157,7 +154,7 @@ def _print_summary(args, session, state: str) -> None:
     names = session.controller.calibration.joint_names
     print(f"jog ended: hand at {fmt_point(snap.tip)}, "
           f"{fmt_angles(names, snap.bus.present_deg)}; {_moves_words(snap.bus)}; the arm is "
-          f"left {state}; {args.port} closed")
+          f"left {left_words(state)}; {args.port} closed")
 
 
 def _moves_words(bus) -> str:

@@ -14,7 +14,6 @@ Exit codes: 0 converged, 1 not converged or out of reach, 2 bad input.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import textwrap
@@ -22,7 +21,8 @@ from pathlib import Path
 
 from ..errors import EXIT_NOT_REACHED, ConfigError, UnreachableError, UsageError
 from . import add_command
-from .output import _fixed, fmt_point
+from . import argtypes
+from .output import _fixed, fmt_point, json_text
 
 FK_EXAMPLE = """\
 servokin fk 30 0 45
@@ -69,13 +69,15 @@ def register(subparsers, common) -> None:
                     help="target position (three numbers)")
     ik.add_argument("--solver", choices=SOLVERS, default="auto",
                     help="IK method (default auto)")
-    ik.add_argument("--gain", type=float, metavar="G",
-                    help="step gain; for 'jacobian' the study's convergence coefficient "
-                         "(default 0.1 there, 1 elsewhere)")
-    ik.add_argument("--tol", type=float, metavar="T",
-                    help="distance that counts as reached (default: the arm file's tolerance)")
-    ik.add_argument("--max-iter", type=int, metavar="N",
-                    help="iteration budget over all searches (1 = exactly one step)")
+    ik.add_argument("--gain", type=argtypes.gain, metavar="G",
+                    help=f"step gain, {argtypes.gain.range_text}; for 'jacobian' the study's "
+                         "convergence coefficient (default 0.1 there, 1 elsewhere)")
+    ik.add_argument("--tol", type=argtypes.tolerance, metavar="T",
+                    help=f"distance that counts as reached, {argtypes.tolerance.range_text} "
+                         "(default: the arm file's tolerance)")
+    ik.add_argument("--max-iter", type=argtypes.max_iter, metavar="N",
+                    help=f"iteration budget over all searches, {argtypes.max_iter.range_text} "
+                         "(1 = exactly one step)")
     ik.add_argument("--start", nargs="+", type=float, metavar="A",
                     help="start pose in degrees (default: the rest pose)")
     ik.add_argument("--tip", metavar="NAME",
@@ -122,7 +124,7 @@ def run_fk(args) -> int:
         out = {"tip": _vec(pose.tip), "joints": {n: _vec(p) for n, p in pose.joints.items()},
                "tips": {n: _vec(p) for n, p in pose.tips.items()}, "units": arm.units,
                "outside_limits": outside}
-        print(json.dumps(out))
+        print(json_text(out))
         return 0
     angles = ", ".join(f"{n}={v:g}{'°' if r else ' ' + arm.units}"
                        for n, v, r in zip(arm.joint_names, args.angles, arm.revolute))
@@ -181,7 +183,7 @@ def _as_json(result, error, args) -> str:
         out["reachable"] = False
         out["nearest"] = list(error.nearest)
         out["message"] = str(error)
-    return json.dumps(out)
+    return json_text(out)
 
 
 def _print_text(arm, result) -> None:

@@ -25,9 +25,51 @@ def _clean(value):
     return value
 
 
+def plural(n: int, word: str, many: str | None = None) -> str:
+    """``"1 keyframe"``, ``"2 keyframes"`` (``many`` for irregular words: ``"passes"``)."""
+    return f"{n} {word if n == 1 else (many or word + 's')}"
+
+
+#: the longest piece of user input (a file's line, a name) an error or a table repeats
+QUOTE_LIMIT = 80
+
+
+def shown(text, limit: int | None = None) -> str:
+    """User text (a keyframe name, a line of a file, a joint name) made safe to print: every
+    control character (ESC, CR, BEL ...; a shared file could otherwise move the cursor,
+    recolour or retitle the terminal) shown as its escape (``\\x1b``), and with ``limit``
+    cut to that many characters with "…" and the full length."""
+    text = str(text)
+    cut = ""
+    if limit is not None and len(text) > limit:
+        cut = f"… ({len(text)} characters)"
+        text = text[:limit]
+    safe = "".join(c if c.isprintable() or c == " " else
+                   repr(c)[1:-1] if ord(c) < 0x10000 else c for c in text)
+    return safe + cut
+
+
+def left_words(state: str) -> str:
+    """The controller's closing state (``ArmController.close``) as it reads after "the arm
+    is left ...": "with its torque off", "holding its position", "in an unknown state (...)"."""
+    if state == "torque off":
+        return "with its torque off"
+    if state.startswith("unknown"):
+        return "in an unknown state" + state[len("unknown"):]
+    if state == "closed":
+        return "as it was (the port is closed)"
+    return state
+
+
+def json_text(data) -> str:
+    """``data`` as one line of JSON that every parser reads: NaN and infinity (which
+    ``json.dumps`` writes as the non-JSON ``NaN`` and ``Infinity``) become null."""
+    return json.dumps(_clean(data), separators=(", ", ": "), allow_nan=False)
+
+
 def emit_json(data) -> None:
     """One JSON object on one line of standard output."""
-    print(json.dumps(_clean(data), separators=(", ", ": ")), flush=True)
+    print(json_text(data), flush=True)
 
 
 def console(stderr: bool = False):

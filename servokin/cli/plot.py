@@ -20,8 +20,8 @@ from typing import Callable
 
 from ..errors import CommunicationError, EXIT_INTERRUPTED
 from . import add_command
-from .argtypes import positive as _positive
-from .argtypes import positive_at_most
+from .argtypes import Range, within
+from .argtypes import duration as _duration
 from .output import emit_json, fmt_angles, progress
 
 DEFAULT_RATE_HZ = 50.0
@@ -31,8 +31,8 @@ TORQUE_CHECK_S = 1.0
 GIVE_UP_S = 2.0          # this long without one good reading: the bus is gone, say so
 
 
-def _rate(text: str) -> float:
-    return positive_at_most(text, MAX_RATE_HZ, f"at most {MAX_RATE_HZ:g} readings per second")
+_rate = within(Range(0.0, MAX_RATE_HZ, "Hz"), "the rate")
+_window = within(Range(0.0, 3600.0, "seconds"), "the window")
 
 
 def register(subparsers, common) -> None:
@@ -48,12 +48,15 @@ def register(subparsers, common) -> None:
                     "simulated arm at rest.",
         example="servokin plot --port /dev/ttyUSB0\n"
                 "servokin plot --duration 10 --rate 100 --save-plot arm.png")
-    p.add_argument("--duration", type=_positive, metavar="S", default=None,
-                   help="stop after S seconds (default: at Ctrl-C or when the window closes)")
+    p.add_argument("--duration", type=_duration, metavar="S", default=None,
+                   help=f"stop after S seconds, {_duration.range_text} (default: at Ctrl-C or "
+                        "when the window closes)")
     p.add_argument("--rate", type=_rate, metavar="HZ", default=DEFAULT_RATE_HZ,
-                   help=f"readings per second (default {DEFAULT_RATE_HZ:g})")
-    p.add_argument("--window", type=_positive, metavar="S", default=DEFAULT_WINDOW_S,
-                   help=f"seconds of history shown (default {DEFAULT_WINDOW_S:g})")
+                   help=f"readings per second, {_rate.range_text} (default "
+                        f"{DEFAULT_RATE_HZ:g})")
+    p.add_argument("--window", type=_window, metavar="S", default=DEFAULT_WINDOW_S,
+                   help=f"seconds of history shown, {_window.range_text} (default "
+                        f"{DEFAULT_WINDOW_S:g})")
     p.add_argument("--save-plot", metavar="FILE.png", default=None,
                    help="write the final plot to an image (works without a display)")
     p.set_defaults(run=run)

@@ -28,12 +28,12 @@ from pathlib import Path
 
 from ..errors import EXIT_NOT_REACHED, BusError, UsageError
 from . import add_command
-from .argtypes import positive as _positive
-from .argtypes import positive_int as _passes
-from .demo import left_words
+from .argtypes import positive, whole
+from .argtypes import duration as _duration
+from .argtypes import speed as _speed
 from .lineinput import LineReader, check_output
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_angles, progress
+from .output import emit_json, fmt_angles, left_words, plural, progress, shown
 from .session import is_mock, load_arm_and_calibration, open_controller
 
 PLAY_SPEED_DEG_S = 30.0
@@ -41,6 +41,9 @@ MAX_RATE_HZ = 100.0           # above this the bus, not the hand, sets the pace
 PROGRESS_AFTER_S = 5.0        # plays planned to last longer get a progress bar
 ROWS_UP_TO = 40               # keyframes per pass printed one by one; longer files: per pass
 HAND_STEP_S = 0.5             # simulated hand, Enter mode: time along its swing per capture
+
+
+_passes = whole(1, 1_000_000, "the number of passes")
 
 
 def _simulated(port: str) -> bool:
@@ -64,10 +67,12 @@ def register(subparsers, common) -> None:
         example="servokin record wave.toml --port /dev/ttyUSB0          # Enter per keyframe\n"
                 "servokin record swing.toml --rate 20 --duration 4 --simulate-hand")
     p.add_argument("file", metavar="FILE", help="keyframe file to write (TOML)")
-    p.add_argument("--rate", type=_positive, default=None, metavar="HZ",
-                   help=f"sample continuously at HZ (at most {MAX_RATE_HZ:g}) until Enter")
-    p.add_argument("--duration", type=_positive, default=None, metavar="S",
-                   help="with --rate: stop after S seconds")
+    # above MAX_RATE_HZ: refused by run_record, with a hint on what rate is plenty
+    p.add_argument("--rate", type=positive, default=None, metavar="HZ",
+                   help=f"sample continuously at HZ (a positive number of at most "
+                        f"{MAX_RATE_HZ:g}) until Enter")
+    p.add_argument("--duration", type=_duration, default=None, metavar="S",
+                   help=f"with --rate: stop after S seconds ({_duration.range_text})")
     p.add_argument("--force", action="store_true",
                    help="replace an existing FILE without asking (never a shipped one)")
     p.add_argument("--simulate-hand", action="store_true",
@@ -90,11 +95,13 @@ def register(subparsers, common) -> None:
     p.add_argument("file", metavar="FILE",
                    help="keyframe file (yours, or a shipped one such as "
                         "thesis-arm-walk.keyframes.toml)")
-    p.add_argument("--speed", type=_positive, default=PLAY_SPEED_DEG_S, metavar="DEG_S",
-                   help=f"top joint speed in degrees per second (default "
+    p.add_argument("--speed", type=_speed, default=None, metavar="DEG_S",
+                   help=f"top joint speed, {_speed.range_text} "
+                        f"(default: the recorded pace where the file has times, else "
                         f"{PLAY_SPEED_DEG_S:g})")
     p.add_argument("--loop", type=_passes, nargs="?", const=0, default=1, metavar="N",
-                   help="play N times; --loop alone repeats until Ctrl-C")
+                   help=f"play N times ({_passes.range_text}); --loop alone repeats until "
+                        "Ctrl-C")
     p.add_argument("--torque-off", action="store_true",
                    help="turn torque off at the end (the arm goes limp); default: hold")
     add_plot_options(p)
@@ -226,7 +233,7 @@ def run_record(args) -> int:
         if interrupted:
             print("interrupted", file=sys.stderr)
         if count:
-            print(f"wrote {target}: {count} keyframe{'s' if count != 1 else ''}; the arm is "
+            print(f"wrote {target}: {plural(count, 'keyframe')}; the arm is "
                   f"left {left_words(state)}. Play it with: servokin play {args.file}")
         else:
             print(f"nothing was captured, so {target} was not written; the arm is left "
@@ -251,18 +258,21 @@ def run_play(args) -> int:
     frames = load_keyframes(args.file, arm)
     check_in_range(frames, calibration)          # before the port is even opened
     loops = None if args.loop == 0 else args.loop
+    # a recording (keyframes with time_s) plays at its own pace unless --speed says otherwise
+    recorded_pace = args.speed is None and any(f.time_s is not None for f in frames.keyframes)
+    speed = PLAY_SPEED_DEG_S if args.speed is None else args.speed
     count = len(frames.keyframes)
     names = arm.joint_names
     one_by_one = count <= ROWS_UP_TO
     played = []
     started = time.monotonic()
     interrupted = False
-    with open_controller(args, speed_deg_s=args.speed,
+    with open_controller(args, speed_deg_s=speed,
                          torque_off_on_exit=args.torque_off) as controller:
         start_deg = controller.present_deg()
         # The first pass starts from wherever the arm is; the others from the last keyframe.
-        first_s = planned_duration_s(frames, start_deg, args.speed)
-        again_s = planned_duration_s(frames, frames.keyframes[-1].pose_deg, args.speed)
+        first_s = planned_duration_s(frames, start_deg, speed)
+        again_s = planned_duration_s(frames, frames.keyframes[-1].pose_deg, speed)
         planned_s = None if loops is None else first_s + again_s * (loops - 1)
         if not args.json:
             if loops is None:
@@ -270,9 +280,11 @@ def run_play(args) -> int:
             else:
                 passes = (f"{loops} pass{'es' if loops != 1 else ''}, at least "
                           f"{planned_s:.1f} s")
-            print(f"servokin play: {Path(frames.path).name} ({count} keyframes"
-                  f"{', smooth' if frames.smooth else ''}) on {_where(args.port)}; joints at up "
-                  f"to {args.speed:g}°/s; {passes}", flush=True)
+            pace = (f"at the recorded pace (elsewhere up to {speed:g}°/s)" if recorded_pace
+                    else f"joints at up to {speed:g}°/s")
+            print(f"servokin play: {Path(frames.path).name} ({plural(count, 'keyframe')}"
+                  f"{', smooth' if frames.smooth else ''}) on {_where(args.port)}; {pace}; "
+                  f"{passes}", flush=True)
             if one_by_one:
                 print(ROW_FMT.format("pass", "#", "name", "commanded", "time s", "").rstrip(),
                       flush=True)
@@ -290,7 +302,7 @@ def run_play(args) -> int:
                     status = "" if record.reached else "did not arrive"
                     if record.clamped:
                         status = "clamped " + ", ".join(record.clamped)
-                    print(ROW_FMT.format(record.loop, record.index, record.name or "",
+                    print(ROW_FMT.format(record.loop, record.index, shown(record.name or "", 40),
                                          fmt_angles(names, record.commanded_deg, 1),
                                          f"{record.duration_s:.2f}", status).rstrip(),
                           flush=True)
@@ -300,8 +312,8 @@ def run_play(args) -> int:
                     update(len(played), total)
 
             try:
-                play(controller, frames, speed_deg_s=args.speed, loops=loops,
-                     on_keyframe=on_keyframe)
+                play(controller, frames, speed_deg_s=speed, loops=loops,
+                     recorded_pace=recorded_pace, on_keyframe=on_keyframe)
             except KeyboardInterrupt:
                 interrupted = True
         state = controller.close()
@@ -309,14 +321,15 @@ def run_play(args) -> int:
     missed = sum(1 for r in played if not r.reached)
     if args.json:
         emit_json({"type": "summary", "file": frames.path, "keyframes": count,
-                   "played": len(played), "passes": loops, "speed_deg_s": args.speed,
+                   "played": len(played), "passes": loops, "speed_deg_s": speed,
+                   "recorded_pace": recorded_pace,
                    "not_reached": missed, "duration_s": round(duration, 3), "left": state,
                    "interrupted": interrupted})
     else:
         if interrupted:
-            print(f"interrupted after {len(played)} keyframe{'s' if len(played) != 1 else ''}",
+            print(f"interrupted after {plural(len(played), 'keyframe')}",
                   flush=True)
-        print(f"played {len(played)} keyframes in {duration:.1f} s"
+        print(f"played {plural(len(played), 'keyframe')} in {duration:.1f} s"
               + (f", {missed} not reached" if missed else "")
               + f"; the arm is left {left_words(state)}", flush=True)
     if interrupted:

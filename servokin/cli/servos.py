@@ -8,17 +8,16 @@ import sys
 
 from ..errors import EXIT_NOT_REACHED, PortURLError, UnreachableError, UsageError
 from . import add_command
-from .argtypes import number, positive_type
+from .argtypes import number
+from .argtypes import speed as _speed
+from .argtypes import timeout as _timeout
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_angles, fmt_point, progress, table
+from .output import emit_json, fmt_angles, fmt_point, left_words, progress, table
 from .session import (is_mock, load_arm_and_calibration, open_controller, open_plain_bus)
 
 PROTOCOL_CHOICES = ("dxl1", "dxl2", "feetech", "all")
 
 
-_speed = positive_type("speed must be a positive number of degrees per second")
-# NaN would never compare as expired: a move that does not arrive would wait forever.
-_timeout = positive_type("the timeout must be a positive number of seconds")
 
 
 def parse_ids(text: str) -> list[int]:
@@ -45,10 +44,12 @@ def parse_ids(text: str) -> list[int]:
 
 def _motion_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
-                        help="top joint speed in degrees per second (default 30)")
+                        help=f"top joint speed, {_speed.range_text} "
+                             "(default 30)")
     parser.add_argument("--timeout", type=_timeout, metavar="S", default=None,
-                        help="seconds to wait for the arm to arrive (default: the move's "
-                             "planned time + 2 s)")
+                        help="seconds the whole move may take, sending goals and waiting "
+                             f"for the arm to arrive, {_timeout.range_text} (default: the "
+                             "move's planned time + 2 s)")
     parser.add_argument("--torque-off", action="store_true",
                         help="turn torque off when done (the arm goes limp); default: hold")
 
@@ -271,7 +272,8 @@ def _controller(args):
             yield controller
         except KeyboardInterrupt:
             state = controller.close()
-            print(f"stopped: the arm is left {state}; {args.port} closed", file=sys.stderr)
+            print(f"stopped: the arm is left {left_words(state)}; {args.port} closed",
+                  file=sys.stderr)
             raise
 
 
@@ -303,7 +305,8 @@ def _print_report(args, controller, report, state: str) -> None:
                    f"({report.tolerance:.3g} {controller.arm.units}) of the target; done")
     else:
         verdict = "did NOT arrive before the timeout"
-    lines.append(f"{verdict} in {report.duration_s:.2f} s; the arm is left {state}")
+    lines.append(f"{verdict} in {report.duration_s:.2f} s; the arm is left "
+                 f"{left_words(state)}")
     print("\n".join(lines))
 
 

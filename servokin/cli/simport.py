@@ -45,9 +45,9 @@ def register(subparsers, common) -> None:
                      help="the servos' baud rate, or one per id, or 'factory'; "
                           "default 1000000")
     bus.add_argument("--voltage", metavar="V", default=None,
-                     help="input voltage, for all (7.0) or per id (2:6.0,3:12.1)")
+                     help="input voltage, 0 to 25.5 V, for all (7.0) or per id (2:6.0,3:12.1)")
     bus.add_argument("--temperature", metavar="C", default=None,
-                     help="temperature in degrees C, for all or per id (2:80)")
+                     help="temperature, 0 to 150 degrees C, for all or per id (2:80)")
     bus.add_argument("--latency-ms", metavar="N", default=None,
                      help="every reply N ms after its request, like a USB adapter's latency "
                           "timer (16 emulates an FTDI default); default 0")

@@ -63,21 +63,26 @@ def check_angles(values, size: int, what: str = "joint angles") -> tuple[float, 
     return out
 
 
-def check_positive(value, what: str) -> float:
-    """A finite positive float, or :class:`UsageError` (a bad solver parameter)."""
+def check_positive(value, what: str, maximum: float = math.inf) -> float:
+    """A finite float above 0 and at most ``maximum``, or :class:`UsageError` (a bad solver
+    parameter)."""
     try:
         number = float(value)
     except (TypeError, ValueError):
         raise UsageError(f"{what} must be a number, not {value!r}") from None
     if not math.isfinite(number) or number <= 0.0:
         raise UsageError(f"{what} must be a positive finite number, not {value!r}")
+    if number > maximum:
+        raise UsageError(f"{what} must be at most {maximum:g}, not {value!r}")
     return number
 
 
-def check_count(value, what: str) -> int:
-    """A positive int, or :class:`UsageError`."""
+def check_count(value, what: str, maximum: int | None = None) -> int:
+    """A positive int (at most ``maximum``), or :class:`UsageError`."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise UsageError(f"{what} must be a whole number of at least 1, not {value!r}")
+    if maximum is not None and value > maximum:
+        raise UsageError(f"{what} must be at most {maximum}, not {value!r}")
     return value
 
 

@@ -61,3 +61,11 @@ NEAREST_PROBES = 512
 #: arm's stretched poses, so the named point is a stretched pose towards the target, good to
 #: ~0.2 % of the reach sideways (measured on the 5-DOF arm: 1e154 vs 1e6 mm along +x).
 FAR_PROXY_REACH = 1e6
+
+#: The largest step gain a solver accepts: the methods converge for gains around 1 (0.1 for
+#: the study's Jacobian method); far above, a step overshoots to NaN (1e308) or makes the
+#: pseudo-inverse's SVD fail (1e307).
+MAX_GAIN = 10.0
+#: The largest iteration budget a solve accepts (a million DLS steps on a 6-joint chain take
+#: about a minute).
+MAX_ITERATIONS = 1_000_000

@@ -30,6 +30,7 @@ from ..errors import KinematicsError, UnreachableError, UsageError
 from . import iterative
 from .armmodel import Arm
 from .checks import check_count, check_point, check_positive
+from .constants import MAX_GAIN, MAX_ITERATIONS
 
 SOLVERS = ("auto", "analytic", "ccd", "jacobian", "pinv", "transpose", "dls")
 _SOLVER_SET = frozenset(SOLVERS)
@@ -252,12 +253,13 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
             hint="use --solver auto or an iterative solver (ccd, jacobian, pinv, transpose, dls)")
     if method != "analytic":
         # Check the parameters before any work, so a bad one fails the same way everywhere.
-        gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
+        gain = (iterative.DEFAULT_GAIN[method] if gain is None
+                else check_positive(gain, "gain", MAX_GAIN))
         budget_given = max_iter is not None
         if max_iter is None:
             max_iter = AUTO_MAX_ITER if solver == "auto" else iterative.DEFAULT_MAX_ITER[method]
         else:
-            max_iter = check_count(max_iter, "max_iter")
+            max_iter = check_count(max_iter, "max_iter", MAX_ITERATIONS)
     note = "start pose clamped into the joint limits; " if clamped else ""
 
     # Reachability first: a target nobody can reach gets the same answer from every solver.

@@ -216,8 +216,14 @@ def parse_hw_errors(text: str) -> tuple[HardwareErrorPlan, ...]:
     return tuple(plans)
 
 
+#: What a simulated servo may be given: its voltage and temperature registers are one unsigned
+#: byte (0.1 V and 1 °C units), so a negative or huge value cannot be reported truthfully.
+READING_RANGES = {"voltage": (0.0, 25.5, "V"), "temperature": (0.0, 150.0, "°C")}
+
+
 def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...]:
     pairs: list[tuple[int | None, float]] = []
+    low, high, unit = READING_RANGES.get(name, (-math.inf, math.inf, ""))
     for part in text.split(","):
         part = part.strip()
         if not part:
@@ -231,6 +237,8 @@ def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...
         except ValueError:
             raise OptionError(f"{name}: expected a finite number or ID:NUMBER pairs, "
                               f"not {part!r}") from None
+        if not low <= pairs[-1][1] <= high:
+            raise OptionError(f"{name}: {pairs[-1][1]:g} is outside {low:g} to {high:g} {unit}")
     return tuple(pairs)
 
 

@@ -34,6 +34,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
+from ..controller import MAX_SPEED_DEG_S, MIN_SPEED_DEG_S
 from ..errors import ConfigError
 from ..calibration import joints_mismatch
 from ..fileio import atomic_write_text, read_toml
@@ -280,10 +281,14 @@ class PlayedKeyframe:
 
 
 def play(controller, frames: KeyframeFile, *, speed_deg_s: float, loops: int | None = 1,
-         smooth: bool | None = None,
+         smooth: bool | None = None, recorded_pace: bool = False,
          on_keyframe: Callable[[PlayedKeyframe], None] | None = None) -> list[PlayedKeyframe]:
     """Play ``frames`` (bound to the controller's arm) ``loops`` times (None: until
-    interrupted). See the module docstring for the timing rules. Returns (and passes to
+    interrupted). See the module docstring for the timing rules; with ``recorded_pace`` a
+    keyframe with a ``time_s`` is reached in that time whatever ``speed_deg_s`` (up to the
+    controller's top speed), so a recording plays back at the pace it was taken; keyframes
+    without one (the first of a recording, where the arm comes from wherever it is) still go
+    at ``speed_deg_s``. Returns (and passes to
     ``on_keyframe``) one :class:`PlayedKeyframe` per keyframe reached; Ctrl-C propagates, with
     the controller left as the last move left it (its ``close`` then holds or turns torque
     off)."""
@@ -304,7 +309,9 @@ def play(controller, frames: KeyframeFile, *, speed_deg_s: float, loops: int | N
             delta = max(abs(a - b) for a, b in zip(goal, current))
             speed = speed_deg_s
             if frame.time_s is not None and delta > 0:
-                speed = min(speed_deg_s, delta / frame.time_s)
+                fastest = MAX_SPEED_DEG_S if recorded_pace else speed_deg_s
+                # a tiny move over a long time_s: at the slowest speed, then wait out time_s
+                speed = max(MIN_SPEED_DEG_S, min(fastest, delta / frame.time_s))
             wait = not smooth or bool(frame.hold_s) or last
             report = controller.move_joints(frame.pose_deg, speed_deg_s=speed, wait=wait)
             current = tuple(report.commanded_deg)

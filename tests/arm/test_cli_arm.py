@@ -159,4 +159,4 @@ def test_an_interrupted_move_says_how_the_arm_was_left(capsys, monkeypatch):
     assert "stopped: the arm is left holding its position; mock:// closed" in err
     monkeypatch.setattr(ArmController, "move_joints", interrupted)
     code, out, err = run(capsys, "joints", "0", "10", "10", "--torque-off")
-    assert code == 130 and "the arm is left torque off" in err
+    assert code == 130 and "the arm is left with its torque off" in err

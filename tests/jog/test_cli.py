@@ -181,7 +181,7 @@ def test_plot_opens_the_live_plot_and_its_keys_reach_it(terminal, monkeypatch):
 
 @pytest.mark.parametrize("args,words", [
     (["--step", "0"], "--step: must be a positive number"),
-    (["--speed", "500"], "--speed: at most 360 degrees per second"),
+    (["--speed", "500"], "--speed: the speed must be from 0.1 to 360 degrees per second"),
     (["--axes", "+y,+y,+z"], "--axes: '+y,+y,+z' is not three different axes"),
     (["--solver", "dls"], "invalid choice: 'dls'"),
 ], ids=["step", "speed", "axes", "solver"])
