@@ -144,7 +144,11 @@ def _main(argv, terminated: list[int]) -> int:
     try:
         code = args.run(args)
     except ServokinError as error:
-        print(f"servokin: error: {error}", file=sys.stderr)
+        from .output import shown
+
+        # errors quote what they were given (a file's line, a name, a URL): no control
+        # character of it reaches the terminal, and no megabyte of it either
+        print(f"servokin: error: {shown(error, 1000)}", file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt:
         if terminated:

@@ -29,7 +29,7 @@ from typing import Callable
 from ..errors import EXIT_HARDWARE, EXIT_NOT_REACHED, EXIT_OK, PortError
 from . import add_command
 from .argtypes import timeout as _seconds
-from .output import emit_json, progress
+from .output import QUOTE_LIMIT, emit_json, progress, shown
 from .session import is_mock, load_arm_and_calibration, mock_options
 
 PORTS_EXAMPLE = """\
@@ -138,9 +138,10 @@ def _port_lines(info) -> list[str]:
     if info.usb:
         usb.append(f"usb {info.usb}")
     if info.serial_number:
-        usb.append(f"serial number {info.serial_number}")
+        usb.append(f"serial number {shown(info.serial_number, QUOTE_LIMIT)}")
     if info.description and info.description != "n/a" and info.description not in info.kind:
-        usb.append(f"\"{info.description}\"")
+        # the strings a USB device reports about itself: shown escaped, like all such text
+        usb.append(f"\"{shown(info.description, QUOTE_LIMIT)}\"")
     if usb:
         lines.append("  " + ", ".join(usb))
     state = [f"servo adapter: {'likely' if info.servo_adapter else 'no'}"]

@@ -22,7 +22,7 @@ from pathlib import Path
 from ..errors import EXIT_NOT_REACHED, ConfigError, UnreachableError, UsageError
 from . import add_command
 from . import argtypes
-from .output import _fixed, fmt_point, json_text
+from .output import QUOTE_LIMIT, _fixed, fmt_point, json_text, shown
 
 FK_EXAMPLE = """\
 servokin fk 30 0 45
@@ -240,7 +240,8 @@ def _read_targets(path: Path) -> list[tuple[float, float, float]]:
         except ValueError:
             values = ()
         if len(values) != 3 or not all(math.isfinite(v) for v in values):
-            raise ConfigError(f"expected 'x,y,z' (three finite numbers), got {line!r}",
+            raise ConfigError(f"expected 'x,y,z' (three finite numbers), got "
+                              f"'{shown(line, QUOTE_LIMIT)}'",
                               path=path, field=f"line {number}")
         targets.append(values)
     if not targets:

@@ -282,7 +282,7 @@ def run_play(args) -> int:
                           f"{planned_s:.1f} s")
             pace = (f"at the recorded pace (elsewhere up to {speed:g}°/s)" if recorded_pace
                     else f"joints at up to {speed:g}°/s")
-            print(f"servokin play: {Path(frames.path).name} ({plural(count, 'keyframe')}"
+            print(f"servokin play: {shown(Path(frames.path).name)} ({plural(count, 'keyframe')}"
                   f"{', smooth' if frames.smooth else ''}) on {_where(args.port)}; {pace}; "
                   f"{passes}", flush=True)
             if one_by_one:

@@ -45,6 +45,13 @@ _JOINT_KEYS = {"name", "parent", "kind", "axis", "origin", "rpy_deg", "limits_de
                "limits", "rest"}
 _TIP_KEYS = {"name", "parent", "origin"}
 
+#: The largest length (origin component, prismatic limit, tolerance) an arm file may give, in
+#: its units: a kilometre even in millimetres. Beyond, the maths overflows (a 1e160 link) or
+#: the solvers' recursion runs away (an origin of 1e308), so it is refused as bad input.
+MAX_LENGTH = 1e6
+#: The largest angle (limits, rest, rpy) in degrees: ten turns.
+MAX_ANGLE_DEG = 3600.0
+
 
 @dataclass(frozen=True)
 class Joint:
@@ -113,7 +120,9 @@ class _Reader:
             self.fail(f"{field}.{key}", "missing")
         return table[key]
 
-    def number(self, value, field: str, *, positive: bool = False) -> float:
+    def number(self, value, field: str, *, positive: bool = False,
+               bound: float = MAX_LENGTH) -> float:
+        """A finite number of magnitude at most ``bound`` (positive, if asked)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(field, f"must be a number, not {value!r}")
         number = float(value)
@@ -121,6 +130,8 @@ class _Reader:
             self.fail(field, f"must be finite, not {value!r}")
         if positive and number <= 0.0:
             self.fail(field, f"must be positive, not {value!r}")
+        if abs(number) > bound:
+            self.fail(field, f"{value!r} is too large: at most {bound:g} in magnitude")
         return number
 
     def text(self, value, field: str) -> str:
@@ -134,10 +145,11 @@ class _Reader:
             self.fail(field, f"{name!r} may hold only letters, digits, '_' and '-'")
         return name
 
-    def vector(self, value, field: str, size: int = 3) -> tuple[float, ...]:
+    def vector(self, value, field: str, size: int = 3, *,
+               bound: float = MAX_LENGTH) -> tuple[float, ...]:
         if not isinstance(value, list) or len(value) != size:
             self.fail(field, f"must be a list of {size} numbers, not {value!r}")
-        return tuple(self.number(v, f"{field}[{i}]") for i, v in enumerate(value))
+        return tuple(self.number(v, f"{field}[{i}]", bound=bound) for i, v in enumerate(value))
 
 
 def _field(group: str, index: int, raw) -> str:
@@ -170,23 +182,26 @@ def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
     origin = reader.vector(table.get("origin", [0.0, 0.0, 0.0]), f"{field}.origin")
     rotation = IDENTITY
     if "rpy_deg" in table:
-        rotation = rotation_from_rpy_deg(*reader.vector(table["rpy_deg"], f"{field}.rpy_deg"))
+        rotation = rotation_from_rpy_deg(*reader.vector(table["rpy_deg"], f"{field}.rpy_deg",
+                                                        bound=MAX_ANGLE_DEG))
 
     if kind == REVOLUTE:
         limits_key, rest_key, to_internal = "limits_deg", "rest_deg", math.radians
         wrong = [k for k in ("limits", "rest") if k in table]
+        bound = MAX_ANGLE_DEG
     else:
         limits_key, rest_key, to_internal = "limits", "rest", float
         wrong = [k for k in ("limits_deg", "rest_deg") if k in table]
+        bound = MAX_LENGTH
     if wrong:
         reader.fail(f"{field}.{wrong[0]}", f"does not apply to a {kind} joint",
                     hint=f"use {limits_key} and {rest_key}")
     lower, upper = reader.vector(reader.required(table, limits_key, field),
-                                 f"{field}.{limits_key}", 2)
+                                 f"{field}.{limits_key}", 2, bound=bound)
     if not lower < upper:
         reader.fail(f"{field}.{limits_key}",
                     f"lower limit {lower:g} must be below upper limit {upper:g}")
-    rest = reader.number(table.get(rest_key, 0.0), f"{field}.{rest_key}")
+    rest = reader.number(table.get(rest_key, 0.0), f"{field}.{rest_key}", bound=bound)
     if not lower <= rest <= upper:
         reader.fail(f"{field}.{rest_key}", f"{rest:g} is outside the limits [{lower:g}, {upper:g}]")
     return Joint(name, parent, kind, axis, origin, rotation,
