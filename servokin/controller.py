@@ -143,6 +143,7 @@ class ArmController:
         self.torque_on = False
         self._goal_deg: tuple[float, ...] | None = None  # the last goal written
         self._closed = False
+        self._verified: list[int] = []  # ids whose model connect() has confirmed
 
     @property
     def commandable_limits_rad(self) -> tuple[tuple[float, float], ...]:
@@ -203,6 +204,17 @@ class ArmController:
         controller = cls(arm, calibration, bus, **options)
         try:
             controller.connect()
+        except KeyboardInterrupt:
+            # Ctrl-C or SIGTERM while connecting: the servos may hold with torque on from an
+            # earlier command; with torque off asked for, the servos verified so far get it
+            # (never one whose model is not confirmed: its Torque_Enable may be elsewhere).
+            if controller.torque_off_on_exit and bus.is_open and controller._verified:
+                try:
+                    bus.set_torque(tuple(controller._verified), False)
+                except ServokinError:
+                    pass                   # the bus failed too: closing is all that is left
+            bus.close()
+            raise
         except BaseException:
             bus.close()
             raise
@@ -211,6 +223,7 @@ class ArmController:
     def connect(self) -> tuple[float, ...]:
         """Ping every servo of the arm, check its model and health; returns the present pose
         in degrees."""
+        self._verified = []
         for joint in self.calibration.joints:
             info = self.bus.ping(joint.servo_id)
             if info is None:
@@ -227,6 +240,7 @@ class ArmController:
                     f"calibration says joint {joint.joint} is a {joint.model}",
                     hint="fix the model in the calibration file, or connect the right servo")
             self.bus.set_model(joint.servo_id, joint.spec)
+            self._verified.append(joint.servo_id)
             self.bus.check_healthy(joint.servo_id)
         self.torque_on = all(self.bus.read(i, "Torque_Enable") == 1 for i in self.calibration.ids)
         self.connected = True

@@ -128,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _main(argv, terminated)
     except KeyboardInterrupt:  # while building the parser (imports): no traceback either
-        print("servokin: interrupted", file=sys.stderr)
+        print("servokin: terminated (SIGTERM)" if terminated else "servokin: interrupted",
+              file=sys.stderr)
         return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
     finally:
         if previous is not None:
