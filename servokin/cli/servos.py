@@ -37,7 +37,10 @@ def parse_ids(text: str) -> list[int]:
                 ids.append(int(part))
         except ValueError:
             raise UsageError(f"--ids: {part!r} is not an id or a range like 1-20") from None
-    if not ids or any(not 0 <= i <= 253 for i in ids):
+    if not ids:
+        raise UsageError(f"--ids: {text!r} names no id; give ids and ranges such as 1-5,7 "
+                         "(ids run from 0 to 253)")
+    if any(not 0 <= i <= 253 for i in ids):
         raise UsageError(f"--ids: ids run from 0 to 253; got {text!r}")
     return sorted(set(ids))
 
@@ -144,7 +147,7 @@ def run_scan(args) -> int:
                  ["dxl2", "dxl1", "feetech"] if args.protocol == "all" else [args.protocol])
     plan = []
     for protocol in protocols:
-        ids = parse_ids(args.ids) if args.ids else list(range(0, 253 if protocol == "dxl2"
+        ids = parse_ids(args.ids) if args.ids is not None else list(range(0, 253 if protocol == "dxl2"
                                                                else 254))
         for baud in _bauds_for(protocol, args.baud, calibration.baud):
             plan.append((protocol, baud, ids))

@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 from typing import Callable, Mapping
 
-from ..errors import PortError
+from ..errors import PortError, PortURLError
 from .bus import SimBus
 from .servo import Refused as SimRefused
 from .servo import SimServo
@@ -50,6 +50,13 @@ class MockBus(Bus):
                  sim_bus: SimBus | None = None, positions: Mapping[int, float] | None = None,
                  sim_baud: int | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
+        extra = str(port)[len("mock://"):] if str(port).startswith("mock://") else ""
+        if extra:
+            # like sim://, which refuses an option it does not know: "mock://?x=1" was
+            # accepted and the ?x=1 silently ignored
+            raise PortURLError(f"{port}: mock:// takes no name and no options (got "
+                               f"{extra!r}); sim://NAME?OPTIONS is the simulated bus that does",
+                               port=str(port))
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
         if sim_bus is None:
             wanted = models if models is not None else {

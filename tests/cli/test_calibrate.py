@@ -8,13 +8,15 @@ from pathlib import Path
 
 import pytest
 
+import servokin.calibration as calibration_module
 import servokin.cli.calibrate as calibrate_cli
 import servokin.workflows.simulated_hand as simhand
 from servokin.calibration import load_calibration
 from servokin.cli import main
+from servokin.errors import UsageError
 from servokin.kinematics import load_arm
 
-from helpers import run_cli, spy_on_controllers
+from helpers import THESIS_ARM, THESIS_XL430, run_cli, spy_on_controllers
 
 ENTERS = "\n" * 5      # zero, range, three directions
 SHIPPED = Path("calibration/thesis-arm-xl430.toml")
@@ -188,3 +190,52 @@ def test_help_has_an_example(capsys):
         main(["calibrate", "--help"])
     out = capsys.readouterr().out
     assert "example:" in out and "servokin calibrate --simulate-hand" in out
+
+
+# -- a measurement is never lost ----------------------------------------------------------
+
+
+def _renamed(tmp_path: Path, new: str) -> tuple[Path, Path]:
+    """The thesis arm and its XL430 calibration with shoulder_ud called ``new``."""
+    arm = tmp_path / "arm.toml"
+    arm.write_text(Path(THESIS_ARM).read_text().replace("shoulder_ud", new), encoding="utf-8")
+    cal = tmp_path / "cal.toml"
+    cal.write_text(Path(THESIS_XL430).read_text().replace("thesis-arm.toml", str(arm))
+                   .replace("[joints.shoulder_ud]", f'[joints."{new}"]'), encoding="utf-8")
+    return arm, cal
+
+
+@pytest.mark.parametrize("name", ["schulter_äöü", "肩"])
+def test_a_non_ascii_joint_name_is_saved_and_loads_again(tmp_path, capsys, monkeypatch, name):
+    arm, cal = _renamed(tmp_path, name)
+    out = tmp_path / "mine.toml"
+    code, _, err = run_cli(capsys, ["--arm", str(arm), "--calibration", str(cal), "calibrate",
+                                    "--simulate-hand", "-o", str(out)],
+                           monkeypatch=monkeypatch, stdin=ENTERS)
+    assert code == 0, err
+    saved = load_calibration(out, load_arm(arm))
+    assert saved.joint_names[0] == name
+
+
+def test_a_failed_save_prints_the_measurement_and_keeps_it(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "mine.toml"
+    real = calibration_module.atomic_write_text
+
+    def disk_full(target, text):
+        if Path(target) == out:
+            raise UsageError(f"cannot write {target}: No space left on device; it was left "
+                             "as it was")
+        return real(target, text)
+
+    monkeypatch.setattr(calibration_module, "atomic_write_text", disk_full)
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_cli(capsys, ["calibrate", "--simulate-hand", "-o", str(out)],
+                           monkeypatch=monkeypatch, stdin=ENTERS)
+    assert code == 2
+    assert not out.exists()
+    assert "No space left on device" in err and "the measurement is not lost" in err
+    assert "[joints.shoulder_ud]" in err and "zero_tick = 2048" in err   # printed
+    (kept,) = tmp_path.glob("mine.unsaved-*.toml")
+    assert str(kept) in err
+    saved = load_calibration(kept, load_arm(THESIS_ARM))
+    assert saved.joint("elbow").max_tick == pytest.approx(2780, abs=1)
