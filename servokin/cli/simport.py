@@ -12,6 +12,7 @@ import signal
 import sys
 
 from ..errors import PortError, UsageError
+from ..resources import DEFAULT_ARM
 from . import add_command
 
 DESCRIPTION = """\
@@ -20,8 +21,11 @@ a real USB adapter: the unmodified dynamixel-sdk or scservo_sdk, servokin --port
 terminal program. Prints the path as the first line, serves until Ctrl-C (SIGINT) or SIGTERM.
 
 Defaults: ids 1,2,3; models XL430-W250 (dxl2), AX-12A (dxl1), STS3215 (feetech); servos at
-1000000 bps ('--baud factory': each model's factory rate). Faults are seeded with --seed
-(otherwise a random seed, printed) and counted; the counts are printed at exit."""
+1000000 bps ('--baud factory': each model's factory rate), each at its centre tick. Given
+--calibration (or --arm: its shipped calibration), the servos are the calibration's (ids,
+models, baud, unless --ids, --model or --baud say otherwise) and start at the arm's rest
+pose, as on mock://. Faults are seeded with --seed (otherwise a random seed, printed) and
+counted; the counts are printed at exit."""
 
 EXAMPLE = """\
 servokin sim-port --protocol dxl2
@@ -76,7 +80,7 @@ def register(subparsers, common) -> None:
 _FLAG_TO_OPTION = {"ids": "ids", "model": "model", "baud": "baud", "voltage": "voltage",
                    "temperature": "temperature", "drop": "drop", "corrupt": "corrupt",
                    "late": "late", "late_ms": "late-ms", "unplug_after": "unplug-after",
-                   "seed": "seed", "latency_ms": "latency-ms"}
+                   "seed": "seed", "latency_ms": "latency-ms", "position": "position"}
 
 
 def options_from_args(args):
@@ -85,7 +89,7 @@ def options_from_args(args):
 
     pairs = {"protocol": args.protocol}
     for attribute, option in _FLAG_TO_OPTION.items():
-        value = getattr(args, attribute)
+        value = getattr(args, attribute, None)
         if value is not None:
             pairs[option] = value
     if args.echo:
@@ -101,10 +105,35 @@ def options_from_args(args):
         raise UsageError(message) from None
 
 
+def _from_arm(args) -> None:
+    """With --calibration or --arm: the calibration's servos (where no flag says otherwise),
+    at the arm's rest pose (the rule of mock://: simulated servos start where the arm rests,
+    wherever servokin knows the arm)."""
+    if args.calibration is None and args.arm == DEFAULT_ARM:
+        return
+    from .session import load_arm_and_calibration, mock_options
+
+    arm, calibration = load_arm_and_calibration(args)
+    if calibration.protocol != args.protocol:
+        raise UsageError(f"--protocol {args.protocol}, but the calibration's servos speak "
+                         f"{calibration.protocol}")
+    if args.ids is not None:
+        return                           # other servos than the calibration's: centre ticks
+    args.ids = ",".join(str(i) for i in calibration.ids)
+    if args.model is None:
+        args.model = ",".join(j.model for j in calibration.joints)
+    if args.baud is None:
+        args.baud = str(calibration.baud)
+    ticks = mock_options(arm, calibration)["positions"]
+    args.position = ",".join(str(ticks[i]) for i in calibration.ids)
+
+
 def run(args) -> int:
     if not sys.platform.startswith(("linux", "darwin", "freebsd")):
         raise PortError("sim-port needs pseudo-terminals (Linux, macOS); "
                         "use a sim:// URL instead", port="pty")
+    args.position = None
+    _from_arm(args)
     options = options_from_args(args)
 
     from ..sim.options import build_bus
