@@ -31,7 +31,8 @@ A full-screen terminal UI that moves the hand with the keyboard, with the study'
 Each target key solves (with the selected solver, from the current pose) and moves the
 servos at --speed; a new key press takes over from a move in progress. A target out of reach
 is shown with the nearest reachable point, and the arm does not move. Directions are the
-arm's own (--axes): for the thesis arm up is +y, left is +x (the arm's left), forward +z.
+arm's own (the arm file's 'axes', or --axes): for the thesis arm up is +y, left is +x (the
+arm's left), forward +z.
 The jog turns torque on where the arm is when it starts (nothing jumps) and holds it. On every
 way out (q, Esc, Ctrl-C, kill, a closed terminal) the arm is left holding where it is (or limp
 with --torque-off) and the port closed; the exit code is 0 for q and Esc, 130 for Ctrl-C."""
@@ -51,9 +52,10 @@ def register(subparsers, common) -> None:
     p.add_argument("--step", type=_step, default=None, metavar="S",
                    help=f"target step in the arm's units, {_step.range_text} (default about "
                         "1/30 of its reach: 0.1 for the thesis arm)")
-    p.add_argument("--axes", default="+y,+x,+z", metavar="UP,LEFT,FORWARD",
+    p.add_argument("--axes", default=None, metavar="UP,LEFT,FORWARD",
                    help="the arm-frame axes the keys move along: up, left, forward "
-                        "(default +y,+x,+z, the thesis arm; +z,+y,+x for so100-arm.toml)")
+                        "(default: the arm file's 'axes', e.g. +z,+y,+x for so100-arm.toml; "
+                        "+y,+x,+z when the file has none)")
     p.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
                    help=f"top joint speed, {_speed.range_text} "
                         "(default 30)")
@@ -92,7 +94,7 @@ def _start_plot(controller):
 def run_jog(args) -> int:
     from ..tui.session import Axes, JogSession
 
-    axes = Axes.parse(args.axes)
+    axes = Axes.parse(args.axes) if args.axes is not None else None   # None: the arm file's
     # Textual draws on standard error; the summary goes to standard output, which with
     # --json is data and may go to a file or a pipe (`jog --json > run.json`).
     stderr_tty = getattr(sys.__stderr__, "isatty", lambda: False)()

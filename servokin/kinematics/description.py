@@ -5,6 +5,8 @@ An arm file (see ``calibration/thesis-arm.toml``) holds::
     name = "thesis-arm"          # optional, defaults to the file name
     units = "unit"               # length unit of every origin, target and tolerance
     tolerance = 0.01             # default IK tolerance, in units
+    axes = "+y,+x,+z"            # optional: the base-frame axes that point up, to the arm's
+                                 # left and forward (what the jog's arrow keys move along)
 
     [[joints]]                   # one table per joint; a parent comes before its children
     name = "shoulder_ud"
@@ -40,7 +42,7 @@ REVOLUTE = "revolute"
 PRISMATIC = "prismatic"
 BASE = "base"
 
-_TOP_KEYS = {"name", "description", "units", "tolerance", "joints", "tips"}
+_TOP_KEYS = {"name", "description", "units", "tolerance", "axes", "joints", "tips"}
 _JOINT_KEYS = {"name", "parent", "kind", "axis", "origin", "rpy_deg", "limits_deg", "rest_deg",
                "limits", "rest"}
 _TIP_KEYS = {"name", "parent", "origin"}
@@ -234,6 +236,8 @@ class ArmSpec:
     joints: tuple[Joint, ...]
     tips: tuple[Tip, ...]
     path: str | None = None
+    #: up, left, forward as signed base-frame axes ("+y", "+x", "+z"); None: not given
+    axes: tuple[str, str, str] | None = None
 
 
 def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
@@ -270,7 +274,24 @@ def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
         tip = _read_tip(reader, raw, index, names, tip_names)
         tips.append(tip)
         tip_names.add(tip.name)
-    return ArmSpec(name, description, units, tolerance, tuple(joints), tuple(tips), str(path))
+    axes = _read_axes(reader, data["axes"]) if "axes" in data else None
+    return ArmSpec(name, description, units, tolerance, tuple(joints), tuple(tips), str(path),
+                   axes)
+
+
+def _read_axes(reader: _Reader, value) -> tuple[str, str, str]:
+    """``"+z,+y,+x"`` -> ("+z", "+y", "+x"): up, left, forward, three different axes."""
+    parts = [p.strip().lower() for p in value.split(",")] if isinstance(value, str) else []
+    picked = []
+    for part in parts:
+        name = part.lstrip("+-")
+        if len(part) - len(name) > 1 or name not in ("x", "y", "z"):
+            break
+        picked.append(("-" if part.startswith("-") else "+") + name)
+    if len(picked) != 3 or len(parts) != 3 or len({p[1] for p in picked}) != 3:
+        reader.fail("axes", f"{value!r} is not three different axes for up, left and forward",
+                    hint='for example "+y,+x,+z" (y up, x to the left, z forward)')
+    return tuple(picked)
 
 
 def read_arm_spec(path: str | Path) -> ArmSpec:

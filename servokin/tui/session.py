@@ -20,7 +20,8 @@ Directions (the thesis arm's frame: x to the arm's left, y up, z forward, the ar
 forward along +z at rest): ↑/↓ = +y/−y, ←/→ = +x/−x (the arm's own left and right, as seen
 by someone standing behind it), Page Up/Page Down ("next"/"previous") = +z/−z (forward, away
 from the shoulder, and back). Another arm's frame is given with ``Axes.parse``
-(``--axes UP,LEFT,FORWARD``, e.g. ``+z,+y,+x`` for the SO-100-like arm).
+(``--axes UP,LEFT,FORWARD``, e.g. ``+z,+y,+x`` for the SO-100-like arm); by default the arm
+file's own ``axes`` (:meth:`Axes.for_arm`).
 """
 
 from __future__ import annotations
@@ -67,6 +68,12 @@ class Axes:
                              "forward", hint="for example +y,+x,+z (the thesis arm) or +z,+y,+x "
                                              "(the SO-100-like arm)")
         return cls(*picked)
+
+    @classmethod
+    def for_arm(cls, arm) -> "Axes":
+        """The directions the arm file gives (its ``axes``), else the thesis arm's."""
+        given = getattr(getattr(arm, "spec", None), "axes", None)
+        return cls.parse(",".join(given)) if given else THESIS_AXES
 
     def __str__(self) -> str:
         return ",".join(("+" if s > 0 else "-") + _AXIS_NAMES[a]
@@ -161,14 +168,14 @@ class JogSession:
     """
 
     def __init__(self, controller, *, step: float | None = None, solver: str = "ccd",
-                 axes: Axes = THESIS_AXES, plot=None, track: bool = True,
+                 axes: Axes | None = None, plot=None, track: bool = True,
                  mover: Mover | None = None) -> None:
         if solver not in JOG_SOLVERS:
             raise UsageError(f"the jog switches between {' and '.join(JOG_SOLVERS)}, not "
                              f"{solver!r}")
         self.controller = controller
         self.arm = controller.arm
-        self.axes = axes
+        self.axes = axes if axes is not None else Axes.for_arm(self.arm)
         self.solver = solver
         reach = self.arm.workspace().r_max
         self.step = default_step(reach) if step is None else _check_step(step)
