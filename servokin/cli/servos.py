@@ -6,7 +6,8 @@ import argparse
 import contextlib
 import sys
 
-from ..errors import EXIT_NOT_REACHED, PortURLError, UnreachableError, UsageError
+from ..errors import (EXIT_HARDWARE, EXIT_NOT_REACHED, PortURLError, UnreachableError,
+                      UsageError)
 from . import add_command
 from .argtypes import number
 from .argtypes import speed as _speed
@@ -152,7 +153,10 @@ def run_scan(args) -> int:
         for baud in _bauds_for(protocol, args.baud, calibration.baud):
             plan.append((protocol, baud, ids))
     total = sum(len(ids) for _, _, ids in plan)
+    from ..workflows.probe import merge_aliases, second_servo
+
     found, skipped = [], []
+    shared: dict[tuple[str, int, int], str] = {}   # (protocol, baud, id) -> why
     done_before = 0
     with progress(f"scanning {args.port}", total) as update:
         for protocol, baud, ids in plan:
@@ -165,20 +169,32 @@ def run_scan(args) -> int:
                 done_before += len(ids)
                 continue
             try:
-                found += bus.scan(ids, progress=lambda d, t: update(done_before + d, total))
+                here = bus.scan(ids, progress=lambda d, t: update(done_before + d, total))
+                for info in here:
+                    if info.model is not None:
+                        # identical pings of two servos at one id come through intact;
+                        # reads of their (different) positions collide
+                        doubt = second_servo(bus, info.servo_id)
+                        if doubt is not None:
+                            shared[(info.protocol, info.baud, info.servo_id)] = doubt
+                found += here
             finally:
                 bus.close()
             done_before += len(ids)
-    from ..workflows.probe import merge_aliases
 
     # a Feetech servo also answers a Protocol 1.0 ping (as "unknown model 3"): one servo
     found = merge_aliases(found)
+    def shared_by(s):
+        return shared.get((s.protocol, s.baud, s.servo_id))
+
+    code = EXIT_HARDWARE if shared else 0
     if args.json:
         emit_json({"port": args.port, "servos": [
             {"id": s.servo_id, "model": s.model, "model_number": s.model_number,
-             "firmware": s.firmware, "protocol": s.protocol, "baud": s.baud} for s in found],
+             "firmware": s.firmware, "protocol": s.protocol, "baud": s.baud,
+             "shared_id": shared_by(s) is not None} for s in found],
             "skipped": skipped})
-        return 0
+        return code
     from .output import console
 
     out = console()
@@ -200,7 +216,12 @@ def run_scan(args) -> int:
                   "" if s.firmware is None else str(s.firmware), s.protocol, str(s.baud))
     out.print(t)
     out.print(f"{len(found)} servo(s) on {args.port}")
-    return 0
+    for s in found:
+        if shared_by(s) is not None:
+            out.print(f"PROBLEM: several servos answer at id {s.servo_id} ({s.protocol}, "
+                      f"{s.baud} bps): reading their positions gives {shared_by(s)}. New servos "
+                      "all ship at id 1: connect them one at a time and run `servokin setup`.")
+    return code
 
 
 # -- status -------------------------------------------------------------------------------

@@ -275,6 +275,10 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
     )
 
 
+#: how far apart (ticks) servos that share an id start, when no position is given
+DUPLICATE_OFFSET_TICKS = 7
+
+
 def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
     """A fresh :class:`~servokin.sim.bus.SimBus` as the options say."""
     from .bus import SimBus
@@ -285,8 +289,16 @@ def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
     for i, servo_id in enumerate(options.ids):
         spec = options.spec_for(i)
         baud = options.baud_for(i)
+        position = options.position_for(i)
+        earlier = options.ids[:i].count(servo_id)
+        if position is None and earlier:
+            # Real servos sharing an id never rest at exactly the same tick (each sits where
+            # its horn was left, and the ADC is not that exact): without a position given,
+            # the 2nd, 3rd ... servo at an id sits a few ticks off centre, so that reading
+            # their positions collides on the wire as it does on a real bus.
+            position = spec.positions // 2 + DUPLICATE_OFFSET_TICKS * earlier
         servo = SimServo(spec, servo_id, baud=None if baud == FACTORY else int(baud),
-                         position=options.position_for(i), **extra)
+                         position=position, **extra)
         for target, volts in options.voltages:
             if target in (None, servo_id):
                 servo.set_voltage(volts)

@@ -194,7 +194,7 @@ class Doctor:
                     f"({error.cause})", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
                          "them one at a time and run `servokin setup`; or a loose or noisy "
-                         "cable"))
+                         "cable", data={"shared_id": True}))
                 continue
             if info is None:
                 missing.append(joint)
@@ -210,7 +210,7 @@ class Doctor:
                     f"{doubt}", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
                          "them one at a time and run `servokin setup`",
-                    data={"found": info_json(info)}))
+                    data={"found": info_json(info), "shared_id": True}))
                 continue
             answering[joint.servo_id] = info
             self.add(Check("answers", True,
@@ -240,6 +240,8 @@ class Doctor:
         else:
             result = search(self.opener, attempts)
         explained: set[tuple[str, int, int]] = set()
+        shared = sorted({c.servo_id for c in self.checks
+                         if c.name == "answers" and c.data.get("shared_id")})
         for joint in missing:
             who = _who(joint.servo_id, joint.joint)
             expected = f"id {joint.servo_id}, {cal.baud} bps ({cal.protocol})"
@@ -275,6 +277,16 @@ class Doctor:
                     joint=joint.joint,
                     hint=f"connect only that servo and run `servokin setup --joint "
                          f"{joint.joint}`", data={**data, "found": info_json(info)}))
+            elif shared:
+                # new servos all ship at one id: the missing ones are most likely the others
+                # answering there together, not unpowered
+                hint = (f"several servos answer together at id {', '.join(map(str, shared))}: "
+                        "this one is probably among them; connect them one at a time and run "
+                        f"`servokin setup --joint {joint.joint}`")
+                self.add(Check("answers", False, f"{who} does not answer at {expected}, nor "
+                                                 "at its id at any other rate or protocol",
+                               servo_id=joint.servo_id, joint=joint.joint, hint=hint,
+                               data=data))
             else:
                 hint = ("nothing answers at any rate: is the servo supply switched on and "
                         "connected (an LED blinks on each servo at power-on)? is the adapter "

@@ -30,8 +30,11 @@ def test_without_an_arm_the_servos_are_at_their_centre_tick():
 
 
 def test_explicit_ids_win_over_the_calibration():
-    assert _servos("--protocol", "dxl2", "--calibration", "thesis-arm-xl430.toml",
-                   "--ids", "1,1,1") == {1: 2048}
+    args = build_parser().parse_args(["sim-port", "--protocol", "dxl2", "--calibration",
+                                      "thesis-arm-xl430.toml", "--ids", "1,4"])
+    args.position = None
+    _from_arm(args)
+    assert args.position is None and args.ids == "1,4"
 
 
 def test_a_calibration_of_another_protocol_is_refused():
