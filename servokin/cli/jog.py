@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import ServokinError, UsageError
+from ..errors import EXIT_HARDWARE, ServokinError, UsageError
 from . import add_command
 from .argtypes import Range, within
 from .argtypes import speed as _speed
-from .output import emit_json, fmt_angles, fmt_point, left_words
+from .output import emit_json, fmt_angles, fmt_point, left_words, shown
 from .session import open_controller
 
 DESCRIPTION = """\
@@ -140,6 +140,12 @@ def run_jog(args) -> int:
                             hint="please report this with the command you ran")
     code = app.return_code or 0
     _print_summary(args, session, state)
+    bus = session.snapshot().bus
+    if not bus.connected:
+        # like every other command that loses its port: exit 3, after what is known
+        print(f"servokin: error: the jog lost {args.port} ({shown(bus.last_error or '', 300)}); "
+              f"the arm is left {left_words(state)}", file=sys.stderr)
+        return EXIT_HARDWARE
     return code
 
 

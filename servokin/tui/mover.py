@@ -62,6 +62,9 @@ class BusView:
 
     @property
     def torque_words(self) -> str:
+        if not self.connected:
+            # the servos keep whatever torque they had; nothing here can tell which
+            return "torque unknown"
         if self.torque_by_id is None:
             return "torque on" if self.torque_on else "torque off"
         on = [i for i, t in sorted(self.torque_by_id.items()) if t]
@@ -296,5 +299,8 @@ class Mover:
 
     def _failed(self, error: ServokinError, **changes) -> None:
         connected = self._view.connected and not isinstance(error, PortError)
+        if not connected:
+            # what the servos do now is not known: not "moving", not "arrived"
+            changes["move"] = "unknown (port lost)"
         self._publish(errors=self._view.errors + 1, last_error=str(error), connected=connected,
                       **changes)

@@ -189,3 +189,18 @@ def test_bad_options_are_one_clear_error_before_anything_opens(args, words):
     done = subprocess.run([sys.executable, "-m", "servokin", "jog", *args],
                           capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=60)
     assert done.returncode == 2 and words in done.stderr, done.stderr
+
+
+def test_a_lost_port_ends_the_jog_with_exit_code_3_and_what_is_known(terminal):
+    # the simulated adapter vanishes after 60 transactions: during the first moves
+    term = terminal("--port", "sim://jog-lost?unplug-after=60", "jog", "--json",
+                    "--speed", "120")
+    assert term.read_until("q or Esc quits"), term.text()[-2000:]
+    term.type(PAGE_DOWN, UP, LEFT, UP)
+    assert term.read_until("DISCONNECTED"), term.text()[-2000:]
+    term.type(b"q")
+    assert term.wait() == 3
+    text = term.text()
+    summary = _summary(text)
+    assert summary["left"].startswith("unknown") and summary["bus_errors"] >= 1
+    assert "the jog lost sim://jog-lost" in text

@@ -289,6 +289,9 @@ def test_a_vanished_port_is_shown_not_a_crash(controller, sim):
     app = run_app(session, scenario)
     assert app.failure is None
     assert "DISCONNECTED" in out["text"] and "bus error" in out["text"]
+    # what is not known is not shown as known: no "torque on", no "moving" beside it
+    assert "torque unknown" in out["text"] and "torque on" not in out["text"]
+    assert "move: unknown (port lost)" in out["text"] and "move: moving" not in out["text"]
     assert session.left_state.startswith("unknown") or session.left_state == "closed"
     assert not controller.bus.is_open
 
