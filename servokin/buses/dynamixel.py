@@ -49,6 +49,7 @@ from __future__ import annotations
 import dynamixel_sdk as sdk
 from dynamixel_sdk import port_handler as sdk_port
 
+from ..errors import UsageError
 from . import ports
 from .. import servos
 from .interface import DEFAULT_BAUD, DEFAULT_RETRIES, Refused, TransientFault
@@ -220,6 +221,28 @@ class DynamixelBus(SdkBus):
 
         def exchange(port):
             result, error = self.packets.reboot(port, servo_id)
+            _COMM.check(result, servo_id)
+            self._status(servo_id, error)
+
+        self._guarded(servo_id, exchange)
+
+    def _factory_reset(self, servo_id: int, keep_id: bool, keep_baud: bool) -> None:
+        # ROBOTIS e-Manual, Protocol 2.0, Factory Reset (0x06): 0xFF resets everything,
+        # 0x01 all but the ID, 0x02 all but the ID and the baud rate. Protocol 1.0's Reset
+        # has no option: it always resets the ID (to 1) and the baud rate too.
+        if not self._p2 and (keep_id or keep_baud):
+            raise UsageError("a Protocol 1.0 factory reset also resets the servo's id to 1 "
+                             "and its baud rate: it cannot keep them")
+        option = 0x02 if keep_baud and keep_id else 0x01 if keep_id else 0xFF
+        if self._p2 and keep_baud and not keep_id:
+            raise UsageError("Protocol 2.0's factory reset can keep the baud rate only "
+                             "together with the id")
+
+        def exchange(port):
+            if self._p2:
+                result, error = self.packets.factoryReset(port, servo_id, option)
+            else:
+                result, error = self.packets.factoryReset(port, servo_id)
             _COMM.check(result, servo_id)
             self._status(servo_id, error)
 

@@ -416,6 +416,18 @@ class Bus(abc.ABC):
     def reboot(self, servo_id: int) -> None:
         self._transact(servo_id, "reboot", lambda: self._reboot(servo_id))
 
+    @property
+    def can_factory_reset(self) -> bool:
+        return type(self)._factory_reset is not Bus._factory_reset
+
+    def factory_reset(self, servo_id: int, *, keep_id: bool = True,
+                      keep_baud: bool = True) -> None:
+        """The servo's EEPROM back to its factory values (it reboots), keeping its ID and
+        baud rate unless told otherwise (without them it answers at the factory id and rate,
+        where it may collide with other new servos)."""
+        self._transact(servo_id, "factory reset",
+                       lambda: self._factory_reset(servo_id, keep_id, keep_baud), retries=0)
+
     def change_id(self, servo_id: int, new_id: int) -> None:
         """Give the servo at ``servo_id`` the id ``new_id`` (torque goes off: ID is EEPROM)."""
         reg = self.register(servo_id, "ID")
@@ -475,6 +487,9 @@ class Bus(abc.ABC):
     def _reboot(self, servo_id: int) -> None:
         raise BusError(f"{self.protocol} servos cannot be rebooted over the bus: "
                        "power-cycle them instead")
+
+    def _factory_reset(self, servo_id: int, keep_id: bool, keep_baud: bool) -> None:
+        raise BusError(f"{type(self).__name__} has no factory reset")
 
     def _reg_write(self, servo_id: int, reg: servos.Register, value: int) -> None:
         raise BusError(f"{type(self).__name__} has no Reg Write")

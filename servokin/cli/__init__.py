@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "servokin.cli.demo",
     "servokin.cli.kin",
     "servokin.cli.servos",
+    "servokin.cli.registers",
     "servokin.cli.jog",
     "servokin.cli.calibrate",
     "servokin.cli.poses",

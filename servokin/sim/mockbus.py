@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 from typing import Callable, Mapping
 
-from ..errors import PortError, PortURLError
+from ..errors import PortError, PortURLError, UsageError
 from .bus import SimBus
 from .servo import Refused as SimRefused
 from .servo import SimServo
@@ -155,6 +155,19 @@ class MockBus(Bus):
         if not self.can_reboot:
             super()._reboot(servo_id)
         self._one(servo_id).reboot()
+
+    def _factory_reset(self, servo_id: int, keep_id: bool, keep_baud: bool) -> None:
+        # as the drivers: Protocol 2.0 resets with or without ID and rate, Protocol 1.0
+        # always with them, Feetech has no reset in its SDK
+        if self.protocol == "feetech":
+            super()._factory_reset(servo_id, keep_id, keep_baud)
+        if self.protocol == "dxl1" and (keep_id or keep_baud):
+            raise UsageError("a Protocol 1.0 factory reset also resets the servo's id to 1 "
+                             "and its baud rate: it cannot keep them")
+        if keep_baud and not keep_id:
+            raise UsageError("Protocol 2.0's factory reset can keep the baud rate only "
+                             "together with the id")
+        self._one(servo_id).factory_reset(keep_id=keep_id, keep_baud=keep_baud)
 
     def _last_error_flags(self, servo_id: int) -> int:
         return self._one(servo_id).fault_bits

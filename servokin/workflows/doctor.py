@@ -472,7 +472,8 @@ class Doctor:
         hint = None
         if delay_s > 0.0001:
             hint = ("set Return_Delay_Time to 0 on every servo to save "
-                    f"{delay_s * 1e3:.1f} ms per read")
+                    f"{delay_s * 1e3:.1f} ms per read (with the torque off: `servokin write "
+                    "ID Return_Delay_Time 0`)")
         if fast:
             self.add(Check("round_trip", True, message, servo_id=joint.servo_id,
                            joint=joint.joint, hint=hint, data=data))
