@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import pytest
 
-from helpers import THESIS_XL430, make_controller, make_sim, run_cli
+from helpers import THESIS_XL430, run_cli
 from servokin.calibration import load_calibration, save_calibration
 from servokin.errors import UnreachableError
 from servokin.kinematics import solve
@@ -30,20 +30,10 @@ def _narrow(calibration, thesis):
 
 
 @pytest.fixture
-def narrow(calibration, thesis):
+def calibration(calibration, thesis):
+    """The folder's calibrations (XL430, STS3215) narrowed as above: the folder's sim and
+    controller are built on it."""
     return _narrow(calibration, thesis)
-
-
-@pytest.fixture
-def sim(narrow, clock):
-    return make_sim(narrow, clock)
-
-
-@pytest.fixture
-def controller(thesis, narrow, sim, clock):
-    ctl = make_controller(thesis, narrow, sim, clock)
-    yield ctl
-    ctl.close()
 
 
 def test_a_target_needing_more_than_the_calibrated_range_moves_nothing(controller, sim):
