@@ -56,7 +56,10 @@ class Range:
     def __init__(self, low: float, high: float, unit: str = "", *, closed_low: bool = False):
         self.low, self.high, self.unit, self.closed_low = low, high, unit, closed_low
         unit = f" {unit}" if unit else ""
-        if closed_low:
+        if math.isinf(high):
+            self.range_text = (f"at least {low:g}{unit}" if closed_low
+                               else f"above {low:g}{unit}")
+        elif closed_low:
             self.range_text = f"from {low:g} to {high:g}{unit}"
         elif low == 0:
             self.range_text = f"a positive number of at most {high:g}{unit}"

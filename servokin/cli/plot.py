@@ -31,7 +31,7 @@ TORQUE_CHECK_S = 1.0
 GIVE_UP_S = 2.0          # this long without one good reading: the bus is gone, say so
 
 
-_rate = within(Range(0.0, MAX_RATE_HZ, "Hz"), "the rate")
+_rate = within(Range(0.1, MAX_RATE_HZ, "Hz", closed_low=True), "the rate")
 _window = within(Range(0.0, 3600.0, "seconds"), "the window")
 
 

@@ -22,13 +22,14 @@ from __future__ import annotations
 import argparse
 import contextlib
 import datetime
+import math
 import sys
 import time
 from pathlib import Path
 
 from ..errors import EXIT_NOT_REACHED, BusError, UsageError
 from . import add_command
-from .argtypes import positive, whole
+from .argtypes import Range, whole, within
 from .argtypes import duration as _duration
 from .argtypes import speed as _speed
 from .lineinput import LineReader, check_output
@@ -44,6 +45,7 @@ HAND_STEP_S = 0.5             # simulated hand, Enter mode: time along its swing
 
 
 _passes = whole(1, 1_000_000, "the number of passes")
+_min_rate = within(Range(0.1, math.inf, "Hz", closed_low=True), "the rate")
 
 
 def _simulated(port: str) -> bool:
@@ -68,9 +70,8 @@ def register(subparsers, common) -> None:
                 "servokin record swing.toml --rate 20 --duration 4 --simulate-hand")
     p.add_argument("file", metavar="FILE", help="keyframe file to write (TOML)")
     # above MAX_RATE_HZ: refused by run_record, with a hint on what rate is plenty
-    p.add_argument("--rate", type=positive, default=None, metavar="HZ",
-                   help=f"sample continuously at HZ (a positive number of at most "
-                        f"{MAX_RATE_HZ:g}) until Enter")
+    p.add_argument("--rate", type=_min_rate, default=None, metavar="HZ",
+                   help=f"sample continuously at HZ (0.1 to {MAX_RATE_HZ:g}) until Enter")
     p.add_argument("--duration", type=_duration, default=None, metavar="S",
                    help=f"with --rate: stop after S seconds ({_duration.range_text})")
     p.add_argument("--force", action="store_true",

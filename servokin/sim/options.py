@@ -170,7 +170,12 @@ def _for_servo(values: tuple, index: int):
     return values[0] if len(values) == 1 else values[index]
 
 
-def parse_number(name: str, text: str, kind=float, minimum: float = 0):
+#: the longest delay (ms) a simulated reply may be given: a latency of 1e308 ms hung a command
+MAX_DELAY_MS = 10_000.0
+
+
+def parse_number(name: str, text: str, kind=float, minimum: float = 0,
+                 maximum: float = math.inf):
     try:
         value = kind(text)
     except ValueError:
@@ -179,6 +184,8 @@ def parse_number(name: str, text: str, kind=float, minimum: float = 0):
         raise OptionError(f"{name}: expected a finite number, not {text!r}")
     if value < minimum:
         raise OptionError(f"{name}: must be at least {minimum}, not {text!r}")
+    if value > maximum:
+        raise OptionError(f"{name}: must be at most {maximum:g}, not {text!r}")
     return value
 
 
@@ -255,13 +262,13 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         drop=parse_probability("drop", get("drop", "0")),
         corrupt=parse_probability("corrupt", get("corrupt", "0")),
         late=parse_probability("late", get("late", "0")),
-        late_ms=parse_number("late-ms", get("late-ms", "50")),
+        late_ms=parse_number("late-ms", get("late-ms", "50"), maximum=MAX_DELAY_MS),
         unplug_after=(parse_number("unplug-after", get("unplug-after"), int)
                       if get("unplug-after") not in (None, "") else None),
         echo=parse_flag("echo", get("echo", "0")),
         hw_errors=parse_hw_errors(get("hw-error", "")),
         seed=parse_number("seed", get("seed"), int) if get("seed") not in (None, "") else None,
-        latency_ms=parse_number("latency-ms", get("latency-ms", "0")),
+        latency_ms=parse_number("latency-ms", get("latency-ms", "0"), maximum=MAX_DELAY_MS),
     )
     return SimOptions(
         protocol=protocol.strip().lower(),
