@@ -52,7 +52,8 @@ examples:
   servokin --port /dev/ttyUSB0 doctor what is wrong with a real arm's bus
   servokin COMMAND --help             what a command does, with an example
 
-exit codes: 0 ok, 1 goal not reached, 2 bad input, 3 hardware/bus trouble, 130 interrupted"""
+exit codes: 0 ok, 1 goal not reached, 2 bad input, 3 hardware/bus trouble, 130 interrupted,
+143 terminated (SIGTERM)"""
 
 
 def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> None:
