@@ -57,7 +57,8 @@ def register(subparsers, common) -> None:
     p.add_argument("--max-iter", type=_max_iter, default=None, metavar="N",
                    help=f"iteration budget per solve, {_max_iter.range_text} (default: each "
                         "solver's own)")
-    p.add_argument("--tip", default=None, help="end effector (default: the arm's first)")
+    p.add_argument("--tip", default=None, help="end effector, or any link of a URDF arm "
+                                               "(default: the arm file's tip, else its first)")
     p.add_argument("--torque-off", action="store_true",
                    help="turn torque off when done (the arm goes limp); default: hold")
     add_plot_options(p)

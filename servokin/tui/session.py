@@ -169,15 +169,16 @@ class JogSession:
 
     def __init__(self, controller, *, step: float | None = None, solver: str = "ccd",
                  axes: Axes | None = None, plot=None, track: bool = True,
-                 mover: Mover | None = None) -> None:
+                 mover: Mover | None = None, tip: str | None = None) -> None:
         if solver not in JOG_SOLVERS:
             raise UsageError(f"the jog switches between {' and '.join(JOG_SOLVERS)}, not "
                              f"{solver!r}")
         self.controller = controller
         self.arm = controller.arm
+        self.tip = self.arm.chain(tip).tip_name    # an unknown tip fails here, before the UI
         self.axes = axes if axes is not None else Axes.for_arm(self.arm)
         self.solver = solver
-        reach = self.arm.workspace().r_max
+        reach = self.arm.workspace(self.tip).r_max
         self.step = default_step(reach) if step is None else _check_step(step)
         self.track = bool(track)
         self.show_fk = False
@@ -186,7 +187,7 @@ class JogSession:
         if plot is not None:
             controller.observers.append(plot.observe)
         present = self.mover.view.present_deg
-        self.target = tuple(float(v) for v in controller.tip_at(present))
+        self.target = tuple(float(v) for v in controller.tip_at(present, self.tip))
         self.commanded_deg: tuple[float, ...] | None = None
         self.last: SolveInfo | None = None
         self.message = self._ready_message()
@@ -298,7 +299,7 @@ class JogSession:
             arm_name=self.arm.name, units=self.arm.units,
             joint_names=tuple(self.controller.calibration.joint_names),
             ids=tuple(self.controller.calibration.ids), target=self.target,
-            tip=tuple(fk.tip), solver=self.solver, step=self.step, track=self.track,
+            tip=tuple(fk.tips[self.tip]), solver=self.solver, step=self.step, track=self.track,
             show_fk=self.show_fk, last=self.last, bus=view, plot_open=self.plot is not None,
             message=self.message, fk_joints=dict(fk.joints), fk_tips=dict(fk.tips))
 
@@ -336,7 +337,7 @@ class JogSession:
         t0 = time.perf_counter()
         try:
             # within the calibrated range: a pose the arm can take, or the nearest point
-            result = self.controller.solve(self.target, solver=self.solver,
+            result = self.controller.solve(self.target, tip=self.tip, solver=self.solver,
                                            start_rad=start_rad, max_iter=max_iter)
         except UnreachableError as error:
             seconds = time.perf_counter() - t0
@@ -367,7 +368,7 @@ class JogSession:
         if kind == "step":
             self.message = (f"one {SOLVER_WORDS[self.solver]} step: error "
                             f"{result.error:.4g} {self.arm.units}")
-            before = math.dist(self.controller.tip_at(start_deg), self.target)
+            before = math.dist(self.controller.tip_at(start_deg, self.tip), self.target)
             if before <= self.arm.tolerance:
                 self.message += " (already within tolerance)"
             elif result.error >= before * (1 - 1e-6):
