@@ -450,21 +450,27 @@ class Doctor:
             bus.read(joint.servo_id, "Present_Position")
             times.append(self.timer() - start)
         measured = statistics.median(times)
+        # Judged by the fastest read: an adapter whose latency timer holds every reply shows in
+        # every read, the fastest included, while the computer's own scheduling (a busy machine)
+        # only ever adds time, so the median alone would blame the adapter for the computer.
+        fastest = min(times)
         delay_s = 0.0
         if "Return_Delay_Time" in spec:
             delay_s = spec.register("Return_Delay_Time").to_physical(
                 bus.read(joint.servo_id, "Return_Delay_Time")) / 1e6
-        fast, expected, allowed = judge_round_trip(measured, bus.protocol, reg.size, bus.baud,
+        fast, expected, allowed = judge_round_trip(fastest, bus.protocol, reg.size, bus.baud,
                                                    delay_s)
         wire = wire_time_s(bus.protocol, reg.size, bus.baud)
-        data = {"read_ms": round(measured * 1e3, 3), "wire_ms": round(wire * 1e3, 3),
+        data = {"read_ms": round(measured * 1e3, 3), "fastest_ms": round(fastest * 1e3, 3),
+                "wire_ms": round(wire * 1e3, 3),
                 "return_delay_ms": round(delay_s * 1e3, 3),
                 "allowed_ms": round(allowed * 1e3, 3), "reads": self.reads}
         parts = [f"the wire needs {wire * 1e3:.2f} ms at {bus.baud} bps"]
         if delay_s:
             parts.append(f"the servo waits {delay_s * 1e3:.2f} ms before replying "
                          "(Return_Delay_Time)")
-        message = (f"a read takes {measured * 1e3:.2f} ms (median of {self.reads}); "
+        message = (f"a read takes {measured * 1e3:.2f} ms (median of {self.reads}, fastest "
+                   f"{fastest * 1e3:.2f} ms); "
                    + ", ".join(parts))
         label = self.opener.label
         if measured < wire and ("://" in label):
