@@ -26,7 +26,8 @@ from __future__ import annotations
 
 from typing import Callable
 
-from .framing import BROADCAST_ID, Packet, extract_p1, extract_p2, p1_packet, p2_packet, crc16
+from .framing import (BROADCAST_ID, P2_MAX_LENGTH, Packet, crc16, extract_p1, extract_p2,
+                      p1_packet, p2_packet)
 from .servo import Refused, SimServo
 
 # Protocol 2.0 error numbers
@@ -50,6 +51,7 @@ _P1_REFUSAL = {"access": P1_RANGE, "length": P1_RANGE, "range": P1_RANGE, "limit
                "angle": P1_ANGLE, "locked": P1_RANGE}
 
 _CLEAR_MULTI_TURN = bytes((0x01, 0x44, 0x58, 0x4C, 0x22))
+_CTRL = b"CTRL"                 # 43 54 52 4C, after the Control Table Backup option
 
 
 def _u16(data: bytes, at: int) -> int:
@@ -201,7 +203,7 @@ class Dxl2Engine(_Engine):
         self._handlers = {
             0x01: self._ping, 0x02: self._read, 0x03: self._write, 0x04: self._reg_write,
             0x05: self._action, 0x06: self._factory_reset, 0x08: self._reboot,
-            0x10: self._clear, 0x82: self._sync_read, 0x83: self._sync_write,
+            0x10: self._clear, 0x20: self._backup, 0x82: self._sync_read, 0x83: self._sync_write,
             0x8A: self._fast_sync_read, 0x92: self._bulk_read, 0x93: self._bulk_write,
             0x9A: self._fast_bulk_read,
         }
@@ -305,6 +307,35 @@ class Dxl2Engine(_Engine):
         return self._to_each(packet, bus, lambda s: s.clear_multi_turn() if clear else None,
                              answer)
 
+    def _backup(self, packet: Packet, bus) -> list[bytes]:
+        """Control Table Backup: 01 "CTRL" stores the EEPROM, 02 "CTRL" restores it (Result
+        Fail without a backup or while the torque is on); models without Backup Ready do not
+        know the instruction."""
+        option = packet.params[:1]
+        valid = packet.params[1:] == _CTRL and option in (b"\x01", b"\x02")
+
+        def carry_out(servo: SimServo) -> int:
+            if "Backup_Ready" not in servo.spec:
+                return P2_INSTRUCTION
+            if not valid:
+                return P2_DATA_RANGE
+            if servo.torque:
+                return P2_RESULT_FAIL
+            if option == b"\x01":
+                return 0 if servo.backup_parameters() else P2_RESULT_FAIL
+            if not servo.has_backup:
+                return P2_RESULT_FAIL
+            servo.restore_parameters(keep_id=False)
+            return 0
+
+        def answer(servo: SimServo) -> bytes | None:
+            error = carry_out(servo)
+            if error == P2_INSTRUCTION or self._answers(servo):
+                return self.status(servo, error)
+            return None
+
+        return self._to_each(packet, bus, carry_out, answer)
+
     # -- group instructions (broadcast id) -----------------------------------------------------
 
     def _read_reply(self, servo: SimServo, address: int, length: int) -> tuple[int, bytes]:
@@ -329,8 +360,13 @@ class Dxl2Engine(_Engine):
     def _fast_reply(self, bus, requests: list[tuple[int, int, int]]) -> list[bytes]:
         """One combined packet, ID FE: 55, then per servo [error, id, data, CRC], where each
         CRC field holds the running CRC so far and the last one is the packet's CRC. The chain
-        breaks at the first servo that does not answer (the rest never comes)."""
+        breaks at the first servo that does not answer (the rest never comes). A servo whose
+        read is refused sends its error and zeros. A reply longer than the largest packet
+        (LEN 1024) cannot be framed: nobody answers, and the bus notes it."""
         length = 1 + sum(n + 4 for _, _, n in requests)
+        if length > P2_MAX_LENGTH:
+            bus.note("fast read reply longer than a packet")
+            return []
         packet = bytearray(b"\xff\xff\xfd\x00\xfe") + bytes((length & 0xFF, length >> 8, 0x55))
         complete = True
         for servo_id, address, n in requests:
@@ -506,7 +542,10 @@ class FeetechEngine(Dxl1Engine):
     def __init__(self) -> None:
         super().__init__()
         self._handlers = {0x01: self._ping, 0x02: self._read, 0x03: self._write,
-                          0x04: self._reg_write, 0x05: self._action, 0x08: self._reboot,
+                          0x04: self._reg_write, 0x05: self._action,
+                          0x06: self._parameter_recovery, 0x08: self._restart,
+                          0x09: self._parameter_backup, 0x0A: self._reset_turns,
+                          0x0B: self._position_calibration,
                           0x82: self._sync_read, 0x83: self._sync_write}
 
     @staticmethod
@@ -552,6 +591,53 @@ class FeetechEngine(Dxl1Engine):
         if len(params) < 2:
             return []
         return self._write_to_each(packet, bus, apply, params[0], params[1:])
+
+    def _restart(self, packet: Packet, bus) -> list[bytes]:
+        """Restart: no status frame (the servo is rebooting)."""
+        targets = bus.hearing() if packet.servo_id == BROADCAST_ID \
+            else bus.listeners(packet.servo_id)
+        for servo in targets:
+            servo.reboot()
+        return []
+
+    def _confirmed(self, packet: Packet, bus, act: Callable[[SimServo], bool]) -> list[bytes]:
+        """Carry out ``act`` and confirm it with a plain status (level 1), as the Feetech
+        protocol's examples show for reset, calibration, recovery and backup; a servo that
+        cannot carry it out (``act`` False: no such feature) stays silent, having no error code
+        to say so."""
+        def answer(servo: SimServo) -> bytes | None:
+            done = act(servo)
+            return self.status(servo) if done and self._answers(servo) else None
+
+        return self._to_each(packet, bus, act, answer)
+
+    def _parameter_recovery(self, packet: Packet, bus) -> list[bytes]:
+        if packet.params:
+            return []
+        return self._confirmed(packet, bus,
+                               lambda s: s.restore_parameters(keep_id=True) or True)
+
+    def _parameter_backup(self, packet: Packet, bus) -> list[bytes]:
+        if packet.params:
+            return []
+        # acknowledged even when locked (nothing kept then): the protocol shows no failure
+        return self._confirmed(packet, bus, lambda s: s.backup_parameters() or True)
+
+    def _reset_turns(self, packet: Packet, bus) -> list[bytes]:
+        if packet.params:
+            return []
+        return self._confirmed(packet, bus, lambda s: s.clear_multi_turn() or True)
+
+    def _position_calibration(self, packet: Packet, bus) -> list[bytes]:
+        params = packet.params
+        if len(params) not in (0, 2):
+            return []
+
+        def calibrate(servo: SimServo) -> bool:
+            target = int.from_bytes(params, servo.spec.byteorder) if params else None
+            return servo.calibrate_position(target)
+
+        return self._confirmed(packet, bus, calibrate)
 
     def _sync_read(self, packet: Packet, bus) -> list[bytes]:
         params = packet.params

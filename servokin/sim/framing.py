@@ -15,7 +15,7 @@ P2_HEADER = b"\xff\xff\xfd"
 P2_STATUS = 0x55
 P1_HEADER = b"\xff\xff"
 
-_P2_MAX_LENGTH = 1024      # the largest LEN a servo takes (instruction + params + CRC)
+P2_MAX_LENGTH = 1024       # the largest LEN a servo takes or sends (instruction + params + CRC)
 _P1_MAX_LENGTH = 250
 
 
@@ -138,7 +138,7 @@ def extract_p2(buffer: bytearray) -> list[Packet]:
         if len(buffer) < 7:
             return packets
         length = buffer[5] | buffer[6] << 8
-        if buffer[3] == 0xFD or length < 3 or length > _P2_MAX_LENGTH:
+        if buffer[3] == 0xFD or length < 3 or length > P2_MAX_LENGTH:
             del buffer[:1]
             continue
         total = 7 + length

@@ -12,16 +12,16 @@ protocol engines (and the mock bus) call this API.
     servo.inject_fault("overload")            # alert; torque cut when Shutdown says so
     servo.reboot()                            # clears latched faults, RAM to defaults
 
-Rules by family (what the tables' ``protocol`` says the servo is):
+Rules by family: what the firmware of the model's family does (refusals and their reasons,
+clamping, EEPROM locks, offsets, modes) is one class per family in :mod:`servokin.sim.rules`,
+chosen from ``spec.family``; this class holds the image, the clock and the motion, and asks
+its rules at each decision. In short: X series refuse EEPROM writes while the torque is on,
+values outside a range and goals outside the position limits; AX refuse EEPROM writes once
+Lock is set; Feetech clamp instead of refusing, and EEPROM writes made while Lock = 1 act at
+once but are lost at :meth:`power_cycle`.
 
-* Protocol 2.0 (X series): EEPROM (0..63) refused while torque is on (access); values outside
-  an item's range refused (range); a goal outside Min/Max_Position_Limit in position mode
-  refused (limit); writing part of an item refused (length); read-only items refused (access).
-* Protocol 1.0 (AX): no torque lock; Lock = 1 refuses EEPROM writes until a power cycle
-  (locked); a goal outside the angle limits refused (angle); other bad values (range).
-* Feetech (STS): no refusals with error codes exist; bad values are clamped into the item's
-  range and goals into the position limits. EEPROM writes made while Lock = 1 act at once but
-  are lost at :meth:`power_cycle`.
+Indirect addressing (X series): Indirect Data N reads and writes the item at Indirect
+Address N.
 
 Faults: :meth:`inject_fault` latches a fault bit until :meth:`reboot`; input voltage and
 temperature outside their limits set their bits while the condition lasts. A bit that is also
@@ -42,28 +42,14 @@ import time
 from typing import Callable
 
 from ..servos import ModelSpec, Register
+from .rules import REFUSALS, FamilyRules, Refused, rules_for
+
+__all__ = ["Clock", "ManualClock", "REFUSALS", "Refused", "SimServo"]
 
 Clock = Callable[[], float]
 
-# Reasons a write or read is refused; the engines turn them into their protocol's error codes.
-REFUSALS = ("access", "length", "range", "limit", "angle", "locked")
-
 _CHUNK_S = 0.002          # integration step while accelerating
 _ROOM_TEMPERATURE_C = 25.0
-
-
-class Refused(Exception):
-    """The servo refuses an instruction; ``reason`` is one of :data:`REFUSALS`.
-
-    Internal to the simulator and the mock bus (they turn it into a protocol error or a
-    servokin error); it never reaches a user as such.
-    """
-
-    def __init__(self, reason: str, detail: str = "") -> None:
-        assert reason in REFUSALS, reason
-        super().__init__(f"{reason}: {detail}" if detail else reason)
-        self.reason = reason
-        self.detail = detail
 
 
 class ManualClock:
@@ -96,7 +82,7 @@ class SimServo:
         self._clock = clock
         self._regs = spec.registers
         self._eeprom_size = spec.eeprom_size
-        self._family = spec.protocol
+        self.rules: FamilyRules = rules_for(spec)
         self.memory = bytearray(spec.memory_size)
         self._load_defaults(range(spec.memory_size))
         self._persisted = bytes(self.memory[:spec.eeprom_size])
@@ -108,7 +94,10 @@ class SimServo:
         self._temperature = float(temperature)
         self._latched = 0                      # fault bits kept until reboot
         self._pending: tuple[int, bytes] | None = None
-        self._timed_speed: float | None = None
+        #: the speed of a time-based profile's move (ticks/s), set by the rules
+        self.timed_speed: float | None = None
+        self._indirect: dict[int, int] = {}
+        self._backup: bytes | None = None
         self._conditions = 0
         self._dynamic = self._dynamic_items()
         self._configure()
@@ -139,7 +128,7 @@ class SimServo:
             self._set_raw("Torque_Limit", self._get("Max_Torque"))
         self._pending = None
         self._vel = 0.0
-        self._timed_speed = None
+        self.timed_speed = None
         self._configure()
         self._set_raw("Goal_Position", self._clamp_goal(round(self._present())))
         self._configure()
@@ -161,67 +150,67 @@ class SimServo:
     # -- settings cached from the image (recomputed after every write) ----------------------
 
     def _configure(self) -> None:
-        spec = self.spec
+        spec, rules = self.spec, self.rules
         self._id = self._get("ID")
         self._baud = spec.baud_rate(self._get("Baud_Rate"))
         self._srl = self._get("Status_Return_Level")
         self._return_delay_s = self._get("Return_Delay_Time") * 2e-6
         self._torque_reg = self._get("Torque_Enable")
         self._shutdown_mask = self._get("Shutdown") if self._has("Shutdown") else 0
-        self._offset = self._get("Homing_Offset") if self._has("Homing_Offset") else 0
-        if self._family == "feetech":
-            self._offset = -self._offset       # present = actual - offset on Feetech
         self._min_limit = self._get("Min_Position_Limit")
         self._max_limit = self._get("Max_Position_Limit")
+        self._offset = rules.position_offset(self)
         self._goal = self._get("Goal_Position")
-        self._mode = self._operating_mode()
-        # speed cap and acceleration in ticks/s and ticks/s^2 (inf: no profile)
-        max_speed = spec.max_speed_ticks_s
-        accel = math.inf
-        if self._family == "dxl2":
-            limit = self._get("Velocity_Limit") or None
-            cap = max_speed if limit is None else min(max_speed, spec.velocity_to_ticks_s(limit))
-            time_based = bool(self._get("Drive_Mode") & 0x04)
-            velocity = self._get("Profile_Velocity")
-            acceleration = self._get("Profile_Acceleration")
-            if time_based:
-                speed = cap if self._timed_speed is None else min(cap, self._timed_speed)
-                if acceleration and velocity:
-                    accel = speed / (acceleration / 1000.0)
-            else:
-                speed = cap if velocity == 0 else min(cap, spec.velocity_to_ticks_s(velocity))
-                if acceleration:
-                    accel = acceleration * spec.acceleration_unit_deg_s2 * spec.ticks_per_rev / 360
-            self._goal_velocity = spec.velocity_to_ticks_s(self._get("Goal_Velocity"))
-        elif self._family == "dxl1":
-            units = self._get("Moving_Speed")
-            speed = max_speed if units == 0 else min(max_speed, spec.velocity_to_ticks_s(units))
-            # wheel mode: Moving_Speed bit 10 is the direction (1 = CW, decreasing)
-            magnitude = spec.velocity_to_ticks_s(units & 0x3FF)
-            self._goal_velocity = -magnitude if units & 0x400 else magnitude
-        else:
-            units = abs(self._get("Goal_Speed"))
-            speed = max_speed if units == 0 else min(max_speed, spec.velocity_to_ticks_s(units))
-            if self._get("Acceleration"):
-                accel = (self._get("Acceleration") * spec.acceleration_unit_deg_s2
-                         * spec.ticks_per_rev / 360)
-            self._goal_velocity = spec.velocity_to_ticks_s(self._get("Goal_Speed"))
-        self._speed = max(speed, 1e-9)
-        self._accel = accel
+        self._mode = rules.operating_mode(self)
+        motion = rules.motion(self)
+        self._speed = max(motion.speed_ticks_s, 1e-9)
+        self._accel = motion.accel_ticks_s2
+        self._goal_velocity = motion.goal_velocity_ticks_s
+        self._indirect = dict(rules.indirect_map(self))
 
-    def _operating_mode(self) -> str:
-        if self._family == "dxl2":
-            return {3: "position", 4: "extended", 1: "velocity"}.get(
-                self._get("Operating_Mode"), "hold")
-        if self._family == "dxl1":
-            wheel = self._min_limit == 0 and self._max_limit == 0
-            return "velocity" if wheel else "position"
-        return {0: "position", 1: "velocity"}.get(self._get("Operating_Mode"), "hold")
+    # -- what the family rules read and set -------------------------------------------------
+
+    def image_value(self, name: str) -> int:
+        """An item's value as the image holds it now (no motion update, no rules)."""
+        return self._get(name)
+
+    def store(self, name: str, value: int) -> None:
+        """Set an item in the image, nothing else (the rules' side effects)."""
+        self._set_raw(name, value)
+
+    @property
+    def mode(self) -> str:
+        """``"position"``, ``"extended"``, ``"velocity"`` or ``"hold"`` (see the rules)."""
+        return self._mode
+
+    @property
+    def position_limits(self) -> tuple[int, int]:
+        """(Min_Position_Limit, Max_Position_Limit) as the image holds them."""
+        return self._min_limit, self._max_limit
+
+    @property
+    def torque_register(self) -> int:
+        """Torque_Enable as stored (Feetech: 2 is damping)."""
+        return self._torque_reg
+
+    @property
+    def offset(self) -> float:
+        """Ticks added to the actual position to give the present position."""
+        return self._offset
+
+    @property
+    def actual(self) -> float:
+        """The shaft's position in ticks, before the offset."""
+        return self._raw
+
+    def stop(self) -> None:
+        """Drop the velocity at once (torque just enabled: the move starts from rest)."""
+        self._vel = 0.0
 
     # -- motion ----------------------------------------------------------------------------
 
     def _present(self) -> float:
-        return self._raw + self._offset
+        return self.rules.present_position(self, self._raw + self._offset)
 
     @property
     def torque(self) -> bool:
@@ -238,8 +227,7 @@ class SimServo:
             self._vel = 0.0
             return
         if self._mode == "velocity":
-            self._vel = self._goal_velocity
-            self._raw += self._vel * dt
+            self._turn(dt)
             return
         target = self._goal - self._offset
         if self._raw == target and self._vel == 0.0:
@@ -272,6 +260,19 @@ class SimServo:
                 break
             self._raw += moved
 
+    def _turn(self, dt: float) -> None:
+        """Wheel mode for ``dt`` seconds: toward the goal velocity at the acceleration."""
+        wanted = self._goal_velocity
+        if self._accel == math.inf or self._vel == wanted:
+            self._vel = wanted
+            self._raw += wanted * dt
+            return
+        change = wanted - self._vel
+        ramp_s = min(dt, abs(change) / self._accel)
+        start = self._vel
+        self._vel = start + math.copysign(self._accel * ramp_s, change)
+        self._raw += (start + self._vel) / 2.0 * ramp_s + self._vel * (dt - ramp_s)
+
     def _load(self) -> float:
         """A plausible load in 0.1 % (or mA): a little to hold, more to move, signed."""
         if not self.torque:
@@ -296,6 +297,7 @@ class SimServo:
             "Present_Temperature": lambda: self._temperature,
             "Registered_Instruction": lambda: 0 if self._pending is None else 1,
             "Hardware_Error_Status": lambda: self.fault_bits,
+            "Backup_Ready": lambda: 1 if self._backup is not None else 0,
         }
         items = []
         for name, value_of in compute.items():
@@ -316,10 +318,6 @@ class SimServo:
             if reg.address < end and reg.end > start:
                 value = max(low, min(high, round(value_of())))
                 memory[reg.address:reg.end] = reg.encode(value, order)
-
-    def _clamp_raw(self, name: str, value: int) -> int:
-        low, high = self._regs[name].value_range
-        return max(low, min(high, value))
 
     # -- faults ----------------------------------------------------------------------------
 
@@ -426,12 +424,15 @@ class SimServo:
         """Protocol 2.0 Clear: fold the position into one turn; False (refused) while moving."""
         if self.moving:
             return False
-        turn = self.spec.positions
-        folded = self._present() % turn
-        self._raw = folded - self._offset
-        self._set_raw("Goal_Position", round(folded))
+        self.fold_into_turn()
+        self._set_raw("Goal_Position", round(self._present()))
         self._configure()
         return True
+
+    def fold_into_turn(self) -> None:
+        """Move the shaft's count into the turn the present position reads in (no motion)."""
+        present = (self._raw + self._offset) % self.spec.positions
+        self._raw = present - self._offset
 
     @property
     def goal(self) -> int:
@@ -453,7 +454,19 @@ class SimServo:
         if address < 0 or length < 0 or address + length > len(self.memory):
             raise Refused("access", f"{address}+{length} outside the table")
         self._refresh(address, address + length)
-        return bytes(self.memory[address:address + length])
+        data = bytearray(self.memory[address:address + length])
+        if self._indirect:
+            for at in range(address, address + length):
+                target = self._indirect.get(at)
+                if target is not None:
+                    data[at - address] = self._indirect_byte(target)
+        return bytes(data)
+
+    def _indirect_byte(self, target: int) -> int:
+        if not 0 <= target < len(self.memory):
+            return 0
+        self._refresh(target, target + 1)
+        return self.memory[target]
 
     def read(self, name: str) -> int:
         """A register's value, decoded."""
@@ -471,10 +484,33 @@ class SimServo:
         reg = self.spec.register(name)
         self.write_bytes(reg.address, reg.encode(value, self.spec.byteorder))
 
+    def _segments(self, address: int, data: bytes) -> list[tuple[int, bytes]]:
+        """(address, bytes) runs a write really lands on: bytes written to an Indirect Data
+        item go to the address its Indirect Address names."""
+        if not self._indirect:
+            return [(address, data)]
+        runs: list[tuple[int, bytearray]] = []
+        for i, byte in enumerate(data):
+            target = self._indirect.get(address + i, address + i)
+            if runs and runs[-1][0] + len(runs[-1][1]) == target:
+                runs[-1][1].append(byte)
+            else:
+                runs.append((target, bytearray((byte,))))
+        return [(at, bytes(run)) for at, run in runs]
+
     def _check_write(self, address: int, data: bytes) -> list[tuple[Register, int]]:
-        spec = self.spec
         end = address + len(data)
         if not data or address < 0 or end > len(self.memory):
+            raise Refused("access", f"{address}+{len(data)} outside the table")
+        plan: list[tuple[Register, int]] = []
+        for at, run in self._segments(address, data):
+            plan += self._check_run(at, run)
+        return plan
+
+    def _check_run(self, address: int, data: bytes) -> list[tuple[Register, int]]:
+        spec, rules = self.spec, self.rules
+        end = address + len(data)
+        if address < 0 or end > len(self.memory):
             raise Refused("access", f"{address}+{len(data)} outside the table")
         plan: list[tuple[Register, int]] = []
         at = address
@@ -487,77 +523,23 @@ class SimServo:
             if not reg.writable:
                 raise Refused("access", f"{reg.name} is read-only")
             if at < self._eeprom_size:
-                if self._family == "dxl2" and self._torque_reg:
-                    raise Refused("access", f"{reg.name} is EEPROM and torque is on")
-                if self._family == "dxl1" and self._get("Lock"):
-                    raise Refused("locked", "EEPROM is locked until a power cycle")
-            value = reg.decode(data[at - address:reg.end - address], spec.byteorder) \
-                if self._family != "feetech" else self._decode_lenient(reg, data, at - address)
-            plan.append((reg, self._check_value(reg, value)))
+                rules.check_eeprom_write(self, reg)
+            value = rules.decode_write(self, reg, data[at - address:reg.end - address])
+            plan.append((reg, rules.check_value(self, reg, value)))
             at = reg.end
         return plan
 
-    def _decode_lenient(self, reg: Register, data: bytes, offset: int) -> int:
-        raw = int.from_bytes(data[offset:offset + reg.size], self.spec.byteorder)
-        if reg.encoding == "sign-magnitude":
-            # Feetech firmware ignores bits above the sign bit
-            raw &= (1 << (reg.sign_bit + 1)) - 1
-        return reg.from_raw(raw)
-
-    def _check_value(self, reg: Register, value: int) -> int:
-        family = self._family
-        if reg.name == "Goal_Position" and self._mode == "position":
-            low, high = self._min_limit, self._max_limit
-            if not low <= value <= high:
-                if family == "dxl2":
-                    raise Refused("limit", f"goal {value} outside {low}..{high}")
-                if family == "dxl1":
-                    raise Refused("angle", f"goal {value} outside {low}..{high}")
-                value = max(low, min(high, value))
-        if not reg.accepts(value):
-            if family == "feetech":
-                if reg.choices is not None:
-                    return self._get(reg.name)       # an unknown mode: ignored
-                low = reg.minimum if reg.minimum is not None else value
-                high = reg.maximum if reg.maximum is not None else value
-                return max(low, min(high, value))
-            raise Refused("range", f"{reg.name} = {value}")
-        return value
-
     def _apply(self, plan: list[tuple[Register, int]]) -> None:
-        spec = self.spec
-        eeprom_touched = False
-        goal_written = False
+        spec, rules = self.spec, self.rules
+        eeprom_before = bytes(self.memory[:self._eeprom_size])
+        names = set()
         for reg, value in plan:
-            name = reg.name
-            if name == "Torque_Enable":
-                if value == 128 and self._family == "feetech":
-                    # make the present position read 2048: present = actual - offset
-                    offset = round(self._raw) - spec.center_tick
-                    self._set_raw("Homing_Offset", max(-2047, min(2047, offset)))
-                    value = 0
-                    eeprom_touched = True
-                if value == 1 and self.shut_down:
-                    value = 0                        # forced off until a reboot
-                if value == 1 and not self.torque:
-                    # the servo drives to Goal_Position as it stands (a jump if the arm was moved)
-                    self._vel = 0.0
-            if name == "Operating_Mode" and value != self._get("Operating_Mode"):
-                # X series: a mode change resets the profile and the PWM goal
-                for item in ("Profile_Velocity", "Profile_Acceleration"):
-                    self._set_raw(item, 0)
-                self._set_raw("Goal_PWM", self._get("PWM_Limit"))
+            value = rules.on_write(self, reg, value)
             self.memory[reg.address:reg.end] = reg.encode(value, spec.byteorder)
-            if reg.address < self._eeprom_size:
-                eeprom_touched = True
-            if name == "Goal_Position":
-                goal_written = True
-        if eeprom_touched:
+            names.add(reg.name)
+        if self.memory[:self._eeprom_size] != eeprom_before:
             self._persist_eeprom()
-        if goal_written and self._family == "dxl2" and self._get("Drive_Mode") & 0x04:
-            total_ms = self._get("Profile_Velocity")
-            distance = abs(self._get("Goal_Position") - self._offset - self._raw)
-            self._timed_speed = distance / (total_ms / 1000.0) if total_ms else None
+        rules.after_write(self, names)
         self._configure()
         self._refresh_faults()
 
@@ -581,7 +563,7 @@ class SimServo:
         self._refresh_faults()
 
     def _persist_eeprom(self, force: bool = False) -> None:
-        if force or self._family != "feetech" or self._get("Lock") == 0:
+        if force or self.rules.eeprom_persists(self):
             self._persisted = bytes(self.memory[:self._eeprom_size])
 
     # -- registered writes ---------------------------------------------------------------------
@@ -639,6 +621,46 @@ class SimServo:
         self._latched = 0
         self._configure()
         self._power_on_ram()
+
+    def backup_parameters(self) -> bool:
+        """Keep a copy of the EEPROM for :meth:`restore_parameters` (Protocol 2.0 Control
+        Table Backup, Feetech parameter backup). False, and nothing kept, where EEPROM writes
+        would not persist now (Feetech with Lock = 1: the document says to unlock first)."""
+        if not self.rules.eeprom_persists(self):
+            return False
+        self._backup = bytes(self.memory[:self._eeprom_size])
+        return True
+
+    @property
+    def has_backup(self) -> bool:
+        return self._backup is not None
+
+    def restore_parameters(self, *, keep_id: bool = True) -> None:
+        """EEPROM back to the backup, or to the factory values when none was made (Feetech
+        parameter recovery: everything but the ID); in effect at once, persisted where EEPROM
+        writes persist now."""
+        self._advance()
+        servo_id = self._get("ID")
+        if self._backup is not None:
+            self.memory[:self._eeprom_size] = self._backup
+        else:
+            self._load_defaults(range(self._eeprom_size))
+        if keep_id:
+            self._set_raw("ID", servo_id)
+        self._persist_eeprom()
+        self._configure()
+        self._refresh_faults()
+
+    def calibrate_position(self, ticks: int | None = None) -> bool:
+        """Feetech position calibration: set the offset so that the present position reads
+        ``ticks`` (default: the centre tick). False where the model has no offset to set."""
+        self._advance()
+        target = self.spec.center_tick if ticks is None else int(ticks)
+        if not self.rules.calibrate_position(self, target):
+            return False
+        self._persist_eeprom()
+        self._configure()
+        return True
 
     def _clamp_goal(self, value: int) -> int:
         if self._mode != "position":

@@ -153,10 +153,11 @@ def test_feetech_status_byte_carries_hardware_errors(sts):
     bus.servo(1).inject_fault("overload")
     assert packet.read1ByteTxRx(port, 1, STS["Torque_Enable"]) == (0, 0, 0x20)
     assert packet.read1ByteTxRx(port, 1, STS["Hardware_Error_Status"]) == (0x20, 0, 0x20)
-    # reboot (0x08) exists on the servo though the SDK has no wrapper for it
+    # reboot (0x08) exists on the servo though the SDK has no wrapper for it; the Feetech
+    # protocol ("Restart instruction") documents no status frame for it
     port.ser.reset_input_buffer()
     port.ser.write(p1_packet(1, 0x08))
-    assert packet.rxPacket(port)[1] == 0
+    assert packet.rxPacket(port)[1] == ssdk.COMM_RX_TIMEOUT
     assert packet.read1ByteTxRx(port, 1, STS["Hardware_Error_Status"]) == (0, 0, 0)
 
 

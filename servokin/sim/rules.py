@@ -1,0 +1,355 @@
+"""What each servo family's firmware does with the same control-table image: one class per
+family, chosen from the model spec (``spec.family``), so :class:`~servokin.sim.servo.SimServo`
+holds the image, the clock and the motion, and asks its rules at each decision.
+
+The decisions, in the order a write meets them:
+
+* :meth:`FamilyRules.check_eeprom_write`: may the EEPROM be written now (X series: not while
+  the torque is on; AX: not once Lock is set; Feetech: always)?
+* :meth:`FamilyRules.decode_write`: the value the written bytes mean (Feetech firmware
+  ignores bits above an item's sign bit).
+* :meth:`FamilyRules.check_value`: refuse (an error code) or clamp (Feetech) a value outside
+  the item's range, a goal outside the position limits.
+* :meth:`FamilyRules.on_write`: the register-write hook, called for each item just before it
+  is stored, with the servo in its state before the write: side effects of an item (an X-series
+  mode change resets the profile) and the value actually stored (Feetech Torque_Enable 128).
+  A family that does more on some register (a watchdog, a homing-offset rule) overrides it and
+  calls ``super().on_write``.
+* :meth:`FamilyRules.after_write`: once a whole write is stored (time-based profiles).
+
+And when the servo moves or is read:
+
+* :meth:`FamilyRules.operating_mode`: ``"position"``, ``"extended"`` (multi-turn goals),
+  ``"velocity"`` (wheel) or ``"hold"`` (modes not simulated: current, PWM, step).
+* :meth:`FamilyRules.position_offset`: the position-offset hook, ``present = actual + offset``
+  in ticks (X series: + Homing_Offset; Feetech STS: - Homing_Offset).
+* :meth:`FamilyRules.motion`: speed cap, acceleration and wheel velocity from the image.
+* :meth:`FamilyRules.present_position`: what Present_Position reads for a position (Feetech
+  STS in wheel mode reads its single-turn encoder, 0..4095).
+* :meth:`FamilyRules.indirect_map`: Indirect Data address -> the address it stands for.
+* :meth:`FamilyRules.eeprom_persists`: whether EEPROM writes survive a power cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Mapping
+
+from ..servos import Register
+
+if TYPE_CHECKING:
+    from .servo import SimServo
+
+
+class Refused(Exception):
+    """The servo refuses an instruction; ``reason`` is one of :data:`REFUSALS`.
+
+    Internal to the simulator and the mock bus (they turn it into a protocol error or a
+    servokin error); it never reaches a user as such.
+    """
+
+    def __init__(self, reason: str, detail: str = "") -> None:
+        assert reason in REFUSALS, reason
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason = reason
+        self.detail = detail
+
+
+# Reasons a write or read is refused; the engines turn them into their protocol's error codes.
+REFUSALS = ("access", "length", "range", "limit", "angle", "locked")
+
+
+@dataclass(frozen=True)
+class Motion:
+    """How the servo moves, from its image: the speed cap of a move (ticks/s), the
+    acceleration (ticks/s^2; ``inf``: none) and the velocity in wheel mode (ticks/s, signed)."""
+
+    speed_ticks_s: float
+    accel_ticks_s2: float
+    goal_velocity_ticks_s: float
+
+
+class FamilyRules:
+    """The rules every family shares; a family overrides where its firmware differs."""
+
+    family = ""
+    #: the refusal of a goal outside the position limits (None: clamped into them)
+    limit_refusal: str | None = "limit"
+    #: refuse a value outside an item's range (False: clamp it, as Feetech firmware does)
+    refuses_range = True
+
+    # -- what a write meets ------------------------------------------------------------------
+
+    def check_eeprom_write(self, servo: SimServo, reg: Register) -> None:
+        """Raise :class:`Refused` when the EEPROM item ``reg`` may not be written now."""
+
+    def decode_write(self, servo: SimServo, reg: Register, data: bytes) -> int:
+        return reg.decode(data, servo.spec.byteorder)
+
+    def check_value(self, servo: SimServo, reg: Register, value: int) -> int:
+        """The value to store for ``value`` written to ``reg``; raises :class:`Refused`."""
+        if reg.name == "Goal_Position" and servo.mode == "position":
+            low, high = servo.position_limits
+            if not low <= value <= high:
+                if self.limit_refusal is not None:
+                    raise Refused(self.limit_refusal, f"goal {value} outside {low}..{high}")
+                value = max(low, min(high, value))
+        if reg.accepts(value):
+            return value
+        if self.refuses_range:
+            raise Refused("range", f"{reg.name} = {value}")
+        if reg.choices is not None:
+            return servo.image_value(reg.name)          # an unknown choice: ignored
+        low = reg.minimum if reg.minimum is not None else value
+        high = reg.maximum if reg.maximum is not None else value
+        return max(low, min(high, value))
+
+    def on_write(self, servo: SimServo, reg: Register, value: int) -> int:
+        """The register-write hook: side effects of storing ``value`` in ``reg``, and the
+        value actually stored."""
+        if reg.name == "Torque_Enable":
+            if value == 1 and servo.shut_down:
+                return 0                                 # forced off until a reboot
+            if value == 1 and not servo.torque:
+                # the servo drives to Goal_Position as it stands (a jump if the arm was moved)
+                servo.stop()
+        return value
+
+    def after_write(self, servo: SimServo, names: set[str]) -> None:
+        """Called once the items ``names`` of one write are stored."""
+
+    def eeprom_persists(self, servo: SimServo) -> bool:
+        return True
+
+    # -- what motion and reads ask ---------------------------------------------------------
+
+    def operating_mode(self, servo: SimServo) -> str:
+        return "position"
+
+    def position_offset(self, servo: SimServo) -> float:
+        """``present = actual + offset``, in ticks."""
+        return 0.0
+
+    def present_position(self, servo: SimServo, present: float) -> float:
+        return present
+
+    def motion(self, servo: SimServo) -> Motion:
+        raise NotImplementedError
+
+    def indirect_map(self, servo: SimServo) -> Mapping[int, int]:
+        return {}
+
+    def calibrate_position(self, servo: SimServo, target: int) -> bool:
+        """Set the offset so that the present position reads ``target``; False where the
+        family has no such instruction."""
+        return False
+
+
+def _capped(spec, units: int) -> float:
+    """A speed register (0 = no speed control) as ticks/s, capped at the no-load speed."""
+    top = spec.max_speed_ticks_s
+    return top if units == 0 else min(top, spec.velocity_to_ticks_s(units))
+
+
+class XSeriesRules(FamilyRules):
+    """DYNAMIXEL X series and MX(2.0) (ROBOTIS e-Manual, X-series control tables): EEPROM
+    locked while the torque is on (Access Error), values outside a range refused (Data Range
+    Error), goals outside Min/Max Position Limit refused in position mode (Data Limit Error);
+    Present Position = actual + Homing Offset; Operating Mode 3 position, 4 extended position,
+    1 velocity (0 current, 5 current-based position, 16 PWM: held still); a mode change sets
+    Profile Velocity/Acceleration to 0 and Goal PWM to PWM Limit; Drive Mode bit 2 makes the
+    profile time-based; Indirect Address N makes Indirect Data N read and write the item at
+    that address."""
+
+    family = "x"
+    _MODES = {3: "position", 4: "extended", 1: "velocity"}
+
+    def check_eeprom_write(self, servo: SimServo, reg: Register) -> None:
+        if servo.torque_register:
+            raise Refused("access", f"{reg.name} is EEPROM and torque is on")
+
+    def operating_mode(self, servo: SimServo) -> str:
+        return self._MODES.get(servo.image_value("Operating_Mode"), "hold")
+
+    def position_offset(self, servo: SimServo) -> float:
+        return servo.image_value("Homing_Offset")
+
+    def on_write(self, servo: SimServo, reg: Register, value: int) -> int:
+        if reg.name == "Operating_Mode" and value != servo.image_value("Operating_Mode"):
+            for item in ("Profile_Velocity", "Profile_Acceleration"):
+                servo.store(item, 0)
+            servo.store("Goal_PWM", servo.image_value("PWM_Limit"))
+        return super().on_write(servo, reg, value)
+
+    def after_write(self, servo: SimServo, names: set[str]) -> None:
+        if "Goal_Position" in names and servo.image_value("Drive_Mode") & 0x04:
+            total_ms = servo.image_value("Profile_Velocity")
+            distance = abs(servo.image_value("Goal_Position") - servo.offset - servo.actual)
+            servo.timed_speed = distance / (total_ms / 1000.0) if total_ms else None
+
+    def motion(self, servo: SimServo) -> Motion:
+        spec = servo.spec
+        limit = servo.image_value("Velocity_Limit") or None
+        cap = spec.max_speed_ticks_s
+        if limit is not None:
+            cap = min(cap, spec.velocity_to_ticks_s(limit))
+        velocity = servo.image_value("Profile_Velocity")
+        acceleration = servo.image_value("Profile_Acceleration")
+        accel = math.inf
+        if servo.image_value("Drive_Mode") & 0x04:
+            speed = cap if servo.timed_speed is None else min(cap, servo.timed_speed)
+            if acceleration and velocity:
+                accel = speed / (acceleration / 1000.0)
+        else:
+            speed = cap if velocity == 0 else min(cap, spec.velocity_to_ticks_s(velocity))
+            if acceleration:
+                accel = acceleration * spec.acceleration_unit_deg_s2 * spec.ticks_per_rev / 360
+        return Motion(speed, accel, spec.velocity_to_ticks_s(servo.image_value("Goal_Velocity")))
+
+    def indirect_map(self, servo: SimServo) -> Mapping[int, int]:
+        links = {}
+        for name, reg in servo.spec.registers.items():
+            if name.startswith("Indirect_Address_"):
+                data = servo.spec.register("Indirect_Data_" + name[len("Indirect_Address_"):])
+                target = servo.image_value(name)
+                if target != data.address:
+                    links[data.address] = target
+        return links
+
+
+class _JointWheelRules(FamilyRules):
+    """AX and XL-320: Moving Speed (0.111 rpm per unit, 0 = as fast as it goes) in joint mode;
+    in wheel mode bit 10 of Moving Speed is the direction (1 = CW, decreasing position)."""
+
+    def motion(self, servo: SimServo) -> Motion:
+        spec = servo.spec
+        units = servo.image_value("Moving_Speed")
+        magnitude = spec.velocity_to_ticks_s(units & 0x3FF)
+        return Motion(_capped(spec, units), math.inf,
+                      -magnitude if units & 0x400 else magnitude)
+
+
+class AxRules(_JointWheelRules):
+    """DYNAMIXEL AX (ROBOTIS e-Manual, AX-12A, and Protocol 1.0): no torque lock; Lock = 1
+    refuses EEPROM writes until a power cycle; a goal outside the angle limits sets the Angle
+    Limit error; other bad values the Range error; both angle limits 0 is wheel mode."""
+
+    family = "ax"
+    limit_refusal = "angle"
+
+    def check_eeprom_write(self, servo: SimServo, reg: Register) -> None:
+        if servo.image_value("Lock"):
+            raise Refused("locked", "EEPROM is locked until a power cycle")
+
+    def operating_mode(self, servo: SimServo) -> str:
+        return "velocity" if servo.position_limits == (0, 0) else "position"
+
+
+class Xl320Rules(_JointWheelRules):
+    """DYNAMIXEL XL-320 (ROBOTIS e-Manual, XL-320): Protocol 2.0 error codes; Control Mode 1
+    wheel, 2 joint; a goal outside CW/CCW Angle Limit refused (Data Limit Error). The e-Manual
+    does not say that the EEPROM is locked while the torque is on, so it is not."""
+
+    family = "xl320"
+
+    def operating_mode(self, servo: SimServo) -> str:
+        return "velocity" if servo.image_value("Operating_Mode") == 1 else "position"
+
+
+class StsRules(FamilyRules):
+    """Feetech STS/SMS (Feetech SMS/STS memory table): no error codes, so bad values are
+    clamped into the item's range and goals into the angle limits, unknown choices ignored;
+    EEPROM writes act at once but persist only while Lock = 0; Present Position = actual -
+    Homing Offset; Torque Enable 128 sets the offset that makes the present position read 2048;
+    Mode 0 position, 1 constant speed (wheel: Goal Speed in steps/s, bit 15 the direction,
+    ramped by Acceleration, capped at the no-load speed; Present Position reads the single-turn
+    encoder, 0..4095); modes 2 (PWM open loop) and 3 (step) are held still."""
+
+    family = "sts"
+    limit_refusal = None
+    refuses_range = False
+    _MODES = {0: "position", 1: "velocity"}
+
+    def decode_write(self, servo: SimServo, reg: Register, data: bytes) -> int:
+        raw = int.from_bytes(data, servo.spec.byteorder)
+        if reg.encoding == "sign-magnitude":
+            raw &= (1 << (reg.sign_bit + 1)) - 1       # bits above the sign bit are ignored
+        return reg.from_raw(raw)
+
+    def on_write(self, servo: SimServo, reg: Register, value: int) -> int:
+        if reg.name == "Operating_Mode" and servo.mode == "velocity" and value != 1:
+            servo.fold_into_turn()                  # the encoder never counted the turns
+        if reg.name == "Torque_Enable" and value == 128:
+            self.calibrate_position(servo, servo.spec.center_tick)
+            return 0
+        return super().on_write(servo, reg, value)
+
+    def calibrate_position(self, servo: SimServo, target: int) -> bool:
+        # present = actual - offset, the offset within its +-2047
+        offset = round(servo.actual) - target
+        servo.store("Homing_Offset", max(-2047, min(2047, offset)))
+        return True
+
+    def eeprom_persists(self, servo: SimServo) -> bool:
+        return servo.image_value("Lock") == 0
+
+    def operating_mode(self, servo: SimServo) -> str:
+        return self._MODES.get(servo.image_value("Operating_Mode"), "hold")
+
+    def position_offset(self, servo: SimServo) -> float:
+        return -servo.image_value("Homing_Offset")
+
+    def present_position(self, servo: SimServo, present: float) -> float:
+        if servo.mode == "velocity":
+            return present % servo.spec.positions
+        return present
+
+    def motion(self, servo: SimServo) -> Motion:
+        spec = servo.spec
+        goal_speed = servo.image_value("Goal_Speed")
+        accel = math.inf
+        units = servo.image_value("Acceleration")
+        if units:
+            accel = units * spec.acceleration_unit_deg_s2 * spec.ticks_per_rev / 360
+        wheel = math.copysign(_capped(spec, abs(goal_speed)), goal_speed) if goal_speed else 0.0
+        return Motion(_capped(spec, abs(goal_speed)), accel, wheel)
+
+
+class ScsRules(StsRules):
+    """Feetech SCS (SCSCL memory table): the STS rules, big-endian, without homing offset or
+    operating mode: both angle limits 0 is wheel mode (Goal Speed bit 15 the direction), and
+    the position is the potentiometer's (no wrap)."""
+
+    family = "scs"
+
+    def operating_mode(self, servo: SimServo) -> str:
+        return "velocity" if servo.position_limits == (0, 0) else "position"
+
+    def position_offset(self, servo: SimServo) -> float:
+        return 0.0
+
+    def present_position(self, servo: SimServo, present: float) -> float:
+        return present
+
+    def calibrate_position(self, servo: SimServo, target: int) -> bool:
+        return False
+
+    def motion(self, servo: SimServo) -> Motion:
+        spec = servo.spec
+        goal_speed = servo.image_value("Goal_Speed")
+        wheel = math.copysign(_capped(spec, abs(goal_speed)), goal_speed) if goal_speed else 0.0
+        return Motion(_capped(spec, abs(goal_speed)), math.inf, wheel)
+
+
+RULES: Mapping[str, type[FamilyRules]] = {
+    rules.family: rules for rules in (XSeriesRules, Xl320Rules, AxRules, StsRules, ScsRules)}
+
+
+def rules_for(spec) -> FamilyRules:
+    """The rules of ``spec``'s family."""
+    try:
+        return RULES[spec.family]()
+    except KeyError:
+        raise ValueError(f"{spec.name}: no simulator rules for family {spec.family!r}; "
+                         f"known: {', '.join(RULES)}") from None
