@@ -68,6 +68,12 @@ class _Engine:
     def extract(buffer: bytearray) -> list[Packet]:
         raise NotImplementedError
 
+    @property
+    def instruction_codes(self) -> frozenset[int]:
+        """The instruction codes this engine carries out (any other gets the protocol's
+        answer to an unknown instruction)."""
+        return frozenset(self._handlers)
+
     def execute(self, packet: Packet, bus) -> list[bytes]:
         raise NotImplementedError
 

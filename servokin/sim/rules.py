@@ -79,6 +79,9 @@ class FamilyRules:
     #: refuse a value outside an item's range (False: clamp it, as Feetech firmware does)
     refuses_range = True
 
+    def __init__(self, spec) -> None:
+        self.spec = spec
+
     # -- what a write meets ------------------------------------------------------------------
 
     def check_eeprom_write(self, servo: SimServo, reg: Register) -> None:
@@ -207,14 +210,23 @@ class XSeriesRules(FamilyRules):
                 accel = acceleration * spec.acceleration_unit_deg_s2 * spec.ticks_per_rev / 360
         return Motion(speed, accel, spec.velocity_to_ticks_s(servo.image_value("Goal_Velocity")))
 
-    def indirect_map(self, servo: SimServo) -> Mapping[int, int]:
-        links = {}
-        for name, reg in servo.spec.registers.items():
+    def __init__(self, spec) -> None:
+        super().__init__(spec)
+        # (Indirect Address N's address, Indirect Data N's address) for every N
+        pairs = []
+        for name, reg in spec.registers.items():
             if name.startswith("Indirect_Address_"):
-                data = servo.spec.register("Indirect_Data_" + name[len("Indirect_Address_"):])
-                target = servo.image_value(name)
-                if target != data.address:
-                    links[data.address] = target
+                data = spec.register("Indirect_Data_" + name[len("Indirect_Address_"):])
+                pairs.append((reg.address, data.address))
+        self._indirect_pairs = tuple(pairs)
+
+    def indirect_map(self, servo: SimServo) -> Mapping[int, int]:
+        memory = servo.memory
+        links = {}
+        for address, data in self._indirect_pairs:
+            target = memory[address] | memory[address + 1] << 8
+            if target != data:
+                links[data] = target
         return links
 
 
@@ -349,7 +361,7 @@ RULES: Mapping[str, type[FamilyRules]] = {
 def rules_for(spec) -> FamilyRules:
     """The rules of ``spec``'s family."""
     try:
-        return RULES[spec.family]()
+        return RULES[spec.family](spec)
     except KeyError:
         raise ValueError(f"{spec.name}: no simulator rules for family {spec.family!r}; "
                          f"known: {', '.join(RULES)}") from None

@@ -84,6 +84,7 @@ class SimServo:
         self._eeprom_size = spec.eeprom_size
         self.rules: FamilyRules = rules_for(spec)
         self.memory = bytearray(spec.memory_size)
+        self._defaults = self._factory_image()
         self._load_defaults(range(spec.memory_size))
         self._persisted = bytes(self.memory[:spec.eeprom_size])
         self._raw = float(spec.center_tick if position is None else position)
@@ -109,17 +110,28 @@ class SimServo:
 
     # -- construction helpers ----------------------------------------------------------------
 
-    def _load_defaults(self, addresses) -> None:
-        wanted = set(addresses)
-        for reg in self.spec.table:
-            if reg.address in wanted and reg.default is not None:
-                self.memory[reg.address:reg.end] = reg.encode(reg.default, self.spec.byteorder)
+    def _factory_image(self) -> tuple[bytes, tuple[Register, ...]]:
+        """The image of every default, and the items that have one."""
+        spec = self.spec
+        image = bytearray(spec.memory_size)
+        with_default = []
+        for reg in spec.table:
+            if reg.default is not None:
+                image[reg.address:reg.end] = reg.encode(reg.default, spec.byteorder)
+                with_default.append(reg)
         # Identity comes from the spec's fields, so a variant's number/firmware is what pings.
-        for name, value in (("Model_Number", self.spec.model_number),
-                            ("Firmware_Version", self.spec.firmware)):
-            reg = self._regs[name]
-            if reg.address in wanted:
-                self.memory[reg.address:reg.end] = reg.encode(value, self.spec.byteorder)
+        for name, value in (("Model_Number", spec.model_number),
+                            ("Firmware_Version", spec.firmware)):
+            reg = spec.register(name)
+            image[reg.address:reg.end] = reg.encode(value, spec.byteorder)
+        return bytes(image), tuple(with_default)
+
+    def _load_defaults(self, addresses: range) -> None:
+        image, with_default = self._defaults
+        memory = self.memory
+        for reg in with_default:
+            if reg.address in addresses:
+                memory[reg.address:reg.end] = image[reg.address:reg.end]
 
     def _power_on_ram(self) -> None:
         """RAM to its power-on state: defaults, goal = present position, torque off."""
