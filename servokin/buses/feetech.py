@@ -152,11 +152,11 @@ class FeetechBus(SdkBus):
         return True
 
     def _reboot(self, servo_id: int) -> None:
+        # Feetech's protocol ("Restart instruction") documents no status frame: the servo
+        # restarts (about 1.8 s) instead of answering, so nothing is waited for.
         def exchange(port):
             packet = [0, 0, servo_id, 2, _INST_REBOOT, 0]
-            _, result, error = self.packets.txRxPacket(port, packet)
-            _COMM.check(result, servo_id)
-            self._status(servo_id, error)
+            _COMM.check(self.packets.txPacket(port, packet), servo_id)
 
         self._guarded(servo_id, exchange)
 
