@@ -11,6 +11,7 @@ from __future__ import annotations
 import signal
 import sys
 
+from .. import servos
 from ..errors import PortError, UsageError
 from . import add_command
 
@@ -39,8 +40,10 @@ def register(subparsers, common) -> None:
                      help="servo ids, repeats allowed (1,1,1: new servos colliding); "
                           "default 1,2,3")
     bus.add_argument("--model", metavar="NAME", default=None,
-                     help="servo model, or one per id separated by commas: XL430-W250, "
-                          "XL330-M288, AX-12A, STS3215")
+                     help="servo model, or one per id separated by commas: "
+                          + "; ".join(f"{protocol}: " + ", ".join(
+                              spec.name for spec in servos.models_for(protocol))
+                              for protocol in servos.PROTOCOLS))
     bus.add_argument("--baud", metavar="B", default=None,
                      help="the servos' baud rate, or one per id, or 'factory'; "
                           "default 1000000")
