@@ -160,13 +160,16 @@ class XSeriesRules(FamilyRules):
     locked while the torque is on (Access Error), values outside a range refused (Data Range
     Error), goals outside Min/Max Position Limit refused in position mode (Data Limit Error);
     Present Position = actual + Homing Offset; Operating Mode 3 position, 4 extended position,
-    1 velocity (0 current, 5 current-based position, 16 PWM: held still); a mode change sets
+    5 current-based position (moves as 4), 1 velocity (0 current, 16 PWM: held still); a mode
+    change sets
     Profile Velocity/Acceleration to 0 and Goal PWM to PWM Limit; Drive Mode bit 2 makes the
     profile time-based; Indirect Address N makes Indirect Data N read and write the item at
     that address."""
 
     family = "x"
-    _MODES = {3: "position", 4: "extended", 1: "velocity"}
+    # 5, current-based position, moves as extended position does (the current limit on the
+    # torque is not simulated)
+    _MODES = {3: "position", 4: "extended", 5: "extended", 1: "velocity"}
 
     def check_eeprom_write(self, servo: SimServo, reg: Register) -> None:
         if servo.torque_register:
@@ -322,7 +325,7 @@ class StsRules(FamilyRules):
         goal_speed = servo.image_value("Goal_Speed")
         accel = math.inf
         units = servo.image_value("Acceleration")
-        if units:
+        if units and spec.acceleration_unit_deg_s2 is not None:
             accel = units * spec.acceleration_unit_deg_s2 * spec.ticks_per_rev / 360
         wheel = math.copysign(_capped(spec, abs(goal_speed)), goal_speed) if goal_speed else 0.0
         return Motion(_capped(spec, abs(goal_speed)), accel, wheel)
@@ -331,7 +334,8 @@ class StsRules(FamilyRules):
 class ScsRules(StsRules):
     """Feetech SCS (SCSCL memory table): the STS rules, big-endian, without homing offset or
     operating mode: both angle limits 0 is wheel mode (Goal Speed bit 15 the direction), and
-    the position is the potentiometer's (no wrap)."""
+    the position is the potentiometer's (no wrap). Its acceleration unit is not documented,
+    so Acceleration is stored but does not shape the motion."""
 
     family = "scs"
 
@@ -346,12 +350,6 @@ class ScsRules(StsRules):
 
     def calibrate_position(self, servo: SimServo, target: int) -> bool:
         return False
-
-    def motion(self, servo: SimServo) -> Motion:
-        spec = servo.spec
-        goal_speed = servo.image_value("Goal_Speed")
-        wheel = math.copysign(_capped(spec, abs(goal_speed)), goal_speed) if goal_speed else 0.0
-        return Motion(_capped(spec, abs(goal_speed)), math.inf, wheel)
 
 
 RULES: Mapping[str, type[FamilyRules]] = {
