@@ -119,6 +119,21 @@ class FeetechBus(SdkBus):
                 raise
         return undo
 
+    def _ping(self, servo_id: int) -> tuple[int, int | None]:
+        model_number, firmware = super()._ping(servo_id)
+        if firmware is not None:
+            return model_number, firmware
+        # The model number was read in the byte order of the model the bus expects at this
+        # id; a servo of the other byte order (an SCS among STS) reads with its bytes swapped.
+        swapped = int.from_bytes(model_number.to_bytes(2, "little"), "big")
+        try:
+            spec = tables.model_by_number(swapped, self.protocol)
+        except KeyError:
+            return model_number, firmware
+        if spec.byteorder == self.spec(servo_id).byteorder:
+            return model_number, firmware
+        return swapped, self._read_with(servo_id, spec, spec.register("Firmware_Version"))
+
     # -- status byte ------------------------------------------------------------------------
 
     def _status(self, servo_id: int, error: int) -> None:

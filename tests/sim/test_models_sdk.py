@@ -163,3 +163,15 @@ def test_the_driver_sets_the_byte_order_per_model(scs_end_restored):
     assert sim.servo(1).goal == 3100 and sim.servo(2).goal == 350
     assert bytes(sim.servo(2).memory[42:44]) == (350).to_bytes(2, "big")
     assert bytes(sim.servo(1).memory[42:44]) == (3100).to_bytes(2, "little")
+
+
+def test_a_ping_finds_an_scs0009_the_bus_was_not_told_of(scs_end_restored):
+    """Its model number reads byte-swapped (1029) in the STS byte order the bus assumes; the
+    driver recognises the swapped number as a big-endian model and reads it as one after."""
+    url = "sim://?protocol=feetech&ids=1,2&model=SCS0009,STS3215&position=300,3000"
+    with open_bus(url, "feetech") as bus:
+        info = bus.ping(1)
+        assert (info.model, info.model_number, info.firmware) == ("SCS0009", 1284, 3)
+        assert bus.spec(1) is tables.SCS0009
+        assert bus.read(1, "Present_Position") == 300
+        assert bus.ping(2).model == "STS3215" and bus.read(2, "Present_Position") == 3000
