@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Callable
+from typing import Callable, Iterable
 
 from ..servos import ModelSpec, Register
 from .rules import REFUSALS, FamilyRules, Refused, rules_for
@@ -126,9 +126,11 @@ class SimServo:
             image[reg.address:reg.end] = reg.encode(value, spec.byteorder)
         return bytes(image), tuple(with_default)
 
-    def _load_defaults(self, addresses: range) -> None:
+    def _load_defaults(self, addresses: Iterable[int]) -> None:
         image, with_default = self._defaults
         memory = self.memory
+        if not isinstance(addresses, range):
+            addresses = set(addresses)
         for reg in with_default:
             if reg.address in addresses:
                 memory[reg.address:reg.end] = image[reg.address:reg.end]

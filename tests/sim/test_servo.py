@@ -292,3 +292,11 @@ def test_velocity_mode_turns():
     servo.write("Torque_Enable", 1)
     clock.advance(1)
     assert servo.read("Present_Position") == pytest.approx(100 * 0.229 / 60 * 4096, abs=1)
+
+
+def test_power_cycle_brings_back_the_read_only_identity():
+    servo = xl430()
+    servo.poke("Model_Number", 5)
+    servo.poke("Firmware_Version", 1)
+    servo.power_cycle()
+    assert servo.read("Model_Number") == 1060 and servo.read("Firmware_Version") == 46
