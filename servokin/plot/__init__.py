@@ -585,5 +585,116 @@ def render_png(samples, arm_file, path, **options) -> Path:
         return plot.save(path)
 
 
-__all__ = ["LivePlot", "PlotError", "PlotUnavailableError", "missing_plot_packages",
+def run_walk(arm_file, walk_file, *, path_size=None, speed: float = 1.0, method: str = "ccd",
+             ball=None, frames: int | None = None, save_path=None, frames_dir=None,
+             show: bool = True, fps: float = DEFAULT_FPS, title: str = "servokin walk",
+             size: tuple[int, int] = (1000, 760), on_event=None,
+             ready_timeout_s: float = READY_TIMEOUT_S) -> dict:
+    """Run the walk view (:mod:`servokin.plot.walkrunner`) in its own process until it ends
+    (after ``frames`` frames, or when its window is closed) and return its ``done`` event:
+    ``{"summary": Walk.summary(), "frames_painted": n, "saved": [paths]}``.
+
+    ``show=False`` draws offscreen (no display needed; then ``frames`` is required).
+    ``on_event`` is called with every event (``stats`` once a second) from a reader thread.
+    Ctrl-C in the caller ends the walk view too (saving what was asked) and is re-raised.
+    Raises :class:`PlotError` when the process fails or a save fails.
+    """
+    require_plot()
+    if not show and frames is None:
+        raise PlotError("an offscreen walk needs a number of frames")
+    if show:
+        problem = display_problem()
+        if problem:
+            raise PlotError(problem, hint="run it offscreen with --frames N --save-plot FILE.png")
+    save = None if save_path is None else check_save_path(save_path)
+    command = [sys.executable, "-m", "servokin.plot.walkrunner", "--arm", _arm_path(arm_file),
+               "--walk", str(walk_file), "--speed", repr(float(speed)), "--method", method,
+               "--fps", repr(float(fps)), "--title", str(title),
+               "--size", f"{int(size[0])}x{int(size[1])}"]
+    if path_size is not None:
+        command += ["--path-size", repr(float(path_size[0])), repr(float(path_size[1]))]
+    if ball is not None:
+        command += ["--ball", ",".join(repr(float(v)) for v in ball)]
+    if frames is not None:
+        command += ["--frames", str(int(frames))]
+    if save is not None:
+        command += ["--save-plot", str(save)]
+    if frames_dir is not None:
+        command += ["--save-frames", str(Path(frames_dir).absolute())]
+    env = dict(os.environ)
+    if not show:
+        command.append("--hidden")
+        env["QT_QPA_PLATFORM"] = "offscreen"
+    package_root = str(Path(__file__).resolve().parents[2])
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
+    try:
+        process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                   stderr=subprocess.PIPE, env=env, close_fds=True)
+    except OSError as error:
+        raise PlotError(f"could not start the walk view: {error}") from None
+    errors: deque = deque(maxlen=STDERR_LINES)
+    result: dict = {"saved": [], "failed": None}
+
+    def read_stderr() -> None:
+        for raw in process.stderr:
+            errors.append(raw.decode("utf-8", "replace").rstrip())
+
+    def read_events() -> None:
+        for raw in process.stdout:
+            try:
+                event = json.loads(raw)
+            except ValueError:
+                continue
+            kind = event.get("event")
+            if kind == "saved":
+                if event.get("error"):
+                    result["failed"] = f"could not write {event['path']}: {event['error']}"
+                else:
+                    result["saved"].append(event["path"])
+            elif kind == "done":
+                result["summary"] = event["summary"]
+                result["frames_painted"] = event.get("frames_painted")
+            elif kind == "ready":
+                result["ready"] = True
+            if on_event is not None:
+                on_event(event)
+
+    threads = [threading.Thread(target=read_stderr, daemon=True),
+               threading.Thread(target=read_events, daemon=True)]
+    for thread in threads:
+        thread.start()
+    interrupted = False
+    try:
+        started = time.monotonic()
+        while process.poll() is None:
+            if not result.get("ready") and time.monotonic() - started > ready_timeout_s:
+                raise PlotError(f"the walk view did not start within {ready_timeout_s:g} s")
+            time.sleep(0.05)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        try:
+            process.stdin.close()           # end of file: the view saves, reports and quits
+        except OSError:
+            pass
+        try:
+            process.wait(SAVE_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        for thread in threads:
+            thread.join(2.0)
+    if interrupted:
+        raise KeyboardInterrupt
+    if result["failed"]:
+        raise PlotError(result["failed"])
+    if "summary" not in result:
+        lines = [line for line in errors if line.strip()]
+        raise PlotError("the walk view ended without finishing: "
+                        + (lines[-1] if lines else f"exit code {process.returncode}"))
+    return {"summary": result["summary"], "frames_painted": result.get("frames_painted"),
+            "saved": result["saved"]}
+
+
+__all__ = ["LivePlot", "run_walk", "PlotError", "PlotUnavailableError", "missing_plot_packages",
            "render_png", "require_plot", "check_save_path", "display_problem", "INSTALL_HINT"]

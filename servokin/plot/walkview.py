@@ -1,0 +1,297 @@
+"""The walk view (pyqtgraph on PySide6): the study's figure walking its rectangle, the ball, the
+hands' paths, in a view that turns and zooms. Imported only inside the plot process (and by the
+plot's tests).
+
+OpenGL (``pyqtgraph.opengl``) would need a GL context, which Qt's offscreen platform (tests,
+``--save-plot`` without a display) does not give; so the view is drawn with Qt's painter in
+the same orthographic projection as the live plot's turnable view (:class:`Camera`): every
+solid is projected, sorted far to near and painted in that order (the painter's algorithm), a
+cylinder as a thick line with round ends (what an orthographic cylinder looks like from the
+side), a sphere as a shaded disc, a box as its faces that look towards the camera. One item
+paints the whole scene, so a frame is one paint of one item, whatever the figure holds.
+
+Keys (the study's): arrow keys move the ball left/right and up/down, Page Up/Page Down away
+and nearer (in the figure's frame); 2 toggles CCD / the Jacobian; e is one reaching step;
+space stops or resumes reaching every frame; 1 shows or hides the figure; w a s d turn the
+view, z u zoom; p pauses the walk; Esc (or q) closes the window.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pyqtgraph as pg
+from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
+
+from ..workflows.walk import BALL_STEP
+from .figure import BOX_FACES, Box, Cylinder, Sphere, box_corners, walk_scene
+from .geometry import Camera
+
+BACKGROUND = "#ffffff"
+TURN_STEP_DEG = 5.0
+ZOOM_STEP = 1.25
+DEFAULT_SIZE = (1000, 760)
+LIGHT = np.array([0.35, 0.8, 0.5]) / np.linalg.norm([0.35, 0.8, 0.5])   # floor frame
+# The floor's frame as the camera's (forward, side, up) rows: the figure faces +z, its left is
+# +x, y is up; side = up x forward keeps the view from being a mirror image.
+FLOOR_BASIS = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+FIGURE_HEIGHT = 8.5
+
+
+def _shade(colour, factor: float) -> QtGui.QColor:
+    r, g, b = (max(0, min(255, int(c * factor))) for c in colour[:3])
+    return QtGui.QColor(r, g, b)
+
+
+class SceneItem(QtWidgets.QGraphicsObject):
+    """Paints one projected scene (set with :meth:`set_scene`) in a view box's coordinates."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._scene: dict = {"solids": [], "floor": None, "paths": [], "ball": None}
+        self._project = None
+        self._towards = np.array([0.0, 0.0, 1.0])
+        self._rect = QtCore.QRectF(-1e4, -1e4, 2e4, 2e4)
+
+    def set_scene(self, scene: dict, project, towards: np.ndarray) -> None:
+        self._scene, self._project, self._towards = scene, project, towards
+        self.update()
+
+    def boundingRect(self) -> QtCore.QRectF:
+        return self._rect
+
+    def paint(self, painter: QtGui.QPainter, option, widget=None) -> None:
+        if self._project is None:
+            return
+        painter.setRenderHint(QtGui.QPainter.RenderHint.Antialiasing, True)
+        scene = self._scene
+        if scene["floor"] is not None:
+            self._polyline(painter, scene["floor"])
+        towards = self._towards
+        order = sorted(scene["solids"], key=lambda s: float(_centre(s) @ towards))
+        for solid in order:
+            if isinstance(solid, Cylinder):
+                self._cylinder(painter, solid)
+            elif isinstance(solid, Sphere):
+                self._sphere(painter, solid)
+            elif isinstance(solid, Box):
+                self._box(painter, solid)
+        for path in scene["paths"]:
+            self._polyline(painter, path)
+
+    def _polyline(self, painter, line) -> None:
+        xy = self._project(line.points)
+        pen = QtGui.QPen(QtGui.QColor(*line.colour), line.width_px)
+        pen.setCosmetic(True)
+        painter.setPen(pen)
+        painter.setBrush(QtCore.Qt.BrushStyle.NoBrush)
+        painter.drawPolyline(QtGui.QPolygonF([QtCore.QPointF(x, y) for x, y in xy]))
+
+    def _cylinder(self, painter, c: Cylinder) -> None:
+        (x0, y0), (x1, y1) = self._project(np.vstack([c.start, c.end]))
+        axis = c.end - c.start
+        length = float(np.linalg.norm(axis))
+        # lit from LIGHT: a limb across the light is brighter than one along it
+        lit = 0.65 + 0.35 * math.sqrt(max(0.0, 1.0 - (float(axis @ LIGHT) / length) ** 2))
+        for width, factor in ((2 * c.radius, 0.7 * lit), (1.2 * c.radius, lit)):
+            pen = QtGui.QPen(_shade(c.colour, factor), width)
+            pen.setCapStyle(QtCore.Qt.PenCapStyle.RoundCap)
+            painter.setPen(pen)
+            painter.drawLine(QtCore.QPointF(x0, y0), QtCore.QPointF(x1, y1))
+
+    def _sphere(self, painter, s: Sphere) -> None:
+        (x, y), = self._project(s.center[None, :])
+        r = s.radius
+        gradient = QtGui.QRadialGradient(QtCore.QPointF(x - 0.35 * r, y + 0.35 * r), 1.3 * r)
+        gradient.setColorAt(0.0, _shade(s.colour, 1.25))
+        gradient.setColorAt(1.0, _shade(s.colour, 0.6))
+        painter.setPen(QtCore.Qt.PenStyle.NoPen)
+        painter.setBrush(QtGui.QBrush(gradient))
+        painter.drawEllipse(QtCore.QPointF(x, y), r, r)
+
+    def _box(self, painter, box: Box) -> None:
+        corners = box_corners(box)
+        xy = self._project(corners)
+        painter.setPen(QtGui.QPen(_shade(box.colour, 0.5), 0))
+        for indices, axis, sign in BOX_FACES:
+            normal = sign * box.half_axes[axis]
+            norm = float(np.linalg.norm(normal))
+            if norm == 0 or float(normal @ self._towards) <= 0:
+                continue                        # faces away from the camera
+            lit = 0.55 + 0.45 * max(0.0, float(normal @ LIGHT) / norm)
+            painter.setBrush(_shade(box.colour, lit))
+            painter.drawPolygon(QtGui.QPolygonF([QtCore.QPointF(*xy[i]) for i in indices]))
+
+
+def _centre(solid) -> np.ndarray:
+    if isinstance(solid, Cylinder):
+        return (solid.start + solid.end) / 2
+    return solid.center
+
+
+class WalkView(pg.GraphicsLayoutWidget):
+    """The walk of one :class:`~servokin.workflows.walk.Walk`. With ``fps`` the view steps the
+    walk and redraws on its own timer; without, :meth:`advance` steps it (headless runs)."""
+
+    window_closed = QtCore.Signal()
+
+    def __init__(self, walk, *, title: str = "servokin walk", size=DEFAULT_SIZE) -> None:
+        pg.setConfigOptions(background=BACKGROUND, foreground="#202020", antialias=True)
+        super().__init__(show=False, title=title)
+        self.walk = walk
+        self.title = title
+        self.camera = Camera(azimuth_deg=35.0, elevation_deg=25.0)
+        self.frames = 0           # frames painted
+        self.paint_s = 0.0
+        self.update_s = 0.0       # stepping the walk and building the scene
+        self.updates = 0
+        self.paused = False
+        self.resize(*size)
+        self.header = self.addLabel(title, row=0, col=0)
+        self.box = self.addViewBox(row=1, col=0, lockAspect=True, enableMouse=False)
+        self.box.setMenuEnabled(False)
+        self.item = SceneItem()
+        self.box.addItem(self.item)
+        self.status = self.addLabel("", row=2, col=0)
+        self.addLabel("keys: arrows, Page Up/Down move the ball; 2 CCD/Jacobian; e one step; "
+                      "space reaching on/off; 1 figure; w a s d turn, z u zoom; p pause; Esc "
+                      "quits", row=3, col=0, size="8pt")
+        width, depth = walk.width, walk.depth
+        self.center = np.array([0.0, FIGURE_HEIGHT / 2.5, 0.0])
+        self.radius = 0.55 * math.hypot(width + 4.0, depth + 4.0, FIGURE_HEIGHT)
+        self._timer = QtCore.QTimer(self)
+        self._timer.setTimerType(QtCore.Qt.TimerType.PreciseTimer)
+        self._timer.timeout.connect(self.advance)
+        self.redraw()
+
+    # -- driving ----------------------------------------------------------------------------
+
+    def start(self, fps: float) -> None:
+        """Step and redraw ``fps`` times a second (the study's frames)."""
+        self._timer.start(max(1, int(round(1000.0 / float(fps)))))
+
+    def stop(self) -> None:
+        self._timer.stop()
+
+    def advance(self, frames: int = 1) -> None:
+        started = time.perf_counter()
+        if not self.paused:
+            self.walk.step(frames)
+        self.redraw(timed=False)
+        self.update_s += time.perf_counter() - started
+        self.updates += 1
+
+    def redraw(self, timed: bool = True) -> None:
+        started = time.perf_counter()
+        self.item.set_scene(walk_scene(self.walk), self.project, self.towards())
+        half = self.radius / self.camera.zoom
+        self.box.setRange(xRange=(-half, half), yRange=(-half, half), padding=0)
+        self.status.setText(self.describe())
+        if timed:
+            self.update_s += time.perf_counter() - started
+
+    def describe(self) -> str:
+        w = self.walk
+        place = w.placement
+        start, end, fraction = w.skeleton_now
+        hand = w.active or "neither arm (the ball is out of reach)"
+        error = "" if w.active is None else f", {w.hand_error(w.active):.3f} away"
+        return (f"frame {w.frame}, timer {w.timer:g}: {start} -> {end} {fraction:.0%}; walked "
+                f"{w.distance:.2f} of {2 * (w.width + w.depth):g} (corner {place.corners}); "
+                f"{w.method}: {hand}{error}")
+
+    # -- projection -------------------------------------------------------------------------
+
+    def towards(self) -> np.ndarray:
+        return self.camera.screen_axes(FLOOR_BASIS)[2]
+
+    def project(self, points) -> np.ndarray:
+        """Shape (n, 2): view-box coordinates of floor-frame points of shape (n, 3)."""
+        return self.camera.project(points, FLOOR_BASIS, self.center)
+
+    def to_pixel(self, x: float, y: float) -> tuple[float, float]:
+        """Where view-box point (x, y) lands in this widget's pixels (those of :meth:`image`)."""
+        scene = self.box.mapViewToScene(QtCore.QPointF(float(x), float(y)))
+        point = self.mapFromScene(scene)
+        return point.x(), point.y()
+
+    def pixel_of(self, point) -> tuple[float, float]:
+        """Where a floor-frame point lands in this widget's pixels."""
+        (x, y), = self.project(np.asarray(point, dtype=float).reshape(1, 3))
+        return self.to_pixel(x, y)
+
+    def turn(self, d_azimuth_deg: float, d_elevation_deg: float = 0.0) -> None:
+        self.camera.turn(float(d_azimuth_deg), float(d_elevation_deg))
+        self.redraw()
+
+    def zoom(self, factor: float) -> None:
+        self.camera.scale(float(factor))
+        self.redraw()
+
+    # -- saving -----------------------------------------------------------------------------
+
+    def image(self) -> QtGui.QImage:
+        QtWidgets.QApplication.processEvents()
+        return self.grab().toImage()
+
+    def save_png(self, path) -> None:
+        """Write the view to a PNG, atomically (a temporary file beside it, then renamed)."""
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.{id(self):x}.tmp")
+        if not self.image().save(str(tmp), "PNG"):
+            tmp.unlink(missing_ok=True)
+            raise OSError(f"Qt could not write a PNG to {tmp}")
+        tmp.replace(path)
+
+    # -- Qt events --------------------------------------------------------------------------
+
+    def paintEvent(self, event) -> None:
+        started = time.perf_counter()
+        super().paintEvent(event)
+        self.paint_s += time.perf_counter() - started
+        self.frames += 1
+
+    def keyPressEvent(self, event) -> None:
+        key = event.key()
+        Key = QtCore.Qt.Key
+        w = self.walk
+        moves = {Key.Key_Left: (-BALL_STEP, 0, 0), Key.Key_Right: (BALL_STEP, 0, 0),
+                 Key.Key_Up: (0, BALL_STEP, 0), Key.Key_Down: (0, -BALL_STEP, 0),
+                 Key.Key_PageUp: (0, 0, BALL_STEP), Key.Key_PageDown: (0, 0, -BALL_STEP)}
+        text = event.text().lower()
+        if key in moves:
+            w.move_ball(*moves[key])
+        elif text == "2":
+            w.toggle_method()
+        elif text == "e":
+            w.one_step()
+        elif text == " ":
+            w.toggle_reaching()
+        elif text == "1":
+            w.toggle_figure()
+        elif text == "p":
+            self.paused = not self.paused
+        elif text in ("a", "d", "w", "s"):
+            self.camera.turn(*{"a": (-TURN_STEP_DEG, 0.0), "d": (TURN_STEP_DEG, 0.0),
+                               "w": (0.0, TURN_STEP_DEG), "s": (0.0, -TURN_STEP_DEG)}[text])
+        elif text in ("z", "u"):
+            self.camera.scale(ZOOM_STEP if text == "z" else 1.0 / ZOOM_STEP)
+        elif text == "q" or key == Key.Key_Escape:
+            self.close_window()
+            return
+        else:
+            super().keyPressEvent(event)
+            return
+        self.redraw()
+
+    def close_window(self) -> None:
+        if self.isVisible():
+            self.hide()
+        self.window_closed.emit()
+
+    def closeEvent(self, event) -> None:
+        event.ignore()
+        self.close_window()
