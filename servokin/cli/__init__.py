@@ -28,6 +28,7 @@ COMMAND_MODULES = (
     "servokin.cli.jog",
     "servokin.cli.calibrate",
     "servokin.cli.poses",
+    "servokin.cli.walk",
     "servokin.cli.plot",
     "servokin.cli.hardware",
     "servokin.cli.simport",

@@ -614,7 +614,7 @@ def run_walk(arm_file, walk_file, *, path_size=None, speed: float = 1.0, method:
     if path_size is not None:
         command += ["--path-size", repr(float(path_size[0])), repr(float(path_size[1]))]
     if ball is not None:
-        command += ["--ball", ",".join(repr(float(v)) for v in ball)]
+        command.append("--ball=" + ",".join(repr(float(v)) for v in ball))  # "=": may be -1
     if frames is not None:
         command += ["--frames", str(int(frames))]
     if save is not None:

@@ -14,8 +14,8 @@ LIMB_RADIUS = 0.2           # arm's units; the study's figure is 8 units tall
 LEG_RADIUS = 0.26
 JOINT_RADIUS = 0.24
 HEAD_RADIUS = 0.6
-HAND_RADIUS = 0.2
-BALL_RADIUS = 0.25
+HAND_RADIUS = 0.17
+BALL_RADIUS = 0.3
 TORSO_DEPTH = 0.7
 FOOT_WIDTH = 0.4
 FOOT_HEIGHT = 0.25
@@ -59,7 +59,7 @@ class Box:
 class Polyline:
     points: np.ndarray      # (n, 3)
     colour: tuple
-    width_px: float = 1.5
+    width_px: float = 1.0
     name: str = ""
 
 
@@ -156,7 +156,7 @@ def walk_scene(walk) -> dict:
     for hand, colour in (("left_hand", LEFT_PATH), ("right_hand", RIGHT_PATH)):
         trail = walk.trails[hand]
         if len(trail) > 1:
-            paths.append(Polyline(np.array(trail, dtype=float), colour, 1.5, hand))
+            paths.append(Polyline(np.array(trail, dtype=float), colour, 1.0, hand))
     floor = Polyline(walk.rectangle(), FLOOR, 2.0, "path")
     return {"solids": solids, "floor": floor, "paths": paths, "ball": ball}
 

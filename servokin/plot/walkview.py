@@ -47,89 +47,115 @@ def _shade(colour, factor: float) -> QtGui.QColor:
 
 
 class SceneItem(QtWidgets.QGraphicsObject):
-    """Paints one projected scene (set with :meth:`set_scene`) in a view box's coordinates."""
+    """Paints one scene in a view box's coordinates. :meth:`set_scene` projects it once (every
+    point through one matrix product) into ready-made Qt objects, sorted far to near; a paint
+    only hands those to the painter."""
 
     def __init__(self) -> None:
         super().__init__()
-        self._scene: dict = {"solids": [], "floor": None, "paths": [], "ball": None}
-        self._project = None
-        self._towards = np.array([0.0, 0.0, 1.0])
-        self._rect = QtCore.QRectF(-1e4, -1e4, 2e4, 2e4)
+        self._ops: list = []
+        self._rect = QtCore.QRectF(-1e3, -1e3, 2e3, 2e3)
 
     def set_scene(self, scene: dict, project, towards: np.ndarray) -> None:
-        self._scene, self._project, self._towards = scene, project, towards
+        solids = scene["solids"]
+        # Every point of the scene in one array, projected and depth-measured at once.
+        chunks = []
+        for solid in solids:
+            if isinstance(solid, Cylinder):
+                chunks.append(np.vstack([solid.start, solid.end]))
+            elif isinstance(solid, Sphere):
+                chunks.append(solid.center[None, :])
+            else:
+                chunks.append(box_corners(solid))
+        lines = ([scene["floor"]] if scene["floor"] is not None else []) + list(scene["paths"])
+        points = np.vstack(chunks + [line.points for line in lines]) if chunks or lines \
+            else np.zeros((0, 3))
+        xy = project(points)
+        depth = points @ towards
+        ops, at = [], 0
+        for solid, chunk in zip(solids, chunks):
+            n = len(chunk)
+            key = float(depth[at:at + n].mean())
+            if solid is scene["ball"]:
+                key -= 1e-3     # a little behind: a hand holding the ball is drawn over it
+            ops.append((key, self._solid_op(solid, xy[at:at + n], towards)))
+            at += n
+        ops.sort(key=lambda op: op[0])
+        line_ops = []
+        for line in lines:
+            n = len(line.points)
+            path = pg.arrayToQPath(xy[at:at + n, 0], xy[at:at + n, 1])
+            pen = QtGui.QPen(QtGui.QColor(*line.colour), line.width_px)
+            pen.setCosmetic(True)
+            line_ops.append(("path", pen, path))
+            at += n
+        # the floor under everything, the hands' paths over everything
+        self._ops = line_ops[:1] + [op for _, op in ops] + line_ops[1:]
         self.update()
+
+    @staticmethod
+    def _solid_op(solid, xy: np.ndarray, towards: np.ndarray):
+        if isinstance(solid, Cylinder):
+            axis = solid.end - solid.start
+            length = float(np.linalg.norm(axis))
+            # lit from LIGHT: a limb across the light is brighter than one along it
+            lit = 0.65 + 0.35 * math.sqrt(max(0.0, 1.0 - (float(axis @ LIGHT) / length) ** 2))
+            pens = []
+            for width, factor in ((2 * solid.radius, 0.7 * lit), (1.2 * solid.radius, lit)):
+                pen = QtGui.QPen(_shade(solid.colour, factor), width)
+                pen.setCapStyle(QtCore.Qt.PenCapStyle.RoundCap)
+                pens.append(pen)
+            return ("line", pens, QtCore.QPointF(*xy[0]), QtCore.QPointF(*xy[1]))
+        if isinstance(solid, Sphere):
+            x, y = xy[0]
+            r = solid.radius
+            gradient = QtGui.QRadialGradient(QtCore.QPointF(x - 0.35 * r, y + 0.35 * r), 1.3 * r)
+            gradient.setColorAt(0.0, _shade(solid.colour, 1.25))
+            gradient.setColorAt(1.0, _shade(solid.colour, 0.6))
+            return ("disc", QtGui.QBrush(gradient), QtCore.QPointF(x, y), r)
+        faces = []
+        for indices, axis, sign in BOX_FACES:
+            normal = sign * solid.half_axes[axis]
+            norm = float(np.linalg.norm(normal))
+            if norm == 0 or float(normal @ towards) <= 0:
+                continue                        # faces away from the camera
+            lit = 0.55 + 0.45 * max(0.0, float(normal @ LIGHT) / norm)
+            polygon = QtGui.QPolygonF([QtCore.QPointF(*xy[i]) for i in indices])
+            faces.append((_shade(solid.colour, lit), polygon))
+        return ("box", QtGui.QPen(_shade(solid.colour, 0.5), 0), faces)
 
     def boundingRect(self) -> QtCore.QRectF:
         return self._rect
 
     def paint(self, painter: QtGui.QPainter, option, widget=None) -> None:
-        if self._project is None:
-            return
-        painter.setRenderHint(QtGui.QPainter.RenderHint.Antialiasing, True)
-        scene = self._scene
-        if scene["floor"] is not None:
-            self._polyline(painter, scene["floor"])
-        towards = self._towards
-        order = sorted(scene["solids"], key=lambda s: float(_centre(s) @ towards))
-        for solid in order:
-            if isinstance(solid, Cylinder):
-                self._cylinder(painter, solid)
-            elif isinstance(solid, Sphere):
-                self._sphere(painter, solid)
-            elif isinstance(solid, Box):
-                self._box(painter, solid)
-        for path in scene["paths"]:
-            self._polyline(painter, path)
-
-    def _polyline(self, painter, line) -> None:
-        xy = self._project(line.points)
-        pen = QtGui.QPen(QtGui.QColor(*line.colour), line.width_px)
-        pen.setCosmetic(True)
-        painter.setPen(pen)
-        painter.setBrush(QtCore.Qt.BrushStyle.NoBrush)
-        painter.drawPolyline(QtGui.QPolygonF([QtCore.QPointF(x, y) for x, y in xy]))
-
-    def _cylinder(self, painter, c: Cylinder) -> None:
-        (x0, y0), (x1, y1) = self._project(np.vstack([c.start, c.end]))
-        axis = c.end - c.start
-        length = float(np.linalg.norm(axis))
-        # lit from LIGHT: a limb across the light is brighter than one along it
-        lit = 0.65 + 0.35 * math.sqrt(max(0.0, 1.0 - (float(axis @ LIGHT) / length) ** 2))
-        for width, factor in ((2 * c.radius, 0.7 * lit), (1.2 * c.radius, lit)):
-            pen = QtGui.QPen(_shade(c.colour, factor), width)
-            pen.setCapStyle(QtCore.Qt.PenCapStyle.RoundCap)
-            painter.setPen(pen)
-            painter.drawLine(QtCore.QPointF(x0, y0), QtCore.QPointF(x1, y1))
-
-    def _sphere(self, painter, s: Sphere) -> None:
-        (x, y), = self._project(s.center[None, :])
-        r = s.radius
-        gradient = QtGui.QRadialGradient(QtCore.QPointF(x - 0.35 * r, y + 0.35 * r), 1.3 * r)
-        gradient.setColorAt(0.0, _shade(s.colour, 1.25))
-        gradient.setColorAt(1.0, _shade(s.colour, 0.6))
-        painter.setPen(QtCore.Qt.PenStyle.NoPen)
-        painter.setBrush(QtGui.QBrush(gradient))
-        painter.drawEllipse(QtCore.QPointF(x, y), r, r)
-
-    def _box(self, painter, box: Box) -> None:
-        corners = box_corners(box)
-        xy = self._project(corners)
-        painter.setPen(QtGui.QPen(_shade(box.colour, 0.5), 0))
-        for indices, axis, sign in BOX_FACES:
-            normal = sign * box.half_axes[axis]
-            norm = float(np.linalg.norm(normal))
-            if norm == 0 or float(normal @ self._towards) <= 0:
-                continue                        # faces away from the camera
-            lit = 0.55 + 0.45 * max(0.0, float(normal @ LIGHT) / norm)
-            painter.setBrush(_shade(box.colour, lit))
-            painter.drawPolygon(QtGui.QPolygonF([QtCore.QPointF(*xy[i]) for i in indices]))
-
-
-def _centre(solid) -> np.ndarray:
-    if isinstance(solid, Cylinder):
-        return (solid.start + solid.end) / 2
-    return solid.center
+        no_pen = QtCore.Qt.PenStyle.NoPen
+        no_brush = QtCore.Qt.BrushStyle.NoBrush
+        antialias = QtGui.QPainter.RenderHint.Antialiasing
+        for op in self._ops:
+            kind = op[0]
+            if kind == "line":
+                painter.setRenderHint(antialias, True)
+                for pen in op[1]:
+                    painter.setPen(pen)
+                    painter.drawLine(op[2], op[3])
+            elif kind == "disc":
+                painter.setRenderHint(antialias, True)
+                painter.setPen(no_pen)
+                painter.setBrush(op[1])
+                painter.drawEllipse(op[2], op[3], op[3])
+            elif kind == "box":
+                painter.setRenderHint(antialias, True)
+                painter.setPen(op[1])
+                for brush, polygon in op[2]:
+                    painter.setBrush(brush)
+                    painter.drawPolygon(polygon)
+            else:
+                # one-pixel lines without antialiasing take Qt's fast path: the hands' paths
+                # hold thousands of points
+                painter.setRenderHint(antialias, False)
+                painter.setPen(op[1])
+                painter.setBrush(no_brush)
+                painter.drawPath(op[2])
 
 
 class WalkView(pg.GraphicsLayoutWidget):
@@ -161,7 +187,7 @@ class WalkView(pg.GraphicsLayoutWidget):
                       "quits", row=3, col=0, size="8pt")
         width, depth = walk.width, walk.depth
         self.center = np.array([0.0, FIGURE_HEIGHT / 2.5, 0.0])
-        self.radius = 0.55 * math.hypot(width + 4.0, depth + 4.0, FIGURE_HEIGHT)
+        self.radius = 0.42 * math.hypot(width + 4.0, depth + 4.0, FIGURE_HEIGHT)
         self._timer = QtCore.QTimer(self)
         self._timer.setTimerType(QtCore.Qt.TimerType.PreciseTimer)
         self._timer.timeout.connect(self.advance)
