@@ -154,7 +154,7 @@ def main(argv=None) -> int:
     pump_timer.start(5)
 
     stats = {"frames": 0, "updates": 0, "time": time.perf_counter(), "paint_s": 0.0,
-             "update_s": 0.0, "received": 0}
+             "update_s": 0.0, "received": 0, "paint_cpu_s": 0.0, "update_cpu_s": 0.0}
 
     def report() -> None:
         now = time.perf_counter()
@@ -165,14 +165,20 @@ def main(argv=None) -> int:
         paint_ms = 1000 * (view.paint_s - stats["paint_s"]) / frames if frames else None
         update_ms = 1000 * (view.update_s - stats["update_s"]) / updates if updates else None
         fps = frames / elapsed if elapsed > 0 else 0.0
+        paint_cpu_ms = (1000 * (view.paint_cpu_s - stats["paint_cpu_s"]) / frames if frames
+                        else None)
+        update_cpu_ms = (1000 * (view.update_cpu_s - stats["update_cpu_s"]) / updates
+                         if updates else None)
         events.send("stats", fps=round(fps, 2), samples_per_s=round(received / elapsed, 2),
                     frames=view.frames, updates=view.updates, received=view.history.received,
                     rejected=view.history.rejected, paint_ms=paint_ms, update_ms=update_ms,
+                    paint_cpu_ms=paint_cpu_ms, update_cpu_ms=update_cpu_ms,
                     window_open=window_open[0])
         stats.update(frames=view.frames, updates=view.updates, time=now, paint_s=view.paint_s,
-                     update_s=view.update_s, received=view.history.received)
+                     update_s=view.update_s, received=view.history.received,
+                     paint_cpu_s=view.paint_cpu_s, update_cpu_s=view.update_cpu_s)
         if window_open[0]:
-            view.set_status(f"{args.title}    {view.history.received} samples, "
+            view.set_status(f"{view.history.received} samples, "
                             f"{received / elapsed:.0f} per second; {fps:.0f} frames per "
                             f"second; last {args.window:g} s shown")
 

@@ -120,7 +120,7 @@ def main(argv=None) -> int:
     watch_timer.start(20)
 
     stats = {"frames": 0, "updates": 0, "time": time.perf_counter(), "paint_s": 0.0,
-             "update_s": 0.0}
+             "update_s": 0.0, "paint_cpu_s": 0.0, "update_cpu_s": 0.0}
 
     def report() -> None:
         now = time.perf_counter()
@@ -132,9 +132,14 @@ def main(argv=None) -> int:
                     paint_ms=1000 * (view.paint_s - stats["paint_s"]) / frames if frames
                     else None,
                     update_ms=1000 * (view.update_s - stats["update_s"]) / updates if updates
-                    else None)
+                    else None,
+                    paint_cpu_ms=1000 * (view.paint_cpu_s - stats["paint_cpu_s"]) / frames
+                    if frames else None,
+                    update_cpu_ms=1000 * (view.update_cpu_s - stats["update_cpu_s"]) / updates
+                    if updates else None)
         stats.update(frames=view.frames, updates=view.updates, time=now, paint_s=view.paint_s,
-                     update_s=view.update_s)
+                     update_s=view.update_s, paint_cpu_s=view.paint_cpu_s,
+                     update_cpu_s=view.update_cpu_s)
 
     stats_timer = QtCore.QTimer()
     stats_timer.timeout.connect(report)

@@ -172,6 +172,8 @@ class WalkView(pg.GraphicsLayoutWidget):
         self.camera = Camera(azimuth_deg=35.0, elevation_deg=25.0)
         self.frames = 0           # frames painted
         self.paint_s = 0.0
+        self.paint_cpu_s = 0.0        # the same in this thread's CPU time (load does not add)
+        self.update_cpu_s = 0.0
         self.update_s = 0.0       # stepping the walk and building the scene
         self.updates = 0
         self.paused = False
@@ -203,21 +205,23 @@ class WalkView(pg.GraphicsLayoutWidget):
         self._timer.stop()
 
     def advance(self, frames: int = 1) -> None:
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.thread_time()
         if not self.paused:
             self.walk.step(frames)
         self.redraw(timed=False)
         self.update_s += time.perf_counter() - started
+        self.update_cpu_s += time.thread_time() - cpu
         self.updates += 1
 
     def redraw(self, timed: bool = True) -> None:
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.thread_time()
         self.item.set_scene(walk_scene(self.walk), self.project, self.towards())
         half = self.radius / self.camera.zoom
         self.box.setRange(xRange=(-half, half), yRange=(-half, half), padding=0)
         self.status.setText(self.describe())
         if timed:
             self.update_s += time.perf_counter() - started
+            self.update_cpu_s += time.thread_time() - cpu
 
     def describe(self) -> str:
         w = self.walk
@@ -275,9 +279,10 @@ class WalkView(pg.GraphicsLayoutWidget):
     # -- Qt events --------------------------------------------------------------------------
 
     def paintEvent(self, event) -> None:
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.thread_time()
         super().paintEvent(event)
         self.paint_s += time.perf_counter() - started
+        self.paint_cpu_s += time.thread_time() - cpu
         self.frames += 1
 
     def keyPressEvent(self, event) -> None:

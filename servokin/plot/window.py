@@ -41,6 +41,8 @@ TIP_MARK_COLOUR = "#00a0a0"
 GRID_COLOUR = "#d8d8d8"
 
 CURVE_WIDTH = 1.0
+MIN_JOINT_SPAN_DEG = 2.0        # the joint panel's y range never narrows below this
+MIN_TIP_SPAN = 0.02             # nor the tip panel's, as a fraction of the arm's size
 TURN_STEP_DEG = 5.0
 ZOOM_STEP = 1.25
 DEFAULT_SIZE = (1400, 820)
@@ -51,11 +53,106 @@ def configure() -> None:
     pg.setConfigOptions(background=BACKGROUND, foreground=FOREGROUND, antialias=False)
 
 
+AXIS_STEPS = (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+
+def nice_ceiling(value: float) -> float:
+    """The smallest of AXIS_STEPS x 10^n that is at least ``value`` (at least 0.1)."""
+    value = max(float(value), 0.1)
+    exponent = math.floor(math.log10(value))
+    for step in AXIS_STEPS:
+        candidate = step * 10.0 ** exponent
+        if candidate >= value * (1 - 1e-12):
+            return candidate
+    return 10.0 ** (exponent + 1)
+
+
+def decimate(x: np.ndarray, y: np.ndarray, buckets: int) -> tuple[np.ndarray, np.ndarray]:
+    """At most about ``2 * buckets`` points that draw like ``(x, y)`` on a panel ``buckets``
+    pixels wide: each run of samples keeps its lowest and its highest point, in their order
+    (a peak is never lost); a run of NaN stays NaN (a gap). Fewer points pass unchanged."""
+    n = len(y)
+    per = n // buckets
+    if per < 3:
+        return x, y
+    whole = per * buckets
+    block = y[:whole].reshape(buckets, per)
+    missing = np.isnan(block)
+    low = np.where(missing, np.inf, block).argmin(axis=1)
+    high = np.where(missing, -np.inf, block).argmax(axis=1)
+    first = np.minimum(low, high)
+    second = np.maximum(low, high)
+    base = np.arange(buckets) * per
+    index = np.column_stack([base + first, base + second]).reshape(-1)
+    keep_x = np.concatenate([x[index], x[whole:]])
+    keep_y = np.concatenate([y[index], y[whole:]])
+    gaps = np.repeat(missing.all(axis=1), 2)
+    keep_y[:2 * buckets][gaps] = np.nan
+    return keep_x, keep_y
+
+
 def _pen(colour: str, width: float = 2.0, dashed: bool = False):
     pen = pg.mkPen(colour, width=width)
     if dashed:
         pen.setStyle(QtCore.Qt.PenStyle.DashLine)
     return pen
+
+
+class Markers(pg.GraphicsObject):
+    """Round markers (or crosses) of a fixed size in pixels at points in a view box's
+    coordinates: what ScatterPlotItem draws for a few points, without its per-point records."""
+
+    def __init__(self, size_px: float, pen, brush, *, cross: bool = False) -> None:
+        super().__init__()
+        self.size_px = float(size_px)
+        self.pen = QtGui.QPen(pen)
+        self.pen.setCosmetic(True)
+        self.brush = brush
+        self.cross = cross
+        self._points: list = []
+        self._rect = QtCore.QRectF()
+
+    def setData(self, x=(), y=()) -> None:
+        self.prepareGeometryChange()
+        self._points = [QtCore.QPointF(float(a), float(b)) for a, b in zip(x, y)]
+        if self._points:
+            xs = [p.x() for p in self._points]
+            ys = [p.y() for p in self._points]
+            self._rect = QtCore.QRectF(min(xs), min(ys), max(xs) - min(xs), max(ys) - min(ys))
+        else:
+            self._rect = QtCore.QRectF()
+        self.update()
+
+    def points(self) -> list[tuple[float, float]]:
+        return [(p.x(), p.y()) for p in self._points]
+
+    def boundingRect(self) -> QtCore.QRectF:
+        if not self._points:
+            return QtCore.QRectF()
+        # the markers reach size_px / 2 beyond their points, whatever the zoom
+        px, py = self.pixelSize()
+        pad_x, pad_y = self.size_px * (px or 0.0), self.size_px * (py or 0.0)
+        return self._rect.adjusted(-pad_x, -pad_y, pad_x, pad_y)
+
+    def paint(self, painter: QtGui.QPainter, option, widget=None) -> None:
+        if not self._points:
+            return
+        transform = painter.transform()
+        painter.resetTransform()
+        painter.setPen(self.pen)
+        half = self.size_px / 2
+        if self.cross:
+            for point in self._points:
+                at = transform.map(point)
+                painter.drawLine(QtCore.QPointF(at.x() - half, at.y() - half),
+                                 QtCore.QPointF(at.x() + half, at.y() + half))
+                painter.drawLine(QtCore.QPointF(at.x() - half, at.y() + half),
+                                 QtCore.QPointF(at.x() + half, at.y() - half))
+        else:
+            painter.setBrush(self.brush)
+            for point in self._points:
+                painter.drawEllipse(transform.map(point), half, half)
+        painter.setTransform(transform)
 
 
 class PlotView(pg.GraphicsLayoutWidget):
@@ -82,7 +179,9 @@ class PlotView(pg.GraphicsLayoutWidget):
         self.camera = Camera()
         self.units = arm.units
         self.frames = 0               # frames painted
-        self.paint_s = 0.0            # time spent painting them
+        self.paint_s = 0.0
+        self.paint_cpu_s = 0.0        # the same in this thread's CPU time (load does not add)
+        self.update_cpu_s = 0.0            # time spent painting them
         self.update_s = 0.0           # time spent preparing them (setData)
         self.updates = 0
         self._drawn_version = -1
@@ -90,6 +189,8 @@ class PlotView(pg.GraphicsLayoutWidget):
         self.live = True              # False: take samples in, draw only when forced (saves)
         self._pending: deque = deque()
         self._y_ranges: dict[str, tuple[float, float]] = {}
+        self._shown_s = None            # seconds the time axes show now
+        self._drawn_pose = None
         self.resize(*size)
         self._build()
         self._timer = QtCore.QTimer(self)
@@ -100,13 +201,20 @@ class PlotView(pg.GraphicsLayoutWidget):
     # -- layout ------------------------------------------------------------------------------
 
     def _build(self) -> None:
-        self.status = self.addLabel(self.title, row=0, col=0, colspan=3)
+        # The title and the running figures each have a cell of their own: in one label the
+        # title ran into the sample count.
+        self.title_label = self.addLabel(self.title, row=0, col=0, colspan=2, justify="left")
+        self.status = self.addLabel("", row=0, col=2, justify="right", size="8pt")
         units = self.units
         self.plots = {}
 
         joints = self.addPlot(row=1, col=0, title="joint angles: target (dashed), achieved")
         joints.setLabel("left", "angle", units="°")
+        # pyqtgraph scales an axis with units by an SI prefix: a still arm's range of a few
+        # millidegrees read "angle (n°)". Degrees are degrees.
+        joints.getAxis("left").enableAutoSIPrefix(False)
         joints.setLabel("bottom", "time (0 = newest sample)", units="s")
+        joints.getAxis("bottom").enableAutoSIPrefix(False)  # a short run in s, not ms
         self._time_plot(joints)
         legend = joints.addLegend(offset=(5, 5), labelTextSize="8pt")
         self.goal_curves, self.present_curves = [], []
@@ -120,7 +228,9 @@ class PlotView(pg.GraphicsLayoutWidget):
         tip = self.addPlot(row=2, col=0, title=f"tip {self.history.tip}: target (dashed), "
                                                 "achieved")
         tip.setLabel("left", "position", units=units if units not in ("unit", "") else None)
+        tip.getAxis("left").enableAutoSIPrefix(False)       # "mm" must not become "kmm"
         tip.setLabel("bottom", "time (0 = newest sample)", units="s")
+        tip.getAxis("bottom").enableAutoSIPrefix(False)
         self._time_plot(tip)
         tip_legend = tip.addLegend(offset=(5, 5), labelTextSize="8pt")
         tip_legend.setBrush(pg.mkBrush(255, 255, 255, 200))
@@ -150,12 +260,12 @@ class PlotView(pg.GraphicsLayoutWidget):
         turn_view.hideAxis("bottom")
         turn_view.setMouseEnabled(x=False, y=False)
         self._arm_view(turn_view, None, None)
-        self.grid_item = pg.PlotDataItem(pen=_pen(GRID_COLOUR, 1), connect="pairs")
+        self.grid_item = pg.PlotCurveItem(pen=_pen(GRID_COLOUR, 1), connect="pairs")
         turn_view.addItem(self.grid_item)
         self.grid_item.setZValue(-10)
         self.axis_items = []
         for k in range(3):
-            item = pg.PlotDataItem(pen=_pen(TIP_COLOURS[k], 2))
+            item = pg.PlotCurveItem(pen=_pen(TIP_COLOURS[k], 2))
             item.setZValue(-5)
             turn_view.addItem(item)
             self.axis_items.append(item)
@@ -172,9 +282,15 @@ class PlotView(pg.GraphicsLayoutWidget):
     @staticmethod
     def _grid_below(plot) -> None:
         """pyqtgraph's axes draw their grid lines above the data; one-pixel curves running
-        along a grid line would vanish under it. Put the axes (and so the grid) below."""
+        along a grid line would vanish under it. Put the axes (and so the grid) below.
+
+        Each axis (its ticks, labels and grid lines) is kept as a pixmap of the screen: it
+        changes only with its range, and replaying its drawing every frame cost about a third
+        of the window's paint time."""
         for side in ("left", "bottom", "right", "top"):
-            plot.getAxis(side).setZValue(-1000)
+            axis = plot.getAxis(side)
+            axis.setZValue(-1000)
+            axis.setCacheMode(QtWidgets.QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
     def _time_plot(self, plot) -> None:
         plot.showGrid(x=True, y=True, alpha=0.25)
@@ -191,9 +307,13 @@ class PlotView(pg.GraphicsLayoutWidget):
     def _curve(self, plot, colour: str, *, dashed: bool = False, name: str | None = None):
         # One pixel wide: Qt's raster engine draws a 1-pixel ("cosmetic") line on a fast path;
         # a 2-pixel curve took about twice the paint time of everything else on the window.
-        curve = plot.plot(pen=_pen(colour, CURVE_WIDTH, dashed), name=name, connect="finite")
-        curve.setClipToView(True)
-        curve.setDownsampling(auto=True, method="peak")
+        # A bare PlotCurveItem: the samples come already cut to the window and thinned to the
+        # panel's width (decimate), so PlotDataItem's clipping and downsampling, which cost
+        # more per frame than the drawing, have nothing left to do.
+        curve = pg.PlotCurveItem(pen=_pen(colour, CURVE_WIDTH, dashed), connect="finite")
+        plot.addItem(curve)
+        if name is not None and plot.legend is not None:
+            plot.legend.addItem(curve, name)
         return curve
 
     def _arm_view(self, plot, x_span, y_span) -> None:
@@ -206,16 +326,17 @@ class PlotView(pg.GraphicsLayoutWidget):
             plot.setRange(xRange=x_span, yRange=y_span, padding=0)
 
     def _arm_items(self, plot) -> dict:
+        # PlotCurveItem and Markers rather than PlotDataItem and ScatterPlotItem: these are
+        # set every frame, and pyqtgraph's general items spent more time taking the few
+        # points in than Qt took to draw them.
         items = {
-            "body": pg.PlotDataItem(pen=_pen(BODY_COLOUR, 2), connect="pairs"),
-            "goal": pg.PlotDataItem(pen=_pen(GOAL_ARM_COLOUR, 2, dashed=True), connect="pairs"),
-            "arm": pg.PlotDataItem(pen=_pen(ARM_COLOUR, 4), connect="pairs"),
-            "joints": pg.ScatterPlotItem(size=9, pen=_pen(ARM_COLOUR, 1),
-                                         brush=pg.mkBrush(BACKGROUND)),
-            "tip": pg.ScatterPlotItem(size=11, pen=_pen(TIP_MARK_COLOUR, 1),
-                                      brush=pg.mkBrush(TIP_MARK_COLOUR)),
-            "target": pg.ScatterPlotItem(size=16, symbol="x", pen=_pen(TARGET_COLOUR, 1),
-                                         brush=pg.mkBrush(TARGET_COLOUR)),
+            "body": pg.PlotCurveItem(pen=_pen(BODY_COLOUR, 2), connect="pairs"),
+            "goal": pg.PlotCurveItem(pen=_pen(GOAL_ARM_COLOUR, 2, dashed=True),
+                                     connect="pairs"),
+            "arm": pg.PlotCurveItem(pen=_pen(ARM_COLOUR, 4), connect="pairs"),
+            "joints": Markers(9, _pen(ARM_COLOUR, 1), pg.mkBrush(BACKGROUND)),
+            "tip": Markers(11, _pen(TIP_MARK_COLOUR, 1), pg.mkBrush(TIP_MARK_COLOUR)),
+            "target": Markers(16, _pen(TARGET_COLOUR, 4), None, cross=True),
         }
         for z, item in enumerate(items.values()):
             item.setZValue(z)
@@ -275,14 +396,22 @@ class PlotView(pg.GraphicsLayoutWidget):
             return False
         if not force and self.history.version == self._drawn_version and not self._camera_dirty:
             return False
-        started = time.perf_counter()
-        if force or self.history.version != self._drawn_version:
+        started, cpu = time.perf_counter(), time.thread_time()
+        changed = force or self.history.version != self._drawn_version
+        if changed:
             self._draw_curves()
-            self._draw_arm(("side", "top"))
-        self._draw_arm(("turn",))
+        pose = self._pose_key()
+        if force or pose != self._drawn_pose:
+            self._draw_arm(("side", "top", "turn"))
+        elif self._camera_dirty:
+            self._draw_arm(("turn",))
+        if force or self._camera_dirty:
+            self._draw_turn_frame()     # the floor and the triad move only with the camera
+        self._drawn_pose = pose
         self._drawn_version = self.history.version
         self._camera_dirty = False
         self.update_s += time.perf_counter() - started
+        self.update_cpu_s += time.thread_time() - cpu
         self.updates += 1
         return True
 
@@ -290,16 +419,31 @@ class PlotView(pg.GraphicsLayoutWidget):
         h = self.history
         rows = h.visible()
         t = h.time[rows] - h.latest_time
+        self._fit_x(float(-t[0]) if len(t) else 0.0, exact=not self.live)
+        buckets = max(16, int(self.panel_rect("joints").width()))
         for k in range(h.joint_count):
-            self.goal_curves[k].setData(t, h.goal[rows, k])
-            self.present_curves[k].setData(t, h.present[rows, k])
+            self.goal_curves[k].setData(*decimate(t, h.goal[rows, k], buckets))
+            self.present_curves[k].setData(*decimate(t, h.present[rows, k], buckets))
         for k in range(3):
-            self.target_curves[k].setData(t, h.target_tip[rows, k])
-            self.achieved_curves[k].setData(t, h.achieved_tip[rows, k])
-        self._fit_y("joints", (h.goal[rows], h.present[rows]))
-        self._fit_y("tip", (h.target_tip[rows], h.achieved_tip[rows]))
+            self.target_curves[k].setData(*decimate(t, h.target_tip[rows, k], buckets))
+            self.achieved_curves[k].setData(*decimate(t, h.achieved_tip[rows, k], buckets))
+        self._fit_y("joints", (h.goal[rows], h.present[rows]), MIN_JOINT_SPAN_DEG)
+        self._fit_y("tip", (h.target_tip[rows], h.achieved_tip[rows]),
+                    MIN_TIP_SPAN * self.bounds.radius)
 
-    def _fit_y(self, name: str, arrays) -> None:
+    def _fit_x(self, span_s: float, exact: bool = False) -> None:
+        """Show the seconds there are, up to the window: a 3 s run fills the panel instead of
+        the right 30 % of a 10 s axis. Live, the span grows in steps (AXIS_STEPS x 10^n s),
+        so the axis is laid out again only a few times as a run lengthens; a plot drawn only
+        to be saved (``exact``) shows exactly the seconds there are."""
+        shown = min(self.history.window_s,
+                    max(span_s, 1e-3) if exact else nice_ceiling(span_s))
+        if shown != self._shown_s:
+            self._shown_s = shown
+            for name in ("joints", "tip"):
+                self.plots[name].setXRange(-shown, 0.0, padding=0)
+
+    def _fit_y(self, name: str, arrays, min_span: float) -> None:
         """Keep the data inside the y range; change the range only when the data leave it or
         shrink to under a third of it (a range that changed every frame would re-lay out the
         axis every frame)."""
@@ -312,7 +456,11 @@ class PlotView(pg.GraphicsLayoutWidget):
         if low is None:
             return
         current = self._y_ranges.get(name)
-        span = max(high - low, 1e-6 * max(abs(high), abs(low), 1.0), 1e-9)
+        # a still arm gets a range of min_span around it, not ticks of 1e-07 degrees
+        if high - low < min_span:
+            middle = (high + low) / 2
+            low, high = middle - min_span / 2, middle + min_span / 2
+        span = high - low
         if current is not None:
             c_low, c_high = current
             if c_low <= low and high <= c_high and span > (c_high - c_low) / 3:
@@ -364,8 +512,12 @@ class PlotView(pg.GraphicsLayoutWidget):
             else:
                 x, y = self._screen(view, target)
                 items["target"].setData(x=x, y=y)
-        if "turn" in views:
-            self._draw_turn_frame()
+
+    def _pose_key(self) -> tuple:
+        """What the arm views show: when it has not changed, they are not set again."""
+        h = self.history
+        return tuple(None if a is None else tuple(a)
+                     for a in (h.last_present, h.last_goal, h.last_target))
 
     def _draw_turn_frame(self) -> None:
         grid, triad = self._grid
@@ -398,6 +550,9 @@ class PlotView(pg.GraphicsLayoutWidget):
 
     def image(self) -> QtGui.QImage:
         """The window as it is drawn now (works offscreen and when hidden)."""
+        if not self.live:
+            h = self.history
+            self.set_status(f"{h.received} samples over {h.latest_time:.1f} s")
         self.refresh(force=True)
         QtWidgets.QApplication.processEvents()
         return self.grab().toImage()
@@ -418,9 +573,10 @@ class PlotView(pg.GraphicsLayoutWidget):
     # -- Qt events ---------------------------------------------------------------------------
 
     def paintEvent(self, event) -> None:
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.thread_time()
         super().paintEvent(event)
         self.paint_s += time.perf_counter() - started
+        self.paint_cpu_s += time.thread_time() - cpu
         self.frames += 1
 
     def keyPressEvent(self, event) -> None:
