@@ -11,6 +11,12 @@
 3. The control loop: ``ArmController.move_joints`` on the mock bus (``mock://``, the
    simulated servos) run unpaced, so its loop rate is what the loop can do, with and
    without the plot attached as an observer.
+4. The walk view (``servokin walk``'s window, offscreen): its frames per second alone, then
+   the plot's and the walk view's while both run at once (the plot fed as in 1).
+
+Frames per second count frames really painted. Beside the wall time of a frame's paint and
+preparation, the figures give their CPU time (the drawing thread's own): on a loaded machine
+the wall time grows with the load, the CPU time much less.
 
 Figures vary with the machine and its load; run it on an idle machine for a fair number.
 """
@@ -34,10 +40,13 @@ from servokin.controller import ArmController, Sample  # noqa: E402
 from servokin.calibration import load_calibration  # noqa: E402
 from servokin.cli.session import mock_options  # noqa: E402
 from servokin.kinematics import load_arm  # noqa: E402
-from servokin.plot import LivePlot  # noqa: E402
+from servokin.plot import LivePlot, run_walk  # noqa: E402
 
 ARM = "calibration/thesis-arm.toml"
 CALIBRATION = "calibration/thesis-arm-xl430.toml"
+HUMAN = str(ROOT / "calibration/human.toml")
+WALK = str(ROOT / "calibration/human-walk.keyframes.toml")
+WALK_FPS = 60.0
 
 
 def percentile(values, q: float) -> float:
@@ -79,13 +88,43 @@ def paced_stream(plot, arm, seconds: float, rate_hz: float):
                 stats.get("fps") is not None and now - start > 1.5:
             if not fps or fps[-1][0] != stats.get("frames"):
                 fps.append((stats.get("frames"), stats["fps"], stats.get("paint_ms"),
-                            stats.get("update_ms"), stats.get("samples_per_s")))
+                            stats.get("update_ms"), stats.get("samples_per_s"),
+                            stats.get("paint_cpu_ms"), stats.get("update_cpu_ms")))
             last_report = stats
         next_tick += period
         pause = next_tick - time.perf_counter()
         if pause > 0:
             time.sleep(pause)
     return costs, ticks / (time.perf_counter() - start), fps
+
+
+def median_of(reports, key):
+    values = [r[key] for r in reports if r.get(key) is not None]
+    return statistics.median(values) if values else float("nan")
+
+
+def report_frames(what: str, reports) -> None:
+    """Print the median and lowest frames per second and the per-frame costs of stats events."""
+    values = [r["fps"] for r in reports]
+    print(f"   {what}: frames per second median {statistics.median(values):.1f}, lowest "
+          f"{min(values):.1f} ({len(values)} reports, one a second)")
+    print(f"   {what}: paint {median_of(reports, 'paint_ms'):.2f} ms + prepare "
+          f"{median_of(reports, 'update_ms'):.2f} ms per frame (wall, median); CPU "
+          f"{median_of(reports, 'paint_cpu_ms'):.2f} + "
+          f"{median_of(reports, 'update_cpu_ms'):.2f} ms")
+
+
+def walk_view(seconds: float, stats: list, done: dict | None = None) -> dict:
+    """Run the walk view (offscreen, live timer) for about ``seconds``; collect its stats."""
+    def on_event(event):
+        if event.get("event") == "stats":
+            stats.append(event)
+
+    result = run_walk(HUMAN, WALK, frames=int(seconds * WALK_FPS), show=True, fps=WALK_FPS,
+                      on_event=on_event)
+    if done is not None:
+        done.update(result)
+    return result
 
 
 def controller_loop_rate(arm, calibration, observers, moves: int = 6) -> tuple[float, int]:
@@ -127,14 +166,9 @@ def main() -> int:
         final = plot.stats()
         print(f"\n1. drawing, {args.rate:g} Hz stream for {args.seconds:g} s")
         if fps:
-            values = [f for _, f, _, _, _ in fps]
-            paints = [p for _, _, p, _, _ in fps if p is not None]
-            updates = [u for _, _, _, u, _ in fps if u is not None]
-            print(f"   frames per second: median {statistics.median(values):.1f}, "
-                  f"lowest {min(values):.1f} (one report a second, {len(values)} reports)")
-            if paints:
-                print(f"   paint {statistics.median(paints):.2f} ms, prepare (setData) "
-                      f"{statistics.median(updates):.2f} ms per frame (median)")
+            report_frames("the plot", [dict(zip(("frames", "fps", "paint_ms", "update_ms",
+                                                 "samples_per_s", "paint_cpu_ms",
+                                                 "update_cpu_ms"), row)) for row in fps])
         print(f"   samples received by the plot: {final.get('received')} of "
               f"{final['sent']} sent; dropped {final['dropped']}")
         wall = [w for w, _ in costs]
@@ -183,6 +217,33 @@ def main() -> int:
               f"second): {plot.dropped - dropped_before}")
     finally:
         plot.close()
+
+    print(f"\n4. the walk view (human.toml walking, the left hand reaching; {WALK_FPS:g} frames "
+          f"per second asked, offscreen)")
+    alone: list = []
+    walk_view(args.seconds + 2.0, alone)
+    if alone[1:]:
+        report_frames("walk view alone", alone[1:])     # the first second includes start-up
+    import threading
+
+    both: list = []
+    done: dict = {}
+    thread = threading.Thread(target=walk_view, args=(args.seconds + 4.0, both, done))
+    thread.start()
+    time.sleep(2.0)                     # the walk view's start-up
+    plot = LivePlot.start(ARM, title="bench", show=True)
+    try:
+        _, _, fps = paced_stream(plot, arm, args.seconds, args.rate)
+    finally:
+        plot.close()
+    thread.join()
+    print(f"   at once, load average {os.getloadavg()[0]:.1f}:")
+    if fps:
+        report_frames("the plot", [dict(zip(("frames", "fps", "paint_ms", "update_ms",
+                                             "samples_per_s", "paint_cpu_ms", "update_cpu_ms"),
+                                            row)) for row in fps])
+    if both[3:]:
+        report_frames("walk view", both[3:])
     return 0
 
 

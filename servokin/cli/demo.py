@@ -144,7 +144,11 @@ MAX_DEMO_TARGETS = 100_000  # about an hour of moves on the simulated arm
 
 def run_demo(args) -> int:
     from ..workflows.demo import ball_path, run_demo as drive, summarise
+    from .walk import figure_arm, run_figure_demo
 
+    figure = figure_arm(args)       # human.toml: the walking figure's own demo, no servos
+    if figure is not None:
+        return run_figure_demo(args, figure)
     solvers = _solvers(args.solvers)
     if args.targets < 3:
         raise UsageError(f"--targets: the loop needs at least 3 targets, not {args.targets}")

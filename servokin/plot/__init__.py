@@ -586,7 +586,8 @@ def render_png(samples, arm_file, path, **options) -> Path:
 
 
 def run_walk(arm_file, walk_file, *, path_size=None, speed: float = 1.0, method: str = "ccd",
-             ball=None, frames: int | None = None, save_path=None, frames_dir=None,
+             ball=None, ball_path=None, hold_frames: int | None = None,
+             frames: int | None = None, save_path=None, frames_dir=None,
              show: bool = True, fps: float = DEFAULT_FPS, title: str = "servokin walk",
              size: tuple[int, int] = (1000, 760), on_event=None,
              ready_timeout_s: float = READY_TIMEOUT_S) -> dict:
@@ -594,6 +595,7 @@ def run_walk(arm_file, walk_file, *, path_size=None, speed: float = 1.0, method:
     (after ``frames`` frames, or when its window is closed) and return its ``done`` event:
     ``{"summary": Walk.summary(), "frames_painted": n, "saved": [paths]}``.
 
+    ``ball_path`` (figure-frame points, each held ``hold_frames`` frames): the demo's ball.
     ``show=False`` draws offscreen (no display needed; then ``frames`` is required).
     ``on_event`` is called with every event (``stats`` once a second) from a reader thread.
     Ctrl-C in the caller ends the walk view too (saving what was asked) and is re-raised.
@@ -615,6 +617,11 @@ def run_walk(arm_file, walk_file, *, path_size=None, speed: float = 1.0, method:
         command += ["--path-size", repr(float(path_size[0])), repr(float(path_size[1]))]
     if ball is not None:
         command.append("--ball=" + ",".join(repr(float(v)) for v in ball))  # "=": may be -1
+    if ball_path is not None:
+        command.append("--ball-path=" + ";".join(",".join(repr(float(v)) for v in point)
+                                                 for point in ball_path))
+    if hold_frames is not None:
+        command += ["--hold", str(int(hold_frames))]
     if frames is not None:
         command += ["--frames", str(int(frames))]
     if save is not None:

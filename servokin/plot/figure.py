@@ -16,6 +16,7 @@ JOINT_RADIUS = 0.24
 HEAD_RADIUS = 0.6
 HAND_RADIUS = 0.17
 BALL_RADIUS = 0.3
+TARGET_RADIUS = 0.09
 TORSO_DEPTH = 0.7
 FOOT_WIDTH = 0.4
 FOOT_HEIGHT = 0.25
@@ -157,6 +158,15 @@ def walk_scene(walk) -> dict:
         trail = walk.trails[hand]
         if len(trail) > 1:
             paths.append(Polyline(np.array(trail, dtype=float), colour, 1.0, hand))
+    if walk.ball_path is not None:
+        # the demo's targets where they are now (they travel with the figure), each in the
+        # colour of the hand that takes it
+        colours = {"left_hand": LEFT_PATH, "right_hand": RIGHT_PATH}
+        points = walk.to_world(walk.ball_path)
+        for k, (point, hand) in enumerate(zip(points, walk.target_hands)):
+            if k != walk.target_index:
+                solids.append(Sphere(point, TARGET_RADIUS, colours.get(hand, FLOOR),
+                                     f"target {k + 1}"))
     floor = Polyline(walk.rectangle(), FLOOR, 2.0, "path")
     return {"solids": solids, "floor": floor, "paths": paths, "ball": ball}
 

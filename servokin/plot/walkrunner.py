@@ -29,6 +29,8 @@ def _parse(argv):
     parser.add_argument("--speed", type=float, default=1.0)
     parser.add_argument("--method", default="ccd")
     parser.add_argument("--ball", default=None, help="x,y,z in the figure's frame")
+    parser.add_argument("--ball-path", default=None, help="x,y,z;x,y,z;... (figure frame)")
+    parser.add_argument("--hold", type=int, default=60, help="frames at each target")
     parser.add_argument("--frames", type=int, default=None)
     parser.add_argument("--save-plot", default=None)
     parser.add_argument("--save-frames", default=None)
@@ -68,8 +70,11 @@ def main(argv=None) -> int:
     arm = load_arm(args.arm)
     skeletons, names = load_skeletons(arm, args.walk)
     ball = DEFAULT_BALL if args.ball is None else tuple(float(v) for v in args.ball.split(","))
+    path = None if args.ball_path is None else [
+        tuple(float(v) for v in point.split(",")) for point in args.ball_path.split(";")]
     walk = Walk(arm, skeletons, skeleton_names=names, speed=args.speed, method=args.method,
-                path_size=args.path_size or DEFAULT_PATH_SIZE, ball=ball)
+                path_size=args.path_size or DEFAULT_PATH_SIZE, ball=ball, ball_path=path,
+                hold_frames=args.hold)
     width, _, height = args.size.partition("x")
     view = WalkView(walk, title=args.title, size=(int(width), int(height)))
     view.show()
@@ -148,13 +153,14 @@ def main(argv=None) -> int:
     events.send("ready", pid=os.getpid(), shown=not args.hidden, platform=app.platformName())
     if args.hidden and args.frames is not None:
         # Headless: as fast as the frames can be stepped (and saved), no timer.
-        for _ in range(args.frames):
+        if not args.save_frames:
+            walk.step(args.frames)      # nothing to draw in between: only the last frame
+        for _ in range(args.frames if args.save_frames else 0):
             if stdin_ended.is_set():
                 break
             view.advance()
-            if args.save_frames:
-                if not save(frame_file(args.save_frames, walk.frame), "frame"):
-                    break
+            if not save(frame_file(args.save_frames, walk.frame), "frame"):
+                break
         finish()
         return 0
     view.start(args.fps)

@@ -46,6 +46,11 @@ BALL_STEP = 0.1                 # how far one key press moves the ball
 TRAIL_LENGTH = 4000             # hand positions kept for the paths drawn
 MAX_SPEED = 100.0
 STALL_PROGRESS = 1e-6           # a reaching step that gains less than this has stalled
+DEMO_HOLD_FRAMES = 60           # frames the demo's ball stays at each target
+# The demo's ball: a loop in front of the chest, wide enough to leave each hand's side.
+DEMO_CENTRE = (0.0, 5.3, 1.9)
+DEMO_HALF_WIDTH = 2.1
+DEMO_HALF_HEIGHT = 0.45
 
 
 def is_figure(arm) -> bool:
@@ -158,10 +163,15 @@ class Walk:
     ball : (x, y, z), optional
         In the figure's frame; default in front of the left shoulder. None: no ball.
     method : "ccd" or "jacobian"
+    ball_path : sequence of (x, y, z), optional
+        Targets the ball takes in turn, each for ``hold_frames`` frames (figure frame), the
+        last one kept; the demo's ball. Overrides ``ball``.
+    hold_frames : int
     """
 
     def __init__(self, arm, skeletons, *, path_size=DEFAULT_PATH_SIZE, speed: float = 1.0,
-                 ball=DEFAULT_BALL, method: str = "ccd", skeleton_names=None) -> None:
+                 ball=DEFAULT_BALL, method: str = "ccd", skeleton_names=None,
+                 ball_path=None, hold_frames: int = DEMO_HOLD_FRAMES) -> None:
         if not is_figure(arm):
             raise ConfigError("the walk needs a whole figure with the end effectors "
                               + ", ".join(FIGURE_TIPS), path=arm.path, field="tips")
@@ -183,6 +193,18 @@ class Walk:
         self.width, self.depth = width, depth
         self.speed = speed
         self.method = method
+        self.ball_path = None if ball_path is None else np.array(ball_path, dtype=float)
+        if self.ball_path is not None:
+            if self.ball_path.ndim != 2 or self.ball_path.shape[1] != 3 or \
+                    not len(self.ball_path) or not np.all(np.isfinite(self.ball_path)):
+                raise UsageError("the ball's path must be finite (x, y, z) points")
+            ball = self.ball_path[0]
+        self.target_hands: tuple = ()          # which hand takes each target of the path
+        if self.ball_path is not None:
+            self.target_hands = tuple(pick_hand(arm, tuple(p)) for p in self.ball_path)
+        self.hold_frames = int(hold_frames)
+        if self.hold_frames < 1:
+            raise UsageError(f"each target must be held at least 1 frame, not {hold_frames}")
         self.ball = None if ball is None else np.array(ball, dtype=float)
         self.figure_shown = True
         self.reaching = True
@@ -225,7 +247,17 @@ class Walk:
             self.timer += TIMER_STEP * self.speed
             self._update()
 
+    @property
+    def target_index(self) -> int:
+        """Which target of ``ball_path`` the ball is at (0 without a path)."""
+        if self.ball_path is None:
+            return 0
+        # frames 1..hold are the first target's (frame 0 too: the start)
+        return min(max(self.frame - 1, 0) // self.hold_frames, len(self.ball_path) - 1)
+
     def _update(self) -> None:
+        if self.ball_path is not None:
+            self.ball = self.ball_path[self.target_index].copy()
         self.pose_deg = pose_at(self.timer, self.skeletons)
         self._placement = self.placement
         self._rotation = heading_matrix(self._placement.heading_deg)
@@ -353,3 +385,86 @@ class Walk:
             "hand_error": {h: (None if self.ball is None else round(self.hand_error(h), 6))
                            for h in HANDS},
         }
+
+
+# -- the demo: the ball crosses from one arm's workspace into the other's ------------------------
+
+def crossing_path(count: int) -> list[tuple[float, float, float]]:
+    """``count`` targets (figure frame) on a loop in front of the chest that takes the ball
+    from the left hand's side to the right hand's and back: x = w cos t, y = c + h sin 2t."""
+    if count < 2:
+        raise ValueError(f"the demo's ball needs at least 2 targets, not {count}")
+    cx, cy, cz = DEMO_CENTRE
+    points = []
+    for k in range(count):
+        t = 2.0 * math.pi * k / count
+        points.append((cx + DEMO_HALF_WIDTH * math.cos(t),
+                       cy + DEMO_HALF_HEIGHT * math.sin(2.0 * t), cz))
+    return points
+
+
+@dataclass(frozen=True)
+class FigureRow:
+    """One solver's answer for one of the demo's targets, and what the animation did."""
+
+    index: int                      # target number, from 1
+    target: tuple[float, float, float]
+    hand: str | None                # the arm that took the target (None: out of reach)
+    solver: str
+    iterations: int
+    error: float                    # the solver's residual, in the arm's units
+    converged: bool
+    solve_s: float
+    held_error: float               # hand to ball after the hold frames of stepwise reaching
+
+    @property
+    def achieved_error(self) -> float:
+        return self.held_error
+
+    def to_json(self) -> dict:
+        return {"type": "row", "index": self.index, "target": list(self.target),
+                "hand": self.hand, "solver": self.solver, "iterations": self.iterations,
+                "error": self.error, "converged": self.converged,
+                "time_ms": round(self.solve_s * 1e3, 4), "held_error": self.held_error}
+
+
+def figure_demo(walk: Walk, solvers: Sequence[str] = METHODS, *, on_row=None,
+                timer=None, tol: float | None = None, max_iter: int | None = None,
+                gain: float | None = None) -> list[FigureRow]:
+    """Run a walk that has a ``ball_path`` through all its targets: at each target the hand
+    whose workspace holds it is picked, each solver solves it in full from the pose the
+    figure has when the ball arrives (for the comparison), then the figure walks on for
+    ``hold_frames`` while that hand reaches step by step (``walk.method``). One row per
+    (target, solver)."""
+    import time
+
+    from ..kinematics import solve
+
+    if walk.ball_path is None:
+        raise ValueError("the figure demo needs a walk with a ball_path")
+    timer = timer or time.perf_counter
+    rows: list[FigureRow] = []
+    arm = walk.arm
+    for index in range(len(walk.ball_path)):
+        target = tuple(float(v) for v in walk.ball_path[index])
+        start = list(np.radians(walk.pose_deg))
+        hand = pick_hand(arm, target)
+        answers = []
+        for solver in solvers:
+            if hand is None:
+                answers.append((solver, 0, math.inf, False, 0.0))
+                continue
+            t0 = timer()
+            result = solve(arm, target, tip=hand, start_rad=start, solver=solver, tol=tol,
+                           max_iter=max_iter, gain=gain, best_effort=True)
+            answers.append((solver, result.iterations, float(result.error),
+                            bool(result.converged), timer() - t0))
+        walk.step(walk.hold_frames)
+        held = math.inf if hand is None else walk.hand_error(hand)
+        for solver, iterations, error, converged, solve_s in answers:
+            row = FigureRow(index + 1, target, hand, solver, iterations, error, converged,
+                            solve_s, held)
+            rows.append(row)
+            if on_row is not None:
+                on_row(row)
+    return rows
