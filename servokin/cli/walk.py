@@ -162,6 +162,14 @@ def run(args) -> int:
     else:
         from ..plot import run_walk
 
+        if args.frames is None:
+            from ..plot import PlotError, display_problem, require_plot
+
+            require_plot()
+            problem = display_problem()
+            if problem:
+                raise PlotError(problem, hint="run it without a window: servokin walk "
+                                              "--frames 1200 --save-plot walk.png")
         if args.frames is None and not args.json:
             print(f"servokin walk: {arm.name} on the {walk.width:g} x {walk.depth:g} "
                   f"rectangle; Esc in the window (or Ctrl-C) ends it", file=sys.stderr,
@@ -193,7 +201,8 @@ def describe(summary: dict, units: str) -> str:
     lines = [
         f"walked  {s['frames']} frames (timer {s['timer']:g}, +{5 * s['speed']:g} a frame): "
         f"{s['distance']:.3f} {units} of the {s['path_size'][0]:g} x {s['path_size'][1]:g} "
-        f"rectangle ({perimeter:g} round), {s['corners']} corners turned",
+        f"rectangle ({perimeter:g} round), {s['corners']} corner"
+        f"{'' if s['corners'] == 1 else 's'} turned",
         f"now at  {fmt_point(s['position'], 3)} facing {_facing(s['heading_deg'])}; pose "
         f"{skeleton['from']} -> {skeleton['to']} {100 * skeleton['fraction']:.0f} %",
     ]

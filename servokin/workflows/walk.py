@@ -268,7 +268,7 @@ class Walk:
         fk = self.fk()
         for hand in HANDS:
             self.trails[hand].append(tuple(self.to_world(fk.tips[hand])[0]))
-        if self.active is not None:
+        if self.active is not None and self.frame > 0:
             self.reach_frames[self.active] += 1
 
     # -- reaching ---------------------------------------------------------------------------
