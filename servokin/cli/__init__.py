@@ -48,6 +48,7 @@ examples:
   servokin ik 2.0 5.5 2.0 --json      joint angles that put the hand at (2.0, 5.5, 2.0)
   servokin move 2.0 5.5 2.0           move the (simulated) arm's hand there
   servokin jog                        drive the hand with the keyboard
+  servokin walk                       the study's whole figure walks; its hands reach
   servokin ports                      which serial adapter is yours (real hardware)
   servokin --port /dev/ttyUSB0 doctor what is wrong with a real arm's bus
   servokin COMMAND --help             what a command does, with an example

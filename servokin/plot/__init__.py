@@ -100,6 +100,17 @@ def display_problem() -> str | None:
     return "there is no display to show the plot window on (DISPLAY is not set)"
 
 
+def _child_env(show: bool) -> dict:
+    """The environment of a plot process: offscreen when nothing is shown, and this very
+    servokin on its path, wherever it was imported from."""
+    env = dict(os.environ)
+    if not show:
+        env["QT_QPA_PLATFORM"] = "offscreen"
+    package_root = str(Path(__file__).resolve().parents[2])
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
+    return env
+
+
 def _arm_path(arm_file) -> str:
     from ..resources import resolve
 
@@ -188,14 +199,9 @@ class LivePlot:
             command += ["--joint-names", ",".join(str(n) for n in joint_names)]
         if tip:
             command += ["--tip", str(tip)]
-        env = dict(os.environ)
         if not show:
             command.append("--hidden")
-            env["QT_QPA_PLATFORM"] = "offscreen"
-        # The plot process must find this very servokin, wherever it was imported from.
-        package_root = str(Path(__file__).resolve().parents[2])
-        env["PYTHONPATH"] = os.pathsep.join(
-            p for p in (package_root, env.get("PYTHONPATH")) if p)
+        env = _child_env(show)
         try:
             process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                        stderr=subprocess.PIPE, env=env, close_fds=True)
@@ -628,12 +634,9 @@ def run_walk(arm_file, walk_file, *, path_size=None, speed: float = 1.0, method:
         command += ["--save-plot", str(save)]
     if frames_dir is not None:
         command += ["--save-frames", str(Path(frames_dir).absolute())]
-    env = dict(os.environ)
     if not show:
         command.append("--hidden")
-        env["QT_QPA_PLATFORM"] = "offscreen"
-    package_root = str(Path(__file__).resolve().parents[2])
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
+    env = _child_env(show)
     try:
         process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                    stderr=subprocess.PIPE, env=env, close_fds=True)

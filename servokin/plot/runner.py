@@ -60,8 +60,9 @@ class _Events:
                 self.broken = True
 
 
-def main(argv=None) -> int:
-    args = _parse(argv)
+def become_plot_process(hidden: bool) -> _Events:
+    """What every plot process does first (this one and the walk view's): ignore Ctrl-C,
+    lower its priority, keep the real standard output for events. Returns the events."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if hasattr(os, "nice"):
         # Where the plot and the control loop compete for a core, the loop goes first:
@@ -75,8 +76,14 @@ def main(argv=None) -> int:
     events = _Events(os.fdopen(os.dup(1), "w", encoding="utf-8"))
     os.dup2(2, 1)
     sys.stdout = sys.stderr
-    if args.hidden:
+    if hidden:
         os.environ["QT_QPA_PLATFORM"] = "offscreen"
+    return events
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    events = become_plot_process(args.hidden)
 
     from ..kinematics import load_arm
     from pyqtgraph.Qt import QtCore, QtWidgets

@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import signal
 import sys
 import threading
 import time
 
-from .runner import NICENESS, STATS_PERIOD_S, _Events
+from .runner import STATS_PERIOD_S, become_plot_process
 
 
 def _parse(argv):
@@ -47,17 +46,7 @@ def frame_file(folder: str, frame: int) -> str:
 
 def main(argv=None) -> int:
     args = _parse(argv)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)     # the parent decides; it closes our stdin
-    if hasattr(os, "nice"):
-        try:
-            os.nice(NICENESS)
-        except OSError:
-            pass
-    events = _Events(os.fdopen(os.dup(1), "w", encoding="utf-8"))
-    os.dup2(2, 1)
-    sys.stdout = sys.stderr
-    if args.hidden:
-        os.environ["QT_QPA_PLATFORM"] = "offscreen"
+    events = become_plot_process(args.hidden)      # Ctrl-C: the parent closes our stdin
 
     from pyqtgraph.Qt import QtCore, QtWidgets
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 import pyqtgraph as pg
@@ -29,6 +28,7 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 from ..workflows.walk import BALL_STEP
 from .figure import BOX_FACES, Box, Cylinder, Sphere, box_corners, walk_scene
 from .geometry import Camera
+from .window import ViewWindow
 
 BACKGROUND = "#ffffff"
 TURN_STEP_DEG = 5.0
@@ -158,7 +158,7 @@ class SceneItem(QtWidgets.QGraphicsObject):
                 painter.drawPath(op[2])
 
 
-class WalkView(pg.GraphicsLayoutWidget):
+class WalkView(ViewWindow, pg.GraphicsLayoutWidget):
     """The walk of one :class:`~servokin.workflows.walk.Walk`. With ``fps`` the view steps the
     walk and redraws on its own timer; without, :meth:`advance` steps it (headless runs)."""
 
@@ -267,23 +267,8 @@ class WalkView(pg.GraphicsLayoutWidget):
         QtWidgets.QApplication.processEvents()
         return self.grab().toImage()
 
-    def save_png(self, path) -> None:
-        """Write the view to a PNG, atomically (a temporary file beside it, then renamed)."""
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.{id(self):x}.tmp")
-        if not self.image().save(str(tmp), "PNG"):
-            tmp.unlink(missing_ok=True)
-            raise OSError(f"Qt could not write a PNG to {tmp}")
-        tmp.replace(path)
-
     # -- Qt events --------------------------------------------------------------------------
 
-    def paintEvent(self, event) -> None:
-        started, cpu = time.perf_counter(), time.thread_time()
-        super().paintEvent(event)
-        self.paint_s += time.perf_counter() - started
-        self.paint_cpu_s += time.thread_time() - cpu
-        self.frames += 1
 
     def keyPressEvent(self, event) -> None:
         key = event.key()
@@ -317,12 +302,3 @@ class WalkView(pg.GraphicsLayoutWidget):
             super().keyPressEvent(event)
             return
         self.redraw()
-
-    def close_window(self) -> None:
-        if self.isVisible():
-            self.hide()
-        self.window_closed.emit()
-
-    def closeEvent(self, event) -> None:
-        event.ignore()
-        self.close_window()

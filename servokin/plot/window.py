@@ -155,7 +155,43 @@ class Markers(pg.GraphicsObject):
         painter.setTransform(transform)
 
 
-class PlotView(pg.GraphicsLayoutWidget):
+class ViewWindow:
+    """What the plot's windows share (mixed into a ``pg.GraphicsLayoutWidget`` that has a
+    ``window_closed`` signal and an ``image()``): frames counted when really painted, with
+    their wall and CPU time; closing only hides (the samples stay for a save); atomic PNGs.
+    The view's ``__init__`` sets ``frames``, ``paint_s`` and ``paint_cpu_s`` to 0."""
+
+    def paintEvent(self, event) -> None:
+        started, cpu = time.perf_counter(), time.thread_time()
+        super().paintEvent(event)
+        self.paint_s += time.perf_counter() - started
+        self.paint_cpu_s += time.thread_time() - cpu
+        self.frames += 1
+
+    def save_png(self, path) -> None:
+        """Write the view to a PNG, atomically (a temporary file beside it, then renamed)."""
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.{id(self):x}.tmp")
+        image = self.image()
+        if not image.save(str(tmp), "PNG"):
+            tmp.unlink(missing_ok=True)
+            raise OSError(f"Qt could not write a PNG to {tmp}")
+        tmp.replace(path)
+
+    def close_window(self) -> None:
+        """Take the window off the screen as a user closing it would, keeping everything for
+        a later save. (pyqtgraph's ``close()`` clears the scene: only for the very end.)"""
+        if self.isVisible():
+            self.hide()
+        self.window_closed.emit()
+
+    def closeEvent(self, event) -> None:
+        # The window manager's close button: hide, do not destroy (a save may follow).
+        event.ignore()
+        self.close_window()
+
+
+class PlotView(ViewWindow, pg.GraphicsLayoutWidget):
     """The plot of one arm. Feed it with :meth:`add_samples` (sample tuples, see
     :mod:`servokin.plot.history`); :meth:`refresh` draws what changed (the timer calls it)."""
 
@@ -557,27 +593,11 @@ class PlotView(pg.GraphicsLayoutWidget):
         QtWidgets.QApplication.processEvents()
         return self.grab().toImage()
 
-    def save_png(self, path) -> None:
-        """Write the plot to a PNG, atomically (a temporary file beside it, then renamed)."""
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.{id(self):x}.tmp")
-        image = self.image()
-        if not image.save(str(tmp), "PNG"):
-            tmp.unlink(missing_ok=True)
-            raise OSError(f"Qt could not write a PNG to {tmp}")
-        tmp.replace(path)
-
     def set_status(self, text: str) -> None:
         self.status.setText(text)
 
     # -- Qt events ---------------------------------------------------------------------------
 
-    def paintEvent(self, event) -> None:
-        started, cpu = time.perf_counter(), time.thread_time()
-        super().paintEvent(event)
-        self.paint_s += time.perf_counter() - started
-        self.paint_cpu_s += time.thread_time() - cpu
-        self.frames += 1
 
     def keyPressEvent(self, event) -> None:
         key = event.text().lower()
@@ -592,15 +612,3 @@ class PlotView(pg.GraphicsLayoutWidget):
             self.close_window()
             return
         super().keyPressEvent(event)
-
-    def close_window(self) -> None:
-        """Take the window off the screen as a user closing it would, keeping everything for
-        a later save. (pyqtgraph's ``close()`` clears the scene: only for the very end.)"""
-        if self.isVisible():
-            self.hide()
-        self.window_closed.emit()
-
-    def closeEvent(self, event) -> None:
-        # The window manager's close button: hide, do not destroy (a save may follow).
-        event.ignore()
-        self.close_window()
