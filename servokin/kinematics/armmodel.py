@@ -18,7 +18,8 @@ from .analytic import ClosedForm
 from .chain import BASE_FRAME, Chain, joint_frame, point_in_frame
 from .checks import check_angles, check_point, check_vector
 from .constants import FAR_PROXY_REACH
-from .description import BASE, ArmSpec, read_arm_spec
+from .armfile import read_arm_spec
+from .description import BASE, ArmSpec
 
 Point = tuple[float, float, float]
 
@@ -54,7 +55,11 @@ class Workspace:
 
 
 class Arm:
-    """An arm: joints in a tree with named tips. Build one with :func:`load_arm`."""
+    """An arm: joints in a tree with named tips. Build one with :func:`load_arm`.
+
+    ``joints``/``joint_names`` are the driven joints (a URDF's mimic joints follow them and
+    are not among them); ``tips`` the end effectors, the default one first when the file names
+    one (``default_tip``); ``tools`` the joints that work a tool (a gripper)."""
 
     def __init__(self, spec: ArmSpec) -> None:
         self.spec = spec
@@ -63,33 +68,51 @@ class Arm:
         self.units = spec.units
         self.tolerance = spec.tolerance
         self.path = spec.path
-        self.joints = spec.joints
-        self.joint_names = tuple(j.name for j in spec.joints)
+        self.default_tip = spec.default_tip
+        self.tools = spec.tools
+        self.joints = tuple(j for j in spec.joints if j.mimic is None)
+        self.joint_names = tuple(j.name for j in self.joints)
         self.tips = tuple(t.name for t in spec.tips)
-        self.revolute = tuple(j.revolute for j in spec.joints)
-        self.limits_rad = tuple((j.lower, j.upper) for j in spec.joints)
-        self.limits_deg = tuple(_to_deg(j.revolute, (j.lower, j.upper)) for j in spec.joints)
-        self.rest_rad = tuple(j.rest for j in spec.joints)
+        self.revolute = tuple(j.revolute for j in self.joints)
+        self.limits_rad = tuple((j.lower, j.upper) for j in self.joints)
+        self.limits_deg = tuple(_to_deg(j.revolute, (j.lower, j.upper)) for j in self.joints)
+        self.rest_rad = tuple(j.rest for j in self.joints)
         self.rest_deg = _to_deg(self.revolute, self.rest_rad)
 
         index = {name: i for i, name in enumerate(self.joint_names)}
+        every = {j.name: j for j in spec.joints}
+        # Chains are compiled when first asked for (a URDF arm has a tip per link, and
+        # compiling all of them would cost every command that loads the arm).
+        self._chain_joints: dict[str, tuple] = {}      # tip: (Tip, joint indices)
         self._chains: dict[str, Chain] = {}
         self._closed: dict[str, ClosedForm | None] = {}
         self._workspaces: dict[str, Workspace] = {}
+        self._parts: dict[str, tuple[Chain, ClosedForm | None]] = {}
+        # Tips without a chain of their own: why not (fixed to the base, behind a mimic joint).
+        self._no_chain: dict[str, str] = {}
         for tip in spec.tips:
             names = []
             parent = tip.parent
             while parent != BASE:
                 names.append(parent)
-                parent = spec.joints[index[parent]].parent
-            indices = tuple(sorted(index[n] for n in names))
-            chain = Chain.build(tuple(spec.joints[i] for i in indices), indices, tip)
-            closed = ClosedForm.for_chain(chain)
-            self._chains[tip.name] = chain
-            self._closed[tip.name] = closed
-            self._workspaces[tip.name] = _workspace(chain, closed)
-        self._parts = {name: (self._chains[name], self._closed[name]) for name in self.tips}
+                parent = every[parent].parent
+            followers = [n for n in names if every[n].mimic is not None]
+            if not names:
+                self._no_chain[tip.name] = "no joint moves it"
+                continue
+            if followers:
+                self._no_chain[tip.name] = (
+                    f"its chain passes through {followers[-1]!r}, which follows "
+                    f"{every[followers[-1]].mimic.joint!r} (a mimic joint); inverse kinematics "
+                    "through mimic joints is not supported")
+                continue
+            self._chain_joints[tip.name] = (tip, tuple(sorted(index[n] for n in names)))
+        for name in self.tips[:1] if spec.default_tip is not None else self.tips:
+            if name in self._chain_joints:
+                self._compile(name)
         self._tip_offsets = {t.name: (t.parent, t.origin) for t in spec.tips}
+        self._followers = tuple((j, index[j.mimic.joint]) for j in spec.joints
+                                if j.mimic is not None)
 
     def __repr__(self) -> str:
         return (f"Arm({self.name!r}, joints={list(self.joint_names)}, tips={list(self.tips)}, "
@@ -97,13 +120,40 @@ class Arm:
 
     # -- structure ----------------------------------------------------------------------------
 
+    def _compile(self, name: str) -> Chain:
+        """Compile the chain of tip ``name`` (one with joints, and no mimic joint on it)."""
+        tip, indices = self._chain_joints[name]
+        chain = Chain.build(tuple(self.joints[i] for i in indices), indices, tip)
+        closed = ClosedForm.for_chain(chain)
+        self._closed[name] = closed
+        self._workspaces[name] = _workspace(chain, closed)
+        self._parts[name] = (chain, closed)
+        self._chains[name] = chain
+        return chain
+
     def _tip_name(self, tip: str | None) -> str:
+        """The name of a tip that has a chain, compiled (default: the first tip)."""
         if tip is None:
-            return self.tips[0]
-        if tip not in self._chains:
-            raise KinematicsError(f"arm {self.name!r} has no end effector {tip!r}",
-                                  hint="its end effectors: " + ", ".join(self.tips))
-        return tip
+            tip = self.tips[0]
+        if tip in self._chains:
+            return tip
+        if tip in self._chain_joints:
+            self._compile(tip)
+            return tip
+        if tip in self._no_chain:
+            raise KinematicsError(f"arm {self.name!r}: tip {tip!r} cannot be solved for: "
+                                  f"{self._no_chain[tip]}")
+        raise KinematicsError(f"arm {self.name!r} has no end effector {tip!r}",
+                              hint="its end effectors: " + ", ".join(self.tips))
+
+    def has_chain(self, tip: str) -> bool:
+        """Whether inverse kinematics can be solved for ``tip`` (some joint moves it, and no
+        mimic joint lies on its chain)."""
+        return tip in self._chain_joints
+
+    def chain_problem(self, tip: str) -> str | None:
+        """Why ``tip`` has no chain to solve for, or None when it has one (or is unknown)."""
+        return self._no_chain.get(tip)
 
     def chain(self, tip: str | None = None) -> Chain:
         """The compiled chain from the root to ``tip`` (default: the first tip)."""
@@ -138,11 +188,17 @@ class Arm:
     # -- kinematics ---------------------------------------------------------------------------
 
     def fk(self, q_rad) -> ForwardKinematics:
-        """Every joint's and every tip's position for joint values over all ``joint_names``."""
+        """Every joint's and every tip's position for joint values over all ``joint_names``
+        (mimic joints follow theirs, and are in ``joints`` too)."""
         values = check_angles(q_rad, len(self.joint_names))
+        if self._followers:
+            given = dict(zip(self.joint_names, values))
+            for joint, master in self._followers:
+                given[joint.name] = joint.mimic.multiplier * values[master] + joint.mimic.offset
+            values = [given[j.name] for j in self.spec.joints]
         frames = {BASE: BASE_FRAME}
         joints = {}
-        for joint, value in zip(self.joints, values):
+        for joint, value in zip(self.spec.joints, values):
             frame = joint_frame(frames[joint.parent], joint, value)
             frames[joint.name] = frame
             joints[joint.name] = (frame[9], frame[10], frame[11])
@@ -173,7 +229,7 @@ class Arm:
         """Whether some pose within the joint limits puts a tip (that one, or any when None)
         within the arm's tolerance of ``point``."""
         point = check_point(point)
-        names = self.tips if tip is None else (self._tip_name(tip),)
+        names = self._solvable() if tip is None else (self._tip_name(tip),)
         return any(self._reachable_by(point, name) for name in names)
 
     def nearest_reachable(self, point, tip: str | None = None) -> Point:
@@ -184,11 +240,16 @@ class Arm:
         :mod:`~servokin.kinematics.nearest`), so it is the nearest point found, a local search.
         """
         point = check_point(point)
-        names = self.tips if tip is None else (self._tip_name(tip),)
+        names = self._solvable() if tip is None else (self._tip_name(tip),)
         best = min((self.nearest_pose(point, name) for name in names), key=lambda r: r[2])
         return best[1]
 
+    def _solvable(self) -> tuple[str, ...]:
+        """Every tip that has a chain, each compiled."""
+        return tuple(self._tip_name(name) for name in self.tips if name in self._chain_joints)
+
     def _reachable_by(self, point: Point, tip: str) -> bool:
+        tip = self._tip_name(tip)
         if not self._workspaces[tip].contains(point, self.tolerance):
             return False
         closed = self._closed[tip]
@@ -199,6 +260,7 @@ class Arm:
 
     def nearest_pose(self, point: Point, tip: str, start=None) -> tuple[tuple, Point, float]:
         """(pose, tip position, distance) of the closest pose found to ``point``."""
+        tip = self._tip_name(tip)
         chain = self._chains[tip]
         closed = self._closed[tip]
         start = chain.rest if start is None else tuple(start)
