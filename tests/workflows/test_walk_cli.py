@@ -92,3 +92,15 @@ def test_bad_numbers_are_refused_by_the_parser(capsys, argv):
     with pytest.raises(SystemExit) as exit_info:
         run_cli(capsys, argv)
     assert exit_info.value.code == 2
+
+
+def test_fk_and_arm_show_take_the_figure(capsys):
+    code, out, _ = run_cli(capsys, ["--arm", "human.toml", "arm", "show"])
+    assert code == 0
+    for tip in ("left_hand", "right_hand", "head", "left_foot", "right_foot"):
+        assert tip in out
+    code, out, _ = run_cli(capsys, ["--arm", "human.toml", "fk", "--json"] + ["0"] * 16)
+    assert code == 0
+    tips = json.loads(out)["tips"]
+    assert tips["left_hand"] == pytest.approx([1.2, 6.4, 3.0])
+    assert tips["left_foot"] == pytest.approx([0.6, 0.0, 0.6])
