@@ -100,15 +100,20 @@ def display_problem() -> str | None:
     return "there is no display to show the plot window on (DISPLAY is not set)"
 
 
-def _child_env(show: bool) -> dict:
-    """The environment of a plot process: offscreen when nothing is shown, and this very
-    servokin on its path, wherever it was imported from."""
+def _spawn(command: list[str], show: bool, what: str) -> subprocess.Popen:
+    """Start a plot process (its pipes open): offscreen and ``--hidden`` when nothing is
+    shown, with this very servokin on its path, wherever it was imported from."""
     env = dict(os.environ)
     if not show:
+        command = [*command, "--hidden"]
         env["QT_QPA_PLATFORM"] = "offscreen"
     package_root = str(Path(__file__).resolve().parents[2])
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
-    return env
+    try:
+        return subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, env=env, close_fds=True)
+    except OSError as error:
+        raise PlotError(f"could not start {what}: {error}") from None
 
 
 def _arm_path(arm_file) -> str:
@@ -199,14 +204,7 @@ class LivePlot:
             command += ["--joint-names", ",".join(str(n) for n in joint_names)]
         if tip:
             command += ["--tip", str(tip)]
-        if not show:
-            command.append("--hidden")
-        env = _child_env(show)
-        try:
-            process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                       stderr=subprocess.PIPE, env=env, close_fds=True)
-        except OSError as error:
-            raise PlotError(f"could not start the plot process: {error}") from None
+        process = _spawn(command, show, "the plot process")
         plot = cls(process, save_path=save, shown=show, writer=writer)
         try:
             plot._wait_ready(ready_timeout_s)
@@ -634,14 +632,7 @@ def run_walk(arm_file, walk_file, *, path_size=None, speed: float = 1.0, method:
         command += ["--save-plot", str(save)]
     if frames_dir is not None:
         command += ["--save-frames", str(Path(frames_dir).absolute())]
-    if not show:
-        command.append("--hidden")
-    env = _child_env(show)
-    try:
-        process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                   stderr=subprocess.PIPE, env=env, close_fds=True)
-    except OSError as error:
-        raise PlotError(f"could not start the walk view: {error}") from None
+    process = _spawn(command, show, "the walk view")
     errors: deque = deque(maxlen=STDERR_LINES)
     result: dict = {"saved": [], "failed": None}
 
