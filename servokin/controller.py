@@ -11,7 +11,12 @@ every path:
 * Torque is enabled with the goal set to the present position first, so nothing jumps; a
   joint found outside its calibrated range refuses torque instead (moving it back would be
   a jump the user did not ask for).
-* A Cartesian target that cannot be reached moves nothing.
+* Cartesian targets are solved within the joint limits ∩ the calibrated range (the range
+  the servos may really go to), so the answer is a pose the arm can take; a target that
+  needs more moves nothing (:class:`UnreachableError` with the nearest point reachable
+  within that range). ``reached`` means the servos arrived *and*, for a Cartesian target, the
+  tip is within tolerance of it (the arm's tolerance plus what the servos' settle tolerance
+  moves the tip), never only that the servos reached their goals.
 * :meth:`close` (also on Ctrl-C, through ``with``) stops sending, leaves the arm holding
   where it is (torque on, goal = present position) or, when asked, with torque off, and
   closes the port. Nothing is ever written to the arm or calibration files here.
@@ -32,6 +37,7 @@ from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelM
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
+MIN_SPEED_DEG_S = 0.1           # below, a move across a joint's range takes half an hour
 DEFAULT_RATE_HZ = 50.0          # goal updates per second while moving
 DEFAULT_SETTLE_TICKS = 3        # a joint this close to its goal has arrived
 SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may take
@@ -67,12 +73,15 @@ class MoveReport:
     achieved_ticks: dict[int, int]
     achieved_tip: tuple[float, float, float]
     error: float | None                        # distance from target to achieved tip
-    reached: bool                              # all joints arrived before the timeout
+    reached: bool                              # all joints arrived before the timeout and,
+                                               # with a target, error <= tolerance
     converged: bool                            # the solver converged (True for joint moves)
     solver: str | None = None
     iterations: int | None = None
     duration_s: float = 0.0
     goals_sent: int = 0
+    arrived: bool = True                       # all joints arrived before the timeout
+    tolerance: float | None = None             # what error counted as reached (arm units)
 
     def to_json(self) -> dict:
         """The ``servokin move --json`` object (fields relied on by scripts)."""
@@ -87,7 +96,8 @@ class MoveReport:
         data.update(reached=self.reached, achieved_deg=list(self.achieved_deg),
                     requested_deg=list(self.requested_deg), clamped=list(self.clamped),
                     solver=self.solver, iterations=self.iterations,
-                    duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent)
+                    duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent,
+                    arrived=self.arrived, tolerance=self.tolerance)
         return data
 
 
@@ -133,6 +143,51 @@ class ArmController:
         self.torque_on = False
         self._goal_deg: tuple[float, ...] | None = None  # the last goal written
         self._closed = False
+        self._verified: list[int] = []  # ids whose model connect() has confirmed
+
+    @property
+    def commandable_limits_rad(self) -> tuple[tuple[float, float], ...]:
+        """Per joint (arm order), the angles it may be commanded to in radians: its limits ∩
+        its calibrated range. What every solve for this arm must stay inside."""
+        return tuple((math.radians(lo), math.radians(hi))
+                     for lo, hi in (j.angle_range_deg for j in self.calibration.joints))
+
+    def solve(self, target: Sequence[float], **options):
+        """:func:`servokin.kinematics.solve` for this arm within :attr:`commandable_limits_rad`
+        (``options`` as there; ``limits`` is not one of them). An unreachable target raises
+        :class:`UnreachableError` naming the nearest point reachable within that range."""
+        from .kinematics import solve
+
+        limits = self.commandable_limits_rad
+        narrower = any(lo > a + 1e-12 or hi < b - 1e-12
+                       for (lo, hi), (a, b) in zip(limits, self.arm.limits_rad))
+        try:
+            return solve(self.arm, target, limits=limits, **options)
+        except UnreachableError as error:
+            if not narrower:
+                raise
+            raise UnreachableError(
+                error.message.replace(": the nearest reachable point",
+                                      " within the calibrated range: the nearest reachable point",
+                                      1),
+                target=error.target, nearest=error.nearest, distance=error.distance,
+                hint="the calibration allows " + ", ".join(
+                    f"{j.joint} {j.angle_range_deg[0]:.1f}..{j.angle_range_deg[1]:.1f}°"
+                    for j in self.calibration.joints)) from None
+
+    def tip_tolerance(self, angles_deg: Sequence[float], tip: str | None = None) -> float:
+        """How far from a target the tip may end and the move still count as reached, at the
+        pose ``angles_deg``: the arm's tolerance plus how far the tip moves when every joint
+        is off by the settle tolerance and half a tick (first order, from the Jacobian)."""
+        chain = self.arm.chain(tip)
+        q_rad = [math.radians(a) for a in angles_deg]
+        _, jx, jy, jz = chain.tip_and_jacobian(self.arm.chain_pose(q_rad, chain.tip_name))
+        slack = 0.0
+        for k, index in enumerate(chain.indices):
+            joint = self.calibration.joints[index]
+            step_rad = math.radians((self.settle_ticks + 0.5) / joint.ticks_per_deg)
+            slack += math.sqrt(jx[k] ** 2 + jy[k] ** 2 + jz[k] ** 2) * step_rad
+        return self.arm.tolerance + slack
 
     # -- opening -----------------------------------------------------------------------------
 
@@ -149,6 +204,17 @@ class ArmController:
         controller = cls(arm, calibration, bus, **options)
         try:
             controller.connect()
+        except KeyboardInterrupt:
+            # Ctrl-C or SIGTERM while connecting: the servos may hold with torque on from an
+            # earlier command; with torque off asked for, the servos verified so far get it
+            # (never one whose model is not confirmed: its Torque_Enable may be elsewhere).
+            if controller.torque_off_on_exit and bus.is_open and controller._verified:
+                try:
+                    bus.set_torque(tuple(controller._verified), False)
+                except ServokinError:
+                    pass                   # the bus failed too: closing is all that is left
+            bus.close()
+            raise
         except BaseException:
             bus.close()
             raise
@@ -157,6 +223,7 @@ class ArmController:
     def connect(self) -> tuple[float, ...]:
         """Ping every servo of the arm, check its model and health; returns the present pose
         in degrees."""
+        self._verified = []
         for joint in self.calibration.joints:
             info = self.bus.ping(joint.servo_id)
             if info is None:
@@ -173,6 +240,7 @@ class ArmController:
                     f"calibration says joint {joint.joint} is a {joint.model}",
                     hint="fix the model in the calibration file, or connect the right servo")
             self.bus.set_model(joint.servo_id, joint.spec)
+            self._verified.append(joint.servo_id)
             self.bus.check_healthy(joint.servo_id)
         self.torque_on = all(self.bus.read(i, "Torque_Enable") == 1 for i in self.calibration.ids)
         self.connected = True
@@ -183,9 +251,10 @@ class ArmController:
     @staticmethod
     def _check_speed(speed_deg_s) -> float:
         speed = float(speed_deg_s)
-        if not (math.isfinite(speed) and 0 < speed <= MAX_SPEED_DEG_S):
-            raise InvalidTargetError(f"speed must be above 0 and at most {MAX_SPEED_DEG_S:g} "
-                                     f"degrees per second, not {speed_deg_s!r}")
+        if not (math.isfinite(speed) and MIN_SPEED_DEG_S <= speed <= MAX_SPEED_DEG_S):
+            raise InvalidTargetError(f"the speed must be from {MIN_SPEED_DEG_S:g} to "
+                                     f"{MAX_SPEED_DEG_S:g} degrees per second, not "
+                                     f"{speed_deg_s!r}")
         return speed
 
     # -- reading -----------------------------------------------------------------------------
@@ -267,12 +336,10 @@ class ArmController:
         :class:`UnreachableError` and moves nothing. With ``stream``, every solver iteration
         is sent as a goal (at ``stream_rate_hz``, default the controller's rate), like the
         study's animation of the iterations."""
-        from .kinematics import solve
-
         start = self._start_rad()
         try:
-            result = solve(self.arm, target, tip=tip, start_rad=start, solver=solver,
-                           keep_path=stream, **solve_options)
+            result = self.solve(target, tip=tip, start_rad=start, solver=solver,
+                                keep_path=stream, **solve_options)
         except OverflowError:
             # A finite but enormous target (1e154) overflows the solvers' arithmetic: it is
             # out of reach, and must be one clear error, not a traceback.
@@ -338,34 +405,48 @@ class ArmController:
              timeout_s, target, rate_hz=None, tip=None) -> MoveReport:
         speed = self.speed_deg_s if speed is None else self._check_speed(speed)
         rate = self.rate_hz if rate_hz is None else float(rate_hz)
+        if timeout_s is not None:
+            timeout_s = float(timeout_s)
+            if not (math.isfinite(timeout_s) and timeout_s > 0):
+                raise InvalidTargetError(f"the timeout must be a positive number of seconds, "
+                                         f"not {timeout_s!r}")
         t0 = self.clock()
         if not self.torque_on:
             self.enable()
-        sent = self._drive(plan, speed, rate, target)
+        # --timeout bounds the whole move: sending the goals as well as waiting for them
+        deadline = None if timeout_s is None else t0 + timeout_s
+        sent, complete = self._drive(plan, speed, rate, target, deadline)
         goal_deg = self._goal_deg
         goal_ticks, _ = self.calibration.angles_to_ticks(goal_deg)
         planned = self.clock() - t0
-        reached = True
-        if wait:
-            limit = planned + SETTLE_MARGIN_S if timeout_s is None else float(timeout_s)
+        reached = complete
+        if wait and complete:
+            limit = planned + SETTLE_MARGIN_S if timeout_s is None else timeout_s
             reached = self._settle(goal_ticks, t0, limit, target)
-            if not reached:
-                self._raise_reported_faults()
+        if wait and not reached:
+            self._raise_reported_faults()
         achieved_ticks = self.present_ticks()
         achieved_deg = self.calibration.ticks_to_angles(achieved_ticks)
         tip_now = self.tip_at(achieved_deg, tip)
+        arrived = reached
+        error = tolerance = None
+        if target is not None:
+            error = _distance(tip_now, target)
+            tolerance = self.tip_tolerance(achieved_deg, tip)
+            reached = arrived and error <= tolerance
         return MoveReport(
             target=None if target is None else tuple(float(v) for v in target),
             requested_deg=tuple(requested), commanded_deg=goal_deg,
             commanded_ticks=goal_ticks, clamped=tuple(clamped),
             achieved_deg=achieved_deg, achieved_ticks=achieved_ticks, achieved_tip=tip_now,
-            error=None if target is None else _distance(tip_now, target),
-            reached=reached, converged=True, duration_s=self.clock() - t0, goals_sent=sent)
+            error=error, reached=reached, converged=True, duration_s=self.clock() - t0,
+            goals_sent=sent, arrived=arrived, tolerance=tolerance)
 
     def _drive(self, plan: Iterable[tuple[float, ...]], speed: float, rate: float,
-               target) -> int:
+               target, deadline: float | None = None) -> tuple[int, bool]:
         """Send interpolated goals along ``plan`` (joint poses, degrees, already clamped);
-        returns the number of goal packets sent."""
+        returns the number of goal packets sent and whether the whole plan was sent (False:
+        ``deadline`` passed first, and the arm holds the last goal sent)."""
         sent = 0
         period = 1.0 / rate
         max_step = speed * period
@@ -375,6 +456,8 @@ class ArmController:
             delta = [b - a for a, b in zip(start, waypoint)]
             steps = max(1, math.ceil(max(abs(d) for d in delta) / max_step - 1e-9))
             for k in range(1, steps + 1):
+                if deadline is not None and self.clock() > deadline:
+                    return sent, False
                 pose = tuple(a + d * k / steps for a, d in zip(start, delta))
                 goals, _ = self.calibration.angles_to_ticks(pose)
                 self._write_goals(goals)
@@ -393,7 +476,7 @@ class ArmController:
                     # instead of sending the missed goals back to back, which would drive
                     # the joints faster than the speed limit.
                     next_time = self.clock()
-        return sent
+        return sent, True
 
     def _observed_present(self) -> tuple[float, ...] | None:
         """The present pose for the observers (the live plot, the jog's screen) while

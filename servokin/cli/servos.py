@@ -6,19 +6,19 @@ import argparse
 import contextlib
 import sys
 
-from ..errors import EXIT_NOT_REACHED, PortURLError, UnreachableError, UsageError
+from ..errors import (EXIT_HARDWARE, EXIT_NOT_REACHED, PortURLError, UnreachableError,
+                      UsageError)
 from . import add_command
-from .argtypes import number, positive_type
+from .argtypes import number
+from .argtypes import speed as _speed
+from .argtypes import timeout as _timeout
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_angles, fmt_point, progress, table
+from .output import emit_json, fmt_angles, fmt_point, left_words, progress, table
 from .session import (is_mock, load_arm_and_calibration, open_controller, open_plain_bus)
 
 PROTOCOL_CHOICES = ("dxl1", "dxl2", "feetech", "all")
 
 
-_speed = positive_type("speed must be a positive number of degrees per second")
-# NaN would never compare as expired: a move that does not arrive would wait forever.
-_timeout = positive_type("the timeout must be a positive number of seconds")
 
 
 def parse_ids(text: str) -> list[int]:
@@ -38,17 +38,22 @@ def parse_ids(text: str) -> list[int]:
                 ids.append(int(part))
         except ValueError:
             raise UsageError(f"--ids: {part!r} is not an id or a range like 1-20") from None
-    if not ids or any(not 0 <= i <= 253 for i in ids):
+    if not ids:
+        raise UsageError(f"--ids: {text!r} names no id; give ids and ranges such as 1-5,7 "
+                         "(ids run from 0 to 253)")
+    if any(not 0 <= i <= 253 for i in ids):
         raise UsageError(f"--ids: ids run from 0 to 253; got {text!r}")
     return sorted(set(ids))
 
 
 def _motion_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
-                        help="top joint speed in degrees per second (default 30)")
+                        help=f"top joint speed, {_speed.range_text} "
+                             "(default 30)")
     parser.add_argument("--timeout", type=_timeout, metavar="S", default=None,
-                        help="seconds to wait for the arm to arrive (default: the move's "
-                             "planned time + 2 s)")
+                        help="seconds the whole move may take, sending goals and waiting "
+                             f"for the arm to arrive, {_timeout.range_text} (default: the "
+                             "move's planned time + 2 s)")
     parser.add_argument("--torque-off", action="store_true",
                         help="turn torque off when done (the arm goes limp); default: hold")
 
@@ -143,12 +148,15 @@ def run_scan(args) -> int:
                  ["dxl2", "dxl1", "feetech"] if args.protocol == "all" else [args.protocol])
     plan = []
     for protocol in protocols:
-        ids = parse_ids(args.ids) if args.ids else list(range(0, 253 if protocol == "dxl2"
+        ids = parse_ids(args.ids) if args.ids is not None else list(range(0, 253 if protocol == "dxl2"
                                                                else 254))
         for baud in _bauds_for(protocol, args.baud, calibration.baud):
             plan.append((protocol, baud, ids))
     total = sum(len(ids) for _, _, ids in plan)
+    from ..workflows.probe import merge_aliases, second_servo
+
     found, skipped = [], []
+    shared: dict[tuple[str, int, int], str] = {}   # (protocol, baud, id) -> why
     done_before = 0
     with progress(f"scanning {args.port}", total) as update:
         for protocol, baud, ids in plan:
@@ -161,20 +169,32 @@ def run_scan(args) -> int:
                 done_before += len(ids)
                 continue
             try:
-                found += bus.scan(ids, progress=lambda d, t: update(done_before + d, total))
+                here = bus.scan(ids, progress=lambda d, t: update(done_before + d, total))
+                for info in here:
+                    if info.model is not None:
+                        # identical pings of two servos at one id come through intact;
+                        # reads of their (different) positions collide
+                        doubt = second_servo(bus, info.servo_id)
+                        if doubt is not None:
+                            shared[(info.protocol, info.baud, info.servo_id)] = doubt
+                found += here
             finally:
                 bus.close()
             done_before += len(ids)
-    from ..workflows.probe import merge_aliases
 
     # a Feetech servo also answers a Protocol 1.0 ping (as "unknown model 3"): one servo
     found = merge_aliases(found)
+    def shared_by(s):
+        return shared.get((s.protocol, s.baud, s.servo_id))
+
+    code = EXIT_HARDWARE if shared else 0
     if args.json:
         emit_json({"port": args.port, "servos": [
             {"id": s.servo_id, "model": s.model, "model_number": s.model_number,
-             "firmware": s.firmware, "protocol": s.protocol, "baud": s.baud} for s in found],
+             "firmware": s.firmware, "protocol": s.protocol, "baud": s.baud,
+             "shared_id": shared_by(s) is not None} for s in found],
             "skipped": skipped})
-        return 0
+        return code
     from .output import console
 
     out = console()
@@ -196,7 +216,12 @@ def run_scan(args) -> int:
                   "" if s.firmware is None else str(s.firmware), s.protocol, str(s.baud))
     out.print(t)
     out.print(f"{len(found)} servo(s) on {args.port}")
-    return 0
+    for s in found:
+        if shared_by(s) is not None:
+            out.print(f"PROBLEM: several servos answer at id {s.servo_id} ({s.protocol}, "
+                      f"{s.baud} bps): reading their positions gives {shared_by(s)}. New servos "
+                      "all ship at id 1: connect them one at a time and run `servokin setup`.")
+    return code
 
 
 # -- status -------------------------------------------------------------------------------
@@ -271,7 +296,8 @@ def _controller(args):
             yield controller
         except KeyboardInterrupt:
             state = controller.close()
-            print(f"stopped: the arm is left {state}; {args.port} closed", file=sys.stderr)
+            print(f"stopped: the arm is left {left_words(state)}; {args.port} closed",
+                  file=sys.stderr)
             raise
 
 
@@ -296,8 +322,15 @@ def _print_report(args, controller, report, state: str) -> None:
     lines.append(tip)
     if report.clamped:
         lines.append("clamped   " + ", ".join(report.clamped) + " (outside the joint's range)")
-    verdict = "arrived" if report.reached else "did NOT arrive before the timeout"
-    lines.append(f"{verdict} in {report.duration_s:.2f} s; the arm is left {state}")
+    if report.reached:
+        verdict = "arrived"
+    elif report.arrived:
+        verdict = (f"the servos reached their goals, but the tip is NOT within tolerance "
+                   f"({report.tolerance:.3g} {controller.arm.units}) of the target; done")
+    else:
+        verdict = "did NOT arrive before the timeout"
+    lines.append(f"{verdict} in {report.duration_s:.2f} s; the arm is left "
+                 f"{left_words(state)}")
     print("\n".join(lines))
 
 
