@@ -16,8 +16,7 @@ from pathlib import Path
 
 from ..errors import ConfigError, UsageError
 from . import add_command
-from .argtypes import number, positive_at_most
-from .argtypes import positive_int as _positive_int
+from .argtypes import Range, number, whole, within
 from .output import emit_json, fmt_point
 
 HUMAN_ARM = "human.toml"
@@ -25,20 +24,16 @@ MAX_FRAMES = 1_000_000
 MAX_SAVED_FRAMES = 20_000       # each is a PNG of about 40 kB
 
 
+MAX_SIDE = 1e4                  # arm units: far beyond any view, still finite arithmetic
+_frames = whole(1, MAX_FRAMES, "the number of frames")
+_side = within(Range(0.0, MAX_SIDE, "arm units"), "a side of the path")
+_fps = within(Range(1.0, 240.0, "frames per second", closed_low=True), "the frame rate")
+
+
 def _speed(text: str) -> float:
     from ..workflows.walk import MAX_SPEED
 
-    return positive_at_most(text, MAX_SPEED, f"at most {MAX_SPEED:g} times the study's pace")
-
-
-def _side(text: str) -> float:
-    value = number(text)
-    if not (math.isfinite(value) and value > 0):
-        import argparse
-
-        raise argparse.ArgumentTypeError(f"a side of the path must be a positive number of "
-                                         f"units, not {text!r}")
-    return value
+    return within(Range(0.0, MAX_SPEED, "times the study's pace"), "the speed")(text)
 
 
 def register(subparsers, common) -> None:
@@ -63,12 +58,15 @@ def register(subparsers, common) -> None:
                 "servokin walk --path-size 6 4 --speed 4 --frames 400 --save-frames frames/\n"
                 "servokin walk --frames 600 --json")
     p.add_argument("--path-size", nargs=2, type=_side, metavar=("W", "H"), default=None,
-                   help=f"the rectangle's width (x) and depth (z) in the arm's units (default "
+                   help=f"the rectangle's width (x) and depth (z), each {_side.range_text} "
+                        f"(default "
                         f"{DEFAULT_PATH_SIZE[0]:g} {DEFAULT_PATH_SIZE[1]:g})")
-    p.add_argument("--frames", type=_positive_int, metavar="N", default=None,
-                   help="run N frames without a window, then print where the figure is")
+    p.add_argument("--frames", type=_frames, metavar="N", default=None,
+                   help=f"run N frames ({_frames.range_text}) without a window, then print "
+                        "where the figure is")
     p.add_argument("--speed", type=_speed, metavar="S", default=1.0,
-                   help="times the study's pace (default 1: +5 on the timer a frame)")
+                   help="times the study's pace, above 0 and at most 100 (default 1: +5 on "
+                        "the timer a frame)")
     p.add_argument("--method", choices=("ccd", "jacobian"), default="ccd",
                    help="how the reaching arm steps towards the ball (default ccd; key 2)")
     p.add_argument("--ball", nargs=3, type=number, metavar=("X", "Y", "Z"), default=None,
@@ -80,9 +78,8 @@ def register(subparsers, common) -> None:
                    help="write the last frame to an image (needs --frames; no display needed)")
     p.add_argument("--save-frames", metavar="DIR", default=None,
                    help="write every frame to DIR/frame-00001.png ... (needs --frames)")
-    p.add_argument("--fps", type=lambda t: positive_at_most(t, 240.0, "at most 240"),
-                   metavar="N", default=60.0,
-                   help="frames per second of the live view (default 60)")
+    p.add_argument("--fps", type=_fps, metavar="N", default=60.0,
+                   help=f"frames per second of the live view, {_fps.range_text} (default 60)")
     p.set_defaults(run=run)
 
 
