@@ -60,8 +60,9 @@ class _Events:
                 self.broken = True
 
 
-def main(argv=None) -> int:
-    args = _parse(argv)
+def become_plot_process(hidden: bool) -> _Events:
+    """What every plot process does first (this one and the walk view's): ignore Ctrl-C,
+    lower its priority, keep the real standard output for events. Returns the events."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if hasattr(os, "nice"):
         # Where the plot and the control loop compete for a core, the loop goes first:
@@ -75,8 +76,14 @@ def main(argv=None) -> int:
     events = _Events(os.fdopen(os.dup(1), "w", encoding="utf-8"))
     os.dup2(2, 1)
     sys.stdout = sys.stderr
-    if args.hidden:
+    if hidden:
         os.environ["QT_QPA_PLATFORM"] = "offscreen"
+    return events
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    events = become_plot_process(args.hidden)
 
     from ..kinematics import load_arm
     from pyqtgraph.Qt import QtCore, QtWidgets
@@ -154,7 +161,7 @@ def main(argv=None) -> int:
     pump_timer.start(5)
 
     stats = {"frames": 0, "updates": 0, "time": time.perf_counter(), "paint_s": 0.0,
-             "update_s": 0.0, "received": 0}
+             "update_s": 0.0, "received": 0, "paint_cpu_s": 0.0, "update_cpu_s": 0.0}
 
     def report() -> None:
         now = time.perf_counter()
@@ -165,14 +172,20 @@ def main(argv=None) -> int:
         paint_ms = 1000 * (view.paint_s - stats["paint_s"]) / frames if frames else None
         update_ms = 1000 * (view.update_s - stats["update_s"]) / updates if updates else None
         fps = frames / elapsed if elapsed > 0 else 0.0
+        paint_cpu_ms = (1000 * (view.paint_cpu_s - stats["paint_cpu_s"]) / frames if frames
+                        else None)
+        update_cpu_ms = (1000 * (view.update_cpu_s - stats["update_cpu_s"]) / updates
+                         if updates else None)
         events.send("stats", fps=round(fps, 2), samples_per_s=round(received / elapsed, 2),
                     frames=view.frames, updates=view.updates, received=view.history.received,
                     rejected=view.history.rejected, paint_ms=paint_ms, update_ms=update_ms,
+                    paint_cpu_ms=paint_cpu_ms, update_cpu_ms=update_cpu_ms,
                     window_open=window_open[0])
         stats.update(frames=view.frames, updates=view.updates, time=now, paint_s=view.paint_s,
-                     update_s=view.update_s, received=view.history.received)
+                     update_s=view.update_s, received=view.history.received,
+                     paint_cpu_s=view.paint_cpu_s, update_cpu_s=view.update_cpu_s)
         if window_open[0]:
-            view.set_status(f"{args.title}    {view.history.received} samples, "
+            view.set_status(f"{view.history.received} samples, "
                             f"{received / elapsed:.0f} per second; {fps:.0f} frames per "
                             f"second; last {args.window:g} s shown")
 
