@@ -20,13 +20,17 @@ a real USB adapter: the unmodified dynamixel-sdk or scservo_sdk, servokin --port
 terminal program. Prints the path as the first line, serves until Ctrl-C (SIGINT) or SIGTERM.
 
 Defaults: ids 1,2,3; models XL430-W250 (dxl2), AX-12A (dxl1), STS3215 (feetech); servos at
-1000000 bps ('--baud factory': each model's factory rate). Faults are seeded with --seed
-(otherwise a random seed, printed) and counted; the counts are printed at exit."""
+1000000 bps ('--baud factory': each model's factory rate). Replies take the time they take on
+a real bus: the request's bytes at the baud rate the client set (10 bits a byte), the servo's
+Return Delay Time (500 us on a new X-series or AX servo), the reply's bytes; '--wire-timing 0'
+answers at once. Faults are seeded with --seed (otherwise a random seed, printed) and
+counted; the counts are printed at exit."""
 
 EXAMPLE = """\
 servokin sim-port --protocol dxl2
 servokin sim-port --protocol feetech --ids 1,2,3,4,5,6 --drop 0.02 --seed 7
-servokin sim-port --protocol dxl2 --ids 1,1,1 --baud factory     # three new servos"""
+servokin sim-port --protocol dxl2 --ids 1,1,1 --baud factory     # three new servos
+servokin sim-port --protocol dxl2 --wire-timing 0                # answer at once"""
 
 
 def register(subparsers, common) -> None:
@@ -51,6 +55,9 @@ def register(subparsers, common) -> None:
     bus.add_argument("--latency-ms", metavar="N", default=None,
                      help="every reply N ms after its request, like a USB adapter's latency "
                           "timer (16 emulates an FTDI default); default 0")
+    bus.add_argument("--wire-timing", metavar="0|1", default=None,
+                     help="1: replies no earlier than on a real bus (bytes at the baud rate, "
+                          "the servos' Return Delay Time); 0: at once; default 1")
     faults = parser.add_argument_group("faults (seeded, counted)")
     faults.add_argument("--drop", metavar="P", default=None,
                         help="drop a reply with probability P")
@@ -76,7 +83,7 @@ def register(subparsers, common) -> None:
 _FLAG_TO_OPTION = {"ids": "ids", "model": "model", "baud": "baud", "voltage": "voltage",
                    "temperature": "temperature", "drop": "drop", "corrupt": "corrupt",
                    "late": "late", "late_ms": "late-ms", "unplug_after": "unplug-after",
-                   "seed": "seed", "latency_ms": "latency-ms"}
+                   "seed": "seed", "latency_ms": "latency-ms", "wire_timing": "wire-timing"}
 
 
 def options_from_args(args):
@@ -110,7 +117,8 @@ def run(args) -> int:
     from ..sim.options import build_bus
     from ..sim.ptybridge import PtyBridge
 
-    bus = build_bus(options)
+    # a pty stands in for a real adapter: real timing unless asked otherwise
+    bus = build_bus(options, wire_timing=True)
     stop = []
 
     def on_signal(signum, frame):
@@ -120,8 +128,10 @@ def run(args) -> int:
     try:
         with PtyBridge(bus) as bridge:
             print(bridge.path, flush=True)
-            print(f"servokin sim-port: {options.describe()}; fault seed {bus.faults.seed}; "
-                  f"serving {bridge.path} until Ctrl-C", file=sys.stderr, flush=True)
+            timing = "wire timing" if bus.wire_timing else "no wire timing"
+            print(f"servokin sim-port: {options.describe()}; {timing}; fault seed "
+                  f"{bus.faults.seed}; serving {bridge.path} until Ctrl-C", file=sys.stderr,
+                  flush=True)
             was_plugged = True
             while not stop:
                 bridge.serve_once(0.05)
@@ -129,6 +139,7 @@ def run(args) -> int:
                     was_plugged = False
                     print(f"servokin sim-port: unplugged after {bus.transactions} "
                           f"transactions ({bridge.path} is gone)", file=sys.stderr, flush=True)
+            bridge.drain()              # what came before the signal is counted
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

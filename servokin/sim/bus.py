@@ -2,10 +2,11 @@
 
     bus = SimBus("dxl2", [SimServo(tables.XL430_W250, i) for i in (1, 2, 3)])
     chunks = bus.transact(instruction_bytes)    # [(delay_s, reply_bytes), ...]
+    deliveries = bus.exchange(instruction_bytes, time.monotonic())   # with the wire's times
 
-The transports (the ``sim://`` port, the pty bridge) feed it the host's bytes and deliver the
-chunks it returns; tests reach the servos through ``bus.servo(id)`` and the counters through
-``bus.counts``.
+The transports (the ``sim://`` port, the pty bridge) feed it the host's bytes through
+:meth:`SimBus.exchange` and deliver the replies when it says; tests reach the servos through
+``bus.servo(id)`` and the counters through ``bus.counts``.
 
 What the wire does, and how it is simulated:
 
@@ -20,12 +21,20 @@ What the wire does, and how it is simulated:
   a bad CRC/checksum. Each collision is counted (``counts["collision"]``).
 * A partial packet left without its end for more than 50 ms is discarded (servos resync on
   the inter-byte gap).
+* Wire time (``wire_timing``): the line carries 10 bits per byte (8N1) at the host's rate, one
+  sender at a time. A request goes out once the line is free (the bytes written before it
+  first); each servo that answers waits its Return Delay Time after the end of what it heard
+  (the request, or in a Sync/Bulk Read the previous servo's reply), then sends its reply. A
+  reply is delivered whole when its last byte has arrived; a Fast Sync Read's one combined
+  packet waits one Return Delay Time. Without ``wire_timing`` replies are delivered at once
+  (the transports still use the wire's times to decide what a flush of the host's input
+  discards: what has arrived).
 """
 
 from __future__ import annotations
 
 import time
-from typing import Iterable
+from typing import Iterable, NamedTuple
 
 from .faults import FaultConfig, FaultInjector
 from .servo import SimServo
@@ -34,19 +43,41 @@ BAUD_TOLERANCE = 0.03
 _STALE_PARTIAL_S = 0.05
 
 
+BITS_PER_BYTE = 10                 # 8N1: start bit, 8 data bits, stop bit
+
+
 class PortVanished(Exception):
     """The simulated adapter was unplugged (``unplug-after``)."""
+
+
+class Delivery(NamedTuple):
+    """One reply packet on its way to the host (times in ``time.monotonic()`` seconds).
+
+    ``arrives_s``: when its last byte reaches the host's adapter on the wire (plus any delay a
+    fault or the adapter's latency adds). ``readable_s``: when the transport hands it to the
+    host: ``arrives_s`` with wire timing; without, at once (or after the fault's delay)."""
+
+    readable_s: float
+    arrives_s: float
+    data: bytes
+
+
+def wire_time_s(n_bytes: int, baud: int) -> float:
+    """Seconds ``n_bytes`` take on a serial line at ``baud`` bits per second (8N1)."""
+    return n_bytes * BITS_PER_BYTE / baud
 
 
 class SimBus:
     """Servos, one protocol engine (``"dxl2"``, ``"dxl1"``, ``"feetech"``) and faults.
 
     ``host_baud`` is the rate the host's port is set to; the transports keep it up to date.
+    ``wire_timing``: replies are delivered no earlier than real servos' would be (see the
+    module's notes); off, they are delivered at once.
     """
 
     def __init__(self, protocol: str, servos: Iterable[SimServo] = (), *,
                  faults: FaultConfig | None = None, host_baud: int = 1_000_000,
-                 name: str | None = None) -> None:
+                 name: str | None = None, wire_timing: bool = False) -> None:
         from .engines import make_engine
 
         self.protocol = protocol
@@ -57,6 +88,8 @@ class SimBus:
         self.faults = FaultInjector(faults or FaultConfig())
         self.host_baud = host_baud
         self.name = name
+        self.wire_timing = wire_timing
+        self._line_free_s = 0.0           # when the last byte scheduled on the wire has gone
         self.unplugged = False
         self.transactions = 0
         self.bytes_in = 0
@@ -131,28 +164,36 @@ class SimBus:
     def note(self, anomaly: str) -> None:
         self.anomalies[anomaly] = self.anomalies.get(anomaly, 0) + 1
 
-    def transact(self, data: bytes) -> list[tuple[float, bytes]]:
-        """Feed the host's bytes; return what comes back as (delay in seconds, bytes) chunks,
-        in order. Raises :class:`PortVanished` once the adapter is unplugged."""
+    def _replier_delay_s(self, reply: bytes) -> float:
+        """The Return Delay Time of the servo that sends ``reply`` (read from its id byte;
+        for a Fast Sync Read's packet, id FE, the longest of the servos on the line)."""
+        at = 4 if self.protocol == "dxl2" else 2
+        servos = self.listeners(reply[at]) if len(reply) > at else []
+        return max((s.return_delay_s for s in servos or self.hearing()), default=0.0)
+
+    def _serve(self, data: bytes, now: float) -> list[tuple[float, bytes, float | None]]:
+        """(fault delay, bytes, the sender's return delay or None for an echo) per chunk;
+        ``now`` is when the bytes came (the inter-byte gap is measured between arrivals, not
+        between the moments a busy transport gets round to them)."""
         if self.unplugged:
             raise PortVanished("the simulated adapter was unplugged")
-        now = time.monotonic()
         if self._rx and now - self._rx_time > _STALE_PARTIAL_S:
             self._rx.clear()
         self._rx_time = now
         self._rx += data
         self.bytes_in += len(data)
-        out: list[tuple[float, bytes]] = []
+        out: list[tuple[float, bytes, float | None]] = []
         echo = self.faults.config.echo
         for packet in self.engine.extract(self._rx):
             self.transactions += 1
             if echo:
                 self.faults.counts["echo"] += 1
-                out.append((0.0, packet.raw))
+                out.append((0.0, packet.raw, None))
             for reply in self.engine.execute(packet, self):
+                return_delay_s = self._replier_delay_s(reply)
                 shaped = self.faults.shape(reply)
                 if shaped is not None:
-                    out.append(shaped)
+                    out.append((*shaped, return_delay_s))
                     self.bytes_out += len(shaped[1])
             self._apply_hw_errors()
             if self.faults.unplug_now(self.transactions):
@@ -161,10 +202,41 @@ class SimBus:
                 break
         return out
 
+    def transact(self, data: bytes) -> list[tuple[float, bytes]]:
+        """Feed the host's bytes; return what comes back as (delay in seconds, bytes) chunks,
+        in order. Raises :class:`PortVanished` once the adapter is unplugged."""
+        return [(delay, chunk) for delay, chunk, _ in self._serve(data, time.monotonic())]
+
+    def exchange(self, data: bytes, now: float) -> list[Delivery]:
+        """Feed the host's bytes, handed to the adapter at ``now`` (``time.monotonic()``);
+        return the replies with their times on the wire, in order.
+
+        Raises :class:`PortVanished` once the adapter is unplugged."""
+        chunks = self._serve(data, now)
+        byte_s = BITS_PER_BYTE / self.host_baud
+        start = max(now, self._line_free_s) if self.wire_timing else now
+        sent = start + len(data) * byte_s          # the request's last byte is out
+        line = sent
+        out = []
+        for delay, chunk, return_delay_s in chunks:
+            if return_delay_s is None:             # an echo comes back as it goes out
+                arrives = sent
+            else:
+                line += return_delay_s + len(chunk) * byte_s
+                arrives = line
+            if self.wire_timing:
+                out.append(Delivery(arrives + delay, arrives + delay, chunk))
+            else:
+                out.append(Delivery(now + delay, arrives + delay, chunk))
+        if self.wire_timing:
+            self._line_free_s = line
+        return out
+
     def plug_in(self) -> None:
         """Plug the adapter back in after ``unplug-after`` fired (the servos kept their state)."""
         self.unplugged = False
         self._rx.clear()
+        self._line_free_s = 0.0
 
     def _apply_hw_errors(self) -> None:
         for plan in self.faults.due_hw_errors(self.transactions):
@@ -181,4 +253,4 @@ class SimBus:
 
     def __repr__(self) -> str:
         return (f"SimBus({self.protocol!r}, servos={self.servos!r}, "
-                f"host_baud={self.host_baud})")
+                f"host_baud={self.host_baud}, wire_timing={self.wire_timing})")

@@ -12,7 +12,11 @@ one value for all servos or one per servo in the order of ``ids`` (default the c
 servos at one id with different positions give colliding, garbled position reads, as real
 ones do); ``hw-error`` ``ID:KIND`` or ``ID:KIND@N`` (after N
 transactions), comma separated; probabilities 0..1; ``echo`` 0/1; ``latency-ms`` the
-adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer).
+adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer);
+``wire-timing`` 0/1: replies no earlier than the bytes' time on the wire and the servos' Return
+Delay Time allow (see :mod:`servokin.sim.bus`). Its default depends on the port: off for
+``sim://`` (in-process tests stay fast), on for ``servokin sim-port`` (a pty stands in for a
+real adapter); :func:`build_bus` takes the port's default.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from .faults import FaultConfig, HardwareErrorPlan
 
 OPTION_NAMES = ("protocol", "ids", "model", "baud", "drop", "corrupt", "late", "late-ms",
                 "unplug-after", "seed", "echo", "hw-error", "voltage", "temperature",
-                "latency-ms", "position")
+                "latency-ms", "position", "wire-timing")
 
 DEFAULT_IDS = (1, 2, 3)
 DEFAULT_BAUD = 1_000_000
@@ -47,6 +51,7 @@ class SimOptions:
     temperatures: tuple[tuple[int | None, float], ...] = ()
     positions: tuple[float, ...] = ()                          # empty: every servo at centre
     faults: FaultConfig = field(default_factory=FaultConfig)
+    wire_timing: bool | None = None                            # None: the port's default
 
     def __post_init__(self) -> None:
         if self.protocol not in tables.PROTOCOLS:
@@ -264,11 +269,15 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         temperatures=parse_per_servo("temperature", get("temperature", "")),
         positions=parse_positions(get("position", "")),
         faults=faults,
+        wire_timing=(parse_flag("wire-timing", get("wire-timing"))
+                     if get("wire-timing") is not None else None),
     )
 
 
-def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
-    """A fresh :class:`~servokin.sim.bus.SimBus` as the options say."""
+def build_bus(options: SimOptions, *, clock=None, name: str | None = None,
+              wire_timing: bool = False):
+    """A fresh :class:`~servokin.sim.bus.SimBus` as the options say; ``wire_timing`` is the
+    port's default, used when the options do not say."""
     from .bus import SimBus
     from .servo import SimServo
 
@@ -286,4 +295,7 @@ def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
             if target in (None, servo_id):
                 servo.set_temperature(celsius)
         servos.append(servo)
-    return SimBus(options.protocol, servos, faults=options.faults, name=name)
+    if options.wire_timing is not None:
+        wire_timing = options.wire_timing
+    return SimBus(options.protocol, servos, faults=options.faults, name=name,
+                  wire_timing=wire_timing)

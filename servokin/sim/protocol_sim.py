@@ -25,6 +25,9 @@ options (the same names as the ``servokin sim-port`` flags; defaults in brackets
                                    per servo in the order of ``ids`` [the centre tick]
 - ``latency-ms=N``                 every reply N ms after its request, like a USB adapter's
                                    latency timer (16 on FTDI by default); not a fault [0]
+- ``wire-timing=0|1``              replies no earlier than on a real bus: the request's bytes
+                                   at the port's baud rate (10 bits a byte), the servo's Return
+                                   Delay Time, the reply's bytes [0 here; 1 on sim-port]
 
 Examples: ``sim://``; ``sim://?protocol=feetech&ids=1,2,3,4,5,6``;
 ``sim://arm?protocol=dxl2&drop=0.05&seed=7``; ``sim://?ids=1,1,1&baud=factory``.
@@ -34,8 +37,11 @@ reaches the same servos; ``BUSES.reset()`` forgets them). Without a name every o
 new bus. Either way the open port carries it as ``port.sim_bus``, and closing and re-opening
 the same port object keeps it.
 
-Synchronous and in-process: the replies are ready when ``write`` returns (no threads). A late
-reply becomes readable once its delay has passed. ``reset_input_buffer`` discards only what
+Synchronous and in-process: the replies are computed when ``write`` returns (no threads). A
+late reply becomes readable once its delay has passed. Without ``wire-timing`` the others are
+readable at once; with it, each reply packet becomes readable when its last byte would have
+reached a real adapter (so ``read`` waits as on hardware, and a reading loop is paced by the
+wire). ``reset_input_buffer`` discards only what
 has physically arrived (after the servo's Return Delay Time and the bytes' time on the wire at
 the port's rate), like a real adapter: a reply nobody read is still on its way when the next
 transaction flushes, and is taken as that transaction's answer, as with real servos. The host's baud rate (``port.baudrate``) is what the servos
@@ -57,7 +63,8 @@ from .registry import BUSES
 
 URL_FORM = ("sim://[NAME][?protocol=dxl2|dxl1|feetech&ids=1,2,3&model=NAME&baud=B"
             "&drop=P&corrupt=P&late=P&late-ms=N&unplug-after=N&seed=S&echo=0|1"
-            "&hw-error=ID:KIND[@N]&voltage=V&temperature=C&latency-ms=N&position=T]")
+            "&hw-error=ID:KIND[@N]&voltage=V&temperature=C&latency-ms=N&position=T"
+            "&wire-timing=0|1]")
 
 _NAME = re.compile(r"^[A-Za-z0-9_.\-]*$")
 
@@ -115,7 +122,7 @@ class Serial(SerialBase):
     def __init__(self, *args, **kwargs) -> None:
         self.sim_bus: SimBus | None = None
         self._rx: list[list] = []
-        self._later: list[tuple[float, bytes]] = []
+        self._later: list[tuple[float, float, bytes]] = []
         super().__init__(*args, **kwargs)
 
     @property
@@ -159,11 +166,12 @@ class Serial(SerialBase):
 
     # -- data ----------------------------------------------------------------------------
     #
-    # ``_rx`` holds the readable replies as [bytes, arrival time] in order. A reply is readable
-    # at once (the simulator is synchronous: a host that reads has in effect waited for it), but
-    # it only *arrives* on the physical wire after the servo's return delay and the bytes' time
-    # at the host's rate; ``reset_input_buffer`` discards what has arrived, not what is still on
-    # its way. So a reply the host never reads (the SDK's unicast Action, a TxOnly write to one
+    # ``_rx`` holds the readable replies as [bytes, arrival time] in order, ``_later`` those
+    # not yet readable as (readable time, arrival time, bytes). Without wire timing a reply is
+    # readable at once (the simulator is synchronous: a host that reads has in effect waited
+    # for it), but it only *arrives* on the physical wire after the servo's return delay and
+    # the bytes' time at the host's rate; ``reset_input_buffer`` discards what has arrived, not
+    # what is still on its way. So a reply the host never reads (the SDK's unicast Action, a TxOnly write to one
     # id) lands after the next flush and is taken as the next answer, as on real hardware
     # (reference §1.8), while a late reply that came during a timeout is flushed (§4.6).
 
@@ -172,8 +180,8 @@ class Serial(SerialBase):
         now = time.monotonic()
         later = self._later
         while later and later[0][0] <= now:
-            due, data = later.pop(0)
-            self._rx.append([data, due])
+            _, arrives, data = later.pop(0)
+            self._rx.append([data, arrives])
 
     def _check_plugged(self, what: str) -> None:
         if self.sim_bus.unplugged:
@@ -243,24 +251,20 @@ class Serial(SerialBase):
             raise PortNotOpenError()
         data = to_bytes(data)
         bus = self.sim_bus
+        now = time.monotonic()
         try:
-            chunks = bus.transact(data)
+            deliveries = bus.exchange(data, now)
         except PortVanished:
             self._check_plugged("write")
         if self._later:
             self._arrive()
-        if chunks:
-            now = time.monotonic()
-            seconds_per_byte = 10.0 / self._baudrate
-            on_wire = len(data)
-            return_delay = bus.return_delay_s
-            for delay, chunk in chunks:
-                on_wire += len(chunk)
-                if delay <= 0:
-                    self._rx.append([chunk, now + return_delay + on_wire * seconds_per_byte])
-                else:
-                    self._later.append((now + delay, chunk))
-                    self._later.sort(key=lambda item: item[0])
+        for readable, arrives, chunk in deliveries:
+            if readable <= now:
+                self._rx.append([chunk, arrives])
+            else:
+                self._later.append((readable, arrives, chunk))
+        if len(self._later) > 1:
+            self._later.sort(key=lambda item: item[0])
         return len(data)
 
     def reset_input_buffer(self) -> None:

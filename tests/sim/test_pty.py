@@ -6,6 +6,7 @@ import contextlib
 import signal
 import subprocess
 import sys
+import time
 
 import dynamixel_sdk as dsdk
 import pytest
@@ -138,3 +139,49 @@ def test_bad_options_exit_2_without_a_path():
     missing = subprocess.run([sys.executable, "-m", "servokin", "sim-port"],
                              capture_output=True, text=True, timeout=30)
     assert missing.returncode == 2 and "--protocol" in missing.stderr
+
+
+
+def _stopped_transactions(err: str) -> int:
+    """The transaction count of sim-port's last line ("stopped; N transactions; ...")."""
+    return int(err.rsplit("stopped; ", 1)[1].split(" transactions", 1)[0])
+
+
+def test_the_bridge_takes_bytes_off_the_pty_while_its_serving_loop_is_busy():
+    """A client that flushes its unsent output (reset_output_buffer: tcflush TCOFLUSH) before
+    each packet, as one common library does, sends reply-less packets (sync writes, broadcast
+    writes) while nobody calls serve_once (a busy serving loop). The bridge's reader still takes
+    every packet off the pty as it comes, so no flush discards one: all 300 reach the servos.
+    (Without the reader the pty's buffers fill after about 4 kB and the flushes discard the
+    rest.)"""
+    from servokin.sim.options import build_bus, from_pairs
+    from servokin.sim.ptybridge import PtyBridge
+
+    bus = build_bus(from_pairs({"protocol": "dxl2", "ids": "1,2,3"}))
+    sent = 300
+    with PtyBridge(bus) as bridge:
+        port = dsdk.PortHandler(bridge.path)
+        assert port.openPort()
+        packet = dsdk.PacketHandler(2.0)
+        writer = dsdk.GroupSyncWrite(port, packet, 116, 4)       # Goal_Position
+        written = 0
+        deadline = time.monotonic() + 5.0         # the kernel moves the bytes to the master
+        for k in range(sent):
+            port.ser.reset_output_buffer()
+            if k % 2:
+                writer.clearParam()
+                for servo_id in (1, 2, 3):
+                    writer.addParam(servo_id, list((1000 + k).to_bytes(4, "little")))
+                assert writer.txPacket() == dsdk.COMM_SUCCESS
+                written += 14 + 3 * 5
+            else:
+                assert packet.write1ByteTxOnly(port, dsdk.BROADCAST_ID, 65, k % 4 // 2) == 0
+                written += 13
+            while bridge.bytes_taken < written and time.monotonic() < deadline:
+                time.sleep(0.0005)
+        assert bridge.bytes_taken == written
+        bridge.drain()
+        port.closePort()
+    assert bus.transactions == sent
+    assert [bus.servo(i).goal for i in (1, 2, 3)] == [1000 + sent - 1] * 3
+
