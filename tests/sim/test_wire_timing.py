@@ -84,7 +84,7 @@ def test_without_wire_timing_replies_are_readable_at_once():
     (delivery,) = bus.exchange(read4(1), 5.0)
     assert delivery.readable_s == 5.0
     assert delivery.arrives_s == pytest.approx(5.0 + 29 * 10e-6 + 500e-6, abs=1e-9)
-    port = serial.serial_for_url("sim://?ids=1")
+    port = serial.serial_for_url("sim://?ids=1", baudrate=1_000_000)
     port.write(read4(1))
     assert port.in_waiting == 15
 
@@ -117,8 +117,8 @@ def test_the_sdk_waits_on_sim_url_as_on_a_real_bus(baud):
 def test_a_reply_on_its_way_is_not_flushed():
     """reset_input_buffer discards what has arrived; with wire timing a reply still on the
     wire comes in after the flush (as a stale reply does on hardware)."""
-    port = serial.serial_for_url("sim://?ids=1&wire-timing=1&baud=57600", baudrate=57600)
+    port = serial.serial_for_url("sim://?ids=1&wire-timing=1&baud=9600", baudrate=9600)
     port.write(read4(1))
-    port.reset_input_buffer()            # 5.5 ms before the reply can have arrived
+    port.reset_input_buffer()            # 31 ms before the reply can have arrived
     port.timeout = 0.5
     assert len(port.read(15)) == 15
