@@ -275,19 +275,21 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
 
 
 def build_bus(options: SimOptions, *, clock=None, name: str | None = None,
-              wire_timing: bool = False):
+              wire_timing: bool = False, servo_class=None):
     """A fresh :class:`~servokin.sim.bus.SimBus` as the options say; ``wire_timing`` is the
-    port's default, used when the options do not say."""
+    port's default, used when the options do not say; ``servo_class`` a
+    :class:`~servokin.sim.servo.SimServo` subclass for the servos (e.g. one that records)."""
     from .bus import SimBus
     from .servo import SimServo
 
+    servo_class = servo_class or SimServo
     extra = {} if clock is None else {"clock": clock}
     servos = []
     for i, servo_id in enumerate(options.ids):
         spec = options.spec_for(i)
         baud = options.baud_for(i)
-        servo = SimServo(spec, servo_id, baud=None if baud == FACTORY else int(baud),
-                         position=options.position_for(i), **extra)
+        servo = servo_class(spec, servo_id, baud=None if baud == FACTORY else int(baud),
+                            position=options.position_for(i), **extra)
         for target, volts in options.voltages:
             if target in (None, servo_id):
                 servo.set_voltage(volts)
