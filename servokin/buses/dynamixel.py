@@ -29,6 +29,13 @@ What this driver does around the SDK (reference §4, §5):
   returns 0 (a valid position) for a servo that did not answer and keeps the previous cycle's
   data for the servos after it. Protocol 1.0 has no sync read (and the SDK's P1
   ``GroupBulkRead`` raises ``TypeError``): it reads each servo in turn.
+* Fast Sync Read (Protocol 2.0, instruction 0x8A): when every listed servo is an X-series model
+  whose firmware has it (45 and later; ROBOTIS e-Manual, DYNAMIXEL Protocol 2.0, Fast Sync
+  Read), several servos are read with one combined status packet instead of one status each
+  (4 bytes of each reply's header and CRC are saved per servo, and the servos answer back to
+  back). Each servo's error byte and id in the packet are checked. If the packet does not come
+  whole (a servo missing), the plain Sync Read is sent, which says which servo did not answer.
+  ``fast_sync_read = False`` on a bus turns it off.
 * Unicast Action (Protocol 2.0): the SDK sends it and never reads the servo's status, which
   then arrives after the next transaction's input flush and is taken as that transaction's
   answer. This driver reads that status itself; ``action()`` with no id is a broadcast that
@@ -78,6 +85,12 @@ P2_ERRORS = {
 P1_HARDWARE = 0x01 | 0x04 | 0x20      # input voltage, overheating, overload
 P1_CHECKSUM = 0x10
 
+# Fast Sync Read: X-series servos from firmware 45 (ROBOTIS e-Manual, DYNAMIXEL Protocol 2.0,
+# "Fast Sync Read"); models not listed here get the plain Sync Read.
+FAST_SYNC_READ_MODELS = ("XL430-W250", "XL330-M288", "XL330-M077", "XM430-W350",
+                         "XM430-W210", "XC430-W150", "XC430-W240")
+FAST_SYNC_READ_FIRMWARE = 45
+
 # dynamixel-sdk 4.1 PortHandler.getCFlagBaud
 DXL_SDK_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
                  1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
@@ -99,6 +112,8 @@ class DynamixelBus(SdkBus):
     _sdk_port_module = sdk_port
     _comm = _COMM
     _sync_read_tx_extra = (False,)      # fast_option: the plain Sync Read
+    #: read several servos with Fast Sync Read where their models have it
+    fast_sync_read = True
 
     def __init__(self, port: str, *, protocol: str, baud: int = DEFAULT_BAUD,
                  retries: int = DEFAULT_RETRIES, models=None, latency_ms: float | None = None,
@@ -187,6 +202,45 @@ class DynamixelBus(SdkBus):
 
     def _has_sync_read(self, ids: list[int]) -> bool:
         return self._p2     # Protocol 1.0: one read per servo
+
+    def _has_fast_sync_read(self, ids: list[int]) -> bool:
+        if not (self._p2 and self.fast_sync_read and len(ids) > 1
+                and "sync-read-check" in self.workarounds):
+            return False
+        specs = [self.spec(i) for i in ids]
+        return all(spec.name in FAST_SYNC_READ_MODELS
+                   and spec.firmware >= FAST_SYNC_READ_FIRMWARE for spec in specs)
+
+    def _sync_read(self, reg: servos.Register, ids: list[int]) -> dict[int, int]:
+        if self._has_fast_sync_read(ids):
+            try:
+                return self._fast_sync_read(reg, ids)
+            except TransientFault:
+                pass            # the plain Sync Read tells which servo does not answer
+        return super()._sync_read(reg, ids)
+
+    def _fast_sync_read(self, reg: servos.Register, ids: list[int]) -> dict[int, int]:
+        """One Fast Sync Read: per servo [error, id, data, CRC] in one status packet."""
+        size = reg.size
+        block = size + 4
+
+        def exchange(port):
+            _COMM.check(self.packets.syncReadTx(port, reg.address, size, ids, len(ids), True),
+                        None)
+            data, result, _ = self.packets.fastSyncReadRx(port, BROADCAST_ID, block * len(ids))
+            _COMM.check(result, None)
+            return bytes(data)
+
+        raw = self._guarded(self._group_guard_id(ids), exchange)
+        values = {}
+        for k, servo_id in enumerate(ids):
+            part = raw[k * block:(k + 1) * block]
+            if len(part) < size + 2 or part[1] != servo_id:
+                raise TransientFault(f"the fast sync read's reply holds no data of servo "
+                                     f"{servo_id} at its place", servo_id=servo_id)
+            self._status(servo_id, part[0])
+            values[servo_id] = reg.decode(part[2:2 + size], self.spec(servo_id).byteorder)
+        return values
 
     def _action(self, servo_id: int | None) -> None:
         target = BROADCAST_ID if servo_id is None else servo_id

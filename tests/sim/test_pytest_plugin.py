@@ -27,9 +27,26 @@ def readme_block(first_line: str) -> str:
     raise AssertionError(f"README has no python block starting {first_line!r}")
 
 
+# What the README advises for a busy machine: the SDK's reply window from 34 ms to ~100 ms
+# (the simulated servos answer from a thread of the test's own process).
+BUSY_MACHINE_CONFTEST = """\
+import dynamixel_sdk.port_handler
+
+dynamixel_sdk.port_handler.LATENCY_TIMER = 50
+"""
+
+
+@pytest.fixture(autouse=True)
+def pty_timeouts(monkeypatch):
+    import dynamixel_sdk.port_handler
+
+    monkeypatch.setattr(dynamixel_sdk.port_handler, "LATENCY_TIMER", 50)
+
+
 def run_pytest(folder: Path, *args: str) -> subprocess.CompletedProcess:
     """pytest in ``folder`` with only this plugin, named as its entry point names it (the
     other installed plugins, hypothesis above all, take seconds to import on a busy machine)."""
+    (folder / "conftest.py").write_text(BUSY_MACHINE_CONFTEST)
     env = {**os.environ, "PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1"}
     return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
                            "-p", "servokin", "--strict-markers", *args], cwd=folder, env=env,
