@@ -11,8 +11,15 @@ took ("sim", mean per cycle: on real hardware that time is the servos', not the 
 Target: the software takes less than the wire time, i.e. at least 1 kHz per cycle for the
 3-servo arm.
 
+``--wire-timing``: the same loop on ``sim://?wire-timing=1`` (replies no earlier than on a real
+bus) for Protocol 2.0, on the thesis arm (3 XL430-W250) and the upper body (6 XL430-W250, one
+solve per hand), the positions read with one Fast Sync Read; each with the servos' Return Delay
+Time at its factory value (500 us) and at 0. Beside the rate: the wire's own ceiling, one cycle
+being the bytes per cycle at the baud rate plus the Return Delay Time of every status packet
+(counted by the simulator). Target: at least 90 % of the ceiling.
+
     .venv/bin/python tools/bench_loop.py [--cycles 3000] [--bus dxl2,feetech,dxl1,mock]
-        [--solver auto] [--profile]
+        [--solver auto] [--profile] [--wire-timing]
 """
 
 from __future__ import annotations
@@ -32,28 +39,34 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))     # fault_campaign, b
 from fault_campaign import calibration_for  # noqa: E402
 from servokin import servos as tables  # noqa: E402
 from servokin.buses.factory import open_bus  # noqa: E402
+from servokin.calibration import load_calibration  # noqa: E402
 from servokin.kinematics import load_arm, solve  # noqa: E402
 from servokin.sim import BUSES, SimBus, SimServo  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 WIRE_BPS = 1_000_000
 TARGET_HZ = 1000.0
+CEILING_TARGET = 0.90
 
 
-def open_loop_bus(kind: str, arm):
+def open_loop_bus(kind: str, arm, calibration=None, *, wire_timing: bool = False):
     """(bus, calibration, simulated bus or None) for 'dxl2', 'feetech', 'dxl1' or 'mock'."""
     protocol = "dxl2" if kind == "mock" else kind
-    calibration = calibration_for(protocol, arm)
+    calibration = calibration or calibration_for(protocol, arm)
     servos = [SimServo(tables.model(j.model), j.servo_id, baud=calibration.baud,
                        position=j.angle_to_ticks(0.0).ticks) for j in calibration.joints]
-    sim = SimBus(protocol, servos, host_baud=calibration.baud)
+    sim = SimBus(protocol, servos, host_baud=calibration.baud, wire_timing=wire_timing)
     models = {j.servo_id: j.model for j in calibration.joints}
     if kind == "mock":
         from servokin.sim.mockbus import MockBus
         return MockBus(protocol=protocol, sim_bus=sim, models=models).open(), calibration, None
     BUSES.add(f"loop-{kind}", sim)
-    return (open_bus(f"sim://loop-{kind}", protocol, baud=calibration.baud, models=models),
-            calibration, sim)
+    # With wire timing the SDK waits for each reply, timed by the wall clock (time.time); the
+    # SDK's own 16 ms latency timer keeps a jump of the wall clock (12 ms seen on a VM) from
+    # becoming a spurious timeout. It only sets how long a missing reply is waited for.
+    extra = {"latency_ms": 16.0} if wire_timing else {}
+    return (open_bus(f"sim://loop-{kind}", protocol, baud=calibration.baud, models=models,
+                     **extra), calibration, sim)
 
 
 def targets(n: int):
@@ -63,44 +76,60 @@ def targets(n: int):
         yield (1.2 + 1.2 * math.cos(phase), 6.4 + 1.2 * math.sin(phase), 1.8)
 
 
-def run(kind: str, arm, cycles: int, solver: str) -> dict:
-    bus, calibration, sim = open_loop_bus(kind, arm)
+def hand_targets(arm, n: int):
+    """Per cycle, (tip, target) for each hand: the circle, mirrored at x = 0 for a right hand."""
+    for x, y, z in targets(n):
+        yield [(tip, (-x if tip.startswith("right") else x, y, z)) for tip in arm.tips]
+
+
+def run(kind: str, arm, cycles: int, solver: str, *, calibration=None,
+        wire_timing: bool = False, return_delay_units: int | None = None) -> dict:
+    bus, calibration, sim = open_loop_bus(kind, arm, calibration, wire_timing=wire_timing)
+    if return_delay_units is not None:
+        for servo in sim.servos:
+            servo.write("Return_Delay_Time", return_delay_units)
     ids = list(calibration.ids)
     bus.set_torque(ids, True)
-    start = [0.0] * len(ids)
+    starts = {tip: None for tip in arm.tips}
     parts = {"solve": [], "sync write": [], "sync read": []}
     totals = []
     clock = time.perf_counter
     warmup = min(200, cycles // 10)
     bytes_before = None
     sim_time = [0.0]
+    replies = [0]
     if sim is not None:
         # The simulated servos' own work (parsing, control table, motion) is not the
         # software of the loop: time it apart, so that the driver + SDK share shows.
-        real_transact = sim.transact
+        real_exchange = sim.exchange
 
-        def timed_transact(data, _real=real_transact, _clock=time.perf_counter):
+        def timed_exchange(data, now, _real=real_exchange, _clock=time.perf_counter):
             t = _clock()
             try:
-                return _real(data)
+                out = _real(data, now)
+                replies[0] += len(out)
+                return out
             finally:
                 sim_time[0] += _clock() - t
 
-        sim.transact = timed_transact
-    for k, target in enumerate(targets(cycles + warmup)):
+        sim.exchange = timed_exchange
+    for k, cycle in enumerate(hand_targets(arm, cycles + warmup)):
         if k == warmup and sim is not None:
             bytes_before = sim.bytes_in + sim.bytes_out
             sim_time[0] = 0.0
+            replies[0] = 0
         t0 = clock()
-        result = solve(arm, target, solver=solver, start_rad=start)
-        angles = [math.degrees(a) for a in result.angles_rad]
+        angles = []
+        for tip, target in cycle:
+            result = solve(arm, target, tip=tip, solver=solver, start_rad=starts[tip])
+            starts[tip] = result.angles_rad
+            angles += [math.degrees(a) for a in result.angles_rad]
         goals, _ = calibration.angles_to_ticks(angles)
         t1 = clock()
         bus.write_goals(goals)
         t2 = clock()
         bus.read_positions(ids)
         t3 = clock()
-        start = result.angles_rad
         if k >= warmup:
             parts["solve"].append(t1 - t0)
             parts["sync write"].append(t2 - t1)
@@ -117,14 +146,47 @@ def run(kind: str, arm, cycles: int, solver: str) -> dict:
         "p95_ms": statistics.quantiles(totals, n=20)[-1] * 1e3,
         "rate_hz": 1.0 / median,
         "parts_ms": {name: statistics.median(v) * 1e3 for name, v in parts.items()},
-        "bytes_per_cycle": None, "wire_ms": None,
+        "bytes_per_cycle": None, "wire_ms": None, "replies_per_cycle": None,
+        "return_delay_ms": None,
         "simulator_ms": sim_time[0] / cycles * 1e3 if sim is not None else None,
     }
     if sim is not None:
         per_cycle = (sim.bytes_in + sim.bytes_out - bytes_before) / cycles
         row["bytes_per_cycle"] = per_cycle
-        row["wire_ms"] = per_cycle * 10 / WIRE_BPS * 1e3
+        row["wire_ms"] = per_cycle * 10 / calibration.baud * 1e3
+        row["replies_per_cycle"] = replies[0] / cycles
+        row["return_delay_ms"] = sim.servos[0].return_delay_s * 1e3
     return row
+
+
+def wire_timing_report(cycles: int, solver: str) -> bool:
+    """The loop against the wire's ceiling; True when every row reaches the target."""
+    print(f"control loop on sim://?wire-timing=1 (Protocol 2.0, XL430-W250 at "
+          f"{WIRE_BPS // 1000} kbps): solve ({solver}) + sync write + fast sync read, "
+          f"{cycles} cycles each")
+    print(f"{'arm':<22}{'servos':>7}{'delay us':>9}{'bytes':>7}{'replies':>8}{'ceiling Hz':>11}"
+          f"{'median ms':>10}{'p95 ms':>8}{'host ms':>8}{'rate Hz':>9}{'of ceiling':>11}")
+    ok = True
+    for arm_file, calibration_file in (("thesis-arm.toml", "thesis-arm-xl430.toml"),
+                                       ("upper-body.toml", "upper-body-xl430.toml")):
+        arm = load_arm(ROOT / "calibration" / arm_file)
+        for units in (None, 0):
+            calibration = load_calibration(ROOT / "calibration" / calibration_file, arm)
+            row = run("dxl2", arm, cycles, solver, calibration=calibration, wire_timing=True,
+                      return_delay_units=units)
+            ceiling_ms = row["wire_ms"] + row["replies_per_cycle"] * row["return_delay_ms"]
+            share = row["rate_hz"] * ceiling_ms / 1e3
+            ok &= share >= CEILING_TARGET
+            print(f"{arm.name:<22}{len(calibration.ids):>7}{row['return_delay_ms'] * 1e3:>9.0f}"
+                  f"{row['bytes_per_cycle']:>7.0f}{row['replies_per_cycle']:>8.1f}"
+                  f"{1e3 / ceiling_ms:>11.0f}{row['median_ms']:>10.3f}{row['p95_ms']:>8.3f}"
+                  f"{row['median_ms'] - ceiling_ms:>8.3f}{row['rate_hz']:>9.0f}{share:>10.0%}")
+    print("ceiling: bytes per cycle x 10 bits at the baud rate + the Return Delay Time of each "
+          "status packet; host: the median cycle's time off the wire (solve, driver, SDK, "
+          "simulator, and waiting to be scheduled); rate from the median cycle")
+    print(f"target >= {CEILING_TARGET:.0%} of the wire's ceiling: "
+          + ("met on every row" if ok else "NOT met on every row"))
+    return ok
 
 
 def main(argv=None) -> int:
@@ -137,7 +199,13 @@ def main(argv=None) -> int:
     parser.add_argument("--solver", default="auto")
     parser.add_argument("--profile", action="store_true",
                         help="profile the loop of the first bus and print the top functions")
+    parser.add_argument("--wire-timing", action="store_true",
+                        help="the loop on sim:// with wire timing, 3 and 6 servos, against the "
+                             "wire's ceiling")
     args = parser.parse_args(argv)
+    if args.wire_timing:
+        wire_timing_report(args.cycles, args.solver)
+        return 0
     kinds = [k.strip() for k in args.bus.split(",") if k.strip()]
     for kind in kinds:
         if kind not in ("dxl2", "feetech", "dxl1", "mock"):
