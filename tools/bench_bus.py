@@ -4,9 +4,16 @@ For each protocol and transaction, prints the median and 95th percentile wall ti
 ``sim://`` (in-process, synchronous) and through ``servokin sim-port`` (a pseudo-terminal
 served by another process), beside the time the same bytes (request + replies) take on the
 wire at 1 Mbps (10 bits per byte, no return delay). Target: a read through sim:// takes at
-most 0.1 ms (median), so tests of whole control loops stay fast.
+most 0.1 ms (median), so tests of whole control loops stay fast. (sim-port runs here with
+``--wire-timing 0``, as sim:// does by default.)
 
-    .venv/bin/python tools/bench_bus.py [--samples N] [--no-pty]
+Then wire timing: a 4-byte READ of one XL430 (14 bytes out, 15 back) at 57600 and 1 Mbps,
+round trip through ``servokin sim-port`` (wire timing on, its default) and through
+``sim://?wire-timing=1``, beside the computed wire time: the bytes at the baud rate plus the
+servo's Return Delay Time (250 x 2 us). Target: never below the computed time (min >= wire),
+and the median close above it.
+
+    .venv/bin/python tools/bench_bus.py [--samples N] [--no-pty] [--only-wire]
 """
 
 from __future__ import annotations
@@ -118,18 +125,74 @@ def stats(measured: tuple[list[float], int]) -> tuple[float, float, int]:
     return statistics.median(ordered), p95, failed
 
 
-def start_sim_port(protocol: str):
+def start_sim_port(protocol: str, *extra: str):
     proc = subprocess.Popen([sys.executable, "-m", "servokin", "sim-port", "--protocol",
-                             protocol, "--ids", ",".join(map(str, IDS))],
+                             protocol, "--ids", ",".join(map(str, IDS)), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     return proc, proc.stdout.readline().strip()
+
+
+READ_BYTES = 14 + 15                  # READ of 4 bytes: instruction, then status with data
+RETURN_DELAY_S = 250 * 2e-6           # Return_Delay_Time 250 (factory), 2 us per unit
+
+
+def wire_read_ms(baud: int) -> float:
+    return (READ_BYTES * 10 / baud + RETURN_DELAY_S) * 1000.0
+
+
+def read_round_trip(port, samples: int) -> tuple[list[float], int]:
+    packet = dsdk.PacketHandler(2.0)
+    address = tables.XL430_W250.registers["Present_Position"].address
+    return timings(lambda: packet.read4ByteTxRx(port, 1, address)[1], samples)
+
+
+def wire_timing_report(samples: int, with_pty: bool) -> bool:
+    print(f"\nwire timing: read4ByteTxRx of one XL430-W250 ({READ_BYTES} bytes + Return Delay "
+          f"Time {RETURN_DELAY_S * 1e6:.0f} us), {samples} samples")
+    header = (f"{'baud':>8} {'wire':>7} {'port':<22} {'min':>7} {'median':>7} {'p95':>7} "
+              f"{'failed':>6}   (ms)")
+    print(header)
+    print("-" * len(header))
+    honest = True
+    for baud in (57600, 1_000_000):
+        wire = wire_read_ms(baud)
+        rows = []
+        port = ports.dynamixel_port_handler(f"sim://?ids=1&baud={baud}&wire-timing=1")
+        port.openPort()
+        port.setBaudRate(baud)
+        rows.append(("sim://?wire-timing=1", read_round_trip(port, samples)))
+        port.closePort()
+        if with_pty:
+            proc, path = start_sim_port("dxl2", "--baud", str(baud))
+            try:
+                pty = dsdk.PortHandler(path)
+                pty.openPort()
+                pty.setBaudRate(baud)
+                rows.append(("sim-port (pty)", read_round_trip(pty, samples)))
+                pty.closePort()
+            finally:
+                proc.send_signal(signal.SIGTERM)
+                proc.communicate(timeout=10)
+        for name, measured in rows:
+            values, failed = measured
+            median, p95, _ = stats(measured)
+            honest &= min(values) >= wire
+            print(f"{baud:>8} {wire:7.3f} {name:<22} {min(values):7.3f} {median:7.3f} "
+                  f"{p95:7.3f} {failed:6d}")
+    print("never earlier than the wire: " + ("yes, on every row" if honest else
+                                              "NO: some reply came before its bytes could"))
+    return honest
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", type=int, default=1000)
     parser.add_argument("--no-pty", action="store_true", help="only sim://")
+    parser.add_argument("--only-wire", action="store_true",
+                        help="only the wire-timing round trips")
     args = parser.parse_args(argv)
+    if args.only_wire:
+        return 0 if wire_timing_report(args.samples, not args.no_pty) else 1
 
     print(f"servokin bench_bus: {args.samples} samples per transaction, ids {IDS}, "
           f"Python {sys.version.split()[0]}")
@@ -152,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
         port.closePort()
         pty_rows = {}
         if not args.no_pty:
-            proc, path = start_sim_port(protocol)
+            proc, path = start_sim_port(protocol, "--wire-timing", "0")
             try:
                 pty = stock_handler(path)
                 pty.openPort()
@@ -175,7 +238,8 @@ def main(argv: list[str] | None = None) -> int:
           "after the SDK's 34 ms window, e.g. when the serving process was not scheduled)")
     print(f"slowest single read through sim://: {worst:.3f} ms median; "
           f"{verdict} the target of {READ_TARGET_MS} ms")
-    return 0 if worst <= READ_TARGET_MS else 1
+    honest = wire_timing_report(min(args.samples, 300), not args.no_pty)
+    return 0 if worst <= READ_TARGET_MS and honest else 1
 
 
 if __name__ == "__main__":
