@@ -41,8 +41,6 @@ from .servo import SimServo
 
 BAUD_TOLERANCE = 0.03
 _STALE_PARTIAL_S = 0.05
-
-
 BITS_PER_BYTE = 10                 # 8N1: start bit, 8 data bits, stop bit
 
 
@@ -60,11 +58,6 @@ class Delivery(NamedTuple):
     readable_s: float
     arrives_s: float
     data: bytes
-
-
-def wire_time_s(n_bytes: int, baud: int) -> float:
-    """Seconds ``n_bytes`` take on a serial line at ``baud`` bits per second (8N1)."""
-    return n_bytes * BITS_PER_BYTE / baud
 
 
 class SimBus:
@@ -143,12 +136,6 @@ class SimBus:
         return sorted((s for s in self.servos if self.hears(s)), key=lambda s: s.id)
 
     # -- the wire --------------------------------------------------------------------------
-
-    @property
-    def return_delay_s(self) -> float:
-        """The longest Return Delay Time of the servos, in seconds (how long a reply takes
-        to start after its instruction)."""
-        return max((servo.return_delay_s for servo in self.servos), default=0.0)
 
     def collide(self, replies: list[bytes]) -> bytes:
         """What the host receives when ``replies`` go out at the same moment."""

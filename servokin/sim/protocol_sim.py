@@ -41,12 +41,13 @@ Synchronous and in-process: the replies are computed when ``write`` returns (no 
 late reply becomes readable once its delay has passed. Without ``wire-timing`` the others are
 readable at once; with it, each reply packet becomes readable when its last byte would have
 reached a real adapter (so ``read`` waits as on hardware, and a reading loop is paced by the
-wire). ``reset_input_buffer`` discards only what
-has physically arrived (after the servo's Return Delay Time and the bytes' time on the wire at
-the port's rate), like a real adapter: a reply nobody read is still on its way when the next
-transaction flushes, and is taken as that transaction's answer, as with real servos. The host's baud rate (``port.baudrate``) is what the servos
-are compared with. After ``unplug-after`` transactions, reading (once the buffer is empty),
-writing, flushing input and re-opening raise ``SerialException``, as an unplugged adapter does.
+wire). ``reset_input_buffer`` discards only what has physically arrived (after the servo's
+Return Delay Time and the bytes' time on the wire at the port's rate), like a real adapter: a
+reply nobody read is still on its way when the next transaction flushes, and is taken as that
+transaction's answer, as with real servos. The host's baud rate (``port.baudrate``) is what the
+servos are compared with. After ``unplug-after`` transactions, reading (once the buffer is
+empty), writing, flushing input and re-opening raise ``SerialException``, as an unplugged
+adapter does.
 """
 
 from __future__ import annotations
@@ -167,13 +168,14 @@ class Serial(SerialBase):
     # -- data ----------------------------------------------------------------------------
     #
     # ``_rx`` holds the readable replies as [bytes, arrival time] in order, ``_later`` those
-    # not yet readable as (readable time, arrival time, bytes). Without wire timing a reply is
-    # readable at once (the simulator is synchronous: a host that reads has in effect waited
-    # for it), but it only *arrives* on the physical wire after the servo's return delay and
-    # the bytes' time at the host's rate; ``reset_input_buffer`` discards what has arrived, not
-    # what is still on its way. So a reply the host never reads (the SDK's unicast Action, a TxOnly write to one
-    # id) lands after the next flush and is taken as the next answer, as on real hardware
-    # (reference §1.8), while a late reply that came during a timeout is flushed (§4.6).
+    # not yet readable as (readable time, arrival time, bytes). Without wire timing a reply
+    # is readable at once (the simulator is synchronous: a host that reads has in effect
+    # waited for it), but it only *arrives* on the physical wire after the servo's return
+    # delay and the bytes' time at the host's rate; ``reset_input_buffer`` discards what has
+    # arrived, not what is still on its way. So a reply the host never reads (the SDK's
+    # unicast Action, a TxOnly write to one id) lands after the next flush and is taken as
+    # the next answer, as on real hardware (reference §1.8), while a late reply that came
+    # during a timeout is flushed (§4.6).
 
     def _arrive(self) -> None:
         """Move late replies whose time has come into the input buffer."""

@@ -8,7 +8,9 @@ import pytest
 
 from servokin.errors import NoReplyError
 
-from .conftest import driver, make_sim
+from helpers import make_protocol_sim as make_sim
+
+from .conftest import driver
 
 SYNC_READ, FAST_SYNC_READ = 0x82, 0x8A
 
