@@ -146,13 +146,17 @@ def read_round_trip(port, samples: int) -> tuple[list[float], int]:
     return timings(lambda: packet.read4ByteTxRx(port, 1, address)[1], samples)
 
 
-def wire_timing_report(samples: int, with_pty: bool) -> bool:
-    print(f"\nwire timing: read4ByteTxRx of one XL430-W250 ({READ_BYTES} bytes + Return Delay "
-          f"Time {RETURN_DELAY_S * 1e6:.0f} us), {samples} samples")
-    header = (f"{'baud':>8} {'wire':>7} {'port':<22} {'min':>7} {'median':>7} {'p95':>7} "
-              f"{'failed':>6}   (ms)")
+def print_head(title: str, header: str) -> None:
+    print(title)
     print(header)
     print("-" * len(header))
+
+
+def wire_timing_report(samples: int, with_pty: bool) -> bool:
+    print_head(f"\nwire timing: read4ByteTxRx of one XL430-W250 ({READ_BYTES} bytes + Return "
+               f"Delay Time {RETURN_DELAY_S * 1e6:.0f} us), {samples} samples",
+               f"{'baud':>8} {'wire':>7} {'port':<22} {'min':>7} {'median':>7} {'p95':>7} "
+               f"{'failed':>6}   (ms)")
     honest = True
     for baud in (57600, 1_000_000):
         wire = wire_read_ms(baud)
@@ -194,12 +198,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.only_wire:
         return 0 if wire_timing_report(args.samples, not args.no_pty) else 1
 
-    print(f"servokin bench_bus: {args.samples} samples per transaction, ids {IDS}, "
-          f"Python {sys.version.split()[0]}")
-    header = (f"{'protocol':8} {'transaction':20} {'bytes':>5} {'wire@1M':>8} "
-              f"{'sim:// med':>10} {'p95':>6} {'pty med':>8} {'p95':>6} {'failed':>7}   (ms)")
-    print(header)
-    print("-" * len(header))
+    print_head(f"servokin bench_bus: {args.samples} samples per transaction, ids {IDS}, "
+               f"Python {sys.version.split()[0]}",
+               f"{'protocol':8} {'transaction':20} {'bytes':>5} {'wire@1M':>8} "
+               f"{'sim:// med':>10} {'p95':>6} {'pty med':>8} {'p95':>6} {'failed':>7}   (ms)")
     read_medians = {}
     for protocol, (url_handler, packet_handler, stock_handler, make) in PROTOCOLS.items():
         port = url_handler(f"sim://?protocol={protocol}&ids={','.join(map(str, IDS))}")
