@@ -175,7 +175,12 @@ def _for_servo(values: tuple, index: int):
     return values[0] if len(values) == 1 else values[index]
 
 
-def parse_number(name: str, text: str, kind=float, minimum: float = 0):
+#: the longest delay (ms) a simulated reply may be given: a latency of 1e308 ms hung a command
+MAX_DELAY_MS = 10_000.0
+
+
+def parse_number(name: str, text: str, kind=float, minimum: float = 0,
+                 maximum: float = math.inf):
     try:
         value = kind(text)
     except ValueError:
@@ -184,6 +189,8 @@ def parse_number(name: str, text: str, kind=float, minimum: float = 0):
         raise OptionError(f"{name}: expected a finite number, not {text!r}")
     if value < minimum:
         raise OptionError(f"{name}: must be at least {minimum}, not {text!r}")
+    if value > maximum:
+        raise OptionError(f"{name}: must be at most {maximum:g}, not {text!r}")
     return value
 
 
@@ -221,8 +228,14 @@ def parse_hw_errors(text: str) -> tuple[HardwareErrorPlan, ...]:
     return tuple(plans)
 
 
+#: What a simulated servo may be given: its voltage and temperature registers are one unsigned
+#: byte (0.1 V and 1 °C units), so a negative or huge value cannot be reported truthfully.
+READING_RANGES = {"voltage": (0.0, 25.5, "V"), "temperature": (0.0, 150.0, "°C")}
+
+
 def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...]:
     pairs: list[tuple[int | None, float]] = []
+    low, high, unit = READING_RANGES.get(name, (-math.inf, math.inf, ""))
     for part in text.split(","):
         part = part.strip()
         if not part:
@@ -236,6 +249,8 @@ def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...
         except ValueError:
             raise OptionError(f"{name}: expected a finite number or ID:NUMBER pairs, "
                               f"not {part!r}") from None
+        if not low <= pairs[-1][1] <= high:
+            raise OptionError(f"{name}: {pairs[-1][1]:g} is outside {low:g} to {high:g} {unit}")
     return tuple(pairs)
 
 
@@ -252,13 +267,13 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         drop=parse_probability("drop", get("drop", "0")),
         corrupt=parse_probability("corrupt", get("corrupt", "0")),
         late=parse_probability("late", get("late", "0")),
-        late_ms=parse_number("late-ms", get("late-ms", "50")),
+        late_ms=parse_number("late-ms", get("late-ms", "50"), maximum=MAX_DELAY_MS),
         unplug_after=(parse_number("unplug-after", get("unplug-after"), int)
                       if get("unplug-after") not in (None, "") else None),
         echo=parse_flag("echo", get("echo", "0")),
         hw_errors=parse_hw_errors(get("hw-error", "")),
         seed=parse_number("seed", get("seed"), int) if get("seed") not in (None, "") else None,
-        latency_ms=parse_number("latency-ms", get("latency-ms", "0")),
+        latency_ms=parse_number("latency-ms", get("latency-ms", "0"), maximum=MAX_DELAY_MS),
     )
     return SimOptions(
         protocol=protocol.strip().lower(),
@@ -272,6 +287,10 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         wire_timing=(parse_flag("wire-timing", get("wire-timing"))
                      if get("wire-timing") is not None else None),
     )
+
+
+#: how far apart (ticks) servos that share an id start, when no position is given
+DUPLICATE_OFFSET_TICKS = 7
 
 
 def build_bus(options: SimOptions, *, clock=None, name: str | None = None,
@@ -288,8 +307,16 @@ def build_bus(options: SimOptions, *, clock=None, name: str | None = None,
     for i, servo_id in enumerate(options.ids):
         spec = options.spec_for(i)
         baud = options.baud_for(i)
+        position = options.position_for(i)
+        earlier = options.ids[:i].count(servo_id)
+        if position is None and earlier:
+            # Real servos sharing an id never rest at exactly the same tick (each sits where
+            # its horn was left, and the ADC is not that exact): without a position given,
+            # the 2nd, 3rd ... servo at an id sits a few ticks off centre, so that reading
+            # their positions collides on the wire as it does on a real bus.
+            position = spec.positions // 2 + DUPLICATE_OFFSET_TICKS * earlier
         servo = servo_class(spec, servo_id, baud=None if baud == FACTORY else int(baud),
-                            position=options.position_for(i), **extra)
+                            position=position, **extra)
         for target, volts in options.voltages:
             if target in (None, servo_id):
                 servo.set_voltage(volts)
