@@ -29,6 +29,26 @@ File format (TOML, beside the arm description in ``calibration/``)::
     min_tick = 1024
     max_tick = 3072
 
+Optional keys of a joint: ``ticks_per_deg`` (default: the model's, 4096/360 for X series and
+STS3215), ``unit = "percent"`` for a tool joint measured in percent of its range instead of
+degrees (a gripper: 100 units span ``min_tick..max_tick``), ``homing_offset`` (the value the
+servo's Homing_Offset register must hold for these ticks to mean what they say: checked at
+connect) and ``drive_mode`` (LeRobot's, kept so that the file can be written back). A fractional
+``zero_tick`` (the middle of a range, 2047.5) is allowed.
+
+LeRobot calibration files (JSON, one object per motor name: ``id``, ``drive_mode``,
+``homing_offset``, ``range_min``, ``range_max``) are read and written by :func:`parse_lerobot`
+and :func:`lerobot_json`. Their angles are LeRobot's own (``lerobot.motors.motors_bus``,
+``MotorsBus._normalize``): a body joint in its ``DEGREES`` mode reads
+``(tick - mid) * 360 / (resolution - 1)`` with ``mid = (range_min + range_max) / 2``, whatever
+``drive_mode`` says (LeRobot does not apply it in that mode); the gripper in its ``RANGE_0_100``
+mode reads ``(tick - range_min) / (range_max - range_min) * 100`` (``100 -`` that when
+``drive_mode`` is 1 on Feetech, whose bus applies the drive mode; Dynamixel's does not). Both
+are linear in the tick, so they are a ``zero_tick``, a ``direction`` and a ``ticks_per_deg``
+here: ``mid``, +1 and 4095/360 = 11.375 for the degrees, the closed end and 1/100 of the range
+for the percent. Readings outside the range are not clamped here (LeRobot clamps its 0..100);
+a commanded value is rounded to the nearest tick (LeRobot truncates).
+
 Saving is atomic: the file is written to a temporary file in the same folder, flushed to disk
 and renamed over the old one, so an interrupted save never leaves a broken calibration.
 """
@@ -49,6 +69,8 @@ from .resources import resolve
 
 PROTOCOLS = servos.PROTOCOLS
 DIRECTIONS = (1, -1)
+UNITS = ("deg", "percent")
+PERCENT_SPAN = 100.0      # a percent joint's range, min_tick..max_tick, is 100 units
 # A joint's calibrated range must span at least this many ticks to be usable (≈ 5.6° on X
 # series): anything smaller is almost certainly a calibration taken without moving the joint.
 MIN_RANGE_TICKS = 64
@@ -72,13 +94,19 @@ class JointCalibration:
     joint: str
     servo_id: int
     model: str
-    zero_tick: int
+    zero_tick: float
     direction: int
     min_tick: int
     max_tick: int
     # Joint limits from the arm description, in degrees; None = only the calibrated range counts.
     lower_deg: float | None = None
     upper_deg: float | None = None
+    unit: str = "deg"
+    # Ticks per unit of angle; None = the model's ticks per degree (or 1/100 of the range for
+    # a percent joint).
+    scale_ticks: float | None = None
+    homing_offset: int | None = None
+    drive_mode: int | None = None
     spec: servos.ModelSpec = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -95,6 +123,28 @@ class JointCalibration:
                              f"use {id_register.minimum}..{id_register.maximum}")
         if self.direction not in DIRECTIONS:
             raise ValueError(f"direction must be 1 or -1, not {self.direction}")
+        if self.unit not in UNITS:
+            raise ValueError(f"unit must be one of {', '.join(UNITS)}, not {self.unit!r}")
+        if self.scale_ticks is not None:
+            if self.unit == "percent":
+                raise ValueError("a percent joint's ticks per unit is its range / 100; "
+                                 "give no ticks_per_deg")
+            if not (math.isfinite(self.scale_ticks) and self.scale_ticks > 0):
+                raise ValueError(f"ticks_per_deg must be a positive number, not "
+                                 f"{self.scale_ticks!r}")
+        if not math.isfinite(self.zero_tick):
+            raise ValueError(f"zero_tick must be a finite number, not {self.zero_tick!r}")
+        if self.homing_offset is not None:
+            if "Homing_Offset" not in spec:
+                raise ValueError(f"a {spec.name} has no Homing_Offset register; give no "
+                                 "homing_offset")
+            offset_register = spec.register("Homing_Offset")
+            if not offset_register.accepts(self.homing_offset):
+                low, high = offset_register.value_range
+                raise ValueError(f"homing_offset {self.homing_offset} is outside the "
+                                 f"{spec.name}'s {low}..{high}")
+        if self.drive_mode not in (None, 0, 1):
+            raise ValueError(f"drive_mode must be 0 or 1, not {self.drive_mode!r}")
         for name in ("zero_tick", "min_tick", "max_tick"):
             value = getattr(self, name)
             if not spec.min_tick <= value <= spec.max_tick:
@@ -120,6 +170,11 @@ class JointCalibration:
 
     @property
     def ticks_per_deg(self) -> float:
+        """Ticks per unit of the joint's angle (per degree, or per percent of its range)."""
+        if self.scale_ticks is not None:
+            return self.scale_ticks
+        if self.unit == "percent":
+            return (self.max_tick - self.min_tick) / PERCENT_SPAN
         return self.spec.positions / self.spec.range_deg
 
     def _range_angles(self) -> tuple[float, float]:
@@ -248,13 +303,17 @@ class Calibration:
 
 # -- files ------------------------------------------------------------------------------------
 
-_JOINT_KEYS = {"id": int, "model": str, "zero_tick": int, "direction": int,
+_JOINT_KEYS = {"id": int, "model": str, "zero_tick": float, "direction": int,
                "min_tick": int, "max_tick": int}
+_OPTIONAL_JOINT_KEYS = {"ticks_per_deg": float, "unit": str, "homing_offset": int,
+                        "drive_mode": int}
 
 
 def _check_type(value, kind, *, path, field):
     if kind is int and (isinstance(value, bool) or not isinstance(value, int)):
         raise ConfigError(f"must be an integer, not {value!r}", path=path, field=field)
+    if kind is float and (isinstance(value, bool) or not isinstance(value, (int, float))):
+        raise ConfigError(f"must be a number, not {value!r}", path=path, field=field)
     if kind is str and not isinstance(value, str):
         raise ConfigError(f"must be a string, not {value!r}", path=path, field=field)
     return value
@@ -286,19 +345,27 @@ def parse_calibration(data: Mapping, *, path: str | None = None) -> Calibration:
         where = f"joints.{name}"
         if not isinstance(entry, Mapping):
             raise ConfigError("must be a table", path=path, field=where)
-        unknown = set(entry) - set(_JOINT_KEYS)
+        unknown = set(entry) - set(_JOINT_KEYS) - set(_OPTIONAL_JOINT_KEYS)
         if unknown:
             raise ConfigError(f"unknown key(s) {', '.join(sorted(unknown))}; expected "
-                              + ", ".join(_JOINT_KEYS), path=path, field=where)
+                              + ", ".join(_JOINT_KEYS) + " (optional: "
+                              + ", ".join(_OPTIONAL_JOINT_KEYS) + ")", path=path, field=where)
         for key, kind in _JOINT_KEYS.items():
             if key not in entry:
                 raise ConfigError("missing", path=path, field=f"{where}.{key}")
             _check_type(entry[key], kind, path=path, field=f"{where}.{key}")
+        for key, kind in _OPTIONAL_JOINT_KEYS.items():
+            if key in entry:
+                _check_type(entry[key], kind, path=path, field=f"{where}.{key}")
         try:
             joints.append(JointCalibration(
                 joint=name, servo_id=entry["id"], model=entry["model"],
                 zero_tick=entry["zero_tick"], direction=entry["direction"],
-                min_tick=entry["min_tick"], max_tick=entry["max_tick"]))
+                min_tick=entry["min_tick"], max_tick=entry["max_tick"],
+                unit=entry.get("unit", "deg"),
+                scale_ticks=(float(entry["ticks_per_deg"]) if "ticks_per_deg" in entry
+                             else None),
+                homing_offset=entry.get("homing_offset"), drive_mode=entry.get("drive_mode")))
         except ValueError as error:
             raise ConfigError(str(error), path=path, field=where) from None
     try:
@@ -320,10 +387,17 @@ def joints_mismatch(given: Sequence[str], arm_names: Sequence[str]) -> str:
     return "; ".join(parts)
 
 
-def load_calibration(path: str | Path, arm=None) -> Calibration:
+def load_calibration(path: str | Path, arm=None, *,
+                     template: Calibration | None = None) -> Calibration:
     """Read and validate a calibration file; with ``arm``, also check it against the arm and
-    attach the joint limits (see :meth:`Calibration.bind`)."""
+    attach the joint limits (see :meth:`Calibration.bind`). A LeRobot file (``.json``) needs
+    ``template``, the calibration that gives its servo models (see :func:`parse_lerobot`)."""
     file = resolve(path, what="calibration file")
+    if is_lerobot_file(file):
+        if template is None:
+            raise ConfigError("a LeRobot calibration names no servo models: read it with the "
+                              "arm's own calibration as the template", path=file)
+        return load_lerobot(file, template, arm)
     calibration = parse_calibration(read_toml(file), path=str(file))
     return calibration.bind(arm) if arm is not None else calibration
 
@@ -338,10 +412,24 @@ def dumps_calibration(calibration: Calibration, *, comment: str | None = None) -
     lines += [f"protocol = {_toml_string(calibration.protocol)}", f"baud = {calibration.baud}"]
     for j in calibration.joints:
         lines += ["", f"[joints.{_toml_key(j.joint)}]", f"id = {j.servo_id}",
-                  f"model = {_toml_string(j.model)}", f"zero_tick = {j.zero_tick}",
+                  f"model = {_toml_string(j.model)}", f"zero_tick = {_number(j.zero_tick)}",
                   f"direction = {j.direction}", f"min_tick = {j.min_tick}",
                   f"max_tick = {j.max_tick}"]
+        if j.unit != "deg":
+            lines.append(f"unit = {_toml_string(j.unit)}")
+        if j.scale_ticks is not None:
+            lines.append(f"ticks_per_deg = {_number(j.scale_ticks)}")
+        if j.homing_offset is not None:
+            lines.append(f"homing_offset = {j.homing_offset}")
+        if j.drive_mode is not None:
+            lines.append(f"drive_mode = {j.drive_mode}")
     return "\n".join(lines) + "\n"
+
+
+def _number(value: float) -> str:
+    """An integral value without a decimal point, any other as Python's shortest repr (which
+    TOML reads back to the same float)."""
+    return str(int(value)) if float(value).is_integer() else repr(float(value))
 
 
 def save_calibration(calibration: Calibration, path: str | Path, *,
@@ -357,3 +445,179 @@ def save_calibration(calibration: Calibration, path: str | Path, *,
 def _toml_key(name: str) -> str:
     bare = name and all(c.isalnum() or c in "-_" for c in name)
     return name if bare else _toml_string(name)
+
+
+# -- LeRobot calibration files ------------------------------------------------------------------
+
+LEROBOT_KEYS = ("id", "drive_mode", "homing_offset", "range_min", "range_max")
+# LeRobot normalises the motor named "gripper" to 0..100 (RANGE_0_100) on its SO and Koch arms
+# and teleoperators; every other motor to degrees when degrees are enabled.
+LEROBOT_GRIPPER = "gripper"
+
+
+def lerobot_ticks_per_deg(spec: servos.ModelSpec) -> float:
+    """LeRobot's degrees: ``resolution - 1`` ticks per 360° (4095/360 = 11.375 for a 4096-tick
+    servo), where the servo itself has ``resolution`` per turn."""
+    return (spec.ticks_per_rev - 1) / 360.0
+
+
+def is_lerobot_file(path: str | Path) -> bool:
+    """Whether ``path`` names a LeRobot calibration (JSON) rather than servokin's TOML."""
+    return Path(path).suffix.lower() == ".json"
+
+
+def lerobot_joint(name: str, entry: Mapping, *, model: str, protocol: str,
+                  percent: bool) -> JointCalibration:
+    """One motor of a LeRobot file as a joint; ``percent``: LeRobot's 0..100 for it (the
+    gripper), else its degrees. Raises ValueError naming the bad value."""
+    missing = [key for key in LEROBOT_KEYS if key not in entry]
+    if missing:
+        raise ValueError(f"missing {', '.join(missing)}")
+    for key in LEROBOT_KEYS:
+        value = entry[key]
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{key} must be an integer, not {value!r}")
+    low, high = entry["range_min"], entry["range_max"]
+    drive_mode = entry["drive_mode"]
+    common = dict(joint=name, servo_id=entry["id"], model=model, min_tick=low, max_tick=high,
+                  homing_offset=entry["homing_offset"], drive_mode=drive_mode)
+    if percent:
+        # Feetech's bus applies drive_mode (100 - the percent); Dynamixel's does not.
+        reversed_ = bool(drive_mode) and protocol == "feetech"
+        return JointCalibration(zero_tick=high if reversed_ else low,
+                                direction=-1 if reversed_ else 1, unit="percent", **common)
+    spec = servos.model(model)
+    return JointCalibration(zero_tick=(low + high) / 2, direction=1,
+                            scale_ticks=lerobot_ticks_per_deg(spec), **common)
+
+
+def parse_lerobot(data: Mapping, template: Calibration, *, path: str | None = None,
+                  percent_joints: Sequence[str] = ()) -> Calibration:
+    """A :class:`Calibration` from a parsed LeRobot calibration file.
+
+    LeRobot's file holds no servo models, protocol or baud rate: they come from ``template``
+    (the arm's own calibration), joint by joint name. The joint named ``gripper`` and those
+    in ``percent_joints`` (or whose template joint is a percent joint) get LeRobot's 0..100;
+    every other its degrees. Joints are in the order of the file.
+    """
+    if not isinstance(data, Mapping) or not data:
+        raise ConfigError("a LeRobot calibration holds one object per motor name "
+                          "(id, drive_mode, homing_offset, range_min, range_max)", path=path)
+    known = {j.joint: j for j in template.joints}
+    unknown = [name for name in data if name not in known]
+    if unknown:
+        raise ConfigError(f"motor(s) {', '.join(unknown)} are not joints of the arm's "
+                          f"calibration ({', '.join(known)})", path=path, field=unknown[0])
+    joints = []
+    for name, entry in data.items():
+        if not isinstance(entry, Mapping):
+            raise ConfigError("must be an object", path=path, field=name)
+        like = known[name]
+        percent = (name == LEROBOT_GRIPPER or name in percent_joints
+                   or like.unit == "percent")
+        try:
+            joints.append(lerobot_joint(name, entry, model=like.model,
+                                        protocol=template.protocol, percent=percent))
+        except ValueError as error:
+            raise ConfigError(str(error), path=path, field=name) from None
+    try:
+        return Calibration(joints=tuple(joints), protocol=template.protocol, baud=template.baud,
+                           arm=template.arm, path=path)
+    except ValueError as error:
+        raise ConfigError(str(error), path=path) from None
+
+
+def read_lerobot(file: Path) -> dict:
+    """The parsed JSON of a LeRobot calibration file; errors name the file."""
+    import json
+
+    try:
+        data = json.loads(Path(file).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as error:
+        raise ConfigError(f"not valid JSON ({error})", path=file) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"cannot be read ({error})", path=file) from None
+    return data
+
+
+def load_lerobot(path: str | Path, template: Calibration, arm=None) -> Calibration:
+    """Read a LeRobot calibration file (models, protocol and baud from ``template``); with
+    ``arm``, bound to the arm as :func:`load_calibration` does."""
+    file = resolve(path, what="calibration file")
+    calibration = parse_lerobot(read_lerobot(file), template, path=str(file))
+    return calibration.bind(arm) if arm is not None else calibration
+
+
+@dataclass(frozen=True)
+class LerobotExport:
+    """A calibration as a LeRobot file: ``data`` (motor name -> the five fields) and, per
+    joint, how LeRobot's angles for it will differ from servokin's (empty: they are the
+    same)."""
+
+    data: dict
+    differences: dict[str, str]
+
+
+def lerobot_json(calibration: Calibration,
+                 homing_offsets: Mapping[int, int] | None = None) -> LerobotExport:
+    """The LeRobot file for ``calibration``. A joint without a ``homing_offset`` takes the
+    one in ``homing_offsets`` (by servo id: what the servo's register holds, read by the
+    caller); without either it is an error. Joints whose zero, direction or scale LeRobot
+    cannot express are written anyway (their range is what LeRobot needs to drive them
+    safely) and named in ``differences``."""
+    data: dict[str, dict] = {}
+    differences: dict[str, str] = {}
+    for j in calibration.joints:
+        offset = j.homing_offset
+        if offset is None and homing_offsets is not None:
+            offset = homing_offsets.get(j.servo_id)
+        if offset is None:
+            raise ConfigError(f"joint {j.joint}: the homing offset of servo {j.servo_id} is not "
+                              "known (the file has none and it was not read from the servo)",
+                              path=calibration.path, field=f"joints.{j.joint}")
+        percent = j.joint == LEROBOT_GRIPPER or j.unit == "percent"
+        drive_mode = j.drive_mode if j.drive_mode is not None else 0
+        notes = []
+        if percent:
+            if j.unit != "percent":
+                notes.append("LeRobot reads it in 0..100 of its range, servokin in degrees")
+            elif calibration.protocol == "feetech":
+                drive_mode = 0 if j.direction == 1 else 1
+                end = j.min_tick if j.direction == 1 else j.max_tick
+                if j.zero_tick != end:
+                    notes.append(f"its 0 is at tick {_number(j.zero_tick)}, LeRobot's at "
+                                 f"{end}")
+            elif j.direction != 1 or j.zero_tick != j.min_tick:
+                notes.append("LeRobot's 0 % is range_min (Dynamixel ignores drive_mode)")
+        else:
+            mid = (j.min_tick + j.max_tick) / 2
+            if j.zero_tick != mid:
+                notes.append(f"zero at tick {_number(j.zero_tick)}, LeRobot's at the middle of "
+                             f"the range ({_number(mid)}): LeRobot's angle is servokin's "
+                             f"{j.direction * (j.zero_tick - mid) / j.ticks_per_deg:+.2f}°")
+            if j.direction != 1:
+                notes.append("turns the other way (direction -1): LeRobot's degrees ignore "
+                             "drive_mode")
+            scale = lerobot_ticks_per_deg(j.spec)
+            if abs(j.ticks_per_deg - scale) > 1e-12 and j.direction == 1:
+                gap = abs(1 / j.ticks_per_deg - 1 / scale) * max(abs(j.min_tick - mid),
+                                                                 abs(j.max_tick - mid))
+                if gap >= 0.01:
+                    notes.append(f"{j.ticks_per_deg:g} ticks per degree, LeRobot's {scale:g}: "
+                                 f"up to {gap:.2f}° apart at the ends of the range")
+        if notes:
+            differences[j.joint] = "; ".join(notes)
+        data[j.joint] = {"id": j.servo_id, "drive_mode": drive_mode, "homing_offset": offset,
+                         "range_min": j.min_tick, "range_max": j.max_tick}
+    return LerobotExport(data=data, differences=differences)
+
+
+def save_lerobot(calibration: Calibration, path: str | Path,
+                 homing_offsets: Mapping[int, int] | None = None) -> LerobotExport:
+    """Write ``calibration`` as a LeRobot file, atomically (as LeRobot writes it: indented
+    JSON); returns what was written."""
+    import json
+
+    export = lerobot_json(calibration, homing_offsets)
+    atomic_write_text(Path(path), json.dumps(export.data, indent=4) + "\n")
+    return export

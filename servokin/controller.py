@@ -27,8 +27,9 @@ from typing import Callable, Iterable, Mapping, Sequence
 from .buses.interface import Bus
 from .buses.factory import open_bus
 from .calibration import Calibration
-from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelMismatchError,
-                     NoReplyError, SafetyError, ServokinError, UnreachableError)
+from .errors import (CommunicationError, ConfigError, HomingOffsetMismatchError,
+                     InvalidTargetError, ModelMismatchError, NoReplyError, SafetyError,
+                     ServokinError, UnreachableError)
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
@@ -89,6 +90,26 @@ class MoveReport:
                     solver=self.solver, iterations=self.iterations,
                     duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent)
         return data
+
+
+def homing_offset_mismatches(bus: Bus, calibration: Calibration) -> dict[str, tuple[int, int, int]]:
+    """The joints whose servo's Homing_Offset register is not the calibration's
+    ``homing_offset``: ``{joint: (servo_id, expected, found)}``. Joints without a
+    ``homing_offset`` in the calibration are not checked."""
+    found = {}
+    for joint in calibration.joints:
+        if joint.homing_offset is None:
+            continue
+        value = bus.read(joint.servo_id, "Homing_Offset")
+        if value != joint.homing_offset:
+            found[joint.joint] = (joint.servo_id, joint.homing_offset, value)
+    return found
+
+
+def describe_offsets(mismatches: Mapping[str, tuple[int, int, int]]) -> str:
+    """The mismatches in words: "wrist_flex (servo 4) holds 12, the calibration says -1470"."""
+    return "; ".join(f"{name} (servo {servo_id}) holds {found}, the calibration says {expected}"
+                     for name, (servo_id, expected, found) in mismatches.items())
 
 
 def _distance(a: Sequence[float], b: Sequence[float]) -> float:
@@ -174,6 +195,18 @@ class ArmController:
                     hint="fix the model in the calibration file, or connect the right servo")
             self.bus.set_model(joint.servo_id, joint.spec)
             self.bus.check_healthy(joint.servo_id)
+        # A servo whose Homing_Offset is not the file's reads every position shifted by the
+        # difference, so the calibrated range would sit somewhere else on the joint: nothing
+        # may be commanded through such a calibration, hence an error rather than a warning.
+        mismatches = homing_offset_mismatches(self.bus, self.calibration)
+        if mismatches:
+            raise HomingOffsetMismatchError(
+                f"the Homing_Offset of {len(mismatches)} servo(s) on {self.bus.port} is not the "
+                f"calibration's: {describe_offsets(mismatches)}; their positions would mean "
+                "other angles than the file says", mismatches=mismatches,
+                hint="the servos were calibrated again since this file was written, or it is "
+                     "another arm's file: use the file of the last calibration, or calibrate "
+                     "again")
         self.torque_on = all(self.bus.read(i, "Torque_Enable") == 1 for i in self.calibration.ids)
         self.connected = True
         pose = self.present_deg()

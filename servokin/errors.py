@@ -16,7 +16,8 @@
     │   │   │                        id, the port, the instruction and the cause
     │   │   └── NoReplyError         the servo never answered (with the likely reasons)
     │   ├── ServoHardwareError       a servo reports a hardware fault (overload, heat, ...)
-    │   └── ModelMismatchError       the servo at an id is not the model the calibration names
+    │   ├── ModelMismatchError       the servo at an id is not the model the calibration names
+    │   └── HomingOffsetMismatchError  a servo's Homing_Offset is not the calibration's
     └── SafetyError                  a command was refused because it would be unsafe   (exit 3)
 
 Exit codes: 0 success; 1 the goal was not reached (not converged, unreachable); 2 bad input;
@@ -162,6 +163,16 @@ class ServoHardwareError(BusError):
 
 class ModelMismatchError(BusError):
     """The servo found at an id is not the model the calibration expects."""
+
+
+class HomingOffsetMismatchError(BusError):
+    """Servos whose Homing_Offset register differs from the calibration's: their ticks mean
+    other angles than the file says. ``mismatches`` is ``{joint: (servo_id, expected,
+    found)}``."""
+
+    def __init__(self, message: str, *, mismatches: dict, hint: str | None = None) -> None:
+        super().__init__(message, hint=hint)
+        self.mismatches = dict(mismatches)
 
 
 class SafetyError(ServokinError):

@@ -1,4 +1,6 @@
-"""``servokin calibrate``: the calibration wizard in a terminal (steps in ``servokin.workflows.calibration_wizard``)."""
+"""``servokin calibrate``: the calibration wizard in a terminal (steps in
+``servokin.workflows.calibration_wizard``), and conversions to and from LeRobot's calibration
+files (``--from-lerobot``, ``--to-lerobot``)."""
 
 from __future__ import annotations
 
@@ -32,10 +34,18 @@ def register(subparsers, common) -> None:
                     "written atomically, only at the very end; Ctrl-C at any point leaves the "
                     "old file untouched and the torque off. On the simulated arm (mock://, "
                     "sim://) nobody can move the servos: --simulate-hand lets a simulated hand "
-                    "do it.",
+                    "do it.\n\n"
+                    "LeRobot: --from-lerobot FILE.json converts a LeRobot calibration file "
+                    "(per motor: id, drive_mode, homing_offset, range_min, range_max) into "
+                    "servokin's TOML with the same angles (LeRobot's degrees; the gripper in "
+                    "its 0..100, closed..open); --to-lerobot FILE.json writes the calibration "
+                    "of --calibration as a LeRobot file. Neither moves anything. A LeRobot "
+                    "file also works directly: --calibration FILE.json.",
         example="servokin calibrate --port /dev/ttyUSB0 --calibration thesis-arm-xl430.toml "
                 "--output my-arm.toml\nservokin calibrate --simulate-hand      # try it on "
-                "the simulated arm")
+                "the simulated arm\nservokin calibrate --from-lerobot my_follower.json -o "
+                "my-so101.toml\nservokin calibrate --calibration my-so101.toml --to-lerobot "
+                "back.json")
     p.add_argument("--output", "-o", metavar="FILE", default=None,
                    help="where to write the calibration (default: the --calibration file when "
                         "it is your own, else <arm>-calibration.toml beside your own arm "
@@ -47,6 +57,16 @@ def register(subparsers, common) -> None:
     p.add_argument("--simulate-hand", action="store_true",
                    help="mock:// and sim:// only: a simulated hand moves the simulated servos "
                         "at each step (you still press Enter)")
+    lerobot = p.add_mutually_exclusive_group()
+    lerobot.add_argument("--from-lerobot", metavar="FILE.json", default=None,
+                         help="convert this LeRobot calibration file to servokin's TOML "
+                              "(--output, default <name>.toml in the current folder); the "
+                              "servo models come from the arm's own calibration (--arm, or "
+                              "the shipped arm with the file's joint names)")
+    lerobot.add_argument("--to-lerobot", metavar="FILE.json", default=None,
+                         help="write the --calibration file as a LeRobot calibration file; "
+                              "homing offsets the calibration does not record are read from "
+                              "the servos on --port")
     p.set_defaults(run=run_calibrate)
 
 
@@ -239,6 +259,16 @@ def run_calibrate(args) -> int:
     from ..calibration import load_calibration, save_calibration
     from ..workflows.calibration_wizard import CalibrationWizard
 
+    if (args.from_lerobot or args.to_lerobot) and args.simulate_hand:
+        raise UsageError("--simulate-hand is for the wizard; --from-lerobot and --to-lerobot "
+                         "convert files and move nothing")
+    if args.from_lerobot:
+        return run_from_lerobot(args)
+    if args.to_lerobot:
+        if args.output:
+            raise UsageError("--to-lerobot names the file to write; give no --output")
+        return run_to_lerobot(args)
+
     arm, template = load_arm_and_calibration(args)
     mock = is_mock(args.port)
     simulated = mock or _is_sim(args.port)
@@ -322,3 +352,109 @@ def _forget_bus(name: str | None) -> None:
         from ..sim.registry import BUSES
 
         BUSES.remove(name)
+
+
+# -- LeRobot files -----------------------------------------------------------------------------------
+
+def _arm_key(arm, output: Path) -> str:
+    """The ``arm`` key of a converted file: a shipped arm by its name, another by its path
+    relative to the new file's folder."""
+    from .lineinput import is_shipped
+
+    arm_file = Path(arm.path)
+    if is_shipped(arm_file):
+        return arm_file.name
+    try:
+        return os.path.relpath(arm_file.resolve(), output.resolve().parent)
+    except ValueError:  # another drive on Windows
+        return str(arm_file.resolve())
+
+
+def _joints_json(calibration) -> dict:
+    return {j.joint: {"id": j.servo_id, "model": j.model, "unit": j.unit,
+                      "zero_tick": j.zero_tick, "direction": j.direction,
+                      "min_tick": j.min_tick, "max_tick": j.max_tick,
+                      "ticks_per_deg": j.ticks_per_deg, "homing_offset": j.homing_offset,
+                      "range": [round(v, 3) for v in j.angle_range_deg]}
+            for j in calibration.joints}
+
+
+def _unit_label(joint) -> str:
+    return "%" if joint.unit == "percent" else "°"
+
+
+def run_from_lerobot(args) -> int:
+    from ..calibration import is_lerobot_file, load_calibration, save_calibration
+
+    source = Path(args.from_lerobot).expanduser()
+    if not is_lerobot_file(source):
+        raise UsageError(f"--from-lerobot takes a LeRobot calibration file (.json), not "
+                         f"{source}")
+    arm, calibration = load_arm_and_calibration(
+        argparse.Namespace(**{**vars(args), "calibration": str(source)}))
+    output = check_output(args.output or Path(source.stem + ".toml"), force=args.force,
+                          reader=LineReader(), what="calibration")
+    calibration = replace(calibration, arm=_arm_key(arm, output))
+    stamp = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
+    save_calibration(calibration, output, comment=(
+        f"Calibration of {arm.name}, converted from the LeRobot calibration {source.name} by "
+        f"`servokin calibrate --from-lerobot`, {stamp}.\n"
+        "Angles are LeRobot's: zero_tick is the middle of each range and ticks_per_deg = "
+        "4095/360 (its degrees);\nthe gripper (unit = \"percent\") reads LeRobot's 0..100, "
+        "closed..open. homing_offset is what each servo's\nHoming_Offset register must hold "
+        "(LeRobot writes it when it calibrates); servokin checks it at connect."))
+    saved = load_calibration(output, arm)
+    if args.json:
+        emit_json({"file": str(output), "from": str(source), "arm": arm.name,
+                   "joints": _joints_json(saved)})
+        return 0
+    out = console_for(args)
+    t = table("joint", "id>", "model", "homing offset>", "range ticks", "zero>", "range")
+    for j in saved.joints:
+        lo, hi = j.angle_range_deg
+        t.add_row(j.joint, str(j.servo_id), j.model, str(j.homing_offset),
+                  f"{j.min_tick}..{j.max_tick}", f"{j.zero_tick:g}",
+                  f"{lo:.1f}..{hi:.1f}{_unit_label(j)}")
+    out.print(t)
+    out.print(f"wrote {output}; use it with --calibration {output} (or give the JSON file "
+              f"itself: --calibration {source})")
+    return 0
+
+
+def run_to_lerobot(args) -> int:
+    from ..calibration import save_lerobot
+    from .session import open_plain_bus
+
+    arm, calibration = load_arm_and_calibration(args)
+    output = check_output(args.to_lerobot, force=args.force, reader=LineReader(),
+                          what="LeRobot calibration")
+    offsets = None
+    read_from = None
+    unknown = [j for j in calibration.joints if j.homing_offset is None]
+    if unknown:
+        # The ticks of this calibration were measured with whatever offset the servos hold:
+        # that value (not a guessed 0) is what LeRobot must write back.
+        read_from = args.port
+        with open_plain_bus(args, calibration.protocol, calibration.baud, calibration,
+                            arm) as bus:
+            offsets = {j.servo_id: bus.read(j.servo_id, "Homing_Offset") for j in unknown}
+    export = save_lerobot(calibration, output, offsets)
+    if args.json:
+        emit_json({"file": str(output), "calibration": calibration.path,
+                   "homing_offsets_read_from": read_from, "motors": export.data,
+                   "differences": export.differences})
+        return 0
+    out = console_for(args)
+    for joint, text in export.differences.items():
+        print(f"servokin: warning: {joint}: LeRobot's angles will differ: {text}",
+              file=sys.stderr)
+    where = f" (homing offsets read from the servos on {read_from})" if read_from else ""
+    out.print(f"wrote {output}{where}: {len(export.data)} motors"
+              + ("" if export.differences else ", with the same angles in LeRobot"))
+    return 0
+
+
+def console_for(args):
+    from .output import console
+
+    return console(stderr=bool(args.json))

@@ -384,10 +384,11 @@ def _print_setup_summary(report, label: str) -> None:
 def arm_sim_bus(arm, calibration):
     """The calibrated arm as a simulated bus at its rest pose (what ``mock://`` holds)."""
     from ..sim.bus import SimBus
-    from ..sim.servo import SimServo
+    from ..sim.mockbus import offset_servo
 
     positions = mock_options(arm, calibration)["positions"]
-    servos = [SimServo(j.spec, j.servo_id, baud=calibration.baud, position=positions[j.servo_id])
+    servos = [offset_servo(j.spec, j.servo_id, baud=calibration.baud,
+                           position=positions[j.servo_id], homing_offset=j.homing_offset)
               for j in calibration.joints]
     return SimBus(calibration.protocol, servos, host_baud=calibration.baud)
 

@@ -6,6 +6,9 @@ Which calibration goes with which arm, when not both are given:
   looked up beside the calibration file, then among the shipped files).
 * ``--arm FILE`` alone: the calibration beside it named ``<arm>-<something>.toml``, when there is
   exactly one; the default arm goes with ``thesis-arm-xl430.toml``.
+* ``--calibration FILE.json``: a LeRobot calibration file. It names no servo models, so the
+  arm's own calibration (as above) gives them; without ``--arm``, the arm is the shipped one
+  whose calibration has the same joint names as the file's motors.
 * ``--port mock://`` (the default) simulates the calibrated servos in memory, starting at the
   arm's rest pose; every run starts afresh.
 """
@@ -33,11 +36,62 @@ def _calibration_for_arm(arm_file: Path) -> Path:
                       path=arm_file, hint="give one with --calibration FILE")
 
 
+def shipped_arm_for_joints(names) -> tuple[Path, Path]:
+    """(arm file, calibration file) among the shipped ones whose calibration has exactly the
+    joints ``names``: the arm a LeRobot file belongs to when no ``--arm`` is given."""
+    from ..resources import shipped_dir
+
+    found = []
+    for file in sorted(shipped_dir().glob("*.toml")):
+        if file.name.endswith(".keyframes.toml"):
+            continue
+        try:
+            calibration = load_calibration(file)
+        except ConfigError:
+            continue                       # an arm description, not a calibration
+        if calibration.arm and set(calibration.joint_names) == set(names):
+            found.append((file.parent / calibration.arm, file))
+    arms = {arm for arm, _ in found}
+    if len(arms) == 1 and len(found) == 1:
+        return found[0]
+    if not found:
+        raise ConfigError("no shipped arm has the joints " + ", ".join(names),
+                          hint="give the arm with --arm FILE")
+    raise ConfigError("several shipped calibrations have the joints " + ", ".join(names) + ": "
+                      + ", ".join(cal.name for _, cal in found),
+                      hint="give the arm with --arm FILE")
+
+
+def _template_for_arm(arm_file: Path, arm_given: bool) -> Path:
+    return (_calibration_for_arm(arm_file) if arm_given
+            else resolve(DEFAULT_CALIBRATION, what="calibration file"))
+
+
+def load_lerobot_for(args: argparse.Namespace, cal_file: Path):
+    """(arm, LeRobot calibration bound to it) for ``--calibration FILE.json``."""
+    from ..calibration import load_lerobot, read_lerobot
+    from ..kinematics import load_arm
+
+    if args.arm != DEFAULT_ARM:
+        arm_file = resolve(args.arm, what="arm file")
+        template_file = _template_for_arm(arm_file, True)
+    else:
+        data = read_lerobot(cal_file)
+        names = list(data) if isinstance(data, dict) else []
+        arm_file, template_file = shipped_arm_for_joints(names)
+    arm = load_arm(arm_file)
+    template = load_calibration(template_file)
+    return arm, load_lerobot(cal_file, template, arm)
+
+
 def load_arm_and_calibration(args: argparse.Namespace):
     """(arm, calibration bound to the arm) for the command-line options."""
+    from ..calibration import is_lerobot_file
     from ..kinematics import load_arm
 
     arm_given = args.arm != DEFAULT_ARM
+    if args.calibration and is_lerobot_file(args.calibration):
+        return load_lerobot_for(args, resolve(args.calibration, what="calibration file"))
     if args.calibration:
         cal_file = resolve(args.calibration, what="calibration file")
         calibration = load_calibration(cal_file)
@@ -50,10 +104,7 @@ def load_arm_and_calibration(args: argparse.Namespace):
     else:
         arm = load_arm(args.arm)
         arm_file = resolve(args.arm, what="arm file")
-        if not arm_given:
-            cal_file = resolve(DEFAULT_CALIBRATION, what="calibration file")
-        else:
-            cal_file = _calibration_for_arm(arm_file)
+        cal_file = _template_for_arm(arm_file, arm_given)
         calibration = load_calibration(cal_file)
     return arm, calibration.bind(arm)
 
@@ -63,10 +114,16 @@ def is_mock(port: str) -> bool:
 
 
 def mock_options(arm, calibration: Calibration) -> dict:
-    """The mock bus's servos start at the arm's rest pose (as far as the range allows)."""
+    """The mock bus's servos start at the arm's rest pose (as far as the range allows), with
+    the Homing_Offset the calibration names (as if it had calibrated them)."""
     positions = {j.servo_id: j.angle_to_ticks(rest).ticks
                  for j, rest in zip(calibration.joints, arm.rest_deg)}
-    return {"positions": positions}
+    options = {"positions": positions}
+    offsets = {j.servo_id: j.homing_offset for j in calibration.joints
+               if j.homing_offset is not None}
+    if offsets:
+        options["homing_offsets"] = offsets
+    return options
 
 
 def open_controller(args: argparse.Namespace, **options):

@@ -34,12 +34,27 @@ _REFUSAL_WORDS = {
 }
 
 
+def offset_servo(spec: tables.ModelSpec, servo_id: int, *, baud: int | None,
+                 position: float | None, homing_offset: int | None,
+                 clock: Callable[[], float] = time.monotonic) -> SimServo:
+    """A simulated servo whose Homing_Offset register holds ``homing_offset`` (as calibrated
+    by LeRobot) and that reads ``position`` with that offset applied."""
+    servo = SimServo(spec, servo_id, baud=baud, clock=clock, position=position)
+    if homing_offset is not None:
+        present = servo.position
+        servo.poke("Homing_Offset", homing_offset)
+        servo.set_position(present)
+    return servo
+
+
 class MockBus(Bus):
     """A bus of simulated servos, in memory.
 
     Without ``sim_bus``, one servo is created for each id of ``models`` (default: ids 1, 2, 3
     of the protocol's default model; ``{}``: none), answering at ``sim_baud`` (default: the
-    bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick). Pass
+    bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick), with
+    ``homing_offsets[id]`` in their Homing_Offset register (``positions`` is then what they
+    read, the offset applied). Pass
     ``sim_bus`` to share a simulated bus with a test (to move servos by hand, inject faults,
     or use a manual clock).
     """
@@ -49,6 +64,7 @@ class MockBus(Bus):
                  models: Mapping[int, str | tables.ModelSpec] | None = None,
                  sim_bus: SimBus | None = None, positions: Mapping[int, float] | None = None,
                  sim_baud: int | None = None,
+                 homing_offsets: Mapping[int, int] | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
         if sim_bus is None:
@@ -57,8 +73,10 @@ class MockBus(Bus):
             servos = []
             for servo_id, spec in wanted.items():
                 spec = tables.model(spec) if isinstance(spec, str) else spec
-                servos.append(SimServo(spec, servo_id, baud=sim_baud or baud, clock=clock,
-                                       position=(positions or {}).get(servo_id)))
+                servos.append(offset_servo(
+                    spec, servo_id, baud=sim_baud or baud, clock=clock,
+                    position=(positions or {}).get(servo_id),
+                    homing_offset=(homing_offsets or {}).get(servo_id)))
             sim_bus = SimBus(protocol, servos, host_baud=baud)
         elif sim_bus.protocol != protocol:
             raise ValueError(f"the simulated bus speaks {sim_bus.protocol}, not {protocol}")
