@@ -76,3 +76,72 @@ def spy_on_controllers(monkeypatch, module) -> list:
 
 def json_lines(text: str) -> list[dict]:
     return [json.loads(line) for line in text.splitlines() if line.strip()]
+
+
+# -- an arm with the SO-101's joint names, and a LeRobot calibration of it -----------------------
+
+SIX_JOINTS = ("shoulder_pan", "shoulder_lift", "elbow_flex", "wrist_flex", "wrist_roll",
+              "gripper")
+_SIX_ARM = """\
+name = "six-arm"
+description = "a test arm with the SO-101's joint names (a desktop arm in millimetres)"
+units = "mm"
+tolerance = 0.5
+{joints}
+[[tips]]
+name = "hand"
+parent = "wrist_roll"
+origin = [45, 0, 0]
+"""
+_SIX_GEOMETRY = (  # parent, axis, origin, limits
+    ("base", (0, 0, 1), (0, 0, 55), (-110, 110)),
+    ("shoulder_pan", (0, 1, 0), (30, 0, 45), (-100, 100)),
+    ("shoulder_lift", (0, 1, 0), (0, 0, 116), (-97, 97)),
+    ("elbow_flex", (0, 1, 0), (135, 0, 0), (-95, 95)),
+    ("wrist_flex", (1, 0, 0), (60, 0, 0), (-157, 163)),
+    ("wrist_roll", (0, 0, 1), (20, 0, 0), (-10, 100)),
+)
+#: a LeRobot calibration file of an SO-101 follower (the shape LeRobot writes; our numbers)
+LEROBOT_FOLLOWER = {
+    "shoulder_pan": {"id": 1, "drive_mode": 0, "homing_offset": -1470, "range_min": 758,
+                     "range_max": 3292},
+    "shoulder_lift": {"id": 2, "drive_mode": 0, "homing_offset": 153, "range_min": 812,
+                      "range_max": 3183},
+    "elbow_flex": {"id": 3, "drive_mode": 0, "homing_offset": -1201, "range_min": 876,
+                   "range_max": 3079},
+    "wrist_flex": {"id": 4, "drive_mode": 0, "homing_offset": 1880, "range_min": 901,
+                   "range_max": 3176},
+    "wrist_roll": {"id": 5, "drive_mode": 0, "homing_offset": -420, "range_min": 0,
+                   "range_max": 4095},
+    "gripper": {"id": 6, "drive_mode": 0, "homing_offset": 1309, "range_min": 2033,
+                "range_max": 3421},
+}
+SIX_MODELS = {"feetech": ("STS3215",) * 6,
+              "dxl2": ("XL430-W250",) * 2 + ("XL330-M288",) * 4}
+
+
+def write_six_arm(folder, *, protocol: str = "feetech", lerobot: dict | None = None,
+                  name: str = "follower"):
+    """Write ``six-arm.toml``, its calibration ``six-arm-<protocol>.toml`` (servokin's own,
+    ids 1..6, every joint 1000..3000 with zero at 2048) and the LeRobot file ``<name>.json``
+    into ``folder``; returns (arm path, calibration path, LeRobot file path)."""
+    from pathlib import Path
+
+    folder = Path(folder)
+    joints = []
+    for joint, (parent, axis, origin, limits) in zip(SIX_JOINTS, _SIX_GEOMETRY):
+        joints.append(f'\n[[joints]]\nname = "{joint}"\nparent = "{parent}"\n'
+                      f"axis = {list(axis)}\norigin = {list(origin)}\n"
+                      f"limits_deg = {list(limits)}\nrest_deg = 0\n")
+    arm = folder / "six-arm.toml"
+    arm.write_text(_SIX_ARM.format(joints="".join(joints)), encoding="utf-8")
+    lines = ['arm = "six-arm.toml"', f'protocol = "{protocol}"', "baud = 1000000"]
+    for servo_id, (joint, model) in enumerate(zip(SIX_JOINTS, SIX_MODELS[protocol]), 1):
+        lines += ["", f"[joints.{joint}]", f"id = {servo_id}", f'model = "{model}"',
+                  "zero_tick = 2048", "direction = 1", "min_tick = 1000", "max_tick = 3000"]
+    calibration = folder / f"six-arm-{protocol}.toml"
+    calibration.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    file = folder / f"{name}.json"
+    file.write_text(json.dumps(LEROBOT_FOLLOWER if lerobot is None else lerobot, indent=4),
+                    encoding="utf-8")
+    return arm, calibration, file

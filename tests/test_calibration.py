@@ -136,7 +136,7 @@ GOOD = Path(resolve(SHIPPED[0])).read_text()
 @pytest.mark.parametrize("edit, field", [
     (lambda t: t.replace('protocol = "dxl2"', 'protocol = "dxl3"'), "protocol"),
     (lambda t: t.replace("baud = 1000000", 'baud = "fast"'), "baud"),
-    (lambda t: t.replace("zero_tick = 1024", "zero_tick = 1024.5"), "joints.elbow.zero_tick"),
+    (lambda t: t.replace("zero_tick = 1024", "zero_tick = \"1024\""), "joints.elbow.zero_tick"),
     (lambda t: t.replace("max_tick = 2780\n", ""), "joints.elbow.max_tick"),
     (lambda t: t.replace("id = 3", "id = 2"), "joints"),
     (lambda t: t.replace("id = 3", "id = 3\nspeed = 4"), "joints.elbow"),

@@ -168,13 +168,11 @@ class SimServo:
         self._return_delay_s = self._get("Return_Delay_Time") * 2e-6
         self._torque_reg = self._get("Torque_Enable")
         self._shutdown_mask = self._get("Shutdown") if self._has("Shutdown") else 0
-        self._offset = self._get("Homing_Offset") if self._has("Homing_Offset") else 0
-        if self._family == "feetech":
-            self._offset = -self._offset       # present = actual - offset on Feetech
         self._min_limit = self._get("Min_Position_Limit")
         self._max_limit = self._get("Max_Position_Limit")
         self._goal = self._get("Goal_Position")
         self._mode = self._operating_mode()
+        self._offset = self._position_offset()
         # speed cap and acceleration in ticks/s and ticks/s^2 (inf: no profile)
         max_speed = spec.max_speed_ticks_s
         accel = math.inf
@@ -208,6 +206,23 @@ class SimServo:
             self._goal_velocity = spec.velocity_to_ticks_s(self._get("Goal_Speed"))
         self._speed = max(speed, 1e-9)
         self._accel = accel
+
+    def _position_offset(self) -> int:
+        """What Homing_Offset adds to the actual position in Present_Position.
+
+        X series: present = actual + offset; in (single-turn) position mode only offsets
+        within +-1024 are honoured, others ignored (ROBOTIS e-Manual, XL430-W250, Control
+        Table: Homing Offset (20)). Feetech STS: present = actual - offset (the convention
+        LeRobot's Feetech bus computes its half-turn homings with).
+        """
+        if not self._has("Homing_Offset"):
+            return 0
+        offset = self._get("Homing_Offset")
+        if self._family == "feetech":
+            return -offset
+        if self._family == "dxl2" and self._mode == "position" and abs(offset) > 1024:
+            return 0
+        return offset
 
     def _operating_mode(self) -> str:
         if self._family == "dxl2":
