@@ -510,9 +510,11 @@ class ArmController:
         self._write_goals(goals)
         return "holding its last goal (its position could not be read)"
 
-    def close(self, *, torque_off: bool | None = None) -> str:
+    def close(self, *, torque_off: bool | None = None, keep_goal: bool = False) -> str:
         """Leave the arm in a defined state and close the port; returns that state in words.
-        Safe to call twice; a bus that already failed is just closed."""
+        With ``keep_goal`` (and torque on), the servos keep the last goal sent instead of
+        holding where they are: a gripper closed on an object keeps pressing it. Safe to call
+        twice; a bus that already failed is just closed."""
         if self._closed:
             return self.left_state
         self._closed = True
@@ -526,6 +528,8 @@ class ArmController:
                 if torque_off:
                     self.disable()
                     state = "torque off"
+                elif self.torque_on and keep_goal and self._goal_deg is not None:
+                    state = "holding its last goal"
                 elif self.torque_on:
                     state = self._hold_for_exit()
                 else:

@@ -27,6 +27,8 @@ COMMAND_MODULES = (
     "servokin.cli.servos",
     "servokin.cli.jog",
     "servokin.cli.calibrate",
+    "servokin.cli.gripper",
+    "servokin.cli.mirror",
     "servokin.cli.poses",
     "servokin.cli.plot",
     "servokin.cli.hardware",

@@ -10,7 +10,10 @@ Which calibration goes with which arm, when not both are given:
   arm's own calibration (as above) gives them; without ``--arm``, the arm is the shipped one
   whose calibration has the same joint names as the file's motors.
 * ``--port mock://`` (the default) simulates the calibrated servos in memory, starting at the
-  arm's rest pose; every run starts afresh.
+  arm's rest pose; every run starts afresh. ``mock://?object=JOINT:VALUE`` puts an object in
+  the way of that joint at that value (its own unit: degrees, or percent for a LeRobot
+  gripper), so that ``servokin gripper close`` closes on something; that joint starts open
+  (at the upper end of its range), the object between its jaws.
 """
 
 from __future__ import annotations
@@ -113,7 +116,32 @@ def is_mock(port: str) -> bool:
     return str(port).startswith("mock://")
 
 
-def mock_options(arm, calibration: Calibration) -> dict:
+def mock_url_options(port: str, calibration: Calibration) -> dict:
+    """The bus options a ``mock://?...`` query asks for (only ``object=JOINT:VALUE[,...]``)."""
+    import urllib.parse
+
+    from ..errors import UsageError
+
+    query = urllib.parse.urlsplit(str(port)).query
+    options: dict = {}
+    for name, value in urllib.parse.parse_qsl(query, keep_blank_values=True):
+        if name != "object":
+            raise UsageError(f"--port {port}: mock:// takes only object=JOINT:VALUE, not "
+                             f"{name!r}", hint="sim:// has the simulator's other options")
+        for part in filter(None, (p.strip() for p in value.split(","))):
+            joint_name, sep, number = part.rpartition(":")
+            try:
+                joint = calibration.joint(joint_name)
+                ticks = joint.zero_tick + joint.direction * float(number) * joint.ticks_per_deg
+            except (KeyError, ValueError):
+                raise UsageError(f"--port {port}: object={part} is not JOINT:VALUE with a joint "
+                                 f"of the arm ({', '.join(calibration.joint_names)}) and a "
+                                 "number") from None
+            options.setdefault("objects", {})[joint.servo_id] = ticks
+    return options
+
+
+def mock_options(arm, calibration: Calibration, port: str = "mock://") -> dict:
     """The mock bus's servos start at the arm's rest pose (as far as the range allows), with
     the Homing_Offset the calibration names (as if it had calibrated them)."""
     positions = {j.servo_id: j.angle_to_ticks(rest).ticks
@@ -123,6 +151,12 @@ def mock_options(arm, calibration: Calibration) -> dict:
                if j.homing_offset is not None}
     if offsets:
         options["homing_offsets"] = offsets
+    extra = mock_url_options(port, calibration)
+    for joint in calibration.joints:
+        if joint.servo_id in extra.get("objects", {}):
+            # an object between the jaws: they cannot be closed on this side of it
+            positions[joint.servo_id] = joint.angle_to_ticks(joint.angle_range_deg[1]).ticks
+    options.update(extra)
     return options
 
 
@@ -131,7 +165,7 @@ def open_controller(args: argparse.Namespace, **options):
     from ..controller import ArmController
 
     arm, calibration = load_arm_and_calibration(args)
-    bus_options = mock_options(arm, calibration) if is_mock(args.port) else {}
+    bus_options = mock_options(arm, calibration, args.port) if is_mock(args.port) else {}
     return ArmController.open(args.port, arm, calibration, bus_options=bus_options, **options)
 
 
@@ -147,7 +181,7 @@ def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibrati
     models = {j.servo_id: j.model for j in calibration.joints} if calibrated else None
     options = {}
     if is_mock(args.port) and calibrated:
-        options = mock_options(arm, calibration) if arm is not None else {}
+        options = mock_options(arm, calibration, args.port) if arm is not None else {}
         if baud != calibration.baud:
             # The simulated servos run at the calibrated rate; at any other rate they are
             # silent, as real ones would be.

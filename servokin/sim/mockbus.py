@@ -58,7 +58,8 @@ class MockBus(Bus):
     of the protocol's default model; ``{}``: none), answering at ``sim_baud`` (default: the
     bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick), with
     ``homing_offsets[id]`` in their Homing_Offset register (``positions`` is then what they
-    read, the offset applied). Pass
+    read, the offset applied), and an object at ``objects[id]`` ticks that the servo cannot
+    pass (see :meth:`SimServo.place_object`). Pass
     ``sim_bus`` to share a simulated bus with a test (to move servos by hand, inject faults,
     or use a manual clock).
     """
@@ -69,6 +70,7 @@ class MockBus(Bus):
                  sim_bus: SimBus | None = None, positions: Mapping[int, float] | None = None,
                  sim_baud: int | None = None,
                  homing_offsets: Mapping[int, int] | None = None,
+                 objects: Mapping[int, float] | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
         if sim_bus is None:
@@ -81,6 +83,9 @@ class MockBus(Bus):
                     spec, servo_id, baud=sim_baud or baud, clock=clock,
                     position=(positions or {}).get(servo_id),
                     homing_offset=(homing_offsets or {}).get(servo_id)))
+            for servo in servos:
+                if servo.id in (objects or {}):
+                    servo.place_object(objects[servo.id])
             sim_bus = SimBus(protocol, servos, host_baud=baud)
         elif sim_bus.protocol != protocol:
             raise ValueError(f"the simulated bus speaks {sim_bus.protocol}, not {protocol}")

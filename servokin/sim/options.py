@@ -12,7 +12,10 @@ one value for all servos or one per servo in the order of ``ids`` (default the c
 servos at one id with different positions give colliding, garbled position reads, as real
 ones do); ``hw-error`` ``ID:KIND`` or ``ID:KIND@N`` (after N
 transactions), comma separated; probabilities 0..1; ``echo`` 0/1; ``latency-ms`` the
-adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer).
+adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer);
+``object`` ``ID:TICK`` pairs: an object the servo's shaft cannot pass at that present position
+(what a gripper closes on; the servo presses against it with a load that grows with its goal
+beyond it).
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from .faults import FaultConfig, HardwareErrorPlan
 
 OPTION_NAMES = ("protocol", "ids", "model", "baud", "drop", "corrupt", "late", "late-ms",
                 "unplug-after", "seed", "echo", "hw-error", "voltage", "temperature",
-                "latency-ms", "position")
+                "latency-ms", "position", "object")
 
 DEFAULT_IDS = (1, 2, 3)
 DEFAULT_BAUD = 1_000_000
@@ -46,6 +49,7 @@ class SimOptions:
     voltages: tuple[tuple[int | None, float], ...] = ()      # (id or None for all, volts)
     temperatures: tuple[tuple[int | None, float], ...] = ()
     positions: tuple[float, ...] = ()                          # empty: every servo at centre
+    objects: tuple[tuple[int, float], ...] = ()                # (id, tick) of an object
     faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
@@ -89,6 +93,9 @@ class SimOptions:
             if plan.kind not in spec.fault_table:
                 raise OptionError(f"hw-error: {spec.name} has no fault {plan.kind!r}; it has "
                                   + ", ".join(spec.fault_table))
+        for servo_id, _ in self.objects:
+            if servo_id not in known:
+                raise OptionError(f"object: no servo at id {servo_id}")
         for name, pairs in (("voltage", self.voltages), ("temperature", self.temperatures)):
             for servo_id, _ in pairs:
                 if servo_id is not None and servo_id not in known:
@@ -234,6 +241,13 @@ def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...
     return tuple(pairs)
 
 
+def parse_objects(text: str) -> tuple[tuple[int, float], ...]:
+    pairs = parse_per_servo("object", text)
+    if any(servo_id is None for servo_id, _ in pairs):
+        raise OptionError(f"object: expected ID:TICK pairs (e.g. 6:2500), not {text!r}")
+    return tuple((int(servo_id), ticks) for servo_id, ticks in pairs)
+
+
 def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") -> SimOptions:
     """Options from name -> text (URL query or command line); unknown names are an error."""
     unknown = [name for name in pairs if name not in OPTION_NAMES]
@@ -263,6 +277,7 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         voltages=parse_per_servo("voltage", get("voltage", "")),
         temperatures=parse_per_servo("temperature", get("temperature", "")),
         positions=parse_positions(get("position", "")),
+        objects=parse_objects(get("object", "")),
         faults=faults,
     )
 
@@ -285,5 +300,8 @@ def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
         for target, celsius in options.temperatures:
             if target in (None, servo_id):
                 servo.set_temperature(celsius)
+        for target, ticks in options.objects:
+            if target == servo_id:
+                servo.place_object(ticks)
         servos.append(servo)
     return SimBus(options.protocol, servos, faults=options.faults, name=name)

@@ -33,6 +33,10 @@ velocity / Moving_Speed / Goal_Speed where set, capped at the model's no-load sp
 profile acceleration where set; ``Moving`` is 1 while it moves. With torque off the servo holds
 still, and :meth:`set_position` moves it from outside. Velocity mode (X series mode 1, AX wheel
 mode, STS mode 1) turns at the goal velocity; the current and PWM modes hold still.
+
+Objects: :meth:`place_object` puts something the shaft cannot pass at a position (a gripper's
+jaws closing on it). A servo driven against it stops there and presses: its load grows with
+the distance to its goal (as a position controller's effort does), up to the full 100 %.
 """
 
 from __future__ import annotations
@@ -50,6 +54,9 @@ REFUSALS = ("access", "length", "range", "limit", "angle", "locked")
 
 _CHUNK_S = 0.002          # integration step while accelerating
 _ROOM_TEMPERATURE_C = 25.0
+_HOLDING_LOAD = 20.0      # 0.1 % units: what holding a position costs
+_PRESS_LOAD_PER_TICK = 8.0  # 0.1 % units per tick of goal beyond an object (~37 % at 5°)
+_FULL_LOAD = 1000.0
 
 
 class Refused(Exception):
@@ -110,6 +117,7 @@ class SimServo:
         self._pending: tuple[int, bytes] | None = None
         self._timed_speed: float | None = None
         self._conditions = 0
+        self._obstacle: tuple[float, int] | None = None    # (actual tick, side the shaft is on)
         self._dynamic = self._dynamic_items()
         self._configure()
         self.poke("ID", servo_id)
@@ -244,6 +252,13 @@ class SimServo:
         return self._torque_reg == 1
 
     def _advance(self) -> None:
+        self._move()
+        if self._obstacle is not None:
+            at, side = self._obstacle
+            if (self._raw - at) * side < 0:
+                self._raw, self._vel = at, 0.0
+
+    def _move(self) -> None:
         now = self._clock()
         dt = now - self._t
         if dt <= 0:
@@ -288,11 +303,41 @@ class SimServo:
             self._raw += moved
 
     def _load(self) -> float:
-        """A plausible load in 0.1 % (or mA): a little to hold, more to move, signed."""
+        """A plausible load in 0.1 % (or mA): a little to hold, more to move, signed; pressing
+        against an object, in proportion to how far the goal lies beyond it."""
         if not self.torque:
             return 0.0
-        load = 20.0 + 180.0 * min(1.0, abs(self._vel) / self.spec.max_speed_ticks_s)
+        pressing = self._pressing_ticks()
+        if pressing:
+            return math.copysign(min(_FULL_LOAD, _HOLDING_LOAD
+                                     + _PRESS_LOAD_PER_TICK * abs(pressing)), pressing)
+        load = _HOLDING_LOAD + 180.0 * min(1.0, abs(self._vel) / self.spec.max_speed_ticks_s)
         return math.copysign(load, self._vel) if self._vel else load
+
+    def _pressing_ticks(self) -> float:
+        """How far (signed ticks) the goal lies beyond an object the shaft rests against."""
+        if self._obstacle is None or self._mode not in ("position", "extended"):
+            return 0.0
+        at, side = self._obstacle
+        beyond = (self._goal - self._offset) - at
+        if self._raw == at and beyond * side < 0:
+            return beyond
+        return 0.0
+
+    def place_object(self, ticks: float) -> None:
+        """Put an object at present position ``ticks`` that the shaft cannot pass: it stays on
+        the side it is on now (a gripper closing on what lies between its jaws)."""
+        self._advance()
+        at = float(ticks) - self._offset
+        self._obstacle = (at, 1 if self._raw >= at else -1)
+
+    def remove_object(self) -> None:
+        self._obstacle = None
+
+    @property
+    def object_ticks(self) -> float | None:
+        """Where the object is (present-position ticks), or None."""
+        return None if self._obstacle is None else self._obstacle[0] + self._offset
 
     def _dynamic_items(self) -> list[tuple[Register, int, int, Callable[[], float]]]:
         """The items the servo itself updates, with how to compute each one."""

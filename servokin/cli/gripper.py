@@ -1,0 +1,70 @@
+"""``servokin gripper``: open or close the gripper with a force limit (the work is in
+``servokin.workflows.gripper``)."""
+
+from __future__ import annotations
+
+from ..errors import EXIT_NOT_REACHED
+from . import add_command
+from .argtypes import positive_type
+from .output import emit_json
+from .session import load_arm_and_calibration, open_controller
+
+_speed = positive_type("speed must be a positive number (the gripper's unit per second)")
+_force = positive_type("--force must be a positive percent of the servo's maximum load")
+
+
+def register(subparsers, common) -> None:
+    p = add_command(
+        subparsers, common, "gripper", help="open or close the gripper, holding what it grips",
+        description="Move the gripper (the arm's tool joint, else the joint named gripper) to "
+                    "open, close or a value: LeRobot's 0..100 (closed..open) for a LeRobot "
+                    "calibration's gripper, else degrees. Closing stops when the servo's load "
+                    "stays at --force percent or more for three readings: the jaws are on "
+                    "something, and the goal goes back to where that load began, so the servo "
+                    "keeps holding it with about that force rather than stalling at full "
+                    "torque. It then reports that it holds something, and leaves the servo "
+                    "pressing. The other joints hold where they are. On the simulated arm, "
+                    "--port 'mock://?object=gripper:30' puts an object between the jaws at "
+                    "30 (sim://?object=ID:TICK on a sim:// bus).",
+        example="servokin --calibration my_follower.json gripper close --force 30\n"
+                "servokin --port 'mock://?object=gripper:30' --calibration my_follower.json "
+                "gripper close")
+    p.add_argument("what", metavar="open|close|VALUE",
+                   help="open, close, or a value (percent for a LeRobot gripper, else degrees)")
+    p.add_argument("--force", type=_force, metavar="PCT", default=None,
+                   help="the load (percent of the servo's maximum) at which closing stops "
+                        "and holds (default 40)")
+    p.add_argument("--speed", type=_speed, metavar="UNITS_S", default=None,
+                   help="how fast the jaws move, in the gripper's unit per second (default "
+                        "30)")
+    p.add_argument("--joint", metavar="NAME", default=None,
+                   help="the joint that is the gripper (default: the arm's tool joint, else "
+                        "the joint named gripper)")
+    p.set_defaults(run=run_gripper)
+
+
+def run_gripper(args) -> int:
+    from ..workflows.gripper import DEFAULT_FORCE_PCT, grip, gripper_joint, value_for
+
+    arm, calibration = load_arm_and_calibration(args)
+    joint = gripper_joint(calibration, arm, args.joint)
+    value_for(joint, args.what)            # bad input before anything opens
+    force = DEFAULT_FORCE_PCT if args.force is None else args.force
+    with open_controller(args) as controller:
+        report = grip(controller, controller.calibration.joint(joint.joint), args.what,
+                      force_pct=force, speed=args.speed)
+        # closed on an object: keep pressing it; otherwise hold where the jaws are
+        state = controller.close(keep_goal=report.holding)
+    unit = "%" if report.unit == "percent" else "°"
+    if args.json:
+        emit_json({**report.to_json(), "command": args.what, "port": args.port,
+                   "left": state})
+    elif report.holding:
+        print(f"{report.joint}: holding something at {report.position:.1f}{unit} (load "
+              f"{report.load_pct:.0f} %, limit {force:g} %); left {state}")
+    else:
+        load = "" if report.load_pct is None else f" (load {report.load_pct:.0f} %)"
+        where = "at" if report.reached else "stopped short of"
+        print(f"{report.joint}: {where} {report.requested:.1f}{unit}, now at "
+              f"{report.position:.1f}{unit}{load}; holds nothing; left {state}")
+    return 0 if report.reached or report.holding else EXIT_NOT_REACHED
