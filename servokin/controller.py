@@ -486,6 +486,24 @@ class ArmController:
         for observer in self.observers:
             observer(sample)
 
+    def step_toward(self, angles_deg: Sequence[float], max_step_deg: float) -> tuple[float, ...]:
+        """One goal on the way to ``angles_deg`` (clamped into each joint's range), no joint
+        more than ``max_step_deg`` from the last goal; written at once, without waiting or
+        reading. For loops that pace themselves (following a leader arm): call it once per
+        cycle with ``max_step_deg`` = speed x period. Returns the goal written (degrees).
+        Torque must be on (:meth:`enable`)."""
+        if not self.torque_on or self._goal_deg is None:
+            raise SafetyError("step_toward needs the torque on and a goal to start from",
+                              hint="enable the torque first")
+        wanted, _ = self._clamp(self._check_angles(angles_deg))
+        step = abs(float(max_step_deg))
+        pose = tuple(last + max(-step, min(step, want - last))
+                     for last, want in zip(self._goal_deg, wanted))
+        goals, _ = self.calibration.angles_to_ticks(pose)
+        self._write_goals(goals)
+        self._goal_deg = pose
+        return pose
+
     # -- stopping ----------------------------------------------------------------------------
 
     def hold(self) -> None:
