@@ -3,7 +3,9 @@ the joints of a leader arm moved by hand.
 
 Each cycle reads the leader's positions with one sync read, turns them into joint values
 through the leader's calibration, matches them to the follower's joints by name, and sends
-the follower one goal towards them, no joint moving faster than ``speed_deg_s`` (values are
+the follower one goal towards them, no joint moving faster than ``speed_deg_s`` (each step
+is the speed times the time since the previous goal, so a late cycle and the quick one that
+catches up after it together move no further than the speed allows; values are
 the joints' own units: degrees, and LeRobot's 0..100 for a gripper on both sides). The leader's
 torque is turned off at the start and stays off. Before the loop the follower moves slowly to
 the leader's pose, so that the first goals of the loop are small steps.
@@ -35,6 +37,8 @@ DEFAULT_RATE_HZ = 100.0
 DEFAULT_SPEED_DEG_S = 180.0     # fast enough to follow a hand, slow enough to soften a jump
 START_SPEED_DEG_S = 30.0        # the slow move to the leader's pose before the loop
 MAX_MISSED_IN_A_ROW = 10
+MAX_STEP_PERIODS = 3            # a late cycle's step covers at most this many periods, and
+                                # a loop this far behind starts its schedule afresh
 
 
 @dataclass
@@ -145,9 +149,9 @@ class Mirror:
             raise UsageError("the mirror has not started: call start() first")
         report = self.report
         period = 1.0 / self.rate_hz
-        max_step = self.speed_deg_s * period
         missed_in_a_row = 0
         t0 = self.clock()
+        last_sent = t0 - period
         next_time = t0
         try:
             while duration_s is None or self.clock() - t0 < duration_s:
@@ -164,16 +168,24 @@ class Mirror:
                     pose = None
                 if pose is not None:
                     missed_in_a_row = 0
+                    # the step allowed is the speed times the time since the last goal (at
+                    # most a few periods): a late cycle moves as far as the speed allows,
+                    # never further
+                    now = self.clock()
+                    elapsed = min(MAX_STEP_PERIODS * period, now - last_sent)
+                    last_sent = now
                     self._last_goal = list(self.follower.step_toward(
-                        self._target(pose, self._last_goal), max_step))
+                        self._target(pose, self._last_goal), self.speed_deg_s * elapsed))
                     report.lags_ms.append((self.clock() - began) * 1000.0)
                 report.cycles += 1
                 next_time += period
                 pause = next_time - self.clock()
                 if pause > 0:
                     self.sleep(pause)
-                elif pause < -period:
-                    next_time = self.clock()     # fell behind: do not send a burst to catch up
+                elif pause < -MAX_STEP_PERIODS * period:
+                    # far behind (the machine stalled): start the schedule afresh rather
+                    # than run a long burst of cycles to catch up
+                    next_time = self.clock()
         except KeyboardInterrupt:
             report.stopped_by = "interrupted"
             report.duration_s = self.clock() - t0
