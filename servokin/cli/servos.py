@@ -219,6 +219,8 @@ def run_status(args) -> int:
                 "id": s.servo_id, "joint": joint.joint, "model": s.model,
                 "position_ticks": s.position_ticks,
                 "position_deg": round(joint.ticks_to_angle(s.position_ticks), 3),
+                # a LeRobot gripper's value is a percent of its range, not degrees
+                "unit": joint.unit,
                 "temperature_c": s.temperature_c, "voltage_v": round(s.voltage_v, 2),
                 "load_pct": None if s.load_pct is None else round(s.load_pct, 1),
                 "torque": s.torque_on, "moving": s.moving, "faults": list(s.faults)})
@@ -247,7 +249,8 @@ def run_status(args) -> int:
             notes.append(f"servo {r['id']} ({r['joint']}) reports: {faults}")
             faults = "see below"
         t.add_row(str(r["id"]), r["joint"], r["model"], str(r["position_ticks"]),
-                  f"{r['position_deg']:.1f}", f"{r['temperature_c']:.0f}",
+                  f"{r['position_deg']:.1f}" + ("%" if r["unit"] == "percent" else ""),
+                  f"{r['temperature_c']:.0f}",
                   f"{r['voltage_v']:.1f}", "" if r["load_pct"] is None else f"{r['load_pct']:.1f}",
                   "on" if r["torque"] else "off", faults)
     out = console()
