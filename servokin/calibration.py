@@ -542,9 +542,11 @@ def read_lerobot(file: Path) -> dict:
 
 def load_lerobot(path: str | Path, template: Calibration, arm=None) -> Calibration:
     """Read a LeRobot calibration file (models, protocol and baud from ``template``); with
-    ``arm``, bound to the arm as :func:`load_calibration` does."""
+    ``arm``, bound to the arm as :func:`load_calibration` does, its tool joints (``tools``)
+    in LeRobot's 0..100."""
     file = resolve(path, what="calibration file")
-    calibration = parse_lerobot(read_lerobot(file), template, path=str(file))
+    calibration = parse_lerobot(read_lerobot(file), template, path=str(file),
+                                percent_joints=tuple(getattr(arm, "tools", ()) or ()))
     return calibration.bind(arm) if arm is not None else calibration
 
 

@@ -54,7 +54,7 @@ def gripper_joint(calibration, arm=None, name: str | None = None):
     named ``gripper``. Raises :class:`UsageError` when there is none."""
     names = calibration.joint_names
     if name is None:
-        tools = [n for n in getattr(arm, "tool_joints", ()) or () if n in names]
+        tools = [n for n in getattr(arm, "tools", ()) or () if n in names]
         name = tools[0] if tools else GRIPPER_NAME
     if name not in names:
         raise UsageError(f"the arm has no joint {name!r} to use as the gripper; its joints are "
