@@ -39,9 +39,27 @@ def _calibration_for_arm(arm_file: Path) -> Path:
                       path=arm_file, hint="give one with --calibration FILE")
 
 
-def shipped_arm_for_joints(names) -> tuple[Path, Path]:
+def _robot_hint(found, source: Path | None):
+    """Among several candidate (arm, calibration) pairs, the one LeRobot's folder names: it
+    keeps a calibration under ``.../robots/<type>_follower/`` (or ``teleoperators/
+    <type>_leader/``), and ``koch_follower`` is the Koch arm, ``so101_follower`` or
+    ``so_follower`` the SO-101."""
+    if source is None:
+        return None
+    def family(word: str) -> str:
+        return word.lower().rstrip("0123456789")     # so101 and so100 are both "so"
+
+    named = {family(part.split("_")[0]) for part in Path(source).resolve().parts
+             if part.lower().endswith(("_follower", "_leader"))}
+    matches = [(arm, cal) for arm, cal in found if family(arm.stem.split("-")[0]) in named]
+    return matches[0] if len(matches) == 1 else None
+
+
+def shipped_arm_for_joints(names, source: Path | None = None) -> tuple[Path, Path]:
     """(arm file, calibration file) among the shipped ones whose calibration has exactly the
-    joints ``names``: the arm a LeRobot file belongs to when no ``--arm`` is given."""
+    joints ``names``: the arm a LeRobot file belongs to when no ``--arm`` is given. Several
+    arms with the same joint names (LeRobot names the SO-101's and the Koch's motors alike)
+    are told apart by the folder LeRobot keeps ``source`` in."""
     from ..resources import shipped_dir
 
     found = []
@@ -54,15 +72,18 @@ def shipped_arm_for_joints(names) -> tuple[Path, Path]:
             continue                       # an arm description, not a calibration
         if calibration.arm and set(calibration.joint_names) == set(names):
             found.append((file.parent / calibration.arm, file))
-    arms = {arm for arm, _ in found}
-    if len(arms) == 1 and len(found) == 1:
+    if len(found) == 1:
         return found[0]
+    hinted = _robot_hint(found, source)
+    if hinted is not None:
+        return hinted
     if not found:
         raise ConfigError("no shipped arm has the joints " + ", ".join(names),
                           hint="give the arm with --arm FILE")
     raise ConfigError("several shipped calibrations have the joints " + ", ".join(names) + ": "
                       + ", ".join(cal.name for _, cal in found),
-                      hint="give the arm with --arm FILE")
+                      hint="give the arm with --arm FILE (" + ", ".join(
+                          f"--arm {arm.name}" for arm, _ in found) + ")")
 
 
 def _template_for_arm(arm_file: Path, arm_given: bool) -> Path:
@@ -81,7 +102,7 @@ def load_lerobot_for(args: argparse.Namespace, cal_file: Path):
     else:
         data = read_lerobot(cal_file)
         names = list(data) if isinstance(data, dict) else []
-        arm_file, template_file = shipped_arm_for_joints(names)
+        arm_file, template_file = shipped_arm_for_joints(names, cal_file)
     arm = load_arm(arm_file)
     template = load_calibration(template_file)
     return arm, load_lerobot(cal_file, template, arm)
