@@ -286,7 +286,8 @@ class Calibration:
 
     def bind(self, arm) -> "Calibration":
         """This calibration with the arm's joint limits attached, checked against the arm:
-        every joint of the arm must be calibrated (order taken from the arm)."""
+        every joint of the arm must be calibrated (order taken from the arm). A percent joint
+        keeps its calibrated range as its limits (the arm's are in degrees)."""
         names = tuple(arm.joint_names)
         mismatch = joints_mismatch(self.joint_names, names)
         if mismatch:
@@ -294,8 +295,12 @@ class Calibration:
                               + mismatch, path=self.path, field="joints")
         joints = []
         for name, (lo, hi) in zip(names, arm.limits_deg):
+            joint = self.joint(name)
+            if joint.unit == "percent":
+                # the arm's limits are degrees; a percent joint's own range is its limit
+                lo, hi = joint._range_angles()
             try:
-                joints.append(self.joint(name).with_limits(lo, hi))
+                joints.append(joint.with_limits(lo, hi))
             except ValueError as error:
                 raise ConfigError(str(error), path=self.path, field=f"joints.{name}") from None
         return replace(self, joints=tuple(joints))

@@ -31,7 +31,8 @@ from typing import Callable
 
 from ..calibration import Calibration
 from ..controller import describe_offsets, homing_offset_mismatches
-from ..errors import CommunicationError, HomingOffsetMismatchError, PortError, UsageError
+from ..errors import (CommunicationError, HomingOffsetMismatchError, ModelMismatchError,
+                      NoReplyError, PortError, UsageError)
 
 DEFAULT_RATE_HZ = 100.0
 DEFAULT_SPEED_DEG_S = 180.0     # fast enough to follow a hand, slow enough to soften a jump
@@ -113,6 +114,17 @@ class Mirror:
         their torque off."""
         calibration = self.leader_calibration
         for joint in calibration.joints:
+            info = self.leader.ping(joint.servo_id)
+            if info is None:
+                raise NoReplyError(servo_id=joint.servo_id, port=self.leader.port,
+                                   instruction="ping",
+                                   cause=f"no reply from the leader's servo of joint "
+                                         f"{joint.joint}")
+            if info.model_number != joint.spec.model_number:
+                raise ModelMismatchError(
+                    f"the leader's servo {joint.servo_id} on {self.leader.port} is "
+                    f"{info.model or f'model number {info.model_number}'}, but its "
+                    f"calibration says joint {joint.joint} is a {joint.model}")
             self.leader.set_model(joint.servo_id, joint.spec)
         mismatches = homing_offset_mismatches(self.leader, calibration)
         if mismatches:

@@ -219,3 +219,12 @@ def test_not_json_is_one_line(six, tmp_path, capsys):
     assert code == 2
     assert "broken.json: not valid JSON" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_a_percent_gripper_spans_0_to_100_whatever_the_arms_degrees(tmp_path):
+    arm_file, template_file, json_file = write_six_arm(tmp_path)
+    text = arm_file.read_text().replace("limits_deg = [-10, 100]", "limits_deg = [0, 91.7]")
+    arm_file.write_text(text)
+    arm = load_arm(arm_file)
+    gripper = load_lerobot(json_file, load_calibration(template_file), arm).joint("gripper")
+    assert gripper.angle_range_deg == (0.0, 100.0)

@@ -229,3 +229,13 @@ def test_sigterm_stops_mirror_with_both_arms_defined(tmp_path):
     assert process.returncode == 143, err
     assert "the follower is left holding its position, the leader's torque off" in out
     assert "terminated (SIGTERM)" in err
+
+
+def test_cli_mirror_a_missing_leader_servo_is_one_line_exit_3(tmp_path, capsys):
+    arm_file, template, _ = write_six_arm(tmp_path)
+    code, out, err = run_cli(capsys, [
+        "--arm", str(arm_file), "--calibration", str(template), "mirror",
+        "--leader", "sim://?protocol=feetech&ids=1,2,3,4,5", "--duration", "1"])
+    assert code == 3
+    assert "servo 6" in err and "leader" in err
+    assert len(err.strip().splitlines()) == 1
