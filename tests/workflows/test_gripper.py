@@ -109,3 +109,16 @@ def test_cli_gripper_bad_input(tmp_path, capsys, argv, message):
                                       *argv])
     assert code == 2
     assert message in err
+
+
+def test_a_dynamixel_gripper_stops_on_its_current(tmp_path, capsys):
+    """XL330-M288 (a Koch gripper) reports Present_Current, read against Current_Limit."""
+    arm_file, _, json_file = write_six_arm(tmp_path, protocol="dxl2")
+    code, out, err = run_cli(capsys, [
+        "--port", "mock://?object=gripper:50", "--arm", str(arm_file), "--calibration",
+        str(json_file), "gripper", "close", "--force", "30", "--speed", "200", "--json"])
+    assert code == 0, err
+    result = json.loads(out)
+    assert result["holding"] is True
+    assert result["position"] == pytest.approx(50, abs=0.2)
+    assert 30 <= result["load_pct"] < 60
