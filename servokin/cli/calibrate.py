@@ -43,9 +43,9 @@ def register(subparsers, common) -> None:
                     "file also works directly: --calibration FILE.json.",
         example="servokin calibrate --port /dev/ttyUSB0 --calibration thesis-arm-xl430.toml "
                 "--output my-arm.toml\nservokin calibrate --simulate-hand      # try it on "
-                "the simulated arm\nservokin calibrate --from-lerobot my_follower.json -o "
-                "my-so101.toml\nservokin calibrate --calibration my-so101.toml --to-lerobot "
-                "back.json")
+                "the simulated arm\nservokin --arm so101-arm.toml calibrate --from-lerobot "
+                "my_follower.json -o my-so101.toml\nservokin --calibration my-so101.toml "
+                "calibrate --to-lerobot back.json")
     p.add_argument("--output", "-o", metavar="FILE", default=None,
                    help="where to write the calibration (default: the --calibration file when "
                         "it is your own, else <arm>-calibration.toml beside your own arm "

@@ -26,9 +26,9 @@ def register(subparsers, common) -> None:
                     "pressing. The other joints hold where they are. On the simulated arm, "
                     "--port 'mock://?object=gripper:30' puts an object between the jaws at "
                     "30 (sim://?object=ID:TICK on a sim:// bus).",
-        example="servokin --calibration my_follower.json gripper close --force 30\n"
-                "servokin --port 'mock://?object=gripper:30' --calibration my_follower.json "
-                "gripper close")
+        example="servokin --arm so101-arm.toml --calibration my_follower.json gripper close "
+                "--force 30\nservokin --arm so101-arm.toml --port 'mock://?object=gripper:30' "
+                "--calibration my_follower.json gripper close")
     p.add_argument("what", metavar="open|close|VALUE",
                    help="open, close, or a value (percent for a LeRobot gripper, else degrees)")
     p.add_argument("--force", type=_force, metavar="PCT", default=None,

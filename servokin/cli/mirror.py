@@ -28,8 +28,8 @@ def register(subparsers, common) -> None:
                     "Ctrl-C, SIGTERM or a lost port) the follower holds where it is and the "
                     "leader's torque is off; the rate achieved and the lag (from reading the "
                     "leader to the follower's goal being written) are printed.",
-        example="servokin --port /dev/ttyACM0 --calibration follower.json mirror --leader "
-                "/dev/ttyACM1 --leader-calibration leader.json\n"
+        example="servokin --port /dev/ttyACM0 --arm so101-arm.toml --calibration follower.json "
+                "mirror --leader /dev/ttyACM1 --leader-calibration leader.json\n"
                 "servokin mirror --leader mock:// --duration 2      # two simulated arms")
     p.add_argument("--leader", metavar="URL", required=True,
                    help="the leader arm's port (a device, sim://..., mock://)")
