@@ -67,7 +67,8 @@ def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> N
     group.add_argument("--arm", metavar="FILE", default=default(DEFAULT_ARM),
                        help=f"arm description (TOML); default {DEFAULT_ARM}")
     group.add_argument("--calibration", metavar="FILE", default=default(None),
-                       help="calibration file (servo ids, zero ticks, ranges)")
+                       help="calibration file (servo ids, zero ticks, ranges), or a LeRobot "
+                            "calibration file (.json)")
     group.add_argument("--json", action="store_true", default=default(False),
                        help="print machine-readable JSON instead of text")
 
