@@ -25,6 +25,8 @@ options (the same names as the ``servokin sim-port`` flags; defaults in brackets
                                    per servo in the order of ``ids`` [the centre tick]
 - ``latency-ms=N``                 every reply N ms after its request, like a USB adapter's
                                    latency timer (16 on FTDI by default); not a fault [0]
+- ``object=ID:TICK[,...]``         an object servo ID's shaft cannot pass at that present
+                                   position (what a gripper closes on) [none]
 
 Examples: ``sim://``; ``sim://?protocol=feetech&ids=1,2,3,4,5,6``;
 ``sim://arm?protocol=dxl2&drop=0.05&seed=7``; ``sim://?ids=1,1,1&baud=factory``.
@@ -57,7 +59,8 @@ from .registry import BUSES
 
 URL_FORM = ("sim://[NAME][?protocol=dxl2|dxl1|feetech&ids=1,2,3&model=NAME&baud=B"
             "&drop=P&corrupt=P&late=P&late-ms=N&unplug-after=N&seed=S&echo=0|1"
-            "&hw-error=ID:KIND[@N]&voltage=V&temperature=C&latency-ms=N&position=T]")
+            "&hw-error=ID:KIND[@N]&voltage=V&temperature=C&latency-ms=N&position=T"
+            "&object=ID:TICK]")
 
 _NAME = re.compile(r"^[A-Za-z0-9_.\-]*$")
 
