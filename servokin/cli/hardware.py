@@ -384,7 +384,7 @@ def _print_setup_summary(report, label: str) -> None:
 def arm_sim_bus(arm, calibration):
     """The calibrated arm as a simulated bus at its rest pose (what ``mock://`` holds)."""
     from ..sim.bus import SimBus
-    from ..sim.mockbus import offset_servo
+    from ..sim.servo import offset_servo
 
     positions = mock_options(arm, calibration)["positions"]
     servos = [offset_servo(j.spec, j.servo_id, baud=calibration.baud,

@@ -18,7 +18,7 @@ from typing import Callable, Mapping
 from ..errors import PortError
 from .bus import SimBus
 from .servo import Refused as SimRefused
-from .servo import SimServo
+from .servo import SimServo, offset_servo
 from .. import servos as tables
 from ..buses.interface import DEFAULT_BAUD, DEFAULT_RETRIES, Bus, Refused, TransientFault
 from ..buses.status import P2_ALERT_WORDS
@@ -32,23 +32,6 @@ _REFUSAL_WORDS = {
     "angle": "goal outside the angle limits",
     "locked": "EEPROM is locked",
 }
-
-
-def offset_servo(spec: tables.ModelSpec, servo_id: int, *, baud: int | None,
-                 position: float | None, homing_offset: int | None,
-                 clock: Callable[[], float] = time.monotonic) -> SimServo:
-    """A simulated servo whose Homing_Offset register holds ``homing_offset`` (as calibrated
-    by LeRobot) and that reads ``position`` with that offset applied. An X-series servo is put
-    in extended position mode when the offset is beyond the +-1024 its position mode honours,
-    as LeRobot configures its Dynamixel arms."""
-    servo = SimServo(spec, servo_id, baud=baud, clock=clock, position=position)
-    if homing_offset is not None:
-        present = servo.position
-        if spec.protocol == "dxl2" and abs(homing_offset) > 1024:
-            servo.poke("Operating_Mode", 4)
-        servo.poke("Homing_Offset", homing_offset)
-        servo.set_position(present)
-    return servo
 
 
 class MockBus(Bus):

@@ -15,7 +15,9 @@ transactions), comma separated; probabilities 0..1; ``echo`` 0/1; ``latency-ms``
 adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer);
 ``object`` ``ID:TICK`` pairs: an object the servo's shaft cannot pass at that present position
 (what a gripper closes on; the servo presses against it with a load that grows with its goal
-beyond it).
+beyond it); ``homing-offset`` one value for all or ``ID:VALUE`` pairs: the servos' Homing_Offset
+register (as a LeRobot calibration leaves it; ``position`` is then what they read, the offset
+applied).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from .faults import FaultConfig, HardwareErrorPlan
 
 OPTION_NAMES = ("protocol", "ids", "model", "baud", "drop", "corrupt", "late", "late-ms",
                 "unplug-after", "seed", "echo", "hw-error", "voltage", "temperature",
-                "latency-ms", "position", "object")
+                "latency-ms", "position", "object", "homing-offset")
 
 DEFAULT_IDS = (1, 2, 3)
 DEFAULT_BAUD = 1_000_000
@@ -50,6 +52,7 @@ class SimOptions:
     temperatures: tuple[tuple[int | None, float], ...] = ()
     positions: tuple[float, ...] = ()                          # empty: every servo at centre
     objects: tuple[tuple[int, float], ...] = ()                # (id, tick) of an object
+    homing_offsets: tuple[tuple[int | None, float], ...] = ()  # (id or None for all, value)
     faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
@@ -96,6 +99,17 @@ class SimOptions:
         for servo_id, _ in self.objects:
             if servo_id not in known:
                 raise OptionError(f"object: no servo at id {servo_id}")
+        for servo_id, value in self.homing_offsets:
+            if servo_id is not None and servo_id not in known:
+                raise OptionError(f"homing-offset: no servo at id {servo_id}")
+            for i, other in enumerate(self.ids):
+                spec = self.spec_for(i)
+                if servo_id in (None, other) and (
+                        "Homing_Offset" not in spec
+                        or not spec.register("Homing_Offset").accepts(int(value))
+                        or value != int(value)):
+                    raise OptionError(f"homing-offset: {value:g} is not a Homing_Offset a "
+                                      f"{spec.name} can hold")
         for name, pairs in (("voltage", self.voltages), ("temperature", self.temperatures)):
             for servo_id, _ in pairs:
                 if servo_id is not None and servo_id not in known:
@@ -278,6 +292,7 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         temperatures=parse_per_servo("temperature", get("temperature", "")),
         positions=parse_positions(get("position", "")),
         objects=parse_objects(get("object", "")),
+        homing_offsets=parse_per_servo("homing-offset", get("homing-offset", "")),
         faults=faults,
     )
 
@@ -285,15 +300,19 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
 def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
     """A fresh :class:`~servokin.sim.bus.SimBus` as the options say."""
     from .bus import SimBus
-    from .servo import SimServo
+    from .servo import offset_servo
 
     extra = {} if clock is None else {"clock": clock}
     servos = []
     for i, servo_id in enumerate(options.ids):
         spec = options.spec_for(i)
         baud = options.baud_for(i)
-        servo = SimServo(spec, servo_id, baud=None if baud == FACTORY else int(baud),
-                         position=options.position_for(i), **extra)
+        offset = None
+        for target, value in options.homing_offsets:
+            if target in (None, servo_id):
+                offset = int(value)
+        servo = offset_servo(spec, servo_id, baud=None if baud == FACTORY else int(baud),
+                             position=options.position_for(i), homing_offset=offset, **extra)
         for target, volts in options.voltages:
             if target in (None, servo_id):
                 servo.set_voltage(volts)

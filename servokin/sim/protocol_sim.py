@@ -27,6 +27,8 @@ options (the same names as the ``servokin sim-port`` flags; defaults in brackets
                                    latency timer (16 on FTDI by default); not a fault [0]
 - ``object=ID:TICK[,...]``         an object servo ID's shaft cannot pass at that present
                                    position (what a gripper closes on) [none]
+- ``homing-offset=V`` or ``ID:V,...``  the Homing_Offset register, as a LeRobot calibration
+                                   leaves it; ``position`` is read with it applied [0]
 
 Examples: ``sim://``; ``sim://?protocol=feetech&ids=1,2,3,4,5,6``;
 ``sim://arm?protocol=dxl2&drop=0.05&seed=7``; ``sim://?ids=1,1,1&baud=factory``.
@@ -60,7 +62,7 @@ from .registry import BUSES
 URL_FORM = ("sim://[NAME][?protocol=dxl2|dxl1|feetech&ids=1,2,3&model=NAME&baud=B"
             "&drop=P&corrupt=P&late=P&late-ms=N&unplug-after=N&seed=S&echo=0|1"
             "&hw-error=ID:KIND[@N]&voltage=V&temperature=C&latency-ms=N&position=T"
-            "&object=ID:TICK]")
+            "&object=ID:TICK&homing-offset=ID:V]")
 
 _NAME = re.compile(r"^[A-Za-z0-9_.\-]*$")
 

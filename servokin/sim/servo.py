@@ -709,3 +709,20 @@ class SimServo:
         return (f"SimServo({self.spec.name}, id={self.id}, baud={self.baud}, "
                 f"torque={'on' if self.torque else 'off'}, position={self.position}, "
                 f"faults={list(self.faults)})")
+
+
+def offset_servo(spec: ModelSpec, servo_id: int, *, baud: int | None,
+                 position: float | None, homing_offset: int | None,
+                 clock: Clock = time.monotonic) -> SimServo:
+    """A simulated servo whose Homing_Offset register holds ``homing_offset`` (as calibrated
+    by LeRobot) and that reads ``position`` with that offset applied. An X-series servo is put
+    in extended position mode when the offset is beyond the +-1024 its position mode honours,
+    as LeRobot configures its Dynamixel arms."""
+    servo = SimServo(spec, servo_id, baud=baud, clock=clock, position=position)
+    if homing_offset is not None:
+        present = servo.position
+        if spec.protocol == "dxl2" and abs(homing_offset) > 1024:
+            servo.poke("Operating_Mode", 4)
+        servo.poke("Homing_Offset", homing_offset)
+        servo.set_position(present)
+    return servo

@@ -228,3 +228,18 @@ def test_a_percent_gripper_spans_0_to_100_whatever_the_arms_degrees(tmp_path):
     arm = load_arm(arm_file)
     gripper = load_lerobot(json_file, load_calibration(template_file), arm).joint("gripper")
     assert gripper.angle_range_deg == (0.0, 100.0)
+
+
+def test_sim_bus_with_lerobots_offsets_moves_and_without_them_refuses(tmp_path, capsys):
+    arm_file, _, json_file = write_six_arm(tmp_path)
+    offsets = ",".join(f"{e['id']}:{e['homing_offset']}" for e in LEROBOT_FOLLOWER.values())
+    base = "sim://?protocol=feetech&ids=1,2,3,4,5,6&position=2000,2000,2000,2000,2000,2500"
+    argv = ["--arm", str(arm_file), "--calibration", str(json_file), "joints",
+            "5", "-5", "10", "0", "20", "50", "--speed", "300", "--json"]
+    code, out, err = run_cli(capsys, ["--port", f"{base}&homing-offset={offsets}", *argv])
+    assert code == 0, err
+    assert json.loads(out)["reached"] is True
+    code, out, err = run_cli(capsys, ["--port", base, *argv])
+    assert code == 3
+    assert "shoulder_pan (servo 1) holds 0, the calibration says -1470" in err
+    assert "nothing" not in out

@@ -88,3 +88,27 @@ def test_sts3215_lerobot_half_turn_homing_makes_the_middle_read_2047():
     present, _, _ = packet.read2ByteTxRx(port, 1, ADDR_STS_PRESENT)
     assert present == 2047 == servo.position
     port.closePort()
+
+
+def test_homing_offset_option_sets_the_register_and_keeps_position_as_read():
+    port, packet = scs("sim://?protocol=feetech&ids=1,2&position=2100&homing-offset=1:-1470")
+    raw, _, _ = packet.read2ByteTxRx(port, 1, ADDR_STS_OFFSET)
+    assert raw == 1470 | 0x800                                    # -1470, sign in bit 11
+    for servo_id in (1, 2):
+        present, _, _ = packet.read2ByteTxRx(port, servo_id, ADDR_STS_PRESENT)
+        assert present == 2100
+    raw, _, _ = packet.read2ByteTxRx(port, 2, ADDR_STS_OFFSET)
+    assert raw == 0
+    port.closePort()
+
+
+def test_homing_offset_option_refuses_what_the_register_cannot_hold():
+    import pytest
+
+    from servokin.sim import OptionError
+    from servokin.sim.options import from_pairs
+
+    with pytest.raises(OptionError, match="homing-offset: 5000"):
+        from_pairs({"protocol": "feetech", "ids": "1", "homing-offset": "5000"})
+    with pytest.raises(OptionError, match="no servo at id 4"):
+        from_pairs({"protocol": "feetech", "ids": "1", "homing-offset": "4:10"})
