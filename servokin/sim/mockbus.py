@@ -85,10 +85,13 @@ class MockBus(Bus):
     def _close(self) -> None:
         pass
 
-    def _one(self, servo_id: int) -> SimServo:
+    def _check_plugged(self) -> None:
         if self.sim.unplugged:
             raise PortError(f"{self.port} vanished (the simulated adapter was unplugged)",
                             port=self.port, hint="plug it back in and run the command again")
+
+    def _one(self, servo_id: int) -> SimServo:
+        self._check_plugged()
         servos = self.sim.listeners(servo_id)
         if not servos:
             raise TransientFault("no reply (there is no status packet)")
@@ -126,7 +129,9 @@ class MockBus(Bus):
             raise Refused(_REFUSAL_WORDS[refusal.reason] + detail) from None
 
     def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
-        # A broadcast: servos that are missing or refuse stay silent, as on a real bus.
+        # A broadcast: servos that are missing or refuse stay silent, as on a real bus; an
+        # unplugged adapter cannot send it at all.
+        self._check_plugged()
         for servo_id, value in values.items():
             for servo in self.sim.listeners(servo_id):
                 try:

@@ -239,3 +239,24 @@ def test_cli_mirror_a_missing_leader_servo_is_one_line_exit_3(tmp_path, capsys):
     assert code == 3
     assert "servo 6" in err and "leader" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_a_lost_follower_port_still_turns_the_leader_off(tmp_path):
+    arms = Arms(tmp_path)
+    mirror = arms.mirror(rate_hz=100)
+    mirror.start()
+    calls = {"n": 0}
+
+    def unplug_later(seconds):
+        calls["n"] += 1
+        if calls["n"] == 10:
+            arms.follower_bus.sim.unplugged = True
+        arms.sleep(seconds)
+
+    mirror.sleep = unplug_later
+    with pytest.raises(PortError):
+        mirror.run(duration_s=5.0)
+    state = mirror.close()
+    assert state.startswith("unknown (the port was lost")
+    assert not arms.leader.is_open
+    assert not any(arms.leader.sim.servo(i).torque for i in range(1, 7))
