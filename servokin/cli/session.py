@@ -8,7 +8,8 @@ Which calibration goes with which arm, when not both are given:
   exactly one; the default arm goes with ``thesis-arm-xl430.toml``.
 * ``--calibration FILE.json``: a LeRobot calibration file. It names no servo models, so the
   arm's own calibration (as above) gives them; without ``--arm``, the arm is the shipped one
-  whose calibration has the same joint names as the file's motors.
+  whose calibration has the same joint names as the file's motors (several such, as the
+  SO-101 and the Koch: the one LeRobot's folder for the file names, ``so101_follower``...).
 * ``--port mock://`` (the default) simulates the calibrated servos in memory, starting at the
   arm's rest pose; every run starts afresh. ``mock://?object=JOINT:VALUE`` puts an object in
   the way of that joint at that value (its own unit: degrees, or percent for a LeRobot
@@ -19,6 +20,7 @@ Which calibration goes with which arm, when not both are given:
 from __future__ import annotations
 
 import argparse
+import tomllib
 from pathlib import Path
 
 from ..calibration import Calibration, load_calibration
@@ -29,9 +31,12 @@ DEFAULT_CALIBRATION = "calibration/thesis-arm-xl430.toml"
 
 
 def _calibration_for_arm(arm_file: Path) -> Path:
-    # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too; they are not calibrations
+    # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too, and beside a URDF
+    # (so101.urdf) the arm files that point at it (so101-arm.toml): none is a calibration,
+    # which says its protocol
     candidates = sorted(p for p in arm_file.parent.glob(f"{arm_file.stem}-*.toml")
-                        if p.is_file() and not p.name.endswith(".keyframes.toml"))
+                        if p.is_file() and not p.name.endswith(".keyframes.toml")
+                        and _says_protocol(p))
     if len(candidates) == 1:
         return candidates[0]
     names = ", ".join(p.name for p in candidates) or "none"
@@ -46,6 +51,7 @@ def _robot_hint(found, source: Path | None):
     ``so_follower`` the SO-101."""
     if source is None:
         return None
+
     def family(word: str) -> str:
         return word.lower().rstrip("0123456789")     # so101 and so100 are both "so"
 
@@ -106,6 +112,13 @@ def load_lerobot_for(args: argparse.Namespace, cal_file: Path):
     arm = load_arm(arm_file)
     template = load_calibration(template_file)
     return arm, load_lerobot(cal_file, template, arm)
+
+
+def _says_protocol(path: Path) -> bool:
+    try:
+        return "protocol" in tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return True             # a broken calibration is still a candidate: loading says why
 
 
 def load_arm_and_calibration(args: argparse.Namespace):
