@@ -246,6 +246,11 @@ class Calibration:
     def ids(self) -> tuple[int, ...]:
         return tuple(j.servo_id for j in self.joints)
 
+    @property
+    def percent_joints(self) -> tuple[str, ...]:
+        """The joints measured in percent of their range rather than degrees."""
+        return tuple(j.joint for j in self.joints if j.unit == "percent")
+
     def joint(self, name: str) -> JointCalibration:
         for j in self.joints:
             if j.joint == name:

@@ -69,14 +69,14 @@ def open_leader(args):
     return calibration, bus
 
 
-def _summary(report, args, state: str, units: dict) -> str:
+def _summary(report, args, state: str, percent) -> str:
     lag = ("" if report.lag_ms is None else
            f"; lag {report.lag_ms:.2f} ms (worst {report.lag_max_ms:.2f} ms)")
     missed = f"; {report.missed} leader reading(s) failed" if report.missed else ""
     gap = ""
     if report.tracking_deg:
         name, worst = max(report.tracking_deg.items(), key=lambda kv: kv[1])
-        unit = "%" if units.get(name) == "percent" else "°"
+        unit = "%" if name in percent else "°"
         gap = f"; the follower is within {worst:.2f}{unit} of the leader (worst: {name})"
     return (f"{report.cycles} cycles in {report.duration_s:.2f} s: {report.rate_hz:.1f} Hz "
             f"(asked {args.rate or 100:g}){lag}{missed}{gap}; the follower is left "
@@ -117,8 +117,8 @@ def run_mirror(args) -> int:
                 emit_json({**mirror.report.to_json(), "leader": args.leader,
                            "follower": args.port, "left": state})
             else:
-                units = {j.joint: j.unit for j in controller.calibration.joints}
-                print(_summary(mirror.report, args, state, units), file=out)
+                print(_summary(mirror.report, args, state,
+                               controller.calibration.percent_joints), file=out)
     return 0
 
 

@@ -86,5 +86,7 @@ def fmt_point(point, digits: int = 3) -> str:
     return "(" + ", ".join(_fixed(v, digits) for v in point) + ")"
 
 
-def fmt_angles(names, angles_deg, digits: int = 2) -> str:
-    return ", ".join(f"{n} {_fixed(a, digits)}°" for n, a in zip(names, angles_deg))
+def fmt_angles(names, angles_deg, digits: int = 2, percent=()) -> str:
+    """``name 12.00°, ...``; the joints named in ``percent`` (a LeRobot gripper) with ``%``."""
+    return ", ".join(f"{n} {_fixed(a, digits)}{'%' if n in percent else '°'}"
+                     for n, a in zip(names, angles_deg))

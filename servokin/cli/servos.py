@@ -285,14 +285,15 @@ def _print_report(args, controller, report, state: str) -> None:
         emit_json(data)
         return
     names = controller.calibration.joint_names
+    percent = controller.calibration.percent_joints
     lines = []
     if report.target is not None:
         lines.append(f"target    {fmt_point(report.target)}  ({report.solver}, "
                      f"{report.iterations} iteration(s))")
-    lines.append(f"commanded {fmt_angles(names, report.commanded_deg)}")
+    lines.append(f"commanded {fmt_angles(names, report.commanded_deg, percent=percent)}")
     lines.append("ticks     " + ", ".join(f"id {i}: {t}" for i, t in
                                          report.commanded_ticks.items()))
-    lines.append(f"achieved  {fmt_angles(names, report.achieved_deg)}")
+    lines.append(f"achieved  {fmt_angles(names, report.achieved_deg, percent=percent)}")
     tip = f"tip       {fmt_point(report.achieved_tip)}"
     if report.error is not None:
         tip += f"  error {report.error:.4f} {controller.arm.units}"
@@ -351,7 +352,8 @@ def run_torque(args) -> int:
         emit_json({"torque": args.state, "angles_deg": list(pose), "left": state,
                    "port": args.port})
     else:
-        print(f"torque {args.state} on {len(controller.calibration.ids)} servo(s); "
-              f"pose {fmt_angles(controller.calibration.joint_names, pose)}"
+        calibration = controller.calibration
+        print(f"torque {args.state} on {len(calibration.ids)} servo(s); pose "
+              + fmt_angles(calibration.joint_names, pose, percent=calibration.percent_joints)
               + ("; on mock:// nothing is kept after this run" if is_mock(args.port) else ""))
     return 0
