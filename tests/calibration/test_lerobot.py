@@ -111,8 +111,9 @@ def _random_lerobot(rng: random.Random) -> dict:
     return data
 
 
-def test_json_toml_json_round_trips_seeded(six, tmp_path):
-    arm, template, _ = six
+@pytest.mark.parametrize("fixture", ["six", "six_dxl"])
+def test_json_toml_json_round_trips_seeded(fixture, tmp_path, request):
+    arm, template, _ = request.getfixturevalue(fixture)
     rng = random.Random(13)
     for trial in range(40):
         data = _random_lerobot(rng)
