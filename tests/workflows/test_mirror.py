@@ -75,6 +75,18 @@ class Arms:
             for servo_id, tick in self.hand(self.clock.now).items():
                 self.leader.sim.servo(servo_id).set_position(tick)
 
+    def sleep_until(self, n: int, event):
+        """A sleep that calls ``event()`` at its ``n``-th call (before sleeping)."""
+        calls = {"n": 0}
+
+        def sleep(seconds):
+            calls["n"] += 1
+            if calls["n"] == n:
+                event()
+            self.sleep(seconds)
+
+        return sleep
+
     def mirror(self, **options):
         return Mirror(self.controller, self.leader, self.leader_cal, clock=self.clock,
                       sleep=self.sleep, **options)
@@ -136,16 +148,7 @@ def test_a_lost_leader_port_leaves_both_arms_defined(tmp_path):
     arms = Arms(tmp_path)
     mirror = arms.mirror(rate_hz=100)
     mirror.start()
-    calls = {"n": 0}
-    real = arms.sleep
-
-    def unplug_later(seconds):
-        calls["n"] += 1
-        if calls["n"] == 20:
-            arms.leader.sim.unplugged = True
-        real(seconds)
-
-    mirror.sleep = unplug_later
+    mirror.sleep = arms.sleep_until(20, lambda: setattr(arms.leader.sim, "unplugged", True))
     with pytest.raises(PortError):
         mirror.run(duration_s=5.0)
     assert mirror.report.stopped_by == "error" and 19 <= mirror.report.cycles <= 21
@@ -159,15 +162,11 @@ def test_ctrl_c_ends_the_loop_with_the_follower_holding(tmp_path):
     arms = Arms(tmp_path)
     mirror = arms.mirror(rate_hz=100)
     mirror.start()
-    calls = {"n": 0}
 
-    def interrupt_later(seconds):
-        calls["n"] += 1
-        if calls["n"] == 30:
-            raise KeyboardInterrupt
-        arms.sleep(seconds)
+    def interrupt():
+        raise KeyboardInterrupt
 
-    mirror.sleep = interrupt_later
+    mirror.sleep = arms.sleep_until(30, interrupt)
     with pytest.raises(KeyboardInterrupt):
         mirror.run()
     assert mirror.report.stopped_by == "interrupted" and mirror.report.cycles == 30
@@ -245,15 +244,8 @@ def test_a_lost_follower_port_still_turns_the_leader_off(tmp_path):
     arms = Arms(tmp_path)
     mirror = arms.mirror(rate_hz=100)
     mirror.start()
-    calls = {"n": 0}
-
-    def unplug_later(seconds):
-        calls["n"] += 1
-        if calls["n"] == 10:
-            arms.follower_bus.sim.unplugged = True
-        arms.sleep(seconds)
-
-    mirror.sleep = unplug_later
+    mirror.sleep = arms.sleep_until(
+        10, lambda: setattr(arms.follower_bus.sim, "unplugged", True))
     with pytest.raises(PortError):
         mirror.run(duration_s=5.0)
     state = mirror.close()
