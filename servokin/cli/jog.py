@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import ServokinError, UsageError
+from ..errors import EXIT_HARDWARE, ServokinError, UsageError
 from . import add_command
-from .argtypes import positive as _positive
-from .argtypes import positive_at_most
-from .output import emit_json, fmt_angles, fmt_point
+from .argtypes import Range, within
+from .argtypes import speed as _speed
+from .output import emit_json, fmt_angles, fmt_point, left_words, shown
 from .session import open_controller
 
 DESCRIPTION = """\
@@ -31,17 +31,14 @@ A full-screen terminal UI that moves the hand with the keyboard, with the study'
 Each target key solves (with the selected solver, from the current pose) and moves the
 servos at --speed; a new key press takes over from a move in progress. A target out of reach
 is shown with the nearest reachable point, and the arm does not move. Directions are the
-arm's own (--axes): for the thesis arm up is +y, left is +x (the arm's left), forward +z.
+arm's own (the arm file's 'axes', or --axes): for the thesis arm up is +y, left is +x (the
+arm's left), forward +z.
 The jog turns torque on where the arm is when it starts (nothing jumps) and holds it. On every
 way out (q, Esc, Ctrl-C, kill, a closed terminal) the arm is left holding where it is (or limp
 with --torque-off) and the port closed; the exit code is 0 for q and Esc, 130 for Ctrl-C."""
 
 
-def _speed(text: str) -> float:
-    from ..controller import MAX_SPEED_DEG_S
-
-    return positive_at_most(text, MAX_SPEED_DEG_S, f"at most {MAX_SPEED_DEG_S:g} degrees per "
-                            "second (hobby servos cannot follow faster)")
+_step = within(Range(0.0, 1e5, "arm units"))
 
 
 def register(subparsers, common) -> None:
@@ -52,14 +49,16 @@ def register(subparsers, common) -> None:
                 "--speed 20 --plot")
     p.add_argument("--solver", choices=("ccd", "jacobian"), default="ccd",
                    help="solver at start (2 switches; default ccd)")
-    p.add_argument("--step", type=_positive, default=None, metavar="S",
-                   help="target step in the arm's units (default about 1/30 of its reach: "
-                        "0.1 for the thesis arm)")
-    p.add_argument("--axes", default="+y,+x,+z", metavar="UP,LEFT,FORWARD",
+    p.add_argument("--step", type=_step, default=None, metavar="S",
+                   help=f"target step in the arm's units, {_step.range_text} (default about "
+                        "1/30 of its reach: 0.1 for the thesis arm)")
+    p.add_argument("--axes", default=None, metavar="UP,LEFT,FORWARD",
                    help="the arm-frame axes the keys move along: up, left, forward "
-                        "(default +y,+x,+z, the thesis arm; +z,+y,+x for so100-arm.toml)")
+                        "(default: the arm file's 'axes', e.g. +z,+y,+x for so100-arm.toml; "
+                        "+y,+x,+z when the file has none)")
     p.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
-                   help="top joint speed in degrees per second (default 30)")
+                   help=f"top joint speed, {_speed.range_text} "
+                        "(default 30)")
     p.add_argument("--tip", default=None, metavar="NAME",
                    help="end effector the keys move, or any link of a URDF arm (default: the "
                         "arm file's)")
@@ -98,7 +97,7 @@ def _start_plot(controller):
 def run_jog(args) -> int:
     from ..tui.session import Axes, JogSession
 
-    axes = Axes.parse(args.axes)
+    axes = Axes.parse(args.axes) if args.axes is not None else None   # None: the arm file's
     # Textual draws on standard error; the summary goes to standard output, which with
     # --json is data and may go to a file or a pipe (`jog --json > run.json`).
     stderr_tty = getattr(sys.__stderr__, "isatty", lambda: False)()
@@ -140,10 +139,16 @@ def run_jog(args) -> int:
     if app.failure is not None:
         error = app.failure
         raise ServokinError(f"the jog stopped on an unexpected error ({type(error).__name__}: "
-                            f"{error}); the arm is left {state} and {args.port} is closed",
+                            f"{error}); the arm is left {left_words(state)} and {args.port} is closed",
                             hint="please report this with the command you ran")
     code = app.return_code or 0
     _print_summary(args, session, state)
+    bus = session.snapshot().bus
+    if not bus.connected:
+        # like every other command that loses its port: exit 3, after what is known
+        print(f"servokin: error: the jog lost {args.port} ({shown(bus.last_error or '', 300)}); "
+              f"the arm is left {left_words(state)}", file=sys.stderr)
+        return EXIT_HARDWARE
     return code
 
 
@@ -160,7 +165,7 @@ def _print_summary(args, session, state: str) -> None:
     names = session.controller.calibration.joint_names
     print(f"jog ended: hand at {fmt_point(snap.tip)}, "
           f"{fmt_angles(names, snap.bus.present_deg)}; {_moves_words(snap.bus)}; the arm is "
-          f"left {state}; {args.port} closed")
+          f"left {left_words(state)}; {args.port} closed")
 
 
 def _moves_words(bus) -> str:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 from typing import Callable, Mapping
 
-from ..errors import PortError
+from ..errors import PortError, PortURLError, UsageError
 from .bus import SimBus
 from .servo import Refused as SimRefused
 from .servo import SimServo, offset_servo
@@ -55,6 +55,13 @@ class MockBus(Bus):
                  homing_offsets: Mapping[int, int] | None = None,
                  objects: Mapping[int, float] | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
+        extra = str(port)[len("mock://"):] if str(port).startswith("mock://") else ""
+        if extra:
+            # like sim://, which refuses an option it does not know: "mock://?x=1" was
+            # accepted and the ?x=1 silently ignored
+            raise PortURLError(f"{port}: mock:// takes no name and no options (got "
+                               f"{extra!r}); sim://NAME?OPTIONS is the simulated bus that does",
+                               port=str(port))
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
         if sim_bus is None:
             wanted = models if models is not None else {
@@ -163,6 +170,19 @@ class MockBus(Bus):
         if not self.can_reboot:
             super()._reboot(servo_id)
         self._one(servo_id).reboot()
+
+    def _factory_reset(self, servo_id: int, keep_id: bool, keep_baud: bool) -> None:
+        # as the drivers: Protocol 2.0 resets with or without ID and rate, Protocol 1.0
+        # always with them, Feetech has no reset in its SDK
+        if self.protocol == "feetech":
+            super()._factory_reset(servo_id, keep_id, keep_baud)
+        if self.protocol == "dxl1" and (keep_id or keep_baud):
+            raise UsageError("a Protocol 1.0 factory reset also resets the servo's id to 1 "
+                             "and its baud rate: it cannot keep them")
+        if keep_baud and not keep_id:
+            raise UsageError("Protocol 2.0's factory reset can keep the baud rate only "
+                             "together with the id")
+        self._one(servo_id).factory_reset(keep_id=keep_id, keep_baud=keep_baud)
 
     def _last_error_flags(self, servo_id: int) -> int:
         return self._one(servo_id).fault_bits
