@@ -151,7 +151,8 @@ def is_mock(port: str) -> bool:
 
 
 def mock_url_options(port: str, calibration: Calibration) -> dict:
-    """The bus options a ``mock://?...`` query asks for (only ``object=JOINT:VALUE[,...]``)."""
+    """The bus options a ``mock://?...`` query asks for: ``object=JOINT:VALUE[,...]``, the only
+    one (the mock bus refuses any other)."""
     import urllib.parse
 
     from ..errors import UsageError
@@ -160,8 +161,7 @@ def mock_url_options(port: str, calibration: Calibration) -> dict:
     options: dict = {}
     for name, value in urllib.parse.parse_qsl(query, keep_blank_values=True):
         if name != "object":
-            raise UsageError(f"--port {port}: mock:// takes only object=JOINT:VALUE, not "
-                             f"{name!r}", hint="sim:// has the simulator's other options")
+            continue                     # the mock bus refuses it, naming what it takes
         for part in filter(None, (p.strip() for p in value.split(","))):
             joint_name, sep, number = part.rpartition(":")
             try:
@@ -172,6 +172,8 @@ def mock_url_options(port: str, calibration: Calibration) -> dict:
                                  f"of the arm ({', '.join(calibration.joint_names)}) and a "
                                  "number") from None
             options.setdefault("objects", {})[joint.servo_id] = ticks
+    if "object" in dict(urllib.parse.parse_qsl(query, keep_blank_values=True)):
+        options.setdefault("objects", {})    # "mock://?object=" names no object: none
     return options
 
 

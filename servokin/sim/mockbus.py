@@ -34,6 +34,16 @@ _REFUSAL_WORDS = {
 }
 
 
+def _only_objects(extra: str) -> bool:
+    """Whether a ``mock://`` URL's tail is a query of ``object=...`` items only."""
+    import urllib.parse
+
+    if not extra.startswith("?"):
+        return False
+    items = urllib.parse.parse_qsl(extra[1:], keep_blank_values=True)
+    return bool(items) and all(name == "object" for name, _ in items)
+
+
 class MockBus(Bus):
     """A bus of simulated servos, in memory.
 
@@ -56,11 +66,16 @@ class MockBus(Bus):
                  objects: Mapping[int, float] | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         extra = str(port)[len("mock://"):] if str(port).startswith("mock://") else ""
+        if _only_objects(extra) and objects is not None:
+            # mock://?object=JOINT:VALUE: the joints are the calibration's, so the command
+            # line reads it and passes ``objects`` (ticks by servo id)
+            extra = ""
         if extra:
             # like sim://, which refuses an option it does not know: "mock://?x=1" was
             # accepted and the ?x=1 silently ignored
-            raise PortURLError(f"{port}: mock:// takes no name and no options (got "
-                               f"{extra!r}); sim://NAME?OPTIONS is the simulated bus that does",
+            raise PortURLError(f"{port}: mock:// takes no name and no options but "
+                               f"object=JOINT:VALUE from the command line (got {extra!r}); "
+                               "sim://NAME?OPTIONS is the simulated bus that does",
                                port=str(port))
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
         if sim_bus is None:
