@@ -32,8 +32,9 @@ from typing import Callable, Iterable, Mapping, Sequence
 from .buses.interface import Bus
 from .buses.factory import open_bus
 from .calibration import Calibration
-from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelMismatchError,
-                     NoReplyError, SafetyError, ServokinError, UnreachableError)
+from .errors import (CommunicationError, ConfigError, HomingOffsetMismatchError,
+                     InvalidTargetError, ModelMismatchError, NoReplyError, SafetyError,
+                     ServokinError, UnreachableError)
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
@@ -99,6 +100,26 @@ class MoveReport:
                     duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent,
                     arrived=self.arrived, tolerance=self.tolerance)
         return data
+
+
+def homing_offset_mismatches(bus: Bus, calibration: Calibration) -> dict[str, tuple[int, int, int]]:
+    """The joints whose servo's Homing_Offset register is not the calibration's
+    ``homing_offset``: ``{joint: (servo_id, expected, found)}``. Joints without a
+    ``homing_offset`` in the calibration are not checked."""
+    found = {}
+    for joint in calibration.joints:
+        if joint.homing_offset is None:
+            continue
+        value = bus.read(joint.servo_id, "Homing_Offset")
+        if value != joint.homing_offset:
+            found[joint.joint] = (joint.servo_id, joint.homing_offset, value)
+    return found
+
+
+def describe_offsets(mismatches: Mapping[str, tuple[int, int, int]]) -> str:
+    """The mismatches in words: "wrist_flex (servo 4) holds 12, the calibration says -1470"."""
+    return "; ".join(f"{name} (servo {servo_id}) holds {found}, the calibration says {expected}"
+                     for name, (servo_id, expected, found) in mismatches.items())
 
 
 def _distance(a: Sequence[float], b: Sequence[float]) -> float:
@@ -242,6 +263,18 @@ class ArmController:
             self.bus.set_model(joint.servo_id, joint.spec)
             self._verified.append(joint.servo_id)
             self.bus.check_healthy(joint.servo_id)
+        # A servo whose Homing_Offset is not the file's reads every position shifted by the
+        # difference, so the calibrated range would sit somewhere else on the joint: nothing
+        # may be commanded through such a calibration, hence an error rather than a warning.
+        mismatches = homing_offset_mismatches(self.bus, self.calibration)
+        if mismatches:
+            raise HomingOffsetMismatchError(
+                f"the Homing_Offset of {len(mismatches)} servo(s) on {self.bus.port} is not the "
+                f"calibration's: {describe_offsets(mismatches)}; their positions would mean "
+                "other angles than the file says", mismatches=mismatches,
+                hint="the servos were calibrated again since this file was written, or it is "
+                     "another arm's file: use the file of the last calibration, or calibrate "
+                     "again")
         self.torque_on = all(self.bus.read(i, "Torque_Enable") == 1 for i in self.calibration.ids)
         self.connected = True
         pose = self.present_deg()
@@ -538,6 +571,24 @@ class ArmController:
         for observer in self.observers:
             observer(sample)
 
+    def step_toward(self, angles_deg: Sequence[float], max_step_deg: float) -> tuple[float, ...]:
+        """One goal on the way to ``angles_deg`` (clamped into each joint's range), no joint
+        more than ``max_step_deg`` from the last goal; written at once, without waiting or
+        reading. For loops that pace themselves (following a leader arm): call it once per
+        cycle with ``max_step_deg`` = speed x period. Returns the goal written (degrees).
+        Torque must be on (:meth:`enable`)."""
+        if not self.torque_on or self._goal_deg is None:
+            raise SafetyError("step_toward needs the torque on and a goal to start from",
+                              hint="enable the torque first")
+        wanted, _ = self._clamp(self._check_angles(angles_deg))
+        step = abs(float(max_step_deg))
+        pose = tuple(last + max(-step, min(step, want - last))
+                     for last, want in zip(self._goal_deg, wanted))
+        goals, _ = self.calibration.angles_to_ticks(pose)
+        self._write_goals(goals)
+        self._goal_deg = pose
+        return pose
+
     # -- stopping ----------------------------------------------------------------------------
 
     def hold(self) -> None:
@@ -562,9 +613,11 @@ class ArmController:
         self._write_goals(goals)
         return "holding its last goal (its position could not be read)"
 
-    def close(self, *, torque_off: bool | None = None) -> str:
+    def close(self, *, torque_off: bool | None = None, keep_goal: bool = False) -> str:
         """Leave the arm in a defined state and close the port; returns that state in words.
-        Safe to call twice; a bus that already failed is just closed."""
+        With ``keep_goal`` (and torque on), the servos keep the last goal sent instead of
+        holding where they are: a gripper closed on an object keeps pressing it. Safe to call
+        twice; a bus that already failed is just closed."""
         if self._closed:
             return self.left_state
         self._closed = True
@@ -578,6 +631,8 @@ class ArmController:
                 if torque_off:
                     self.disable()
                     state = "torque off"
+                elif self.torque_on and keep_goal and self._goal_deg is not None:
+                    state = "holding its last goal"
                 elif self.torque_on:
                     state = self._hold_for_exit()
                 else:

@@ -244,6 +244,8 @@ def run_status(args) -> int:
                 "id": s.servo_id, "joint": joint.joint, "model": s.model,
                 "position_ticks": s.position_ticks,
                 "position_deg": round(joint.ticks_to_angle(s.position_ticks), 3),
+                # a LeRobot gripper's value is a percent of its range, not degrees
+                "unit": joint.unit,
                 "temperature_c": s.temperature_c, "voltage_v": round(s.voltage_v, 2),
                 "load_pct": None if s.load_pct is None else round(s.load_pct, 1),
                 "torque": s.torque_on, "moving": s.moving, "faults": list(s.faults)})
@@ -272,7 +274,8 @@ def run_status(args) -> int:
             notes.append(f"servo {r['id']} ({r['joint']}) reports: {faults}")
             faults = "see below"
         t.add_row(str(r["id"]), r["joint"], r["model"], str(r["position_ticks"]),
-                  f"{r['position_deg']:.1f}", f"{r['temperature_c']:.0f}",
+                  f"{r['position_deg']:.1f}" + ("%" if r["unit"] == "percent" else ""),
+                  f"{r['temperature_c']:.0f}",
                   f"{r['voltage_v']:.1f}", "" if r["load_pct"] is None else f"{r['load_pct']:.1f}",
                   "on" if r["torque"] else "off", faults)
     out = console()
@@ -308,14 +311,15 @@ def _print_report(args, controller, report, state: str) -> None:
         emit_json(data)
         return
     names = controller.calibration.joint_names
+    percent = controller.calibration.percent_joints
     lines = []
     if report.target is not None:
         lines.append(f"target    {fmt_point(report.target)}  ({report.solver}, "
                      f"{report.iterations} iteration(s))")
-    lines.append(f"commanded {fmt_angles(names, report.commanded_deg)}")
+    lines.append(f"commanded {fmt_angles(names, report.commanded_deg, percent=percent)}")
     lines.append("ticks     " + ", ".join(f"id {i}: {t}" for i, t in
                                          report.commanded_ticks.items()))
-    lines.append(f"achieved  {fmt_angles(names, report.achieved_deg)}")
+    lines.append(f"achieved  {fmt_angles(names, report.achieved_deg, percent=percent)}")
     tip = f"tip       {fmt_point(report.achieved_tip)}"
     if report.error is not None:
         tip += f"  error {report.error:.4f} {controller.arm.units}"
@@ -381,7 +385,8 @@ def run_torque(args) -> int:
         emit_json({"torque": args.state, "angles_deg": list(pose), "left": state,
                    "port": args.port})
     else:
-        print(f"torque {args.state} on {len(controller.calibration.ids)} servo(s); "
-              f"pose {fmt_angles(controller.calibration.joint_names, pose)}"
+        calibration = controller.calibration
+        print(f"torque {args.state} on {len(calibration.ids)} servo(s); pose "
+              + fmt_angles(calibration.joint_names, pose, percent=calibration.percent_joints)
               + ("; on mock:// nothing is kept after this run" if is_mock(args.port) else ""))
     return 0

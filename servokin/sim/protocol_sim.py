@@ -28,6 +28,10 @@ options (the same names as the ``servokin sim-port`` flags; defaults in brackets
 - ``wire-timing=0|1``              replies no earlier than on a real bus: the request's bytes
                                    at the port's baud rate (10 bits a byte), the servo's Return
                                    Delay Time, the reply's bytes [0 here; 1 on sim-port]
+- ``object=ID:TICK[,...]``         an object servo ID's shaft cannot pass at that present
+                                   position (what a gripper closes on) [none]
+- ``homing-offset=V`` or ``ID:V,...``  the Homing_Offset register, as a LeRobot calibration
+                                   leaves it; ``position`` is read with it applied [0]
 
 Examples: ``sim://``; ``sim://?protocol=feetech&ids=1,2,3,4,5,6``;
 ``sim://arm?protocol=dxl2&drop=0.05&seed=7``; ``sim://?ids=1,1,1&baud=factory``.
@@ -65,7 +69,7 @@ from .registry import BUSES
 URL_FORM = ("sim://[NAME][?protocol=dxl2|dxl1|feetech&ids=1,2,3&model=NAME&baud=B"
             "&drop=P&corrupt=P&late=P&late-ms=N&unplug-after=N&seed=S&echo=0|1"
             "&hw-error=ID:KIND[@N]&voltage=V&temperature=C&latency-ms=N&position=T"
-            "&wire-timing=0|1]")
+            "&wire-timing=0|1&object=ID:TICK&homing-offset=ID:V]")
 
 _NAME = re.compile(r"^[A-Za-z0-9_.\-]*$")
 

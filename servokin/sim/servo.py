@@ -33,6 +33,10 @@ velocity / Moving_Speed / Goal_Speed where set, capped at the model's no-load sp
 profile acceleration where set; ``Moving`` is 1 while it moves. With torque off the servo holds
 still, and :meth:`set_position` moves it from outside. Velocity mode (X series mode 1, AX wheel
 mode, STS mode 1) turns at the goal velocity; the current and PWM modes hold still.
+
+Objects: :meth:`place_object` puts something the shaft cannot pass at a position (a gripper's
+jaws closing on it). A servo driven against it stops there and presses: its load grows with
+the distance to its goal (as a position controller's effort does), up to the full 100 %.
 """
 
 from __future__ import annotations
@@ -50,6 +54,9 @@ Clock = Callable[[], float]
 
 _CHUNK_S = 0.002          # integration step while accelerating
 _ROOM_TEMPERATURE_C = 25.0
+_HOLDING_LOAD = 20.0      # 0.1 % units: what holding a position costs
+_PRESS_LOAD_PER_TICK = 8.0  # 0.1 % units per tick of goal beyond an object (~37 % at 5°)
+_FULL_LOAD = 1000.0
 
 
 class ManualClock:
@@ -100,6 +107,7 @@ class SimServo:
         self._indirect: dict[int, int] = {}
         self._backup: bytes | None = None
         self._conditions = 0
+        self._obstacle: tuple[float, int] | None = None    # (actual tick, side the shaft is on)
         self._dynamic = self._dynamic_items()
         self._configure()
         self.poke("ID", servo_id)
@@ -173,9 +181,9 @@ class SimServo:
         self._shutdown_mask = self._get("Shutdown") if self._has("Shutdown") else 0
         self._min_limit = self._get("Min_Position_Limit")
         self._max_limit = self._get("Max_Position_Limit")
-        self._offset = rules.position_offset(self)
         self._goal = self._get("Goal_Position")
         self._mode = rules.operating_mode(self)
+        self._offset = rules.position_offset(self)      # X series: depends on the mode
         motion = rules.motion(self)
         self._speed = max(motion.speed_ticks_s, 1e-9)
         self._accel = motion.accel_ticks_s2
@@ -232,6 +240,13 @@ class SimServo:
         return self._torque_reg == 1
 
     def _advance(self) -> None:
+        self._move()
+        if self._obstacle is not None:
+            at, side = self._obstacle
+            if (self._raw - at) * side < 0:
+                self._raw, self._vel = at, 0.0
+
+    def _move(self) -> None:
         now = self._clock()
         dt = now - self._t
         if dt <= 0:
@@ -288,11 +303,41 @@ class SimServo:
         self._raw += (start + self._vel) / 2.0 * ramp_s + self._vel * (dt - ramp_s)
 
     def _load(self) -> float:
-        """A plausible load in 0.1 % (or mA): a little to hold, more to move, signed."""
+        """A plausible load in 0.1 % (or mA): a little to hold, more to move, signed; pressing
+        against an object, in proportion to how far the goal lies beyond it."""
         if not self.torque:
             return 0.0
-        load = 20.0 + 180.0 * min(1.0, abs(self._vel) / self.spec.max_speed_ticks_s)
+        pressing = self._pressing_ticks()
+        if pressing:
+            return math.copysign(min(_FULL_LOAD, _HOLDING_LOAD
+                                     + _PRESS_LOAD_PER_TICK * abs(pressing)), pressing)
+        load = _HOLDING_LOAD + 180.0 * min(1.0, abs(self._vel) / self.spec.max_speed_ticks_s)
         return math.copysign(load, self._vel) if self._vel else load
+
+    def _pressing_ticks(self) -> float:
+        """How far (signed ticks) the goal lies beyond an object the shaft rests against."""
+        if self._obstacle is None or self._mode not in ("position", "extended"):
+            return 0.0
+        at, side = self._obstacle
+        beyond = (self._goal - self._offset) - at
+        if self._raw == at and beyond * side < 0:
+            return beyond
+        return 0.0
+
+    def place_object(self, ticks: float) -> None:
+        """Put an object at present position ``ticks`` that the shaft cannot pass: it stays on
+        the side it is on now (a gripper closing on what lies between its jaws)."""
+        self._advance()
+        at = float(ticks) - self._offset
+        self._obstacle = (at, 1 if self._raw >= at else -1)
+
+    def remove_object(self) -> None:
+        self._obstacle = None
+
+    @property
+    def object_ticks(self) -> float | None:
+        """Where the object is (present-position ticks), or None."""
+        return None if self._obstacle is None else self._obstacle[0] + self._offset
 
     def _dynamic_items(self) -> list[tuple[Register, int, int, Callable[[], float]]]:
         """The items the servo itself updates, with how to compute each one."""
@@ -685,3 +730,21 @@ class SimServo:
         return (f"SimServo({self.spec.name}, id={self.id}, baud={self.baud}, "
                 f"torque={'on' if self.torque else 'off'}, position={self.position}, "
                 f"faults={list(self.faults)})")
+
+
+def offset_servo(spec: ModelSpec, servo_id: int, *, baud: int | None,
+                 position: float | None, homing_offset: int | None,
+                 clock: Clock = time.monotonic, servo_class: type | None = None) -> SimServo:
+    """A simulated servo whose Homing_Offset register holds ``homing_offset`` (as calibrated
+    by LeRobot) and that reads ``position`` with that offset applied. An X-series servo is put
+    in extended position mode when the offset is beyond the +-1024 its position mode honours,
+    as LeRobot configures its Dynamixel arms. ``servo_class``: a :class:`SimServo` subclass
+    to build (default SimServo)."""
+    servo = (servo_class or SimServo)(spec, servo_id, baud=baud, clock=clock, position=position)
+    if homing_offset is not None:
+        present = servo.position
+        if spec.protocol == "dxl2" and abs(homing_offset) > 1024:
+            servo.poke("Operating_Mode", 4)
+        servo.poke("Homing_Offset", homing_offset)
+        servo.set_position(present)
+    return servo
