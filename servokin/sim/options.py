@@ -329,7 +329,7 @@ def build_bus(options: SimOptions, *, clock=None, name: str | None = None,
     port's default, used when the options do not say; ``servo_class`` a
     :class:`~servokin.sim.servo.SimServo` subclass for the servos (e.g. one that records)."""
     from .bus import SimBus
-    from .servo import offset_servo
+    from .servo import SimServo, offset_servo
 
     servo_class = servo_class or SimServo
     extra = {} if clock is None else {"clock": clock}

@@ -135,7 +135,9 @@ def test_sim_port_survives_random_read_frames_and_garbage(monkeypatch):
 
     monkeypatch.setattr(dynamixel_sdk.port_handler, "LATENCY_TIMER", 50)
     rng = random.Random(5)
-    with sim_port("--protocol", "dxl2", "--ids", "1,2") as (proc, path):
+    # no wire timing: 300 replies queued on a timed wire would still be arriving when the ping
+    # is sent (as on a real bus); this test is about the engine surviving, not about timing
+    with sim_port("--protocol", "dxl2", "--ids", "1,2", "--wire-timing", "0") as (proc, path):
         raw = serial.Serial(path, 1_000_000, timeout=0)
         for _ in range(300):
             params = bytes(rng.randrange(256) for _ in range(rng.choice((4, 5, 9, 30))))
