@@ -191,7 +191,7 @@ def _print_text(arm, result) -> None:
           f"{units} (tolerance {result.tolerance:g})")
     print(f"solver {result.solver}: {result.message}")
     width = max(len(n) for n in result.joint_names)
-    for name, value, revolute in zip(result.joint_names, result.angles_deg, result._revolute):
+    for name, value, revolute in zip(result.joint_names, result.angles_deg, result.revolute):
         unit = "°" if revolute else f" {units}"
         print(f"  {name:<{width}}  {_fixed(value, 3):>9}{unit}")
     print(f"tip at {fmt_point(result.tip_position, 4)} {units}")

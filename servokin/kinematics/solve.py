@@ -23,6 +23,7 @@ unconverged answer comes back as it is.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -39,39 +40,39 @@ AUTO_ITERATIVE = "dls"
 AUTO_MAX_ITER = 3000
 
 
+@dataclass(frozen=True, repr=False)
 class SolveResult:
-    """What a solve did. ``angles_rad`` are over ``joint_names`` (the chain's joints, root
-    first; for a single-chain arm exactly ``arm.joint_names``); prismatic joints are in the
-    arm's units in both ``angles_rad`` and ``angles_deg``. ``restarts`` is the number of seeded
-    restarts (``searches`` = restarts + 1); ``path`` is None unless asked for, else the start
-    pose followed by every pose the solver visited, each within the limits (a restart shows as
-    a jump to its seed pose), ending with the returned pose."""
+    """What a solve did.
 
-    __slots__ = ("angles_rad", "joint_names", "tip_name", "tip_position", "target",
-                 "iterations", "error", "converged", "solver", "restarts", "path", "tolerance",
-                 "units", "_revolute", "_note")
+    ``angles_rad`` are over ``joint_names`` (the chain's joints, root first; for a
+    single-chain arm exactly ``arm.joint_names``); prismatic joints (``revolute`` False) are in
+    the arm's units in both ``angles_rad`` and ``angles_deg``. ``tip_position`` is where the
+    pose puts the tip and ``error`` its distance from ``target``, in ``units``. ``restarts``
+    is the number of seeded restarts (``searches`` = restarts + 1); ``path`` is None unless
+    asked for, else the start pose followed by every pose the solver visited, each within the
+    limits (a restart shows as a jump to its seed pose), ending with the returned pose.
+    ``note``, when set, replaces the generated :attr:`message`.
+    """
 
-    def __init__(self, angles_rad, joint_names, tip_name, tip_position, target, iterations,
-                 error, converged, solver, restarts, path, tolerance, units, revolute, note):
-        self.angles_rad = angles_rad
-        self.joint_names = joint_names
-        self.tip_name = tip_name
-        self.tip_position = tip_position
-        self.target = target
-        self.iterations = iterations
-        self.error = error
-        self.converged = converged
-        self.solver = solver
-        self.restarts = restarts
-        self.path = path
-        self.tolerance = tolerance
-        self.units = units
-        self._revolute = revolute
-        self._note = note
+    angles_rad: tuple[float, ...]
+    joint_names: tuple[str, ...]
+    tip_name: str
+    tip_position: tuple[float, float, float]
+    target: tuple[float, float, float]
+    iterations: int
+    error: float
+    converged: bool
+    solver: str
+    tolerance: float
+    units: str
+    revolute: tuple[bool, ...]
+    restarts: int = 0
+    path: list | None = None
+    note: str | None = None
 
     @property
     def angles_deg(self) -> tuple[float, ...]:
-        return tuple(math.degrees(v) if r else v for v, r in zip(self.angles_rad, self._revolute))
+        return tuple(math.degrees(v) if r else v for v, r in zip(self.angles_rad, self.revolute))
 
     @property
     def searches(self) -> int:
@@ -80,8 +81,11 @@ class SolveResult:
     @property
     def message(self) -> str:
         """One line: what happened."""
-        if self._note:
-            return self._note
+        if self.note:
+            return self.note
+        return self._generated_message()
+
+    def _generated_message(self) -> str:
         what = "closed form" if self.solver == "analytic" else self.solver
         if self.converged:
             if self.solver == "analytic":
@@ -108,7 +112,7 @@ class SolveResult:
                "tolerance": self.tolerance, "units": self.units,
                "message": self.message}
         if path and self.path is not None:
-            out["path_deg"] = [[math.degrees(v) if r else v for v, r in zip(q, self._revolute)]
+            out["path_deg"] = [[math.degrees(v) if r else v for v, r in zip(q, self.revolute)]
                                for q in self.path]
         return out
 
@@ -116,58 +120,6 @@ class SolveResult:
         angles = ", ".join(f"{n}={v:.4g}" for n, v in zip(self.joint_names, self.angles_deg))
         return (f"SolveResult({self.solver}, converged={self.converged}, error={self.error:.3g}, "
                 f"iterations={self.iterations}, {angles})")
-
-
-def _start_pose(arm: Arm, chain, start_rad) -> tuple[list[float], bool]:
-    if start_rad is None:
-        return list(chain.rest), False
-    values = arm.chain_pose(start_rad, chain.tip_name, "start pose")
-    clamped = chain.clamp(values)
-    return clamped, clamped != list(values)
-
-
-def _pick_tip(arm: Arm, target, tip: str | None) -> str | None:
-    """The tip to solve for: the named one; else the only one; else, nearest chain root
-    first, the first whose workspace holds the target (the study's two-arm behaviour);
-    None when no tip can reach it."""
-    if tip is not None or len(arm.tips) == 1:
-        return arm._tip_name(tip)
-    order = sorted(arm.tips, key=lambda name: math.dist(arm.workspace(name).center, target))
-    for name in order:
-        if arm._reachable_by(target, name):
-            return name
-    return None
-
-
-def _unreachable(arm: Arm, target, tips, start, best_effort: bool, solver: str, tol: float,
-                 keep_path: bool):
-    """The nearest pose over ``tips``: as a best-effort result, or as an UnreachableError."""
-    best = None
-    for name in tips:
-        pose, at, distance = arm.nearest_pose(target, name, start if len(tips) == 1 else None)
-        if best is None or distance < best[3]:
-            best = (name, pose, at, distance)
-    name, pose, at, distance = best
-    if distance <= tol:
-        return name, pose, at, distance
-    units = arm.units
-    where = "of " + (f"{name!r}" if len(tips) == 1 else "every end effector")
-    message = (f"target {_fmt(target)} is out of reach {where}: the nearest reachable point is "
-               f"{_fmt(at)}, {distance:.3g} {units} away")
-    if not best_effort:
-        space = arm.workspace(name)
-        # the shell ignores the joint limits (the thesis arm's elbow stops at 150 degrees,
-        # so its hand never reaches the shoulder): say so rather than "within the limits"
-        hint = (f"{name} reaches {space.r_min:.3g} to {'' if space.exact else 'at most '}"
-                f"{space.r_max:.3g} {units} from {_fmt(space.center)} before joint limits, "
-                "which rule out part of that")
-        raise UnreachableError(message, target=target, nearest=at, distance=distance, hint=hint)
-    chain = arm.chain(name)
-    path = [tuple(chain.rest if start is None else start), tuple(pose)] if keep_path else None
-    return SolveResult(tuple(pose), chain.joint_names, name, at, target, 0, distance, False,
-                       solver, 0, path, tol, units, chain.revolute,
-                       f"best effort: target out of reach; closest pose found is {distance:.3g} "
-                       f"{units} away")
 
 
 def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: str = "auto",
@@ -201,7 +153,13 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     keep_path : bool
         Record every intermediate pose in ``SolveResult.path``.
     path : bool, optional
-        The same as ``keep_path`` (the name the issue's call shape uses).
+        Another name for ``keep_path``.
+
+    Returns
+    -------
+    SolveResult
+        ``angles_deg`` (degrees, over ``joint_names``), ``converged``, ``error`` (arm units),
+        ``iterations``.
 
     Raises
     ------
@@ -215,42 +173,24 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         ``analytic`` on a chain without a closed form, or an unknown tip.
     """
     target = check_point(target)
-    if path is not None:
-        keep_path = keep_path or bool(path)
+    keep_path = keep_path or bool(path)
     if solver not in _SOLVER_SET:
         raise UsageError(f"unknown solver {solver!r}", hint="one of " + ", ".join(SOLVERS))
     tol = arm.tolerance if tol is None else check_positive(tol, "tolerance")
-    if tip is None and len(arm.tips) == 1:
-        tip_name = arm.tips[0]
-    else:
-        tip_name = _pick_tip(arm, target, tip)
-        if tip_name is None:
-            found = _unreachable(arm, target, arm.tips, None, best_effort, solver, tol,
-                                 keep_path)
-            if isinstance(found, SolveResult):
-                return found
-            tip_name = found[0]
+
+    tip_name = _tip_for(arm, target, tip)
+    if tip_name is None:
+        # No tip's workspace holds the target: the nearest pose over all of them decides.
+        found = _unreachable(arm, target, arm.tips, None, best_effort, solver, tol, keep_path)
+        if isinstance(found, SolveResult):
+            return found
+        tip_name = found[0]
     chain, closed = arm.parts(tip_name)
-    if start_rad is None:
-        start, clamped = chain.rest, False
-    else:
-        start, clamped = _start_pose(arm, chain, start_rad)
-    method = solver
-    if solver == "auto":
-        method = "analytic" if closed is not None else AUTO_ITERATIVE
-    elif solver == "analytic" and closed is None:
-        raise KinematicsError(
-            f"the closed form needs a two-axis shoulder and an elbow; the chain to "
-            f"{tip_name!r} ({', '.join(chain.joint_names)}) is not one",
-            hint="use --solver auto or an iterative solver (ccd, jacobian, pinv, transpose, dls)")
+    start, clamped = _start_pose(arm, chain, start_rad)
+    method = _method(solver, closed, chain, tip_name)
     if method != "analytic":
         # Check the parameters before any work, so a bad one fails the same way everywhere.
-        gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
-        budget_given = max_iter is not None
-        if max_iter is None:
-            max_iter = AUTO_MAX_ITER if solver == "auto" else iterative.DEFAULT_MAX_ITER[method]
-        else:
-            max_iter = check_count(max_iter, "max_iter")
+        gain, max_iter, budget_given = _budget(method, solver, gain, max_iter)
     note = "start pose clamped into the joint limits; " if clamped else ""
 
     # Reachability first: a target nobody can reach gets the same answer from every solver.
@@ -262,22 +202,116 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         if isinstance(found, SolveResult):
             return found
         if method == "analytic":
-            # Within tolerance of the workspace edge: the nearest pose is the answer.
-            _, pose, at, distance = found
-            path = [tuple(start), tuple(pose)] if keep_path else None
-            return SolveResult(tuple(pose), chain.joint_names, tip_name, at, target, 1,
-                               distance, True, "analytic", 0, path, tol, arm.units,
-                               chain.revolute, note + "closed form: the target is on the "
-                               "workspace edge; nearest pose, within tolerance")
-
+            return _edge_result(arm, chain, tip_name, target, start, found, tol, keep_path,
+                                note)
     if method == "analytic":
-        at = chain.tip_position(exact)
-        error = math.dist(at, target)
-        path = [tuple(start), exact] if keep_path else None
-        return SolveResult(exact, chain.joint_names, tip_name, at, target, 1, error,
-                           error <= tol, "analytic", 0, path, tol, arm.units, chain.revolute,
-                           note or None)
+        return _analytic_result(arm, chain, tip_name, target, start, exact, tol, keep_path,
+                                note)
+    return _iterative_result(arm, chain, tip_name, target, start, method, solver, tol,
+                             max_iter, gain, budget_given, keep_path, best_effort, note)
 
+
+# -- the steps of solve(), in the order it takes them -------------------------------------------
+
+def _tip_for(arm: Arm, target, tip: str | None) -> str | None:
+    """The tip to solve for: the named one; else the only one; else, nearest chain root
+    first, the first whose workspace holds the target (the study's two-arm behaviour);
+    None when no tip can reach it."""
+    if tip is None and len(arm.tips) == 1:
+        return arm.tips[0]
+    if tip is not None:
+        return arm._tip_name(tip)
+    order = sorted(arm.tips, key=lambda name: math.dist(arm.workspace(name).center, target))
+    for name in order:
+        if arm._reachable_by(target, name):
+            return name
+    return None
+
+
+def _start_pose(arm: Arm, chain, start_rad) -> tuple[list[float], bool]:
+    """(start pose over the chain, whether it had to be clamped into the limits)."""
+    if start_rad is None:
+        return chain.rest, False
+    values = arm.chain_pose(start_rad, chain.tip_name, "start pose")
+    clamped = chain.clamp(values)
+    return clamped, clamped != list(values)
+
+
+def _method(solver: str, closed, chain, tip_name: str) -> str:
+    """The method that runs: ``auto`` is the closed form where there is one."""
+    if solver == "auto":
+        return "analytic" if closed is not None else AUTO_ITERATIVE
+    if solver == "analytic" and closed is None:
+        raise KinematicsError(
+            f"the closed form needs a two-axis shoulder and an elbow; the chain to "
+            f"{tip_name!r} ({', '.join(chain.joint_names)}) is not one",
+            hint="solver auto, or an iterative solver (ccd, jacobian, pinv, transpose, dls)")
+    return solver
+
+
+def _budget(method: str, solver: str, gain, max_iter) -> tuple[float, int, bool]:
+    """(gain, iteration budget, whether the budget was given) of an iterative method."""
+    gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
+    if max_iter is None:
+        default = AUTO_MAX_ITER if solver == "auto" else iterative.DEFAULT_MAX_ITER[method]
+        return gain, default, False
+    return gain, check_count(max_iter, "max_iter"), True
+
+
+def _unreachable(arm: Arm, target, tips, start, best_effort: bool, solver: str, tol: float,
+                 keep_path: bool):
+    """The nearest pose over ``tips``: ``(tip, pose, point, distance)`` when it is within
+    tolerance; else a best-effort result, or an UnreachableError."""
+    best = None
+    for name in tips:
+        pose, at, distance = arm.nearest_pose(target, name, start if len(tips) == 1 else None)
+        if best is None or distance < best[3]:
+            best = (name, pose, at, distance)
+    name, pose, at, distance = best
+    if distance <= tol:
+        return name, pose, at, distance
+    units = arm.units
+    where = "of " + (f"{name!r}" if len(tips) == 1 else "every end effector")
+    message = (f"target {_fmt(target)} is out of reach {where}: the nearest reachable point is "
+               f"{_fmt(at)}, {distance:.3g} {units} away")
+    if not best_effort:
+        space = arm.workspace(name)
+        # the shell ignores the joint limits (the thesis arm's elbow stops at 150 degrees,
+        # so its hand never reaches the shoulder): say so rather than "within the limits"
+        hint = (f"{name} reaches {space.r_min:.3g} to {'' if space.exact else 'at most '}"
+                f"{space.r_max:.3g} {units} from {_fmt(space.center)} before joint limits, "
+                "which rule out part of that")
+        raise UnreachableError(message, target=target, nearest=at, distance=distance, hint=hint)
+    chain = arm.chain(name)
+    path = [tuple(chain.rest if start is None else start), tuple(pose)] if keep_path else None
+    return _result(arm, chain, name, tuple(pose), at, target, iterations=0, error=distance,
+                   converged=False, solver=solver, tol=tol, path=path,
+                   note=f"best effort: target out of reach; closest pose found is "
+                        f"{distance:.3g} {units} away")
+
+
+def _edge_result(arm: Arm, chain, tip_name, target, start, found, tol, keep_path, note):
+    """Within tolerance of the workspace edge, where the closed form has no exact solution:
+    the nearest pose is the answer."""
+    _, pose, at, distance = found
+    path = [tuple(start), tuple(pose)] if keep_path else None
+    return _result(arm, chain, tip_name, tuple(pose), at, target, iterations=1,
+                   error=distance, converged=True, solver="analytic", tol=tol, path=path,
+                   note=note + "closed form: the target is on the workspace edge; nearest "
+                        "pose, within tolerance")
+
+
+def _analytic_result(arm: Arm, chain, tip_name, target, start, exact, tol, keep_path, note):
+    at = chain.tip_position(exact)
+    error = math.dist(at, target)
+    path = [tuple(start), exact] if keep_path else None
+    return _result(arm, chain, tip_name, exact, at, target, iterations=1, error=error,
+                   converged=error <= tol, solver="analytic", tol=tol, path=path,
+                   note=note or None)
+
+
+def _iterative_result(arm: Arm, chain, tip_name, target, start, method, solver, tol,
+                      max_iter, gain, budget_given, keep_path, best_effort, note):
     run = iterative.run(chain, method, target, start, tol, max_iter, gain, keep_path=keep_path)
     if run.converged or run.searches > 1:
         q, at, error = tuple(run.q), run.tip, run.error
@@ -293,11 +327,8 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         found = _unreachable(arm, target, (tip_name,), q, best_effort, solver, tol, False)
         if isinstance(found, SolveResult):
             # Best effort: the closest pose, after the method's own path and iterations.
-            found.iterations = run.iterations
-            found.restarts = run.searches - 1
-            if path is not None:
-                found.path = path + [found.angles_rad]
-            return found
+            return replace(found, iterations=run.iterations, restarts=run.searches - 1,
+                           path=None if path is None else path + [found.angles_rad])
         if solver == "auto":
             _, pose, at, error = found
             q = tuple(pose)
@@ -308,12 +339,18 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
             # Reachable, and the named method did not get there: say so, keep its answer.
             note += (f"the target is reachable (a pose {found[3]:.3g} {arm.units} away "
                      f"exists) but ")
-    result = SolveResult(q, chain.joint_names, tip_name, at, target, run.iterations, error,
-                         error <= tol, method, run.searches - 1, path, tol, arm.units,
-                         chain.revolute, None)
-    if note:
-        result._note = note + result.message
-    return result
+    result = _result(arm, chain, tip_name, q, at, target, iterations=run.iterations,
+                     error=error, converged=error <= tol, solver=method, tol=tol,
+                     restarts=run.searches - 1, path=path)
+    return replace(result, note=note + result.message) if note else result
+
+
+def _result(arm: Arm, chain, tip_name, angles_rad, at, target, *, iterations, error,
+            converged, solver, tol, restarts=0, path=None, note=None) -> SolveResult:
+    return SolveResult(angles_rad=angles_rad, joint_names=chain.joint_names, tip_name=tip_name,
+                       tip_position=at, target=target, iterations=iterations, error=error,
+                       converged=converged, solver=solver, tolerance=tol, units=arm.units,
+                       revolute=chain.revolute, restarts=restarts, path=path, note=note)
 
 
 def analytic_batch(arm: Arm, targets, start_rad=None, tip: str | None = None):
