@@ -74,6 +74,11 @@ class MoveReport:
     duration_s: float = 0.0
     goals_sent: int = 0
 
+    @property
+    def achieved(self) -> tuple[float, float, float]:
+        """Where the tip is after the move (``achieved_tip``; ``"achieved"`` in the JSON)."""
+        return self.achieved_tip
+
     def to_json(self) -> dict:
         """The ``servokin move --json`` object (fields relied on by scripts)."""
         data = {
@@ -89,6 +94,39 @@ class MoveReport:
                     solver=self.solver, iterations=self.iterations,
                     duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent)
         return data
+
+
+def rest_ticks(arm, calibration: Calibration) -> dict[int, int]:
+    """The arm's rest pose in ticks, ``{servo_id: tick}``, inside the calibrated ranges."""
+    return calibration.bind(arm).angles_to_ticks(arm.rest_deg)[0]
+
+
+def start_simulated_at_rest(port: str, arm, calibration: Calibration,
+                            bus_options: Mapping) -> tuple[str, dict]:
+    """(port, bus options) under which the simulated servos an opening creates start at the
+    arm's rest pose; any other port, and a position the caller gave, are left as they are.
+
+    One rule for every way in: ``mock://`` gets ``positions`` (ticks by id), an unnamed
+    ``sim://`` URL a ``position`` option (its servos that the calibration does not describe
+    stay at their centre tick). A named ``sim://`` bus and ``servokin sim-port`` are shared or
+    in another process: their servos are where they are.
+    """
+    options = dict(bus_options)
+    text = str(port)
+    if text.startswith("mock://"):
+        if "positions" not in options and "sim_bus" not in options:
+            options["positions"] = rest_ticks(arm, calibration)
+    elif text.lower().startswith("sim://"):
+        from .sim.options import OptionError
+        from .sim.protocol_sim import with_start_positions
+
+        ticks = rest_ticks(arm, calibration)
+        models = {j.servo_id: j.spec.name for j in calibration.bind(arm).joints}
+        try:
+            port = with_start_positions(text, {i: (models[i], t) for i, t in ticks.items()})
+        except OptionError:
+            pass    # a malformed URL: opening it says what is wrong, as for any other port
+    return port, options
 
 
 def _distance(a: Sequence[float], b: Sequence[float]) -> float:
@@ -139,9 +177,13 @@ class ArmController:
     @classmethod
     def open(cls, port: str, arm, calibration: Calibration, *, retries: int | None = None,
              bus_options: Mapping | None = None, **options) -> "ArmController":
-        """Open the bus the calibration describes on ``port``, and connect."""
+        """Open the bus the calibration describes on ``port``, and connect.
+
+        Simulated servos that this opening creates (``mock://``, an unnamed ``sim://`` URL)
+        start at the arm's rest pose, unless ``bus_options`` give ``positions`` (or the URL
+        gives ``position``): see :func:`start_simulated_at_rest`."""
         calibration = calibration.bind(arm)
-        kwargs = dict(bus_options or {})
+        port, kwargs = start_simulated_at_rest(port, arm, calibration, bus_options or {})
         if retries is not None:
             kwargs["retries"] = retries
         bus = open_bus(port, calibration.protocol, baud=calibration.baud,

@@ -1,61 +1,26 @@
 """Opening what a command needs: the arm, its calibration, a bus, a controller.
 
-Which calibration goes with which arm, when not both are given:
-
-* ``--calibration FILE`` alone: the arm is the one the calibration names (its ``arm`` key,
-  looked up beside the calibration file, then among the shipped files).
-* ``--arm FILE`` alone: the calibration beside it named ``<arm>-<something>.toml``, when there is
-  exactly one; the default arm goes with ``thesis-arm-xl430.toml``.
-* ``--port mock://`` (the default) simulates the calibrated servos in memory, starting at the
-  arm's rest pose; every run starts afresh.
+The policy is :mod:`servokin.api`'s (the same calls :func:`servokin.open_arm` makes), so a
+command and a script can never differ: which calibration goes with which arm (``--arm FILE``
+alone: the one beside it named ``<arm>-<something>.toml``, chosen by the port's protocol when
+there are several; ``--calibration FILE`` alone: the arm the calibration names), and the
+simulated servos of ``mock://`` (the default, afresh every run) and of an unnamed ``sim://``
+URL starting at the arm's rest pose.
 """
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from ..calibration import Calibration, load_calibration
-from ..errors import ConfigError
-from ..resources import DEFAULT_ARM, resolve
-
-DEFAULT_CALIBRATION = "calibration/thesis-arm-xl430.toml"
-
-
-def _calibration_for_arm(arm_file: Path) -> Path:
-    # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too; they are not calibrations
-    candidates = sorted(p for p in arm_file.parent.glob(f"{arm_file.stem}-*.toml")
-                        if p.is_file() and not p.name.endswith(".keyframes.toml"))
-    if len(candidates) == 1:
-        return candidates[0]
-    names = ", ".join(p.name for p in candidates) or "none"
-    raise ConfigError(f"which calibration goes with this arm? Found beside it: {names}",
-                      path=arm_file, hint="give one with --calibration FILE")
+from .. import api
+from ..calibration import Calibration
+from ..controller import rest_ticks, start_simulated_at_rest
 
 
 def load_arm_and_calibration(args: argparse.Namespace):
     """(arm, calibration bound to the arm) for the command-line options."""
-    from ..kinematics import load_arm
-
-    arm_given = args.arm != DEFAULT_ARM
-    if args.calibration:
-        cal_file = resolve(args.calibration, what="calibration file")
-        calibration = load_calibration(cal_file)
-        if not arm_given and calibration.arm:
-            beside = cal_file.parent / calibration.arm
-            arm_path = beside if beside.is_file() else calibration.arm
-        else:
-            arm_path = args.arm
-        arm = load_arm(arm_path)
-    else:
-        arm = load_arm(args.arm)
-        arm_file = resolve(args.arm, what="arm file")
-        if not arm_given:
-            cal_file = resolve(DEFAULT_CALIBRATION, what="calibration file")
-        else:
-            cal_file = _calibration_for_arm(arm_file)
-        calibration = load_calibration(cal_file)
-    return arm, calibration.bind(arm)
+    return api.load_arm_and_calibration(args.arm, args.calibration,
+                                        port=getattr(args, "port", None))
 
 
 def is_mock(port: str) -> bool:
@@ -64,18 +29,12 @@ def is_mock(port: str) -> bool:
 
 def mock_options(arm, calibration: Calibration) -> dict:
     """The mock bus's servos start at the arm's rest pose (as far as the range allows)."""
-    positions = {j.servo_id: j.angle_to_ticks(rest).ticks
-                 for j, rest in zip(calibration.joints, arm.rest_deg)}
-    return {"positions": positions}
+    return {"positions": rest_ticks(arm, calibration)}
 
 
 def open_controller(args: argparse.Namespace, **options):
     """A connected :class:`~servokin.controller.ArmController` for the command-line options."""
-    from ..controller import ArmController
-
-    arm, calibration = load_arm_and_calibration(args)
-    bus_options = mock_options(arm, calibration) if is_mock(args.port) else {}
-    return ArmController.open(args.port, arm, calibration, bus_options=bus_options, **options)
+    return api.open_arm(args.port, args.arm, args.calibration, **options)
 
 
 def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibration=None,
@@ -89,12 +48,14 @@ def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibrati
     calibrated = calibration is not None and calibration.protocol == protocol
     models = {j.servo_id: j.model for j in calibration.joints} if calibrated else None
     options = {}
+    port = args.port
+    if calibrated and arm is not None:
+        port, options = start_simulated_at_rest(port, arm, calibration, {})
     if is_mock(args.port) and calibrated:
-        options = mock_options(arm, calibration) if arm is not None else {}
         if baud != calibration.baud:
             # The simulated servos run at the calibrated rate; at any other rate they are
             # silent, as real ones would be.
             options["sim_baud"] = calibration.baud
     elif is_mock(args.port):
         models = {}  # a mock bus of another protocol than the arm's holds no servos
-    return open_bus(args.port, protocol, baud=baud, models=models, **options)
+    return open_bus(port, protocol, baud=baud, models=models, **options)

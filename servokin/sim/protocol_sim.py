@@ -48,6 +48,7 @@ from __future__ import annotations
 import re
 import time
 import urllib.parse
+from typing import Mapping
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException, Timeout, to_bytes
 
@@ -91,6 +92,40 @@ def bus_for_url(url: str) -> SimBus:
     if name is None:
         return build_bus(options)
     return BUSES.open(name, options, options_given=given)
+
+
+def with_start_positions(url: str, positions: Mapping[int, tuple[str, int]]) -> str:
+    """``url`` with a ``position`` option that starts each servo at ``positions[id]``.
+
+    ``positions`` maps a servo id to ``(model name, ticks)``; a servo of the URL whose id is
+    missing there, or whose model is another, starts at its centre tick. The URL is returned
+    unchanged when it gives ``position`` itself, or names a bus (a named bus is shared: its
+    servos are where whoever opened it first put them).
+
+    Parameters
+    ----------
+    url : str
+        A ``sim://`` URL.
+    positions : mapping of int to (str, int)
+        Servo id -> (model name, present position in ticks at power-on).
+
+    Returns
+    -------
+    str
+        The URL to open.
+    """
+    name, options, _ = parse_url(url)
+    if name is not None or options.positions:
+        return url
+    ticks = []
+    for i, servo_id in enumerate(options.ids):
+        spec = options.spec_for(i)
+        model_name, tick = positions.get(servo_id, (None, None))
+        if model_name != spec.name or not spec.min_tick <= tick <= spec.max_tick:
+            tick = spec.center_tick
+        ticks.append(str(int(tick)))
+    joiner = "&" if urllib.parse.urlsplit(url).query else ("" if url.endswith("?") else "?")
+    return f"{url}{joiner}position={','.join(ticks)}"
 
 
 class _BadURL(SerialException, ValueError):

@@ -1,0 +1,200 @@
+"""The front door: :func:`open_arm` gives a connected arm in one call, with the command line's
+policy, so a script and ``servokin move`` can never differ::
+
+    from servokin import open_arm
+
+    with open_arm() as arm:                       # mock://, the shipped thesis arm
+        report = arm.move_to((2.0, 5.5, 2.0))
+        print(report.reached, report.achieved, arm.present_deg())
+
+What is decided when it is not given (the command-line options ``--port``, ``--arm`` and
+``--calibration`` go through the same functions):
+
+* the port: ``mock://``, simulated servos in memory;
+* the arm: the shipped thesis arm, or, when only a calibration is given, the arm that
+  calibration names (its ``arm`` key: beside the calibration file, else a shipped file);
+* the calibration: for the default arm, ``thesis-arm-xl430.toml`` (Protocol 2.0, ids 1-3 at
+  1 Mbps), whatever the port; for another arm, the one beside it named
+  ``<arm>-<something>.toml``, and when there are several, the one for the port's protocol
+  (a ``sim://`` URL says it: ``dxl2`` unless its ``protocol`` option says otherwise);
+* the protocol, baud rate, ids and models: the calibration's;
+* simulated servos that the opening creates (``mock://``, an unnamed ``sim://`` URL) start
+  at the arm's rest pose, at their centre tick where the calibration does not describe them;
+* speed, rate and the safety rules are the controller's own (:class:`ArmController`).
+
+File names resolve as the command line's do: a path that exists is used as it is, and a bare
+shipped name (``thesis-arm.toml``) finds the shipped file from any directory.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Union
+
+from .calibration import Calibration, load_calibration
+from .errors import ConfigError
+from .resources import resolve, shipped_dir
+
+DEFAULT_PORT = "mock://"
+DEFAULT_ARM = "thesis-arm.toml"
+
+#: A shipped arm's calibration when several go with it and the port does not tell the
+#: protocol (``mock://``, a device path).
+SHIPPED_DEFAULT_CALIBRATIONS = {"thesis-arm.toml": "thesis-arm-xl430.toml"}
+
+# The names under which the default arm is given: the API's and the command line's default.
+_DEFAULT_ARM_NAMES = frozenset({DEFAULT_ARM, f"calibration/{DEFAULT_ARM}"})
+
+PathLike = Union[str, Path]
+
+
+def port_protocol(port: str | None) -> str | None:
+    """The protocol a port speaks when the port itself says so (a ``sim://`` URL: its
+    ``protocol`` option, ``dxl2`` by default); None for ``mock://`` (it speaks whatever the
+    calibration says), device paths and other URLs, and a malformed ``sim://`` URL (opening
+    it reports what is wrong)."""
+    text = str(port or "")
+    if not text.lower().startswith("sim://"):
+        return None
+    from .sim.options import OptionError
+    from .sim.protocol_sim import parse_url
+
+    try:
+        return parse_url(text)[1].protocol
+    except OptionError:
+        return None
+
+
+def calibration_for_arm(arm_file: PathLike, protocol: str | None = None) -> Path:
+    """The calibration file that goes with an arm file.
+
+    Parameters
+    ----------
+    arm_file : str or Path
+        An existing arm description.
+    protocol : {"dxl2", "dxl1", "feetech"}, optional
+        The port's protocol, when known: chooses among several calibrations.
+
+    Returns
+    -------
+    Path
+        The one ``<arm>-*.toml`` beside the arm (keyframe files excluded); among several, the
+        one of ``protocol``, else the shipped default of a shipped arm.
+
+    Raises
+    ------
+    ConfigError
+        No calibration, or several and nothing to choose by; ``path`` is the arm file.
+    """
+    arm_file = Path(arm_file)
+    # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too; they are not calibrations
+    candidates = sorted(p for p in arm_file.parent.glob(f"{arm_file.stem}-*.toml")
+                        if p.is_file() and not p.name.endswith(".keyframes.toml"))
+    if len(candidates) == 1:
+        return candidates[0]
+    chosen = candidates
+    if protocol is not None and candidates:
+        # None for the port's protocol: the default still goes (the servos then do not
+        # answer, which is what the user has to learn, rather than a file question).
+        chosen = [p for p in candidates if load_calibration(p).protocol == protocol] or candidates
+        if len(chosen) == 1:
+            return chosen[0]
+    default = SHIPPED_DEFAULT_CALIBRATIONS.get(arm_file.name)
+    if default and _is_shipped(arm_file):
+        for path in chosen:
+            if path.name == default:
+                return path
+    names = ", ".join(p.name for p in candidates) or "none"
+    raise ConfigError(f"which calibration goes with this arm? Found beside it: {names}",
+                      path=arm_file)
+
+
+def load_arm_and_calibration(arm=DEFAULT_ARM, calibration=None, *, port: str | None = None):
+    """The arm and its calibration (bound to the arm), chosen as :func:`open_arm` does.
+
+    Parameters
+    ----------
+    arm : str, Path or Arm
+        An arm file (a shipped name such as ``"thesis-arm.toml"`` works from anywhere) or a
+        loaded :class:`~servokin.kinematics.Arm`. The default arm, given with only a
+        calibration, stands for "the arm the calibration names".
+    calibration : str, Path or Calibration, optional
+        Default: the calibration that goes with the arm and the port's protocol.
+    port : str, optional
+        The port it is for (its protocol may choose the calibration).
+
+    Returns
+    -------
+    (Arm, Calibration)
+    """
+    from .kinematics import Arm, load_arm
+
+    arm_given = isinstance(arm, Arm) or (arm is not None and str(arm) not in _DEFAULT_ARM_NAMES)
+    if isinstance(calibration, Calibration):
+        if not arm_given and calibration.arm:
+            arm = _arm_named_by(calibration, Path(calibration.path) if calibration.path else None)
+    elif calibration is not None:
+        cal_file = resolve(calibration, what="calibration file")
+        calibration = load_calibration(cal_file)
+        if not arm_given and calibration.arm:
+            arm = _arm_named_by(calibration, cal_file)
+    arm = arm if isinstance(arm, Arm) else load_arm(DEFAULT_ARM if arm is None else arm)
+    if calibration is None:
+        if arm.path is None:
+            raise ConfigError("an arm built in Python has no file beside which a calibration "
+                              "could be found; give the calibration")
+        if arm_given:
+            cal_file = calibration_for_arm(resolve(arm.path, what="arm file"), port_protocol(port))
+        else:
+            # The default pair, whatever the port: on a port of another protocol its servos
+            # do not answer, and the error says where to look.
+            cal_file = resolve(f"calibration/{SHIPPED_DEFAULT_CALIBRATIONS[DEFAULT_ARM]}",
+                               what="calibration file")
+        calibration = load_calibration(cal_file)
+    return arm, calibration.bind(arm)
+
+
+def open_arm(port: str = DEFAULT_PORT, arm=DEFAULT_ARM, calibration=None, **options):
+    """A connected arm: the servos pinged, their models and health checked.
+
+    Parameters
+    ----------
+    port : str
+        ``mock://`` (simulated, in memory), a ``sim://`` URL (simulated behind the vendor
+        SDKs), a device path (``/dev/ttyUSB0``, ``COM3``) or another pyserial URL.
+    arm : str, Path or Arm
+        The arm description; see :func:`load_arm_and_calibration`.
+    calibration : str, Path or Calibration, optional
+        Default: the one that goes with the arm and the port's protocol.
+    **options
+        For :meth:`ArmController.open <servokin.controller.ArmController.open>`:
+        ``speed_deg_s`` (default 30), ``rate_hz``, ``torque_off_on_exit``, ``retries``,
+        ``bus_options``.
+
+    Returns
+    -------
+    ArmController
+        A context manager: leaving ``with`` (also on an error or Ctrl-C) leaves the arm
+        holding its position (or with torque off, with ``torque_off_on_exit=True``) and
+        closes the port.
+    """
+    from .controller import ArmController
+
+    arm, calibration = load_arm_and_calibration(arm, calibration, port=port)
+    return ArmController.open(port, arm, calibration, **options)
+
+
+def _arm_named_by(calibration: Calibration, cal_file: Path | None):
+    """The arm file a calibration names: beside the calibration, else a shipped file."""
+    if cal_file is not None:
+        beside = cal_file.parent / calibration.arm
+        if beside.is_file():
+            return beside
+    return calibration.arm
+
+
+def _is_shipped(path: Path) -> bool:
+    try:
+        return path.resolve().parent == shipped_dir().resolve()
+    except OSError:
+        return False
