@@ -97,10 +97,9 @@ def test_a_position_in_the_url_wins(sim_buses):
 def test_a_command_on_sim_starts_at_rest_as_well(capsys, sim_buses):
     assert main(["status", "--port", "sim://", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    angles = [j["angle_deg"] for j in data["joints"]] if "joints" in data else None
     assert [s.position for s in sim_buses[0].servos] == [2048, 2048, 1024]
-    if angles is not None:
-        assert angles == pytest.approx([0.0, 0.0, 0.0], abs=0.1)
+    assert [s["position_ticks"] for s in data["servos"]] == [2048, 2048, 1024]
+    assert [s["position_deg"] for s in data["servos"]] == pytest.approx([0.0, 0.0, 0.0])
 
 
 def test_the_arm_a_calibration_names_is_used(thesis):
