@@ -1,0 +1,49 @@
+"""The layers point one way: ``tools/import_graph.py`` passes, and would fail on an offence."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+TOOL = Path(__file__).resolve().parents[2] / "tools" / "import_graph.py"
+
+
+def _tool():
+    spec = importlib.util.spec_from_file_location("import_graph", TOOL)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_package_graph_has_no_cycle_and_no_forbidden_edge():
+    run = subprocess.run([sys.executable, str(TOOL)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    edges = dict(line.split(" -> ") for line in run.stdout.splitlines() if " -> " in line)
+    edges = {k.strip(): v for k, v in edges.items()}
+    assert "sim" not in edges["buses"]
+    assert edges["servos"] in ("(nothing)", "errors")
+    assert "(nothing)" == edges["servokin"]          # the package itself imports lazily
+
+
+def test_the_checker_catches_what_it_is_for():
+    tool = _tool()
+    graph = {
+        "servokin.buses.sdk": {"servokin.sim.bus"},
+        "servokin.sim.bus": {"servokin.buses.sdk"},
+        "servokin.servos": {"servokin.calibration"},
+        "servokin.calibration": set(),
+        "servokin.kinematics.solve": {"servokin.servos"},
+        "servokin.workflows.doctor": {"servokin.cli.output"},
+        "servokin.cli.output": set(),
+    }
+    found = tool.offences(graph, ["servokin.tui.jog imports the private name _x from ..."])
+    text = "\n".join(found)
+    assert "buses -> sim" in text
+    assert "servos -> calibration" in text
+    assert "kinematics -> servos" in text
+    assert "workflows -> cli" in text
+    assert "package cycle: buses <-> sim" in text
+    assert "module cycle: servokin.buses.sdk <-> servokin.sim.bus" in text
+    assert "private name _x" in text

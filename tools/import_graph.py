@@ -1,0 +1,186 @@
+"""Print servokin's package import graph and check its layering rules.
+
+    python tools/import_graph.py            # package -> packages, one line each
+    python tools/import_graph.py --modules  # module -> modules instead
+
+Every ``import`` in the sources counts, also those inside functions (a lazy import is still a
+dependency). A "package" is a subpackage of servokin (``buses``, ``sim``, ...) or a top-level
+module (``controller``, ``errors``, ...). Exits 1, naming the offence, when:
+
+* the packages, or the modules, import each other in a cycle;
+* an edge is forbidden: ``buses`` -> ``sim``; ``servos`` -> anything but ``errors``;
+  ``kinematics`` -> ``servos``, ``buses``, ``sim``, ``calibration``; anything below the user
+  interfaces -> ``cli`` or ``tui``;
+* a private name (``_x``) is imported from another package.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent / "servokin"
+
+#: (from, to) package edges that must not exist; "*" is any package.
+FORBIDDEN = {
+    ("buses", "sim"): "the bus interface and drivers never import the simulator",
+    ("kinematics", "servos"): "kinematics is numpy only: it knows nothing of servos",
+    ("kinematics", "buses"): "kinematics is numpy only: it knows nothing of buses",
+    ("kinematics", "sim"): "kinematics is numpy only: it knows nothing of the simulator",
+    ("kinematics", "calibration"): "kinematics is numpy only: it knows nothing of ticks",
+}
+SERVOS_MAY_IMPORT = {"errors"}
+USER_INTERFACES = {"cli", "tui"}
+# The packages allowed to import the user interfaces: themselves, the plot (which sits beside
+# them on top) and servokin's __main__.
+ON_TOP = USER_INTERFACES | {"plot", "__main__"}
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def package_of(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "servokin"
+
+
+def imports_of(path: Path, modules: set[str]):
+    """(imported servokin module, names taken from it) for every import in ``path``."""
+    name = module_name(path)
+    is_package = path.name == "__init__.py"
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.split(".")[0] == "servokin":
+                    yield _known(alias.name, modules), ()
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = name.split(".") if is_package else name.split(".")[:-1]
+                base = base[:len(base) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target.split(".")[0] != "servokin":
+                continue
+            names = tuple(a.name for a in node.names)
+            # "from . import errors" imports a module, not a name of the package
+            submodules = [f"{target}.{n}" for n in names if f"{target}.{n}" in modules]
+            for sub in submodules:
+                yield sub, ()
+            rest = tuple(n for n in names if f"{target}.{n}" not in modules)
+            if rest or not submodules:
+                yield _known(target, modules), rest
+
+
+def _known(target: str, modules: set[str]) -> str:
+    while target not in modules and "." in target:
+        target = target.rsplit(".", 1)[0]
+    return target
+
+
+def build() -> tuple[dict[str, set[str]], list[str]]:
+    """(module -> imported modules, offences about private names)."""
+    files = sorted(ROOT.rglob("*.py"))
+    modules = {module_name(p) for p in files}
+    graph: dict[str, set[str]] = {m: set() for m in modules}
+    private = []
+    for path in files:
+        source = module_name(path)
+        for target, names in imports_of(path, modules):
+            if target != source:
+                graph[source].add(target)
+            if package_of(target) != package_of(source):
+                for n in names:
+                    if n.startswith("_") and not n.startswith("__"):
+                        private.append(f"{source} imports the private name {n} from {target}")
+    return graph, private
+
+
+def packages(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    out: dict[str, set[str]] = {}
+    for source, targets in graph.items():
+        edges = out.setdefault(package_of(source), set())
+        edges.update(package_of(t) for t in targets if package_of(t) != package_of(source))
+    return out
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one node (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for nxt in sorted(graph.get(node, ())):
+            if nxt not in index:
+                visit(nxt)
+                low[node] = min(low[node], low[nxt])
+            elif nxt in on_stack:
+                low[node] = min(low[node], index[nxt])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                top = stack.pop()
+                on_stack.discard(top)
+                component.append(top)
+                if top == node:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return found
+
+
+def offences(graph: dict[str, set[str]], private: list[str]) -> list[str]:
+    out = list(private)
+    pkg = packages(graph)
+    for source, targets in sorted(pkg.items()):
+        for target in sorted(targets):
+            if (source, target) in FORBIDDEN:
+                out.append(f"{source} -> {target}: {FORBIDDEN[source, target]}")
+            if source == "servos" and target not in SERVOS_MAY_IMPORT:
+                out.append(f"servos -> {target}: servo models import nothing of servokin "
+                           "but errors")
+            if target in USER_INTERFACES and source not in ON_TOP:
+                out.append(f"{source} -> {target}: the library never imports the user "
+                           "interfaces")
+    for component in cycles(pkg):
+        out.append("package cycle: " + " <-> ".join(component))
+    for component in cycles(graph):
+        out.append("module cycle: " + " <-> ".join(component))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--modules", action="store_true", help="module edges, not packages")
+    args = parser.parse_args(argv)
+    graph, private = build()
+    shown = graph if args.modules else packages(graph)
+    width = max(len(n) for n in shown)
+    for source in sorted(shown):
+        print(f"{source:<{width}} -> {', '.join(sorted(shown[source])) or '(nothing)'}")
+    problems = offences(graph, private)
+    for problem in problems:
+        print(f"FORBIDDEN: {problem}", file=sys.stderr)
+    if not problems:
+        print(f"{len(graph)} modules in {len(packages(graph))} packages: no cycle, no forbidden "
+              "edge, no private name imported across packages")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
