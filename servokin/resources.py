@@ -17,8 +17,20 @@ DEFAULT_ARM = "calibration/thesis-arm.toml"
 
 
 def shipped_dir() -> Path:
-    """The folder holding the shipped calibration files."""
-    return Path(str(resources.files("servokin._calibration")))
+    """The folder holding the shipped calibration files.
+
+    Installed (editable or not), that is the package ``servokin._calibration``. Imported
+    straight from a source checkout (``python -m pytest`` in the checkout puts the checkout's
+    ``servokin`` first on the path, whatever is installed), that package does not exist: the
+    checkout's own ``calibration/`` folder, beside the package, is the same files.
+    """
+    try:
+        return Path(str(resources.files("servokin._calibration")))
+    except ModuleNotFoundError:
+        checkout = Path(__file__).resolve().parent.parent / "calibration"
+        if checkout.is_dir():
+            return checkout
+        raise
 
 
 def shipped_files() -> list[str]:
