@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Union
 
 from .calibration import Calibration, load_calibration
-from .errors import ConfigError
+from .errors import ConfigError, Remedy
 from .resources import resolve, shipped_dir
 
 DEFAULT_PORT = "mock://"
@@ -41,6 +41,8 @@ DEFAULT_ARM = "thesis-arm.toml"
 #: A shipped arm's calibration when several go with it and the port does not tell the
 #: protocol (``mock://``, a device path).
 SHIPPED_DEFAULT_CALIBRATIONS = {"thesis-arm.toml": "thesis-arm-xl430.toml"}
+
+CHOOSE_CALIBRATION = Remedy("choose_calibration", "name the calibration file")
 
 # The names under which the default arm is given: the API's and the command line's default.
 _DEFAULT_ARM_NAMES = frozenset({DEFAULT_ARM, f"calibration/{DEFAULT_ARM}"})
@@ -106,7 +108,8 @@ def calibration_for_arm(arm_file: PathLike, protocol: str | None = None) -> Path
                 return path
     names = ", ".join(p.name for p in candidates) or "none"
     raise ConfigError(f"which calibration goes with this arm? Found beside it: {names}",
-                      path=arm_file)
+                      path=arm_file, hint=CHOOSE_CALIBRATION.words,
+                      remedies=(CHOOSE_CALIBRATION,))
 
 
 def load_arm_and_calibration(arm=DEFAULT_ARM, calibration=None, *, port: str | None = None):

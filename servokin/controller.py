@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass, replace
 from typing import Callable, Iterable, Mapping, Sequence
 
-from .buses.interface import Bus
+from .buses.interface import FIND_SERVO, Bus
 from .buses.factory import open_bus
 from .calibration import Calibration
 from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelMismatchError,
@@ -183,11 +183,13 @@ class ArmController:
         start at the arm's rest pose, unless ``bus_options`` give ``positions`` (or the URL
         gives ``position``): see :func:`start_simulated_at_rest`."""
         calibration = calibration.bind(arm)
-        port, kwargs = start_simulated_at_rest(port, arm, calibration, bus_options or {})
+        url, kwargs = start_simulated_at_rest(port, arm, calibration, bus_options or {})
         if retries is not None:
             kwargs["retries"] = retries
-        bus = open_bus(port, calibration.protocol, baud=calibration.baud,
+        bus = open_bus(url, calibration.protocol, baud=calibration.baud,
                        models={j.servo_id: j.model for j in calibration.joints}, **kwargs)
+        # Messages name the port as the caller gave it, not with the start positions added.
+        bus.port = str(port)
         controller = cls(arm, calibration, bus, **options)
         try:
             controller.connect()
@@ -206,8 +208,8 @@ class ArmController:
                     servo_id=joint.servo_id, port=self.bus.port, instruction="ping",
                     cause=f"no reply from the servo of joint {joint.joint}",
                     hint=f"check its power and cable, and that it is at id {joint.servo_id} "
-                         f"and {self.bus.baud} bps (`servokin scan --baud all --protocol all` "
-                         "finds it at any id, rate and protocol)")
+                         f"and {self.bus.baud} bps ({FIND_SERVO.words} finds it at any id, "
+                         "rate and protocol)", remedies=(FIND_SERVO,))
             if info.model_number != joint.spec.model_number:
                 found = info.model or f"an unknown model (number {info.model_number})"
                 raise ModelMismatchError(

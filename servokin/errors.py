@@ -19,11 +19,18 @@
     │   └── ModelMismatchError       the servo at an id is not the model the calibration names
     └── SafetyError                  a command was refused because it would be unsafe   (exit 3)
 
+Errors state facts: the servo id, port, instruction, cause, file and field they concern, and a
+``hint`` in plain words. What servokin itself could do about it (find a servo at any rate,
+reboot it, set it up) is a :class:`Remedy` among ``remedies``, never a command line: the
+command line names its commands there.
+
 Exit codes: 0 success; 1 the goal was not reached (not converged, unreachable); 2 bad input;
 3 hardware, bus or safety trouble; 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 EXIT_OK = 0
 EXIT_NOT_REACHED = 1
@@ -33,21 +40,56 @@ EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 128 + 15     # SIGTERM, as a shell reports a terminated program
 
 
+@dataclass(frozen=True)
+class Remedy:
+    """Something servokin can do about a problem, as facts.
+
+    ``action`` is one of :data:`REMEDY_ACTIONS`; ``words`` is how the hint says it (a
+    phrase of the hint, which the command line replaces with the command that does it);
+    ``joint`` and ``servo_id`` name what it concerns.
+    """
+
+    action: str
+    words: str
+    joint: str | None = None
+    servo_id: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.action not in REMEDY_ACTIONS:
+            raise ValueError(f"unknown remedy {self.action!r}; one of "
+                             + ", ".join(REMEDY_ACTIONS))
+
+
+#: What a remedy can be: find a servo at any id, rate and protocol; reboot a servo to clear
+#: its error; set up a servo (id and rate); check the whole arm; list the serial ports, or
+#: wait for one to appear; search every id; move slower; save the plot as an image; name the
+#: calibration file; choose the solver.
+REMEDY_ACTIONS = ("find_servo", "reboot", "set_up", "check_arm", "list_ports", "wait_for_port",
+                  "full_scan", "slower", "save_plot", "choose_calibration", "choose_solver")
+
+
 class ServokinError(Exception):
     """Root of every error servokin raises on purpose."""
 
     exit_code = EXIT_HARDWARE
 
-    def __init__(self, message: str, *, hint: str | None = None) -> None:
+    def __init__(self, message: str, *, hint: str | None = None,
+                 remedies: tuple[Remedy, ...] = ()) -> None:
         super().__init__(message)
         self.message = message
         self.hint = hint
+        self.remedies = tuple(remedies)
 
     def __str__(self) -> str:
+        return self.line()
+
+    def line(self, hint: str | None = None) -> str:
+        """The message and the hint (this one instead of ``self.hint`` when given), as one
+        line: the CLI prints an error as a single line."""
         text = self.message
-        if self.hint:
-            text = f"{text} (hint: {self.hint})"
-        # One line, always: the CLI prints str(error) as a single line.
+        hint = self.hint if hint is None else hint
+        if hint:
+            text = f"{text} (hint: {hint})"
         return " ".join(text.split())
 
 
@@ -67,11 +109,12 @@ class ConfigError(ServokinError):
     exit_code = EXIT_BAD_INPUT
 
     def __init__(self, message: str, *, path: object = None, field: str | None = None,
-                 hint: str | None = None) -> None:
+                 hint: str | None = None, remedies: tuple[Remedy, ...] = ()) -> None:
         self.path = None if path is None else str(path)
         self.field = field
         where = ": ".join(part for part in (self.path, field) if part)
-        super().__init__(f"{where}: {message}" if where else message, hint=hint)
+        super().__init__(f"{where}: {message}" if where else message, hint=hint,
+                         remedies=remedies)
 
 
 class KinematicsError(ServokinError):
@@ -110,8 +153,9 @@ class BusError(ServokinError):
 class PortError(BusError):
     """The serial port cannot be opened, or it vanished (adapter unplugged)."""
 
-    def __init__(self, message: str, *, port: str | None = None, hint: str | None = None) -> None:
-        super().__init__(message, hint=hint)
+    def __init__(self, message: str, *, port: str | None = None, hint: str | None = None,
+                 remedies: tuple[Remedy, ...] = ()) -> None:
+        super().__init__(message, hint=hint, remedies=remedies)
         self.port = port
 
 
@@ -132,7 +176,8 @@ class CommunicationError(BusError):
 
     def __init__(self, message: str | None = None, *, servo_id: int | None = None,
                  port: str | None = None, instruction: str | None = None,
-                 cause: str | None = None, hint: str | None = None) -> None:
+                 cause: str | None = None, hint: str | None = None,
+                 remedies: tuple[Remedy, ...] = ()) -> None:
         self.servo_id = servo_id
         self.port = port
         self.instruction = instruction
@@ -143,7 +188,7 @@ class CommunicationError(BusError):
             what = f" during {instruction}" if instruction else ""
             why = f": {cause}" if cause else ""
             message = f"{who}{on} failed{what}{why}"
-        super().__init__(message, hint=hint)
+        super().__init__(message, hint=hint, remedies=remedies)
 
 
 class NoReplyError(CommunicationError):
@@ -154,8 +199,9 @@ class ServoHardwareError(BusError):
     """A servo reports a hardware fault; ``faults`` lists them in words."""
 
     def __init__(self, message: str, *, servo_id: int | None = None,
-                 faults: tuple[str, ...] = (), hint: str | None = None) -> None:
-        super().__init__(message, hint=hint)
+                 faults: tuple[str, ...] = (), hint: str | None = None,
+                 remedies: tuple[Remedy, ...] = ()) -> None:
+        super().__init__(message, hint=hint, remedies=remedies)
         self.servo_id = servo_id
         self.faults = tuple(faults)
 

@@ -29,8 +29,8 @@ import abc
 from typing import Callable, ClassVar, Iterable, Mapping
 
 from .. import servos
-from ..errors import (BusError, CommunicationError, NoReplyError, PortError, ServoHardwareError,
-                      UsageError)
+from ..errors import (BusError, CommunicationError, NoReplyError, PortError, Remedy,
+                      ServoHardwareError, UsageError)
 from .status import ServoInfo, ServoStatus
 
 DEFAULT_RETRIES = 2
@@ -59,10 +59,15 @@ class Refused(Exception):
 
 
 
+#: a reboot over the bus clears a servo's latched hardware error
+REBOOT = Remedy("reboot", "a reboot over the bus")
+#: a scan of every id, rate and protocol finds a servo wherever it is
+FIND_SERVO = Remedy("find_servo", "a full scan")
+
+
 def no_reply_hint(servo_id: int, baud: int) -> str:
     return (f"check that the servo has power, that it is at id {servo_id} and {baud} bps "
-            "(`servokin scan --baud all --protocol all` finds it at any id, rate and protocol), "
-            "and the cable")
+            f"({FIND_SERVO.words} finds it at any id, rate and protocol), and the cable")
 
 
 class Bus(abc.ABC):
@@ -218,7 +223,8 @@ class Bus(abc.ABC):
             raise NoReplyError(servo_id=servo_id, port=self.port, instruction=instruction,
                                cause=causes[0] + tries,
                                hint=no_reply_hint(servo_id, self.baud) if servo_id is not None
-                               else None)
+                               else None,
+                               remedies=(FIND_SERVO,) if servo_id is not None else ())
         raise CommunicationError(servo_id=servo_id, port=self.port, instruction=instruction,
                                  cause="; ".join(dict.fromkeys(causes)) + tries,
                                  hint="a noisy or loose cable, two servos at the same id, or "
@@ -403,9 +409,10 @@ class Bus(abc.ABC):
             raise ServoHardwareError(
                 f"servo {servo_id} on {self.port} reports: {', '.join(words)}",
                 servo_id=servo_id, faults=words,
-                hint=("once the cause is gone, `servokin doctor --fix` reboots it to clear it"
+                hint=(f"once the cause is gone, {REBOOT.words} reboots it to clear it"
                       if self.can_reboot
-                      else "power-cycle the servo once the cause is gone"))
+                      else "power-cycle the servo once the cause is gone"),
+                remedies=(REBOOT,) if self.can_reboot else ())
 
     # -- setting up servos ----------------------------------------------------------------
 

@@ -132,7 +132,9 @@ def _main(argv, terminated: list[int]) -> int:
     try:
         code = args.run(args)
     except ServokinError as error:
-        print(f"servokin: error: {error}", file=sys.stderr)
+        from .hints import error_text
+
+        print(f"servokin: error: {error_text(error)}", file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt:
         if terminated:

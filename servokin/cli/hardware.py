@@ -26,9 +26,10 @@ from __future__ import annotations
 import sys
 from typing import Callable
 
-from ..errors import EXIT_HARDWARE, EXIT_NOT_REACHED, EXIT_OK, PortError
+from ..errors import EXIT_HARDWARE, EXIT_NOT_REACHED, EXIT_OK, PortError, UsageError
 from . import add_command
 from .argtypes import positive_type
+from .hints import error_text, render
 from .output import emit_json, progress
 from .session import is_mock, load_arm_and_calibration, mock_options
 
@@ -156,9 +157,13 @@ def _port_lines(info) -> list[str]:
 
 
 def _advice_lines(advice, indent: str = "") -> list[str]:
-    lines = [f"{indent}! {advice.message}"]
+    lines = [f"{indent}! {render(advice.message, advice.remedies)}"]
     lines.extend(f"{indent}    {command}" for command in advice.commands)
     return lines
+
+
+def _advice_json(advice) -> dict:
+    return {**advice.to_json(), "message": render(advice.message, advice.remedies)}
 
 
 def run_ports(args, *, host=None, clock=None, sleep=None) -> int:
@@ -169,7 +174,9 @@ def run_ports(args, *, host=None, clock=None, sleep=None) -> int:
         return _wait(args, host, clock=clock, sleep=sleep)
     report = adapters.survey(host)
     if args.json:
-        emit_json(report.to_json())
+        data = report.to_json()
+        data["advice"] = [_advice_json(a) for a in report.advice]
+        emit_json(data)
         return EXIT_OK
     lines = []
     count = len(report.ports)
@@ -297,7 +304,10 @@ def run_setup(args, *, ui=None, opener=None, on_connect=None) -> int:
     from ..workflows.setup import NewServoBench, run_setup as procedure, targets
 
     arm, calibration = load_arm_and_calibration(args)
-    targets(calibration, args.joint)      # bad --joint or an impossible rate: before anything
+    try:
+        targets(calibration, args.joint)  # bad --joint or an impossible rate: before anything
+    except UsageError as error:
+        raise UsageError(f"--joint: {error.message}") from None
     if ui is None:
         ui = (ScriptedSetupUI if args.yes else TerminalSetupUI)(quiet=args.json)
     bench = None
@@ -326,19 +336,30 @@ def run_setup(args, *, ui=None, opener=None, on_connect=None) -> int:
         if device is None:
             raise
         raise PortError(error.message, port=device,
-                        hint=adapters.port_hint(adapters.Host(), device)) from None
+                        hint=adapters.port_hint(adapters.Host(), device),
+                        remedies=(adapters.LIST_PORTS,)) from None
     finally:
         opener.close()
     if args.json:
         emit_json({"port": opener.label, "ok": report.ok, "quit": report.quit,
-                   "error": None if report.error is None else str(report.error),
-                   "joints": [o.to_json() for o in report.outcomes]})
+                   "error": None if report.error is None else error_text(report.error),
+                   "joints": [_outcome_json(o) for o in report.outcomes]})
     else:
         _print_setup_summary(report, opener.label)
     if report.error is not None:
-        print(f"servokin: error: {report.error}", file=sys.stderr)
+        print(f"servokin: error: {error_text(report.error)}", file=sys.stderr)
         return report.error.exit_code
     return EXIT_OK if report.ok else EXIT_NOT_REACHED
+
+
+def _warnings(outcome) -> list[str]:
+    from ..workflows.setup import CHECK_ARM
+
+    return [render(w, (CHECK_ARM,)) for w in outcome.warnings]
+
+
+def _outcome_json(outcome) -> dict:
+    return {**outcome.to_json(), "warnings": _warnings(outcome)}
 
 
 SETUP_DETAILS_WIDTH = 40  # what the details column holds beside the others at 80 columns
@@ -348,7 +369,7 @@ def _print_setup_summary(report, label: str) -> None:
     from .output import console, table
 
     for outcome in report.outcomes:
-        for warning in outcome.warnings:
+        for warning in _warnings(outcome):
             print(f"  note ({outcome.joint}): {warning}")
     if not report.outcomes:
         print("Nothing was set up.")
@@ -360,7 +381,7 @@ def _print_setup_summary(report, label: str) -> None:
                    ("verified" if o.verified else o.message))
         if len(details) > SETUP_DETAILS_WIDTH:
             # a whole error message wrapped into the column, line by line, at 80 columns
-            if report.error is None or details != str(report.error):  # that one follows
+            if report.error is None or details != error_text(report.error):  # that follows
                 notes.append(f"{o.joint}: {details}")
             details = "see below"
         t.add_row(o.joint, str(o.target_id), str(o.target_baud), o.result, details)
@@ -400,8 +421,6 @@ def run_doctor(args, *, opener=None, host=None, confirm=None, timer=None, sleep=
     from ..workflows.probe import opener_for
 
     if args.reads < 1:
-        from ..errors import UsageError
-
         raise UsageError(f"--reads must be at least 1, not {args.reads}")
     arm, calibration = load_arm_and_calibration(args)
     if opener is None:
@@ -422,14 +441,15 @@ def run_doctor(args, *, opener=None, host=None, confirm=None, timer=None, sleep=
         opener.close()
     if args.json:
         emit_json({"port": opener.label, "ok": doctor.ok, "summary": summary(checks),
-                   "checks": [c.to_json() for c in checks]})
+                   "checks": [{**c.to_json(), "hint": render(c.hint, c.remedies)}
+                              for c in checks]})
     else:
         lines = []
         for c in checks:
             mark = "ok     " if c.ok else "PROBLEM"
             lines.append(f"{mark}  {c.name:<15} {c.message}")
             if c.hint and (not c.ok or c.name == "round_trip"):
-                lines.append(f"{'':<9}{'':<16}-> {c.hint}")
+                lines.append(f"{'':<9}{'':<16}-> {render(c.hint, c.remedies)}")
         lines.append("")
         lines.append(summary(checks) + ("" if doctor.ok else
                                         ": see the lines marked PROBLEM"))

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from ..errors import EXIT_NOT_REACHED, ConfigError, UnreachableError, UsageError
 from . import add_command
+from .hints import error_text
 from .output import _fixed, fmt_point
 
 FK_EXAMPLE = """\
@@ -180,7 +181,7 @@ def _as_json(result, error, args) -> str:
     if error is not None:
         out["reachable"] = False
         out["nearest"] = list(error.nearest)
-        out["message"] = str(error)
+        out["message"] = error_text(error)
     return json.dumps(out)
 
 
@@ -215,7 +216,7 @@ def run_ik(args) -> int:
             print("out of reach: best effort")
         _print_text(arm, result)
     if error is not None:
-        print(f"servokin: error: {error}", file=sys.stderr)
+        print(f"servokin: error: {error_text(error)}", file=sys.stderr)
         return error.exit_code
     return 0 if result.converged else EXIT_NOT_REACHED
 

@@ -34,7 +34,8 @@ def check_plot_options(args) -> None:
         try:
             args.save_plot = str(check_save_path(save))
         except PlotError as error:
-            raise PlotError(f"--save-plot: {error.message}", hint=error.hint) from None
+            raise PlotError(f"--save-plot: {error.message}", hint=error.hint,
+                            remedies=error.remedies) from None
     if getattr(args, "plot", False):
         problem = display_problem()
         if problem:

@@ -9,6 +9,7 @@ import sys
 from ..errors import EXIT_NOT_REACHED, PortURLError, UnreachableError, UsageError
 from . import add_command
 from .argtypes import number, positive_type
+from .hints import error_text
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_angles, fmt_point, progress, table
 from .session import (is_mock, load_arm_and_calibration, open_controller, open_plain_bus)
@@ -157,7 +158,7 @@ def run_scan(args) -> int:
             except PortURLError:  # no rate or protocol will open a malformed URL
                 raise
             except UsageError as error:  # e.g. a rate the SDK cannot open
-                skipped.append(f"{protocol} at {baud}: {error}")
+                skipped.append(f"{protocol} at {baud}: {error_text(error)}")
                 done_before += len(ids)
                 continue
             try:
@@ -213,7 +214,7 @@ def run_status(args) -> int:
                 s = bus.status(joint.servo_id)
             except CommunicationError as error:
                 rows.append({"id": joint.servo_id, "joint": joint.joint, "model": joint.model,
-                             "error": str(error)})
+                             "error": error_text(error)})
                 continue
             rows.append({
                 "id": s.servo_id, "joint": joint.joint, "model": s.model,
@@ -318,7 +319,7 @@ def run_move(args) -> int:
                            "achieved": list(controller.tip_at(present)),
                            "error": error.distance, "converged": False,
                            "nearest": list(error.nearest or ()) or None,
-                           "message": str(error)})
+                           "message": error_text(error)})
                 return error.exit_code
         state = controller.close()
     _print_report(args, controller, report, state)

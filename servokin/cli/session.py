@@ -58,4 +58,6 @@ def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibrati
             options["sim_baud"] = calibration.baud
     elif is_mock(args.port):
         models = {}  # a mock bus of another protocol than the arm's holds no servos
-    return open_bus(port, protocol, baud=baud, models=models, **options)
+    bus = open_bus(port, protocol, baud=baud, models=models, **options)
+    bus.port = str(args.port)   # as the user gave it, not with the start positions added
+    return bus

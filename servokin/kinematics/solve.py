@@ -27,13 +27,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..errors import KinematicsError, UnreachableError, UsageError
+from ..errors import KinematicsError, Remedy, UnreachableError, UsageError
 from . import iterative
 from .armmodel import Arm
 from .checks import check_count, check_point, check_positive
 
 SOLVERS = ("auto", "analytic", "ccd", "jacobian", "pinv", "transpose", "dls")
 _SOLVER_SET = frozenset(SOLVERS)
+
+#: the solver that always has an answer where one exists
+CHOOSE_SOLVER = Remedy("choose_solver", "the solver auto")
 
 #: The iterative method ``auto`` uses where there is no closed form, and its budget.
 AUTO_ITERATIVE = "dls"
@@ -245,7 +248,8 @@ def _method(solver: str, closed, chain, tip_name: str) -> str:
         raise KinematicsError(
             f"the closed form needs a two-axis shoulder and an elbow; the chain to "
             f"{tip_name!r} ({', '.join(chain.joint_names)}) is not one",
-            hint="solver auto, or an iterative solver (ccd, jacobian, pinv, transpose, dls)")
+            hint=f"use {CHOOSE_SOLVER.words} or an iterative solver (ccd, jacobian, pinv, "
+                 "transpose, dls)", remedies=(CHOOSE_SOLVER,))
     return solver
 
 

@@ -35,7 +35,7 @@ import time
 from collections import deque
 from pathlib import Path
 
-from ..errors import UsageError
+from ..errors import Remedy, UsageError
 from . import protocol
 
 PLOT_PACKAGES = (("pyqtgraph", "pyqtgraph"), ("PySide6", "PySide6-Essentials"))
@@ -55,6 +55,10 @@ EXIT_TIMEOUT_S = 3.0
 STDERR_LINES = 30
 # What Qt 6.5+'s xcb (X11) platform plugin loads beyond a desktop's usual libraries.
 XCB_PACKAGES = "sudo apt install libxcb-cursor0 libxcb-icccm4 libxcb-keysyms1"
+
+
+#: where there is no screen, the plot can still be saved as an image
+SAVE_PLOT = Remedy("save_plot", "write the plot to an image file instead")
 
 
 class PlotError(UsageError):
@@ -177,8 +181,7 @@ class LivePlot:
         if show:
             problem = display_problem()
             if problem:
-                raise PlotError(problem, hint="write the plot to an image instead with "
-                                              "--save-plot FILE.png")
+                raise PlotError(problem, hint=SAVE_PLOT.words, remedies=(SAVE_PLOT,))
         arm_path = _arm_path(arm_file)
         save = None if save_path is None else check_save_path(save_path)
         command = [sys.executable, "-m", "servokin.plot", "--arm", arm_path, "--title",
@@ -217,7 +220,7 @@ class LivePlot:
                 for thread in self._threads[1:]:
                     thread.join(1.0)
                 raise PlotError(f"the plot window could not be opened: {self._last_error()}",
-                                hint=self._start_hint())
+                                hint=self._start_hint(), remedies=(SAVE_PLOT,))
             if time.monotonic() > deadline:
                 raise PlotError(f"the plot process did not start within {timeout_s:g} s")
 
@@ -235,7 +238,7 @@ class LivePlot:
 
     def _start_hint(self) -> str:
         text = " ".join(self._stderr)
-        hint = "write the plot to an image instead with --save-plot FILE.png"
+        hint = SAVE_PLOT.words
         if "xcb" in text:
             hint = (f"Qt's X11 plugin needs system libraries; on Debian/Ubuntu: {XCB_PACKAGES}; "
                     f"or {hint}")

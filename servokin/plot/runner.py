@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     from .window import PlotView
 
     width, _, height = args.size.partition("x")
-    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(["servokin plot"])
+    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(["servokin.plot"])
     app.setQuitOnLastWindowClosed(False)
     arm = load_arm(args.arm)
     names = args.joint_names.split(",") if args.joint_names else None

@@ -30,6 +30,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
+from ..errors import Remedy
+
 # -- what the chips are ----------------------------------------------------------------------
 
 
@@ -167,6 +169,12 @@ class Host:
 # -- findings -----------------------------------------------------------------------------
 
 
+#: the list of the serial ports, and what is known about each
+LIST_PORTS = Remedy("list_ports", "the list of ports")
+#: watching for a port to appear
+WAIT_FOR_PORT = Remedy("wait_for_port", "watching for new ports")
+
+
 @dataclass(frozen=True)
 class Advice:
     """Something worth knowing about a port or the computer, and the commands that fix it."""
@@ -174,6 +182,7 @@ class Advice:
     topic: str          # "permission", "latency", "brltty", "busy", "missing"
     message: str
     commands: tuple[str, ...] = ()
+    remedies: tuple[Remedy, ...] = ()   # what the message suggests servokin could do
 
     def to_json(self) -> dict:
         return {"topic": self.topic, "message": self.message, "commands": list(self.commands)}
@@ -467,12 +476,12 @@ def survey(host: Host | None = None) -> PortsReport:
     if b is not None:
         advice.append(b)
     if not ports:
-        advice.append(Advice("missing", no_ports_message(host)))
+        advice.append(Advice("missing", no_ports_message(host), remedies=(WAIT_FOR_PORT,)))
     return PortsReport(ports=ports, brltty=brltty, advice=tuple(advice))
 
 
 def no_ports_message(host: Host) -> str:
-    text = ("no serial port found. Plug the adapter in (`servokin ports --wait` names it as it "
+    text = (f"no serial port found. Plug the adapter in ({WAIT_FOR_PORT.words} names it as it "
             "appears); some USB cables carry power only")
     if host.platform.startswith("win"):
         text += "; CH340 and CP210x adapters may need the vendor's driver on Windows"
@@ -498,7 +507,7 @@ def port_hint(host: Host, device: str) -> str:
         parts.append("ports present: " + adapters_summary(report.ports))
         if report.brltty.relevant and not report.ports:
             parts.append(report.brltty.advice().message)
-    parts.append("`servokin ports` tells more")
+    parts.append(f"{LIST_PORTS.words} tells more")
     return "; ".join(parts)
 
 

@@ -28,10 +28,11 @@ from typing import Callable, Sequence
 
 from . import adapters
 from .. import servos
-from ..buses.interface import Bus
+from ..buses.interface import FIND_SERVO, REBOOT, Bus
 from ..buses.status import ServoInfo
 from ..calibration import Calibration
-from ..errors import CommunicationError, PortError, ServokinError
+from ..errors import CommunicationError, PortError, Remedy, ServokinError
+from .setup import SET_UP
 from .probe import (FACTORY_ID, BusOpener, bauds_for, describe, info_json, plan, protocol_order,
                     search, second_servo, total_pings)
 
@@ -43,9 +44,13 @@ VOLTAGE_MARGIN = 0.05        # within 5 % of a limit: worth a note
 REBOOT_SETTLE_S = 0.5        # a rebooted servo needs this long before it answers again
 ROUND_TRIP_READS = 10
 
+SLOWER = Remedy("slower", "move slower")
+#: the remedies a check's hint may name without a joint of its own
+GENERAL_REMEDIES = (SET_UP, SLOWER, FIND_SERVO, REBOOT, adapters.LIST_PORTS)
+
 FAULT_HINTS = {
     "overload": "the joint was blocked or carried too much: free it, make sure the arm presses "
-                "against nothing, and move slower (--speed)",
+                f"against nothing, and {SLOWER.words}",
     "overheating": "let the servo cool down; it works too hard (a heavy load, a stiff joint, "
                    "holding a pose for long)",
     "voltage": "the supply voltage is outside the servo's range: see the voltage check",
@@ -75,12 +80,17 @@ class Check:
     servo_id: int | None = None
     joint: str | None = None
     data: dict = field(default_factory=dict)
+    remedies: tuple[Remedy, ...] = ()     # what the hint suggests servokin could do
 
     def to_json(self) -> dict:
         out = {"name": self.name, "ok": self.ok, "message": self.message, "hint": self.hint,
                "id": self.servo_id, "joint": self.joint}
         out.update(self.data)
         return out
+
+
+def _set_up(joint: str) -> Remedy:
+    return Remedy("set_up", f"the setup of joint {joint}", joint=joint)
 
 
 def _who(servo_id: int, joint: str) -> str:
@@ -144,6 +154,9 @@ class Doctor:
         self.checks: list[Check] = []
 
     def add(self, check: Check) -> Check:
+        if check.hint:
+            check.remedies += tuple(r for r in GENERAL_REMEDIES
+                                    if r.words in check.hint and r not in check.remedies)
         self.checks.append(check)
         return check
 
@@ -193,7 +206,7 @@ class Doctor:
                     f"{_who(joint.servo_id, joint.joint)} answers with garbled replies "
                     f"({error.cause})", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
-                         "them one at a time and run `servokin setup`; or a loose or noisy "
+                         f"them one at a time and run {SET_UP.words}; or a loose or noisy "
                          "cable"))
                 continue
             if info is None:
@@ -209,7 +222,7 @@ class Doctor:
                     f"more than one servo answers at id {joint.servo_id} ({joint.joint}): "
                     f"{doubt}", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
-                         "them one at a time and run `servokin setup`",
+                         f"them one at a time and run {SET_UP.words}",
                     data={"found": info_json(info)}))
                 continue
             answering[joint.servo_id] = info
@@ -257,13 +270,14 @@ class Doctor:
                     "answers", False,
                     f"{who} does not answer at {expected}; it answers {what}: "
                     f"{describe(info)}", servo_id=joint.servo_id, joint=joint.joint,
-                    hint=(f"run `servokin setup --joint {joint.joint}` to give it the "
+                    hint=(f"run {_set_up(joint.joint).words} to give it the "
                           f"calibrated rate, or set baud = {info.baud} in the calibration"
                           if info.protocol == cal.protocol else
                           "this servo speaks another protocol than the calibration says: "
                           "fix `protocol` in the calibration, or switch the servo's protocol "
                           "with its vendor's tool"),
-                    data={**data, "found": info_json(info)}))
+                    data={**data, "found": info_json(info)},
+                    remedies=(_set_up(joint.joint),)))
             elif new:
                 info = new[0]
                 explained.add((info.protocol, info.baud, info.servo_id))
@@ -273,8 +287,9 @@ class Doctor:
                     f"{FACTORY_ID}, {info.baud} bps ({describe(info)}), where new servos sit: "
                     "probably this one, not set up yet", servo_id=joint.servo_id,
                     joint=joint.joint,
-                    hint=f"connect only that servo and run `servokin setup --joint "
-                         f"{joint.joint}`", data={**data, "found": info_json(info)}))
+                    hint=f"connect only that servo and run {_set_up(joint.joint).words}",
+                    data={**data, "found": info_json(info)},
+                    remedies=(_set_up(joint.joint),)))
             else:
                 hint = ("nothing answers at any rate: is the servo supply switched on and "
                         "connected (an LED blinks on each servo at power-on)? is the adapter "
@@ -282,7 +297,7 @@ class Doctor:
                         if everyone_missing else
                         "check its cable (each servo passes the bus on to the next: a loose "
                         "plug cuts off every servo behind it) and its power; a servo at an "
-                        "unusual id is found with `servokin scan --baud all --protocol all`")
+                        f"unusual id is found with {FIND_SERVO.words}")
                 self.add(Check("answers", False, f"{who} does not answer at {expected}, nor "
                                                  "at its id at any other rate or protocol",
                                servo_id=joint.servo_id, joint=joint.joint, hint=hint,
@@ -402,7 +417,7 @@ class Doctor:
             if not wanted:
                 self.add(Check("hardware_error", False, f"{who} reports: {words}",
                                servo_id=joint.servo_id, joint=joint.joint, data=data,
-                               hint=f"{advice}; then reboot it: `servokin doctor --fix` "
+                               hint=f"{advice}; then reboot it: {REBOOT.words} "
                                     "(its torque goes off)"))
                 continue
             bus.reboot(joint.servo_id)
@@ -479,8 +494,8 @@ class Doctor:
         guess = " (16 ms is the usual default)" if measured_s > 0.008 else ""
         return ("the USB adapter holds each reply back: its latency timer is most likely "
                 f"high{guess}. On an FTDI adapter (U2D2) on Linux: `echo 1 | sudo tee "
-                "/sys/bus/usb-serial/devices/ttyUSB0/latency_timer` (`servokin ports` shows "
-                "the value and a udev rule that keeps it); on Windows: Device Manager, the "
+                f"/sys/bus/usb-serial/devices/ttyUSB0/latency_timer` ({adapters.LIST_PORTS.words} "
+                "shows the value and a udev rule that keeps it); on Windows: Device Manager, the "
                 "port, Port Settings, Advanced, Latency Timer = 1")
 
     # -- all of it ---------------------------------------------------------------------------
@@ -503,7 +518,7 @@ class Doctor:
         except ServokinError as error:
             # a check that cannot finish (the adapter unplugged half-way) is itself a finding
             self.add(Check("bus", False, f"the checks stopped: {error.message}",
-                           hint=error.hint))
+                           hint=error.hint, remedies=error.remedies))
         finally:
             bus.close()
         return self.checks

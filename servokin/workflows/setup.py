@@ -36,18 +36,28 @@ from .. import servos as tables
 from ..buses.interface import Progress
 from ..buses.status import ServoInfo
 from ..calibration import Calibration
-from ..errors import BusError, CommunicationError, ConfigError, ServokinError, UsageError
+from ..errors import (BusError, CommunicationError, ConfigError, Remedy, ServokinError,
+                      UsageError)
 from .probe import (FACTORY_ID, ID_RANGES, BusOpener, SearchResult, bauds_for, describe,
                     factory_baud, info_json, plan, protocol_order, search, second_servo,
                     total_pings)
+
+
+#: setting up a servo (again: it finds the servo wherever it is)
+SET_UP = Remedy("set_up", "the setup")
+#: a search of every id, not only the usual ones
+FULL_SCAN = Remedy("full_scan", "with a search of every id")
+#: the checks of the whole arm
+CHECK_ARM = Remedy("check_arm", "a check of the whole arm")
 
 
 class SetupProblem(BusError):
     """A reason the servo was not set up; nothing was changed. ``kind`` is one of
     ``nothing``, ``several``, ``collision``, ``protocol``, ``model``, ``other-joint``."""
 
-    def __init__(self, kind: str, message: str, *, hint: str | None = None) -> None:
-        super().__init__(message, hint=hint)
+    def __init__(self, kind: str, message: str, *, hint: str | None = None,
+                 remedies: tuple[Remedy, ...] = ()) -> None:
+        super().__init__(message, hint=hint, remedies=remedies)
         self.kind = kind
 
 
@@ -77,7 +87,7 @@ def targets(calibration: Calibration, joints: Sequence[str] | None = None) -> li
     if joints:
         unknown = [j for j in joints if j not in names]
         if unknown:
-            raise UsageError(f"--joint: the arm has no joint {unknown[0]!r}; its joints: "
+            raise UsageError(f"the arm has no joint {unknown[0]!r}; its joints: "
                              + ", ".join(names))
     out = []
     for joint in calibration.joints:
@@ -218,11 +228,11 @@ def nothing_found(target: JointTarget, result: SearchResult, *,
             "on) and a supply of the right voltage, that the cable is plugged in firmly at "
             "both ends, and that the adapter suits the servo (TTL for XL/AX/STS)")
     if not full_scan:
-        hint += "; a servo at an unusual id is found without --no-full-scan"
+        hint += f"; a servo at an unusual id is found {FULL_SCAN.words}"
     return SetupProblem(
         "nothing",
         f"no servo answered at {where}, at any rate or protocol ({result.pings} pings"
-        f"{skipped})", hint=hint)
+        f"{skipped})", hint=hint, remedies=() if full_scan else (FULL_SCAN,))
 
 
 def single(target: JointTarget, result: SearchResult, *, full_scan: bool = True) -> ServoInfo:
@@ -322,8 +332,8 @@ def verify(opener: BusOpener, info: ServoInfo, target: JointTarget) -> list[str]
         if now is None:
             raise SetupFailed(
                 f"the servo does not answer at {target.where} after the change",
-                hint="check its power and cable, then run `servokin setup` again: it finds "
-                     "the servo wherever it is and finishes the job")
+                hint=f"check its power and cable, then run {SET_UP.words} again: it finds "
+                     "the servo wherever it is and finishes the job", remedies=(SET_UP,))
         if now.model_number != info.model_number:
             raise SetupFailed(
                 f"after the change a different servo answers at {target.where} "
@@ -336,7 +346,7 @@ def verify(opener: BusOpener, info: ServoInfo, target: JointTarget) -> list[str]
             bits = 0
         if bits:
             words = ", ".join(target.spec.fault_words(bits))
-            warnings.append(f"it reports: {words} (run `servokin doctor` once the arm is "
+            warnings.append(f"it reports: {words} (run {CHECK_ARM.words} once the arm is "
                             "assembled)")
     if (info.servo_id, info.baud) != (target.servo_id, target.baud):
         with opener.open(info.protocol, info.baud) as bus:
@@ -382,8 +392,8 @@ def setup_joint(opener: BusOpener, target: JointTarget, calibration: Calibration
         except ServokinError as error:
             raise SetupFailed(
                 f"setting up the servo of joint {target.joint} failed: {error.message}",
-                hint="check its power and cable, then run `servokin setup` again: it finds the "
-                     "servo wherever it is and finishes the job") from error
+                hint=f"check its power and cable, then run {SET_UP.words} again: it finds the "
+                     "servo wherever it is and finishes the job", remedies=(SET_UP,)) from error
     ui.note(f"verified: it answers at {target.where}, and nothing is left at id "
             f"{info.servo_id}, {info.baud} bps")
     outcome.result = "set up"

@@ -90,7 +90,7 @@ def test_a_sim_servo_the_calibration_does_not_know_starts_at_centre(sim_buses):
 
 def test_a_position_in_the_url_wins(sim_buses):
     with servokin.open_arm("sim://?position=2048") as arm:
-        assert arm.bus.port == "sim://?position=2048"
+        assert arm.bus.port == "sim://?position=2048"          # as given
     assert [s.position for s in sim_buses[0].servos] == [2048, 2048, 2048]
 
 

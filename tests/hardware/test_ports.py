@@ -12,6 +12,7 @@ import pytest
 
 from servokin.workflows import adapters
 from servokin.cli import main
+from servokin.cli.hints import render
 
 from .conftest import FakePortInfo, arduino, ch340, cp210x, ftdi, u2d2
 
@@ -124,7 +125,7 @@ def test_brltty_installed_with_no_port_at_all(computer):
     topics = [a.topic for a in report.advice]
     assert topics == ["brltty", "missing"]
     assert "vanish a second after they appear" in report.advice[0].message
-    assert "servokin ports --wait" in report.advice[1].message
+    assert "servokin ports --wait" in render(report.advice[1].message, report.advice[1].remedies)
 
 
 def test_no_brltty_no_brltty_advice(computer):

@@ -14,6 +14,7 @@ import pytest
 from servokin.buses.factory import open_bus
 from servokin.calibration import load_calibration
 from servokin.cli import main
+from servokin.cli.hints import render
 from servokin.errors import PortError
 from servokin.workflows.probe import BusOpener, opener_for
 from servokin.resources import resolve
@@ -174,7 +175,8 @@ def test_nothing_connected_says_what_to_check():
         "protocol (")
     assert "the SDK cannot open the port at them: dxl2 at 4500000" in report.error.message
     assert "power" in report.error.hint and "cable" in report.error.hint
-    assert "without --no-full-scan" in report.error.hint
+    # the library says it in words; the command line names the flag
+    assert "without --no-full-scan" in render(report.error.hint, report.error.remedies)
 
 
 def test_a_feetech_servo_is_set_up_and_its_eeprom_locked_again():
@@ -235,7 +237,7 @@ def test_power_lost_half_way_is_finished_by_the_rerun():
     opener = RecordingOpener("sim://bench?ids=1&baud=factory", after={"change_id": power_cut})
     report = run_setup(cal, opener, ScriptUI(), joints=["elbow"])
     assert isinstance(report.error, SetupFailed)
-    assert "run `servokin setup` again" in report.error.hint
+    assert "run `servokin setup` again" in render(report.error.hint, report.error.remedies)
     assert servos("bench") == [(3, 57600)]            # half done: new id, old rate
     report = run_setup(cal, opener_for("sim://bench"), ScriptUI(), joints=["elbow"])
     assert report.ok and report.outcomes[0].changes == ["baud 57600 -> 1000000"]

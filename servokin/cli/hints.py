@@ -1,0 +1,52 @@
+"""Hints that name commands: the one place where the library's facts become ``servokin ...``.
+
+The library says what would help in plain words and marks the phrase with a
+:class:`~servokin.errors.Remedy` (``Remedy("find_servo", "a full scan")``); here that phrase
+becomes the command or flag that does it. Everything the command line and the jog screen show
+of an error, a doctor's check, a setup problem or an adapter's advice goes through
+:func:`render` (or :func:`error_text` for an exception).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Iterable
+
+from ..errors import Remedy, ServokinError
+
+
+def _set_up(remedy: Remedy) -> str:
+    return f"`servokin setup --joint {remedy.joint}`" if remedy.joint else "`servokin setup`"
+
+
+#: remedy action -> what stands in the hint in place of the remedy's words
+COMMANDS: dict[str, Callable[[Remedy], str]] = {
+    "find_servo": lambda r: "`servokin scan --baud all --protocol all`",
+    "reboot": lambda r: "`servokin doctor --fix`",
+    "set_up": _set_up,
+    "check_arm": lambda r: "`servokin doctor`",
+    "list_ports": lambda r: "`servokin ports`",
+    "wait_for_port": lambda r: "`servokin ports --wait`",
+    "full_scan": lambda r: "without --no-full-scan",
+    "slower": lambda r: f"{r.words} (--speed)",
+    "save_plot": lambda r: "write the plot to an image instead with --save-plot FILE.png",
+    "choose_calibration": lambda r: "give one with --calibration FILE",
+    "choose_solver": lambda r: "--solver auto",
+}
+
+
+def render(text: str | None, remedies: Iterable[Remedy] = ()) -> str | None:
+    """``text`` with each remedy's words replaced by the command that does it."""
+    if not text:
+        return text
+    for remedy in remedies:
+        command = COMMANDS.get(remedy.action)
+        if command is not None and remedy.words in text:
+            text = text.replace(remedy.words, command(remedy), 1)
+    return text
+
+
+def error_text(error: BaseException) -> str:
+    """The one line the command line prints for ``error`` (its hint naming commands)."""
+    if isinstance(error, ServokinError):
+        return error.line(hint=render(error.hint, error.remedies))
+    return str(error)
