@@ -18,6 +18,7 @@ pytest.importorskip("PySide6")
 
 import servokin.plot as plot_module  # noqa: E402
 from servokin.plot import LivePlot, PlotError, PlotUnavailableError, render_png  # noqa: E402
+from servokin.cli.hints import error_text  # noqa: E402
 
 from .conftest import ARM_FILE, make_stream  # noqa: E402
 
@@ -167,7 +168,7 @@ def test_saving_works_without_a_display(arm, tmp_path, monkeypatch):
     if sys.platform.startswith("linux"):
         with pytest.raises(PlotError, match="no display") as error:
             LivePlot.start(ARM_FILE, show=True)
-        assert "--save-plot" in str(error.value)
+        assert "--save-plot" in error_text(error.value)      # the command line's words
     path = render_png(make_stream(arm, duration_s=1.0), ARM_FILE, tmp_path / "headless.png",
                       size=(500, 400))
     assert png_size(path) == (500, 400)
@@ -235,7 +236,7 @@ def test_a_window_that_qt_cannot_open_is_one_line_with_a_way_out(monkeypatch):
     monkeypatch.setenv("DISPLAY", ":99")
     with pytest.raises(PlotError, match="the plot window could not be opened") as error:
         LivePlot.start(ARM_FILE, show=True, ready_timeout_s=30)
-    message = str(error.value)
+    message = error_text(error.value)                    # as the command line prints it
     assert "Available platform plugins" not in message
     assert "--save-plot" in message and "\n" not in message
 
