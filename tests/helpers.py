@@ -60,19 +60,24 @@ def run_cli(capsys, argv, *, monkeypatch=None, stdin=None) -> tuple[int, str, st
     return code, out, err
 
 
+def spy_on(monkeypatch, owner, name: str) -> list:
+    """What ``owner.name(...)`` returns from now on, in order (the function still runs)."""
+    seen = []
+    real = getattr(owner, name)
+
+    def spy(*a, **kw):
+        result = real(*a, **kw)
+        seen.append(result)
+        return result
+
+    monkeypatch.setattr(owner, name, spy)
+    return seen
+
+
 def spy_on_controllers(monkeypatch, module) -> list:
     """The controllers that ``module.open_controller`` opens from now on (to look at the
     servos after a command ran), in order."""
-    seen = []
-    real = module.open_controller
-
-    def spy(*a, **kw):
-        ctl = real(*a, **kw)
-        seen.append(ctl)
-        return ctl
-
-    monkeypatch.setattr(module, "open_controller", spy)
-    return seen
+    return spy_on(monkeypatch, module, "open_controller")
 
 
 def json_lines(text: str) -> list[dict]:

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 import servokin
+from helpers import spy_on
 from servokin import api
 from servokin.cli import main, session
 from servokin.controller import ArmController
@@ -23,16 +24,7 @@ FAST = {"speed_deg_s": 360.0}
 @pytest.fixture
 def sim_buses(monkeypatch):
     """Every simulated bus a ``sim://`` URL builds from now on (to look at its servos)."""
-    built = []
-    real = sim_options.build_bus
-
-    def spy(*args, **kwargs):
-        bus = real(*args, **kwargs)
-        built.append(bus)
-        return bus
-
-    monkeypatch.setattr(sim_options, "build_bus", spy)
-    return built
+    return spy_on(monkeypatch, sim_options, "build_bus")
 
 
 def _rest_ticks(calibration, arm):
