@@ -12,6 +12,7 @@ from ..errors import ServokinError, UsageError
 from . import add_command
 from .argtypes import positive as _positive
 from .argtypes import positive_at_most
+from .hints import error_text
 from .output import emit_json, fmt_angles, fmt_point
 from .session import open_controller
 
@@ -121,7 +122,7 @@ def run_jog(args) -> int:
         if args.plot:
             plot = _start_plot(controller)
         session = JogSession(controller, step=args.step, solver=args.solver, axes=axes,
-                             plot=plot)
+                             plot=plot, describe_error=error_text)
     except BaseException:
         try:
             if plot is not None:

@@ -120,7 +120,7 @@ class JogApp(App):
         try:
             action(*args)
         except ServokinError as error:
-            self.session.message = f"error: {error}"
+            self.session.message = f"error: {self.session.describe_error(error)}"
         except Exception as error:  # a bug: leave cleanly and report it after the terminal
             self.failure = error
             self.exit(return_code=EXIT_HARDWARE)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, field, replace
-from typing import Sequence
+from typing import Callable, Sequence
 
 from ..errors import PortError, ServokinError
 
@@ -86,8 +86,10 @@ class Mover:
     tests); only its ``sleep`` is wrapped, for superseding, until :meth:`stop`.
     """
 
-    def __init__(self, controller, *, poll_s: float = POLL_S, health_s: float = HEALTH_S) -> None:
+    def __init__(self, controller, *, poll_s: float = POLL_S, health_s: float = HEALTH_S,
+                 describe_error: Callable[[BaseException], str] = str) -> None:
         self.controller = controller
+        self.describe_error = describe_error
         self.poll_s = float(poll_s)
         self.health_s = float(health_s)
         self._lock = threading.Condition()
@@ -296,5 +298,6 @@ class Mover:
 
     def _failed(self, error: ServokinError, **changes) -> None:
         connected = self._view.connected and not isinstance(error, PortError)
-        self._publish(errors=self._view.errors + 1, last_error=str(error), connected=connected,
+        self._publish(errors=self._view.errors + 1, last_error=self.describe_error(error),
+                      connected=connected,
                       **changes)

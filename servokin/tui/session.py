@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 from ..errors import UnreachableError, UsageError
 from .mover import BusView, Mover
@@ -162,7 +162,8 @@ class JogSession:
 
     def __init__(self, controller, *, step: float | None = None, solver: str = "ccd",
                  axes: Axes = THESIS_AXES, plot=None, track: bool = True,
-                 mover: Mover | None = None) -> None:
+                 mover: Mover | None = None,
+                 describe_error: Callable[[BaseException], str] = str) -> None:
         if solver not in JOG_SOLVERS:
             raise UsageError(f"the jog switches between {' and '.join(JOG_SOLVERS)}, not "
                              f"{solver!r}")
@@ -175,7 +176,11 @@ class JogSession:
         self.track = bool(track)
         self.show_fk = False
         self.plot = plot
-        self.mover = mover if mover is not None else Mover(controller)
+        # how an error reads on the screen: the command line passes the text naming its
+        # commands (servokin.cli.hints), which this layer does not import
+        self.describe_error = describe_error
+        self.mover = mover if mover is not None else Mover(controller,
+                                                           describe_error=describe_error)
         if plot is not None:
             controller.observers.append(plot.observe)
         present = self.mover.view.present_deg
@@ -339,7 +344,8 @@ class JogSession:
                                   reachable=False, converged=False, iterations=0,
                                   error=float("nan") if error.distance is None
                                   else float(error.distance),
-                                  angles_deg=None, nearest=nearest, message=str(error),
+                                  angles_deg=None, nearest=nearest,
+                                  message=self.describe_error(error),
                                   seconds=seconds)
             self.message = "target out of reach: the arm did not move"
             return
