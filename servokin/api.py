@@ -28,6 +28,7 @@ shipped name (``thesis-arm.toml``) finds the shipped file from any directory.
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 from typing import Union
 
@@ -89,9 +90,12 @@ def calibration_for_arm(arm_file: PathLike, protocol: str | None = None) -> Path
         No calibration, or several and nothing to choose by; ``path`` is the arm file.
     """
     arm_file = Path(arm_file)
-    # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too; they are not calibrations
+    # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too, and beside a URDF
+    # (so101.urdf) the arm files that point at it (so101-arm.toml): none is a calibration,
+    # which says its protocol
     candidates = sorted(p for p in arm_file.parent.glob(f"{arm_file.stem}-*.toml")
-                        if p.is_file() and not p.name.endswith(".keyframes.toml"))
+                        if p.is_file() and not p.name.endswith(".keyframes.toml")
+                        and _says_protocol(p))
     if len(candidates) == 1:
         return candidates[0]
     chosen = candidates
@@ -141,13 +145,16 @@ def load_arm_and_calibration(arm=DEFAULT_ARM, calibration=None, *, port: str | N
         calibration = load_calibration(cal_file)
         if not arm_given and calibration.arm:
             arm = _arm_named_by(calibration, cal_file)
-    arm = arm if isinstance(arm, Arm) else load_arm(DEFAULT_ARM if arm is None else arm)
+    arm_file = None if isinstance(arm, Arm) else (DEFAULT_ARM if arm is None else arm)
+    arm = arm if arm_file is None else load_arm(arm_file)
     if calibration is None:
-        if arm.path is None:
+        if arm_file is None:
+            arm_file = arm.path      # the file the arm was read from, if any
+        if arm_file is None:
             raise ConfigError("an arm built in Python has no file beside which a calibration "
                               "could be found; give the calibration")
         if arm_given:
-            cal_file = calibration_for_arm(resolve(arm.path, what="arm file"), port_protocol(port))
+            cal_file = calibration_for_arm(resolve(arm_file, what="arm file"), port_protocol(port))
         else:
             # The default pair, whatever the port: on a port of another protocol its servos
             # do not answer, and the error says where to look.
@@ -194,6 +201,13 @@ def _arm_named_by(calibration: Calibration, cal_file: Path | None):
         if beside.is_file():
             return beside
     return calibration.arm
+
+
+def _says_protocol(path: Path) -> bool:
+    try:
+        return "protocol" in tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return True             # a broken calibration is still a candidate: loading says why
 
 
 def _is_shipped(path: Path) -> bool:

@@ -184,7 +184,8 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     tip_name = _tip_for(arm, target, tip)
     if tip_name is None:
         # No tip's workspace holds the target: the nearest pose over all of them decides.
-        found = _unreachable(arm, target, arm.tips, None, best_effort, solver, tol, keep_path)
+        found = _unreachable(arm, target, _solvable_tips(arm), None, best_effort, solver, tol,
+                             keep_path)
         if isinstance(found, SolveResult):
             return found
         tip_name = found[0]
@@ -220,15 +221,19 @@ def _tip_for(arm: Arm, target, tip: str | None) -> str | None:
     """The tip to solve for: the named one; else the only one; else, nearest chain root
     first, the first whose workspace holds the target (the study's two-arm behaviour);
     None when no tip can reach it."""
-    if tip is None and len(arm.tips) == 1:
-        return arm.tips[0]
-    if tip is not None:
+    if tip is not None or len(arm.tips) == 1 or arm.default_tip is not None:
         return arm._tip_name(tip)
-    order = sorted(arm.tips, key=lambda name: math.dist(arm.workspace(name).center, target))
+    order = sorted(_solvable_tips(arm),
+                   key=lambda name: math.dist(arm.workspace(name).center, target))
     for name in order:
         if arm._reachable_by(target, name):
             return name
     return None
+
+
+def _solvable_tips(arm: Arm) -> tuple[str, ...]:
+    """The tips inverse kinematics can solve for (some joint moves them, no mimic joint)."""
+    return tuple(name for name in arm.tips if arm.has_chain(name))
 
 
 def _start_pose(arm: Arm, chain, start_rad) -> tuple[list[float], bool]:
