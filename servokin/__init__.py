@@ -11,10 +11,6 @@ it is first used (PEP 562), so importing the package loads neither numpy, Qt, Te
 nor a servo SDK, and opens no port.
 """
 
-from __future__ import annotations
-
-import importlib
-
 __version__ = "0.1.0"
 
 # name -> the module that defines it (a module of its own when the name is the module's).
@@ -45,6 +41,8 @@ __all__ = sorted(_EXPORTS) + ["__version__"]
 def __getattr__(name: str):
     if name not in _EXPORTS:
         raise AttributeError(f"module 'servokin' has no attribute {name!r}")
+    import importlib    # here, not at the top: importing the package stays this one module
+
     module_name = _EXPORTS[name]
     if module_name is None:
         value = importlib.import_module(f"servokin.{name}")
