@@ -46,13 +46,16 @@ class Remedy:
 
     ``action`` is one of :data:`REMEDY_ACTIONS`; ``words`` is how the hint says it (a
     phrase of the hint, which the command line replaces with the command that does it);
-    ``joint`` and ``servo_id`` name what it concerns.
+    ``joint`` and ``servo_id`` name what it concerns, ``register`` and ``value`` what to
+    write there.
     """
 
     action: str
     words: str
     joint: str | None = None
     servo_id: int | None = None
+    register: str | None = None
+    value: int | None = None
 
     def __post_init__(self) -> None:
         if self.action not in REMEDY_ACTIONS:
@@ -63,9 +66,10 @@ class Remedy:
 #: What a remedy can be: find a servo at any id, rate and protocol; reboot a servo to clear
 #: its error; set up a servo (id and rate); check the whole arm; list the serial ports, or
 #: wait for one to appear; search every id; move slower; save the plot as an image; name the
-#: calibration file; choose the solver.
+#: calibration file; choose the solver; write a value to a register of the servo.
 REMEDY_ACTIONS = ("find_servo", "reboot", "set_up", "check_arm", "list_ports", "wait_for_port",
-                  "full_scan", "slower", "save_plot", "choose_calibration", "choose_solver")
+                  "full_scan", "slower", "save_plot", "choose_calibration", "choose_solver",
+                  "write_register")
 
 
 class ServokinError(Exception):

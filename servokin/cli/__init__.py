@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "servokin.cli.kin",
     "servokin.cli.arm",
     "servokin.cli.servos",
+    "servokin.cli.registers",
     "servokin.cli.jog",
     "servokin.cli.calibrate",
     "servokin.cli.poses",
@@ -52,7 +53,8 @@ examples:
   servokin --port /dev/ttyUSB0 doctor what is wrong with a real arm's bus
   servokin COMMAND --help             what a command does, with an example
 
-exit codes: 0 ok, 1 goal not reached, 2 bad input, 3 hardware/bus trouble, 130 interrupted"""
+exit codes: 0 ok, 1 goal not reached, 2 bad input, 3 hardware/bus trouble, 130 interrupted,
+143 terminated (SIGTERM)"""
 
 
 def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> None:
@@ -71,18 +73,30 @@ def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> N
                        help="print machine-readable JSON instead of text")
 
 
+class _Parser(argparse.ArgumentParser):
+    """Bad options are one line, like every other error (no usage dump above it: a value
+    out of range reads the same whether argparse or the command finds it), and end with
+    where to read more."""
+
+    def error(self, message: str):
+        from .output import QUOTE_LIMIT, shown
+
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {shown(message, 4 * QUOTE_LIMIT)} "
+                                  f"(see {self.prog} --help)\n")
+
+
 class _Formatter(argparse.RawDescriptionHelpFormatter):
     def __init__(self, prog: str) -> None:
         super().__init__(prog, max_help_position=32)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="servokin", description=DESCRIPTION, epilog=EPILOG,
-                                     formatter_class=_Formatter)
+    parser = _Parser(prog="servokin", description=DESCRIPTION, epilog=EPILOG,
+                     formatter_class=_Formatter)
     parser.add_argument("--version", action="version", version=f"servokin {__version__}")
     _add_global_options(parser, suppress=False)
 
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     _add_global_options(common, suppress=True)
 
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
@@ -117,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _main(argv, terminated)
     except KeyboardInterrupt:  # while building the parser (imports): no traceback either
-        print("servokin: interrupted", file=sys.stderr)
+        print("servokin: terminated (SIGTERM)" if terminated else "servokin: interrupted",
+              file=sys.stderr)
         return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
     finally:
         if previous is not None:
@@ -134,8 +149,11 @@ def _main(argv, terminated: list[int]) -> int:
         code = args.run(args)
     except ServokinError as error:
         from .hints import error_text
+        from .output import shown
 
-        print(f"servokin: error: {error_text(error)}", file=sys.stderr)
+        # errors quote what they were given (a file's line, a name, a URL): no control
+        # character of it reaches the terminal, and no megabyte of it either
+        print(f"servokin: error: {shown(error_text(error), 1000)}", file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt:
         if terminated:

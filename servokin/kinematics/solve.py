@@ -31,6 +31,7 @@ from ..errors import KinematicsError, Remedy, UnreachableError, UsageError
 from . import iterative
 from .armmodel import Arm
 from .checks import check_count, check_point, check_positive
+from .constants import MAX_GAIN, MAX_ITERATIONS
 
 SOLVERS = ("auto", "analytic", "ccd", "jacobian", "pinv", "transpose", "dls")
 _SOLVER_SET = frozenset(SOLVERS)
@@ -128,7 +129,7 @@ class SolveResult:
 def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: str = "auto",
           tol: float | None = None, max_iter: int | None = None, gain: float | None = None,
           best_effort: bool = False, keep_path: bool = False,
-          path: bool | None = None) -> SolveResult:
+          path: bool | None = None, limits=None) -> SolveResult:
     """Joint angles that put a tip at ``target``.
 
     Parameters
@@ -157,6 +158,11 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         Record every intermediate pose in ``SolveResult.path``.
     path : bool, optional
         Another name for ``keep_path``.
+    limits : sequence of (lower, upper), shape (len(arm.joint_names), 2), optional
+        Narrower joint limits to solve within (radians; the arm's units for prismatic
+        joints), intersected with the arm's own: e.g. the range the servos are calibrated to,
+        so the answer is a pose the arm can really take. Reachability, the nearest reachable
+        point and every returned pose then respect them. Default: the arm's limits.
 
     Returns
     -------
@@ -176,6 +182,8 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         ``analytic`` on a chain without a closed form, or an unknown tip.
     """
     target = check_point(target)
+    if limits is not None:
+        arm = arm.with_limits(limits)
     keep_path = keep_path or bool(path)
     if solver not in _SOLVER_SET:
         raise UsageError(f"unknown solver {solver!r}", hint="one of " + ", ".join(SOLVERS))
@@ -260,11 +268,12 @@ def _method(solver: str, closed, chain, tip_name: str) -> str:
 
 def _budget(method: str, solver: str, gain, max_iter) -> tuple[float, int, bool]:
     """(gain, iteration budget, whether the budget was given) of an iterative method."""
-    gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
+    gain = (iterative.DEFAULT_GAIN[method] if gain is None
+            else check_positive(gain, "gain", MAX_GAIN))
     if max_iter is None:
         default = AUTO_MAX_ITER if solver == "auto" else iterative.DEFAULT_MAX_ITER[method]
         return gain, default, False
-    return gain, check_count(max_iter, "max_iter"), True
+    return gain, check_count(max_iter, "max_iter", MAX_ITERATIONS), True
 
 
 def _unreachable(arm: Arm, target, tips, start, best_effort: bool, solver: str, tol: float,

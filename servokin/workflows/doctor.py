@@ -45,6 +45,8 @@ REBOOT_SETTLE_S = 0.5        # a rebooted servo needs this long before it answer
 ROUND_TRIP_READS = 10
 
 SLOWER = Remedy("slower", "move slower")
+ZERO_RETURN_DELAY = Remedy("write_register", "a write of 0 to each one's Return_Delay_Time",
+                           register="Return_Delay_Time", value=0)
 #: the remedies a check's hint may name without a joint of its own
 GENERAL_REMEDIES = (SET_UP, SLOWER, FIND_SERVO, REBOOT, adapters.LIST_PORTS)
 
@@ -207,7 +209,7 @@ class Doctor:
                     f"({error.cause})", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
                          f"them one at a time and run {SET_UP.words}; or a loose or noisy "
-                         "cable"))
+                         "cable", data={"shared_id": True}))
                 continue
             if info is None:
                 missing.append(joint)
@@ -223,7 +225,7 @@ class Doctor:
                     f"{doubt}", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
                          f"them one at a time and run {SET_UP.words}",
-                    data={"found": info_json(info)}))
+                    data={"found": info_json(info), "shared_id": True}))
                 continue
             answering[joint.servo_id] = info
             self.add(Check("answers", True,
@@ -253,6 +255,8 @@ class Doctor:
         else:
             result = search(self.opener, attempts)
         explained: set[tuple[str, int, int]] = set()
+        shared = sorted({c.servo_id for c in self.checks
+                         if c.name == "answers" and c.data.get("shared_id")})
         for joint in missing:
             who = _who(joint.servo_id, joint.joint)
             expected = f"id {joint.servo_id}, {cal.baud} bps ({cal.protocol})"
@@ -290,6 +294,16 @@ class Doctor:
                     hint=f"connect only that servo and run {_set_up(joint.joint).words}",
                     data={**data, "found": info_json(info)},
                     remedies=(_set_up(joint.joint),)))
+            elif shared:
+                # new servos all ship at one id: the missing ones are most likely the others
+                # answering there together, not unpowered
+                hint = (f"several servos answer together at id {', '.join(map(str, shared))}: "
+                        "this one is probably among them; connect them one at a time and run "
+                        f"{_set_up(joint.joint).words}")
+                self.add(Check("answers", False, f"{who} does not answer at {expected}, nor "
+                                                 "at its id at any other rate or protocol",
+                               servo_id=joint.servo_id, joint=joint.joint, hint=hint,
+                               data=data, remedies=(_set_up(joint.joint),)))
             else:
                 hint = ("nothing answers at any rate: is the servo supply switched on and "
                         "connected (an LED blinks on each servo at power-on)? is the adapter "
@@ -475,10 +489,12 @@ class Doctor:
         hint = None
         if delay_s > 0.0001:
             hint = ("set Return_Delay_Time to 0 on every servo to save "
-                    f"{delay_s * 1e3:.1f} ms per read")
+                    f"{delay_s * 1e3:.1f} ms per read (with the torque off: "
+                    f"{ZERO_RETURN_DELAY.words})")
         if fast:
             self.add(Check("round_trip", True, message, servo_id=joint.servo_id,
-                           joint=joint.joint, hint=hint, data=data))
+                           joint=joint.joint, hint=hint, data=data,
+                           remedies=(ZERO_RETURN_DELAY,) if hint else ()))
             return
         self.add(Check("round_trip", False, message + f": slow (more than {allowed * 1e3:.1f} "
                                                       "ms)", servo_id=joint.servo_id,
