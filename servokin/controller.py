@@ -118,8 +118,9 @@ def start_simulated_at_rest(port: str, arm, calibration: Calibration,
 
     One rule for every way in: ``mock://`` gets ``positions`` (ticks by id), an unnamed
     ``sim://`` URL a ``position`` option (its servos that the calibration does not describe
-    stay at their centre tick). A named ``sim://`` bus and ``servokin sim-port`` are shared or
-    in another process: their servos are where they are.
+    stay at their centre tick). A named ``sim://`` bus is shared and ``servokin sim-port``
+    runs in another process (given an arm or a calibration it starts them at rest itself):
+    their servos are where they are.
     """
     options = dict(bus_options)
     text = str(port)

@@ -99,8 +99,10 @@ def with_start_positions(url: str, positions: Mapping[int, tuple[str, int]]) -> 
 
     ``positions`` maps a servo id to ``(model name, ticks)``; a servo of the URL whose id is
     missing there, or whose model is another, starts at its centre tick. The URL is returned
-    unchanged when it gives ``position`` itself, or names a bus (a named bus is shared: its
-    servos are where whoever opened it first put them).
+    unchanged when it gives ``position`` itself, names a bus (a named bus is shared: its
+    servos are where whoever opened it first put them), or has several servos at one id
+    (no arm, but new servos before their setup: they keep the positions that make their
+    replies collide, as real ones do).
 
     Parameters
     ----------
@@ -115,7 +117,7 @@ def with_start_positions(url: str, positions: Mapping[int, tuple[str, int]]) -> 
         The URL to open.
     """
     name, options, _ = parse_url(url)
-    if name is not None or options.positions:
+    if name is not None or options.positions or len(set(options.ids)) < len(options.ids):
         return url
     ticks = []
     for i, servo_id in enumerate(options.ids):
