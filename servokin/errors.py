@@ -66,10 +66,11 @@ class Remedy:
 #: What a remedy can be: find a servo at any id, rate and protocol; reboot a servo to clear
 #: its error; set up a servo (id and rate); check the whole arm; list the serial ports, or
 #: wait for one to appear; search every id; move slower; save the plot as an image; name the
-#: calibration file; choose the solver; write a value to a register of the servo.
+#: calibration file; choose the solver; write a value to a register of the servo; draw the
+#: walk offscreen and save it.
 REMEDY_ACTIONS = ("find_servo", "reboot", "set_up", "check_arm", "list_ports", "wait_for_port",
                   "full_scan", "slower", "save_plot", "choose_calibration", "choose_solver",
-                  "write_register")
+                  "write_register", "walk_offscreen")
 
 
 class ServokinError(Exception):

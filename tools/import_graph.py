@@ -7,7 +7,9 @@ Every ``import`` in the sources counts, also those inside functions (a lazy impo
 dependency). A "package" is a subpackage of servokin (``buses``, ``sim``, ...) or a top-level
 module (``controller``, ``errors``, ...). Exits 1, naming the offence, when:
 
-* the packages, or the modules, import each other in a cycle;
+* the packages import each other in a cycle (any import), or the modules do at import time
+  (an import inside a function or under ``if TYPE_CHECKING`` runs later, or never, so it
+  closes no cycle between modules);
 * an edge is forbidden: ``buses`` -> ``sim``; ``servos`` -> anything but ``errors``;
   ``kinematics`` -> ``servos``, ``buses``, ``sim``, ``calibration``; anything below the user
   interfaces -> ``cli`` or ``tui``;
@@ -48,16 +50,32 @@ def package_of(module: str) -> str:
     return parts[1] if len(parts) > 1 else "servokin"
 
 
+def _import_nodes(tree: ast.Module):
+    """(node, whether it runs at import time) for every import statement."""
+    def visit(node, eager: bool):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.Import, ast.ImportFrom)):
+                yield child, eager
+            elif isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+                yield from visit(child, False)
+            elif isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test):
+                yield from visit(child, False)
+            else:
+                yield from visit(child, eager)
+    yield from visit(tree, True)
+
+
 def imports_of(path: Path, modules: set[str]):
-    """(imported servokin module, names taken from it) for every import in ``path``."""
+    """(imported servokin module, names taken from it, at import time) for every import in
+    ``path``."""
     name = module_name(path)
     is_package = path.name == "__init__.py"
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-    for node in ast.walk(tree):
+    for node, eager in _import_nodes(tree):
         if isinstance(node, ast.Import):
             for alias in node.names:
                 if alias.name.split(".")[0] == "servokin":
-                    yield _known(alias.name, modules), ()
+                    yield _known(alias.name, modules), (), eager
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = name.split(".") if is_package else name.split(".")[:-1]
@@ -71,10 +89,10 @@ def imports_of(path: Path, modules: set[str]):
             # "from . import errors" imports a module, not a name of the package
             submodules = [f"{target}.{n}" for n in names if f"{target}.{n}" in modules]
             for sub in submodules:
-                yield sub, ()
+                yield sub, (), eager
             rest = tuple(n for n in names if f"{target}.{n}" not in modules)
             if rest or not submodules:
-                yield _known(target, modules), rest
+                yield _known(target, modules), rest, eager
 
 
 def _known(target: str, modules: set[str]) -> str:
@@ -83,22 +101,26 @@ def _known(target: str, modules: set[str]) -> str:
     return target
 
 
-def build() -> tuple[dict[str, set[str]], list[str]]:
-    """(module -> imported modules, offences about private names)."""
+def build() -> tuple[dict[str, set[str]], dict[str, set[str]], list[str]]:
+    """(module -> imported modules, the same at import time only, offences about private
+    names)."""
     files = sorted(ROOT.rglob("*.py"))
     modules = {module_name(p) for p in files}
     graph: dict[str, set[str]] = {m: set() for m in modules}
+    eager_graph: dict[str, set[str]] = {m: set() for m in modules}
     private = []
     for path in files:
         source = module_name(path)
-        for target, names in imports_of(path, modules):
+        for target, names, eager in imports_of(path, modules):
             if target != source:
                 graph[source].add(target)
+                if eager:
+                    eager_graph[source].add(target)
             if package_of(target) != package_of(source):
                 for n in names:
                     if n.startswith("_") and not n.startswith("__"):
                         private.append(f"{source} imports the private name {n} from {target}")
-    return graph, private
+    return graph, eager_graph, private
 
 
 def packages(graph: dict[str, set[str]]) -> dict[str, set[str]]:
@@ -144,7 +166,10 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return found
 
 
-def offences(graph: dict[str, set[str]], private: list[str]) -> list[str]:
+def offences(graph: dict[str, set[str]], private: list[str],
+             eager_graph: dict[str, set[str]] | None = None) -> list[str]:
+    """What breaks the rules; ``eager_graph`` (default ``graph``) is what runs at import
+    time, where a cycle between modules counts."""
     out = list(private)
     pkg = packages(graph)
     for source, targets in sorted(pkg.items()):
@@ -159,7 +184,7 @@ def offences(graph: dict[str, set[str]], private: list[str]) -> list[str]:
                            "interfaces")
     for component in cycles(pkg):
         out.append("package cycle: " + " <-> ".join(component))
-    for component in cycles(graph):
+    for component in cycles(graph if eager_graph is None else eager_graph):
         out.append("module cycle: " + " <-> ".join(component))
     return out
 
@@ -168,12 +193,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--modules", action="store_true", help="module edges, not packages")
     args = parser.parse_args(argv)
-    graph, private = build()
+    graph, eager_graph, private = build()
     shown = graph if args.modules else packages(graph)
     width = max(len(n) for n in shown)
     for source in sorted(shown):
         print(f"{source:<{width}} -> {', '.join(sorted(shown[source])) or '(nothing)'}")
-    problems = offences(graph, private)
+    problems = offences(graph, private, eager_graph)
     for problem in problems:
         print(f"FORBIDDEN: {problem}", file=sys.stderr)
     if not problems:

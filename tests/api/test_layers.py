@@ -47,3 +47,11 @@ def test_the_checker_catches_what_it_is_for():
     assert "package cycle: buses <-> sim" in text
     assert "module cycle: servokin.buses.sdk <-> servokin.sim.bus" in text
     assert "private name _x" in text
+
+
+def test_a_cycle_through_a_lazy_import_is_no_module_cycle():
+    tool = _tool()
+    graph = {"servokin.cli.demo": {"servokin.cli.walk"}, "servokin.cli.walk": {"servokin.cli.demo"}}
+    eager = {"servokin.cli.demo": set(), "servokin.cli.walk": {"servokin.cli.demo"}}
+    assert tool.offences(graph, [], eager) == []
+    assert tool.offences(graph, []) == ["module cycle: servokin.cli.demo <-> servokin.cli.walk"]

@@ -58,8 +58,10 @@ def offences(path: Path, commands: set[str], flags: set[str],
     flag = re.compile(r"(?<![\w-])(--[a-z][a-z0-9-]*)")
     found = []
     for line, text in _message_strings(path):
-        if text.strip() in flags:
-            continue    # one option token: an argument list built for a program, not a message
+        if text.strip().rstrip("=") in flags or command.fullmatch(text.strip()):
+            # one option token (an argument list built for a program) or a program's name
+            # (a window title), not a message
+            continue
         named = [m.group(0) for m in command.finditer(text)]
         named += [m.group(1) for m in flag.finditer(text) if m.group(1) in flags]
         if named:
