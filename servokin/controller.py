@@ -29,12 +29,12 @@ import time
 from dataclasses import dataclass, replace
 from typing import Callable, Iterable, Mapping, Sequence
 
-from .buses.interface import Bus
+from .buses.interface import FIND_SERVO, Bus
 from .buses.factory import open_bus
 from .calibration import Calibration
 from .errors import (CommunicationError, ConfigError, HomingOffsetMismatchError,
                      InvalidTargetError, ModelMismatchError, NoReplyError, SafetyError,
-                     ServokinError, UnreachableError)
+                     ServokinError, UnreachableError, UsageError)
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
@@ -84,6 +84,11 @@ class MoveReport:
     arrived: bool = True                       # all joints arrived before the timeout
     tolerance: float | None = None             # what error counted as reached (arm units)
 
+    @property
+    def achieved(self) -> tuple[float, float, float]:
+        """Where the tip is after the move (``achieved_tip``; ``"achieved"`` in the JSON)."""
+        return self.achieved_tip
+
     def to_json(self) -> dict:
         """The ``servokin move --json`` object (fields relied on by scripts)."""
         data = {
@@ -120,6 +125,76 @@ def describe_offsets(mismatches: Mapping[str, tuple[int, int, int]]) -> str:
     """The mismatches in words: "wrist_flex (servo 4) holds 12, the calibration says -1470"."""
     return "; ".join(f"{name} (servo {servo_id}) holds {found}, the calibration says {expected}"
                      for name, (servo_id, expected, found) in mismatches.items())
+
+
+def rest_ticks(arm, calibration: Calibration) -> dict[int, int]:
+    """The arm's rest pose in ticks, ``{servo_id: tick}``, inside the calibrated ranges."""
+    return calibration.bind(arm).angles_to_ticks(arm.rest_deg)[0]
+
+
+def mock_bus_options(arm, calibration: Calibration, port: str = "mock://") -> dict:
+    """The options of the mock bus that simulates ``calibration``'s servos on ``arm``: they
+    start at the arm's rest pose (as far as the range allows), holding the Homing_Offset the
+    calibration names (as if it had calibrated them), with the objects a ``mock://?object=
+    JOINT:VALUE[,...]`` URL puts in the way (VALUE in the joint's own unit; that joint starts
+    open, at the upper end of its range, the object between its jaws)."""
+    import urllib.parse
+
+    calibration = calibration.bind(arm)
+    positions = rest_ticks(arm, calibration)
+    options: dict = {"positions": positions}
+    offsets = {j.servo_id: j.homing_offset for j in calibration.joints
+               if j.homing_offset is not None}
+    if offsets:
+        options["homing_offsets"] = offsets
+    pairs = urllib.parse.parse_qsl(urllib.parse.urlsplit(str(port)).query,
+                                   keep_blank_values=True)
+    for name, value in pairs:
+        if name != "object":
+            continue                     # the mock bus refuses it, naming what it takes
+        objects = options.setdefault("objects", {})   # "object=" alone names none
+        for part in filter(None, (p.strip() for p in value.split(","))):
+            joint_name, _, number = part.rpartition(":")
+            try:
+                joint = calibration.joint(joint_name)
+                ticks = joint.zero_tick + joint.direction * float(number) * joint.ticks_per_deg
+            except (KeyError, ValueError):
+                raise UsageError(f"port {port}: object={part} is not JOINT:VALUE with a joint "
+                                 f"of the arm ({', '.join(calibration.joint_names)}) and a "
+                                 "number") from None
+            objects[joint.servo_id] = ticks
+            positions[joint.servo_id] = joint.angle_to_ticks(joint.angle_range_deg[1]).ticks
+    return options
+
+
+def start_simulated_at_rest(port: str, arm, calibration: Calibration,
+                            bus_options: Mapping) -> tuple[str, dict]:
+    """(port, bus options) under which the simulated servos an opening creates start at the
+    arm's rest pose; any other port, and a position the caller gave, are left as they are.
+
+    One rule for every way in: ``mock://`` gets ``positions`` (ticks by id), an unnamed
+    ``sim://`` URL a ``position`` option (its servos that the calibration does not describe
+    stay at their centre tick). A named ``sim://`` bus is shared and ``servokin sim-port``
+    runs in another process (given an arm or a calibration it starts them at rest itself):
+    their servos are where they are.
+    """
+    options = dict(bus_options)
+    text = str(port)
+    if text.startswith("mock://"):
+        if "sim_bus" not in options:
+            for key, value in mock_bus_options(arm, calibration, text).items():
+                options.setdefault(key, value)
+    elif text.lower().startswith("sim://"):
+        from .sim.options import OptionError
+        from .sim.protocol_sim import with_start_positions
+
+        ticks = rest_ticks(arm, calibration)
+        models = {j.servo_id: j.spec.name for j in calibration.bind(arm).joints}
+        try:
+            port = with_start_positions(text, {i: (models[i], t) for i, t in ticks.items()})
+        except OptionError:
+            pass    # a malformed URL: opening it says what is wrong, as for any other port
+    return port, options
 
 
 def _distance(a: Sequence[float], b: Sequence[float]) -> float:
@@ -215,13 +290,19 @@ class ArmController:
     @classmethod
     def open(cls, port: str, arm, calibration: Calibration, *, retries: int | None = None,
              bus_options: Mapping | None = None, **options) -> "ArmController":
-        """Open the bus the calibration describes on ``port``, and connect."""
+        """Open the bus the calibration describes on ``port``, and connect.
+
+        Simulated servos that this opening creates (``mock://``, an unnamed ``sim://`` URL)
+        start at the arm's rest pose, unless ``bus_options`` give ``positions`` (or the URL
+        gives ``position``): see :func:`start_simulated_at_rest`."""
         calibration = calibration.bind(arm)
-        kwargs = dict(bus_options or {})
+        url, kwargs = start_simulated_at_rest(port, arm, calibration, bus_options or {})
         if retries is not None:
             kwargs["retries"] = retries
-        bus = open_bus(port, calibration.protocol, baud=calibration.baud,
+        bus = open_bus(url, calibration.protocol, baud=calibration.baud,
                        models={j.servo_id: j.model for j in calibration.joints}, **kwargs)
+        # Messages name the port as the caller gave it, not with the start positions added.
+        bus.port = str(port)
         controller = cls(arm, calibration, bus, **options)
         try:
             controller.connect()
@@ -252,8 +333,8 @@ class ArmController:
                     servo_id=joint.servo_id, port=self.bus.port, instruction="ping",
                     cause=f"no reply from the servo of joint {joint.joint}",
                     hint=f"check its power and cable, and that it is at id {joint.servo_id} "
-                         f"and {self.bus.baud} bps (`servokin scan --baud all --protocol all` "
-                         "finds it at any id, rate and protocol)")
+                         f"and {self.bus.baud} bps ({FIND_SERVO.words} finds it at any id, "
+                         "rate and protocol)", remedies=(FIND_SERVO,))
             if info.model_number != joint.spec.model_number:
                 found = info.model or f"an unknown model (number {info.model_number})"
                 raise ModelMismatchError(

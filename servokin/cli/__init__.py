@@ -153,11 +153,12 @@ def _main(argv, terminated: list[int]) -> int:
     try:
         code = args.run(args)
     except ServokinError as error:
+        from .hints import error_text
         from .output import shown
 
         # errors quote what they were given (a file's line, a name, a URL): no control
         # character of it reaches the terminal, and no megabyte of it either
-        print(f"servokin: error: {shown(error, 1000)}", file=sys.stderr)
+        print(f"servokin: error: {shown(error_text(error), 1000)}", file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt:
         if terminated:

@@ -12,6 +12,7 @@ from ..errors import EXIT_HARDWARE, ServokinError, UsageError
 from . import add_command
 from .argtypes import Range, within
 from .argtypes import speed as _speed
+from .hints import error_text
 from .output import emit_json, fmt_angles, fmt_point, left_words, shown
 from .session import open_controller
 
@@ -123,7 +124,7 @@ def run_jog(args) -> int:
         if args.plot:
             plot = _start_plot(controller)
         session = JogSession(controller, step=args.step, solver=args.solver, axes=axes,
-                             plot=plot, tip=args.tip)
+                             plot=plot, tip=args.tip, describe_error=error_text)
     except BaseException:
         try:
             if plot is not None:

@@ -23,6 +23,7 @@ from pathlib import Path
 from ..errors import EXIT_NOT_REACHED, ConfigError, UnreachableError, UsageError
 from . import add_command
 from . import argtypes
+from .hints import error_text
 from .output import QUOTE_LIMIT, _fixed, fmt_point, json_text, shown
 
 FK_EXAMPLE = """\
@@ -194,7 +195,7 @@ def _as_json(result, error, args) -> str:
     if error is not None:
         out["reachable"] = False
         out["nearest"] = list(error.nearest)
-        out["message"] = str(error)
+        out["message"] = error_text(error)
     return json_text(out)
 
 
@@ -205,7 +206,7 @@ def _print_text(arm, result) -> None:
           f"{units} (tolerance {result.tolerance:g})")
     print(f"solver {result.solver}: {result.message}")
     width = max(len(n) for n in result.joint_names)
-    for name, value, revolute in zip(result.joint_names, result.angles_deg, result._revolute):
+    for name, value, revolute in zip(result.joint_names, result.angles_deg, result.revolute):
         unit = "°" if revolute else f" {units}"
         print(f"  {name:<{width}}  {_fixed(value, 3):>9}{unit}")
     print(f"tip at {fmt_point(result.tip_position, 4)} {units}")
@@ -229,7 +230,7 @@ def run_ik(args) -> int:
             print("out of reach: best effort")
         _print_text(arm, result)
     if error is not None:
-        print(f"servokin: error: {error}", file=sys.stderr)
+        print(f"servokin: error: {error_text(error)}", file=sys.stderr)
         return error.exit_code
     return 0 if result.converged else EXIT_NOT_REACHED
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, field, replace
-from typing import Sequence
+from typing import Callable, Sequence
 
 from ..errors import PortError, ServokinError
 
@@ -89,8 +89,10 @@ class Mover:
     tests); only its ``sleep`` is wrapped, for superseding, until :meth:`stop`.
     """
 
-    def __init__(self, controller, *, poll_s: float = POLL_S, health_s: float = HEALTH_S) -> None:
+    def __init__(self, controller, *, poll_s: float = POLL_S, health_s: float = HEALTH_S,
+                 describe_error: Callable[[BaseException], str] = str) -> None:
         self.controller = controller
+        self.describe_error = describe_error
         self.poll_s = float(poll_s)
         self.health_s = float(health_s)
         self._lock = threading.Condition()
@@ -302,5 +304,6 @@ class Mover:
         if not connected:
             # what the servos do now is not known: not "moving", not "arrived"
             changes["move"] = "unknown (port lost)"
-        self._publish(errors=self._view.errors + 1, last_error=str(error), connected=connected,
+        self._publish(errors=self._view.errors + 1, last_error=self.describe_error(error),
+                      connected=connected,
                       **changes)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from servokin.cli.session import _robot_hint
+from servokin.api import _robot_hint
 
 FOUND = [(Path("/x/so101-arm.toml"), Path("/x/so101-arm-sts3215.toml")),
          (Path("/x/koch-arm.toml"), Path("/x/koch-arm-xl430-xl330.toml"))]
