@@ -5,12 +5,12 @@ from __future__ import annotations
 
 from ..errors import EXIT_NOT_REACHED
 from . import add_command
-from .argtypes import positive_type
+from .argtypes import Range, positive_type, within
 from .output import emit_json
 from .session import load_arm_and_calibration, open_controller
 
 _speed = positive_type("speed must be a positive number (the gripper's unit per second)")
-_force = positive_type("--force must be a positive percent of the servo's maximum load")
+_force = within(Range(0.0, 100.0, "percent of the servo's maximum load"), "the force")
 
 
 def register(subparsers, common) -> None:

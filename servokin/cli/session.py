@@ -37,6 +37,7 @@ def mock_options(arm, calibration: Calibration, port: str = "mock://") -> dict:
 
 def open_controller(args: argparse.Namespace, **options):
     """A connected :class:`~servokin.controller.ArmController` for the command-line options."""
+    return api.open_arm(args.port, args.arm, args.calibration, **options)
 
 
 def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibration=None,

@@ -101,7 +101,7 @@ def grip(controller, joint, what: str | float, *, force_pct: float = DEFAULT_FOR
     """Move the gripper ``joint`` to ``what`` (open, close or a value), stopping on an object
     when closing; see the module docstring. The other joints hold their goals."""
     if not (math.isfinite(force_pct) and 0 < force_pct <= 100):
-        raise UsageError(f"--force must be above 0 and at most 100 (percent of the servo's "
+        raise UsageError(f"the force must be above 0 and at most 100 (percent of the servo's "
                          f"maximum load), not {force_pct:g}")
     target = value_for(joint, what)
     index = controller.calibration.joint_names.index(joint.joint)

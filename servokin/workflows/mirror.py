@@ -84,9 +84,9 @@ class Mirror:
                  clock: Callable[[], float] = time.perf_counter,
                  sleep: Callable[[float], object] = time.sleep) -> None:
         if not (math.isfinite(rate_hz) and rate_hz > 0):
-            raise UsageError(f"--rate must be a positive number of Hz, not {rate_hz!r}")
+            raise UsageError(f"the rate must be a positive number of Hz, not {rate_hz!r}")
         if not (math.isfinite(speed_deg_s) and speed_deg_s > 0):
-            raise UsageError(f"--speed must be a positive number, not {speed_deg_s!r}")
+            raise UsageError(f"the speed must be a positive number of degrees per second, not {speed_deg_s!r}")
         self.follower = controller
         self.leader = leader_bus
         self.leader_calibration = leader_calibration

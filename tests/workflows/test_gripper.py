@@ -101,7 +101,7 @@ def test_cli_gripper_holds_the_simulated_object(tmp_path, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["gripper", "shut"], "expected open, close or a number"),
     (["gripper", "close", "--joint", "elbow"], "no joint 'elbow'"),
-    (["gripper", "close", "--force", "150"], "--force must be above 0 and at most 100"),
+    (["gripper", "close", "--force", "150"], "the force must be a positive number of at most 100"),
 ])
 def test_cli_gripper_bad_input(tmp_path, capsys, argv, message):
     arm_file, _, json_file = write_six_arm(tmp_path)
