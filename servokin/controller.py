@@ -11,7 +11,12 @@ every path:
 * Torque is enabled with the goal set to the present position first, so nothing jumps; a
   joint found outside its calibrated range refuses torque instead (moving it back would be
   a jump the user did not ask for).
-* A Cartesian target that cannot be reached moves nothing.
+* Cartesian targets are solved within the joint limits ∩ the calibrated range (the range
+  the servos may really go to), so the answer is a pose the arm can take; a target that
+  needs more moves nothing (:class:`UnreachableError` with the nearest point reachable
+  within that range). ``reached`` means the servos arrived *and*, for a Cartesian target, the
+  tip is within tolerance of it (the arm's tolerance plus what the servos' settle tolerance
+  moves the tip), never only that the servos reached their goals.
 * :meth:`close` (also on Ctrl-C, through ``with``) stops sending, leaves the arm holding
   where it is (torque on, goal = present position) or, when asked, with torque off, and
   closes the port. Nothing is ever written to the arm or calibration files here.
@@ -33,16 +38,18 @@ import time
 from dataclasses import dataclass, replace
 from typing import Callable, Iterable, Mapping, Sequence
 
-from .buses.interface import Bus
+from .buses.interface import FIND_SERVO, Bus
 from .buses.factory import open_bus
 from .buses.ports import find_by_serial_number as ports_by_serial
 from .calibration import Calibration
-from .errors import (CommunicationError, ConfigError, InvalidTargetError, ModelMismatchError,
-                     NoReplyError, PortError, RefusedError, SafetyError, ServoSilentError, ServokinError,
-                     UnreachableError)
+from .errors import (CommunicationError, ConfigError, HomingOffsetMismatchError,
+                     InvalidTargetError, ModelMismatchError, NoReplyError, PortError,
+                     RefusedError, SafetyError, ServoSilentError, ServokinError,
+                     UnreachableError, UsageError)
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
+MIN_SPEED_DEG_S = 0.1           # below, a move across a joint's range takes half an hour
 DEFAULT_RATE_HZ = 50.0          # goal updates per second while moving
 DEFAULT_SETTLE_TICKS = 3        # a joint this close to its goal has arrived
 SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may take
@@ -81,12 +88,20 @@ class MoveReport:
     achieved_ticks: dict[int, int]
     achieved_tip: tuple[float, float, float]
     error: float | None                        # distance from target to achieved tip
-    reached: bool                              # all joints arrived before the timeout
+    reached: bool                              # all joints arrived before the timeout and,
+                                               # with a target, error <= tolerance
     converged: bool                            # the solver converged (True for joint moves)
     solver: str | None = None
     iterations: int | None = None
     duration_s: float = 0.0
     goals_sent: int = 0
+    arrived: bool = True                       # all joints arrived before the timeout
+    tolerance: float | None = None             # what error counted as reached (arm units)
+
+    @property
+    def achieved(self) -> tuple[float, float, float]:
+        """Where the tip is after the move (``achieved_tip``; ``"achieved"`` in the JSON)."""
+        return self.achieved_tip
 
     def to_json(self) -> dict:
         """The ``servokin move --json`` object (fields relied on by scripts)."""
@@ -101,8 +116,99 @@ class MoveReport:
         data.update(reached=self.reached, achieved_deg=list(self.achieved_deg),
                     requested_deg=list(self.requested_deg), clamped=list(self.clamped),
                     solver=self.solver, iterations=self.iterations,
-                    duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent)
+                    duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent,
+                    arrived=self.arrived, tolerance=self.tolerance)
         return data
+
+
+def homing_offset_mismatches(bus: Bus, calibration: Calibration) -> dict[str, tuple[int, int, int]]:
+    """The joints whose servo's Homing_Offset register is not the calibration's
+    ``homing_offset``: ``{joint: (servo_id, expected, found)}``. Joints without a
+    ``homing_offset`` in the calibration are not checked."""
+    found = {}
+    for joint in calibration.joints:
+        if joint.homing_offset is None:
+            continue
+        value = bus.read(joint.servo_id, "Homing_Offset")
+        if value != joint.homing_offset:
+            found[joint.joint] = (joint.servo_id, joint.homing_offset, value)
+    return found
+
+
+def describe_offsets(mismatches: Mapping[str, tuple[int, int, int]]) -> str:
+    """The mismatches in words: "wrist_flex (servo 4) holds 12, the calibration says -1470"."""
+    return "; ".join(f"{name} (servo {servo_id}) holds {found}, the calibration says {expected}"
+                     for name, (servo_id, expected, found) in mismatches.items())
+
+
+def rest_ticks(arm, calibration: Calibration) -> dict[int, int]:
+    """The arm's rest pose in ticks, ``{servo_id: tick}``, inside the calibrated ranges."""
+    return calibration.bind(arm).angles_to_ticks(arm.rest_deg)[0]
+
+
+def mock_bus_options(arm, calibration: Calibration, port: str = "mock://") -> dict:
+    """The options of the mock bus that simulates ``calibration``'s servos on ``arm``: they
+    start at the arm's rest pose (as far as the range allows), holding the Homing_Offset the
+    calibration names (as if it had calibrated them), with the objects a ``mock://?object=
+    JOINT:VALUE[,...]`` URL puts in the way (VALUE in the joint's own unit; that joint starts
+    open, at the upper end of its range, the object between its jaws)."""
+    import urllib.parse
+
+    calibration = calibration.bind(arm)
+    positions = rest_ticks(arm, calibration)
+    options: dict = {"positions": positions}
+    offsets = {j.servo_id: j.homing_offset for j in calibration.joints
+               if j.homing_offset is not None}
+    if offsets:
+        options["homing_offsets"] = offsets
+    pairs = urllib.parse.parse_qsl(urllib.parse.urlsplit(str(port)).query,
+                                   keep_blank_values=True)
+    for name, value in pairs:
+        if name != "object":
+            continue                     # the mock bus refuses it, naming what it takes
+        objects = options.setdefault("objects", {})   # "object=" alone names none
+        for part in filter(None, (p.strip() for p in value.split(","))):
+            joint_name, _, number = part.rpartition(":")
+            try:
+                joint = calibration.joint(joint_name)
+                ticks = joint.zero_tick + joint.direction * float(number) * joint.ticks_per_deg
+            except (KeyError, ValueError):
+                raise UsageError(f"port {port}: object={part} is not JOINT:VALUE with a joint "
+                                 f"of the arm ({', '.join(calibration.joint_names)}) and a "
+                                 "number") from None
+            objects[joint.servo_id] = ticks
+            positions[joint.servo_id] = joint.angle_to_ticks(joint.angle_range_deg[1]).ticks
+    return options
+
+
+def start_simulated_at_rest(port: str, arm, calibration: Calibration,
+                            bus_options: Mapping) -> tuple[str, dict]:
+    """(port, bus options) under which the simulated servos an opening creates start at the
+    arm's rest pose; any other port, and a position the caller gave, are left as they are.
+
+    One rule for every way in: ``mock://`` gets ``positions`` (ticks by id), an unnamed
+    ``sim://`` URL a ``position`` option (its servos that the calibration does not describe
+    stay at their centre tick). A named ``sim://`` bus is shared and ``servokin sim-port``
+    runs in another process (given an arm or a calibration it starts them at rest itself):
+    their servos are where they are.
+    """
+    options = dict(bus_options)
+    text = str(port)
+    if text.startswith("mock://"):
+        if "sim_bus" not in options:
+            for key, value in mock_bus_options(arm, calibration, text).items():
+                options.setdefault(key, value)
+    elif text.lower().startswith("sim://"):
+        from .sim.options import OptionError
+        from .sim.protocol_sim import with_start_positions
+
+        ticks = rest_ticks(arm, calibration)
+        models = {j.servo_id: j.spec.name for j in calibration.bind(arm).joints}
+        try:
+            port = with_start_positions(text, {i: (models[i], t) for i, t in ticks.items()})
+        except OptionError:
+            pass    # a malformed URL: opening it says what is wrong, as for any other port
+    return port, options
 
 
 def _distance(a: Sequence[float], b: Sequence[float]) -> float:
@@ -171,6 +277,51 @@ class ArmController:
         self.torque_on = False
         self._goal_deg: tuple[float, ...] | None = None  # the last goal written
         self._closed = False
+        self._verified: list[int] = []  # ids whose model connect() has confirmed
+
+    @property
+    def commandable_limits_rad(self) -> tuple[tuple[float, float], ...]:
+        """Per joint (arm order), the angles it may be commanded to in radians: its limits ∩
+        its calibrated range. What every solve for this arm must stay inside."""
+        return tuple((math.radians(lo), math.radians(hi))
+                     for lo, hi in (j.angle_range_deg for j in self.calibration.joints))
+
+    def solve(self, target: Sequence[float], **options):
+        """:func:`servokin.kinematics.solve` for this arm within :attr:`commandable_limits_rad`
+        (``options`` as there; ``limits`` is not one of them). An unreachable target raises
+        :class:`UnreachableError` naming the nearest point reachable within that range."""
+        from .kinematics import solve
+
+        limits = self.commandable_limits_rad
+        narrower = any(lo > a + 1e-12 or hi < b - 1e-12
+                       for (lo, hi), (a, b) in zip(limits, self.arm.limits_rad))
+        try:
+            return solve(self.arm, target, limits=limits, **options)
+        except UnreachableError as error:
+            if not narrower:
+                raise
+            raise UnreachableError(
+                error.message.replace(": the nearest reachable point",
+                                      " within the calibrated range: the nearest reachable point",
+                                      1),
+                target=error.target, nearest=error.nearest, distance=error.distance,
+                hint="the calibration allows " + ", ".join(
+                    f"{j.joint} {j.angle_range_deg[0]:.1f}..{j.angle_range_deg[1]:.1f}°"
+                    for j in self.calibration.joints)) from None
+
+    def tip_tolerance(self, angles_deg: Sequence[float], tip: str | None = None) -> float:
+        """How far from a target the tip may end and the move still count as reached, at the
+        pose ``angles_deg``: the arm's tolerance plus how far the tip moves when every joint
+        is off by the settle tolerance and half a tick (first order, from the Jacobian)."""
+        chain = self.arm.chain(tip)
+        q_rad = [math.radians(a) for a in angles_deg]
+        _, jx, jy, jz = chain.tip_and_jacobian(self.arm.chain_pose(q_rad, chain.tip_name))
+        slack = 0.0
+        for k, index in enumerate(chain.indices):
+            joint = self.calibration.joints[index]
+            step_rad = math.radians((self.settle_ticks + 0.5) / joint.ticks_per_deg)
+            slack += math.sqrt(jx[k] ** 2 + jy[k] ** 2 + jz[k] ** 2) * step_rad
+        return self.arm.tolerance + slack
 
     # -- opening -----------------------------------------------------------------------------
 
@@ -179,16 +330,33 @@ class ArmController:
              bus_options: Mapping | None = None, require_healthy: bool = True,
              **options) -> "ArmController":
         """Open the bus the calibration describes on ``port``, and connect (see
-        :meth:`connect` for ``require_healthy``)."""
+        :meth:`connect` for ``require_healthy``).
+
+        Simulated servos that this opening creates (``mock://``, an unnamed ``sim://`` URL)
+        start at the arm's rest pose, unless ``bus_options`` give ``positions`` (or the URL
+        gives ``position``): see :func:`start_simulated_at_rest`."""
         calibration = calibration.bind(arm)
-        kwargs = dict(bus_options or {})
+        url, kwargs = start_simulated_at_rest(port, arm, calibration, bus_options or {})
         if retries is not None:
             kwargs["retries"] = retries
-        bus = open_bus(port, calibration.protocol, baud=calibration.baud,
+        bus = open_bus(url, calibration.protocol, baud=calibration.baud,
                        models={j.servo_id: j.model for j in calibration.joints}, **kwargs)
+        # Messages name the port as the caller gave it, not with the start positions added.
+        bus.port = str(port)
         controller = cls(arm, calibration, bus, **options)
         try:
             controller.connect(require_healthy=require_healthy)
+        except KeyboardInterrupt:
+            # Ctrl-C or SIGTERM while connecting: the servos may hold with torque on from an
+            # earlier command; with torque off asked for, the servos verified so far get it
+            # (never one whose model is not confirmed: its Torque_Enable may be elsewhere).
+            if controller.torque_off_on_exit and bus.is_open and controller._verified:
+                try:
+                    bus.set_torque(tuple(controller._verified), False)
+                except ServokinError:
+                    pass                   # the bus failed too: closing is all that is left
+            bus.close()
+            raise
         except BaseException:
             bus.close()
             raise
@@ -196,13 +364,29 @@ class ArmController:
 
     def connect(self, *, require_healthy: bool = True) -> tuple[float, ...]:
         """Ping every servo of the arm, check its model and (``require_healthy``) its
-        health; returns the present pose in degrees. Without ``require_healthy`` a servo
-        that reports a hardware fault is connected anyway (to turn its torque off)."""
+        health and Homing_Offset; returns the present pose in degrees. Without
+        ``require_healthy`` a servo that reports a hardware fault is connected anyway (to turn
+        its torque off)."""
+        self._verified = []
         for joint in self.calibration.joints:
             self._check_servo(joint)
+            self._verified.append(joint.servo_id)
             if require_healthy:
                 self._patiently("read Hardware_Error_Status",
                                 lambda: self.bus.check_healthy(joint.servo_id))
+        # A servo whose Homing_Offset is not the file's reads every position shifted by the
+        # difference, so the calibrated range would sit somewhere else on the joint: nothing
+        # may be commanded through such a calibration, hence an error rather than a warning.
+        mismatches = homing_offset_mismatches(self.bus, self.calibration) if require_healthy \
+            else {}
+        if mismatches:
+            raise HomingOffsetMismatchError(
+                f"the Homing_Offset of {len(mismatches)} servo(s) on {self.bus.port} is not the "
+                f"calibration's: {describe_offsets(mismatches)}; their positions would mean "
+                "other angles than the file says", mismatches=mismatches,
+                hint="the servos were calibrated again since this file was written, or it is "
+                     "another arm's file: use the file of the last calibration, or calibrate "
+                     "again")
         self.torque_on = all(self._patiently("read Torque_Enable",
                                              lambda: self.bus.read(i, "Torque_Enable")) == 1
                              for i in self.calibration.ids)
@@ -292,16 +476,17 @@ class ArmController:
                 servo_id=joint.servo_id, port=self.bus.port, instruction="ping",
                 cause=f"no reply from the servo of joint {joint.joint}",
                 hint=f"check its power and cable, and that it is at id {joint.servo_id} "
-                     f"and {self.bus.baud} bps (`servokin scan --baud all --protocol all` "
-                     "finds it at any id, rate and protocol)")
+                     f"and {self.bus.baud} bps ({FIND_SERVO.words} finds it at any id, "
+                     "rate and protocol)", remedies=(FIND_SERVO,))
         return info
 
     @staticmethod
     def _check_speed(speed_deg_s) -> float:
         speed = float(speed_deg_s)
-        if not (math.isfinite(speed) and 0 < speed <= MAX_SPEED_DEG_S):
-            raise InvalidTargetError(f"speed must be above 0 and at most {MAX_SPEED_DEG_S:g} "
-                                     f"degrees per second, not {speed_deg_s!r}")
+        if not (math.isfinite(speed) and MIN_SPEED_DEG_S <= speed <= MAX_SPEED_DEG_S):
+            raise InvalidTargetError(f"the speed must be from {MIN_SPEED_DEG_S:g} to "
+                                     f"{MAX_SPEED_DEG_S:g} degrees per second, not "
+                                     f"{speed_deg_s!r}")
         return speed
 
     # -- patience with transient faults ------------------------------------------------------
@@ -603,12 +788,10 @@ class ArmController:
         :class:`UnreachableError` and moves nothing. With ``stream``, every solver iteration
         is sent as a goal (at ``stream_rate_hz``, default the controller's rate), like the
         study's animation of the iterations."""
-        from .kinematics import solve
-
         start = self._start_rad()
         try:
-            result = solve(self.arm, target, tip=tip, start_rad=start, solver=solver,
-                           keep_path=stream, **solve_options)
+            result = self.solve(target, tip=tip, start_rad=start, solver=solver,
+                                keep_path=stream, **solve_options)
         except OverflowError:
             # A finite but enormous target (1e154) overflows the solvers' arithmetic: it is
             # out of reach, and must be one clear error, not a traceback.
@@ -674,37 +857,52 @@ class ArmController:
              timeout_s, target, rate_hz=None, tip=None) -> MoveReport:
         speed = self.speed_deg_s if speed is None else self._check_speed(speed)
         rate = self.rate_hz if rate_hz is None else float(rate_hz)
+        if timeout_s is not None:
+            timeout_s = float(timeout_s)
+            if not (math.isfinite(timeout_s) and timeout_s > 0):
+                raise InvalidTargetError(f"the timeout must be a positive number of seconds, "
+                                         f"not {timeout_s!r}")
         t0 = self.clock()
         self._refuse_if_torque_lost()
         if not self.torque_on:
             self.enable()
-        sent = self._drive(plan, speed, rate, target)
+        # --timeout bounds the whole move: sending the goals as well as waiting for them
+        deadline = None if timeout_s is None else t0 + timeout_s
+        sent, complete = self._drive(plan, speed, rate, target, deadline)
         goal_deg = self._goal_deg
         goal_ticks, _ = self.calibration.angles_to_ticks(goal_deg)
         # The last goal has no later one to supersede it if it was lost: read it back.
-        expired = not self._confirm_goals(goal_ticks) and self._recover_watchdog()
+        # (A move cut short by its timeout has not sent its last goal: nothing to confirm.)
+        expired = complete and not self._confirm_goals(goal_ticks) and self._recover_watchdog()
         planned = self.clock() - t0
-        reached = not expired
-        if wait and not expired:
+        reached = complete and not expired
+        if wait and reached:
             limit = planned + SETTLE_MARGIN_S if timeout_s is None else float(timeout_s)
             reached = self._settle(goal_ticks, t0, limit, target)
-            if not reached:
-                self._raise_reported_faults()
+        if wait and not reached:
+            self._raise_reported_faults()
         achieved_ticks = self.present_ticks()
         achieved_deg = self.calibration.ticks_to_angles(achieved_ticks)
         tip_now = self.tip_at(achieved_deg, tip)
+        arrived = reached
+        error = tolerance = None
+        if target is not None:
+            error = _distance(tip_now, target)
+            tolerance = self.tip_tolerance(achieved_deg, tip)
+            reached = arrived and error <= tolerance
         return MoveReport(
             target=None if target is None else tuple(float(v) for v in target),
             requested_deg=tuple(requested), commanded_deg=goal_deg,
             commanded_ticks=goal_ticks, clamped=tuple(clamped),
             achieved_deg=achieved_deg, achieved_ticks=achieved_ticks, achieved_tip=tip_now,
-            error=None if target is None else _distance(tip_now, target),
-            reached=reached, converged=True, duration_s=self.clock() - t0, goals_sent=sent)
+            error=error, reached=reached, converged=True, duration_s=self.clock() - t0,
+            goals_sent=sent, arrived=arrived, tolerance=tolerance)
 
     def _drive(self, plan: Iterable[tuple[float, ...]], speed: float, rate: float,
-               target) -> int:
+               target, deadline: float | None = None) -> tuple[int, bool]:
         """Send interpolated goals along ``plan`` (joint poses, degrees, already clamped);
-        returns the number of goal packets sent."""
+        returns the number of goal packets sent and whether the whole plan was sent (False:
+        ``deadline`` passed first, and the arm holds the last goal sent)."""
         sent = 0
         period = 1.0 / rate
         max_step = speed * period
@@ -714,6 +912,8 @@ class ArmController:
             delta = [b - a for a, b in zip(start, waypoint)]
             steps = max(1, math.ceil(max(abs(d) for d in delta) / max_step - 1e-9))
             for k in range(1, steps + 1):
+                if deadline is not None and self.clock() > deadline:
+                    return sent, False
                 pose = tuple(a + d * k / steps for a, d in zip(start, delta))
                 goals, _ = self.calibration.angles_to_ticks(pose)
                 self._send_goals(goals)
@@ -732,7 +932,7 @@ class ArmController:
                     # instead of sending the missed goals back to back, which would drive
                     # the joints faster than the speed limit.
                     next_time = self.clock()
-        return sent
+        return sent, True
 
     def _observed_present(self) -> tuple[float, ...] | None:
         """The present pose for the observers (the live plot, the jog's screen) while
@@ -807,6 +1007,24 @@ class ArmController:
         for observer in self.observers:
             observer(sample)
 
+    def step_toward(self, angles_deg: Sequence[float], max_step_deg: float) -> tuple[float, ...]:
+        """One goal on the way to ``angles_deg`` (clamped into each joint's range), no joint
+        more than ``max_step_deg`` from the last goal; written at once, without waiting or
+        reading. For loops that pace themselves (following a leader arm): call it once per
+        cycle with ``max_step_deg`` = speed x period. Returns the goal written (degrees).
+        Torque must be on (:meth:`enable`)."""
+        if not self.torque_on or self._goal_deg is None:
+            raise SafetyError("step_toward needs the torque on and a goal to start from",
+                              hint="enable the torque first")
+        wanted, _ = self._clamp(self._check_angles(angles_deg))
+        step = abs(float(max_step_deg))
+        pose = tuple(last + max(-step, min(step, want - last))
+                     for last, want in zip(self._goal_deg, wanted))
+        goals, _ = self.calibration.angles_to_ticks(pose)
+        self._write_goals(goals)
+        self._goal_deg = pose
+        return pose
+
     # -- stopping ----------------------------------------------------------------------------
 
     def hold(self) -> None:
@@ -831,9 +1049,11 @@ class ArmController:
         self._write_goals(goals)
         return "holding its last goal (its position could not be read)"
 
-    def close(self, *, torque_off: bool | None = None) -> str:
+    def close(self, *, torque_off: bool | None = None, keep_goal: bool = False) -> str:
         """Leave the arm in a defined state and close the port; returns that state in words.
-        Safe to call twice; a bus that already failed is just closed."""
+        With ``keep_goal`` (and torque on), the servos keep the last goal sent instead of
+        holding where they are: a gripper closed on an object keeps pressing it. Safe to call
+        twice; a bus that already failed is just closed."""
         if self._closed:
             return self.left_state
         self._closed = True
@@ -854,6 +1074,8 @@ class ArmController:
                 if torque_off:
                     self.disable()
                     state = "torque off"
+                elif self.torque_on and keep_goal and self._goal_deg is not None:
+                    state = "holding its last goal"
                 elif self.torque_on or self.lost_torque:
                     state = self._hold_for_exit()
                 else:

@@ -31,7 +31,7 @@ from typing import Callable, ClassVar, Iterable, Mapping
 
 from .. import servos
 from ..errors import (BusError, CommunicationError, NoReplyError, PortError, RefusedError,
-                      ServoHardwareError, UsageError)
+                      Remedy, ServoHardwareError, UsageError)
 from .status import ServoInfo, ServoStatus
 
 DEFAULT_RETRIES = 2
@@ -60,10 +60,15 @@ class Refused(Exception):
 
 
 
+#: a reboot over the bus clears a servo's latched hardware error
+REBOOT = Remedy("reboot", "a reboot over the bus")
+#: a scan of every id, rate and protocol finds a servo wherever it is
+FIND_SERVO = Remedy("find_servo", "a full scan")
+
+
 def no_reply_hint(servo_id: int, baud: int) -> str:
     return (f"check that the servo has power, that it is at id {servo_id} and {baud} bps "
-            "(`servokin scan --baud all --protocol all` finds it at any id, rate and protocol), "
-            "and the cable")
+            f"({FIND_SERVO.words} finds it at any id, rate and protocol), and the cable")
 
 
 class Bus(abc.ABC):
@@ -244,7 +249,8 @@ class Bus(abc.ABC):
             raise NoReplyError(servo_id=servo_id, port=self.port, instruction=instruction,
                                cause=causes[0] + tries,
                                hint=no_reply_hint(servo_id, self.baud) if servo_id is not None
-                               else None)
+                               else None,
+                               remedies=(FIND_SERVO,) if servo_id is not None else ())
         raise CommunicationError(servo_id=servo_id, port=self.port, instruction=instruction,
                                  cause="; ".join(dict.fromkeys(causes)) + tries,
                                  hint="a noisy or loose cable, two servos at the same id, or "
@@ -455,9 +461,10 @@ class Bus(abc.ABC):
             raise ServoHardwareError(
                 f"servo {servo_id} on {self.port} reports: {', '.join(words)}",
                 servo_id=servo_id, faults=words,
-                hint=("once the cause is gone, `servokin doctor --fix` reboots it to clear it"
+                hint=(f"once the cause is gone, {REBOOT.words} reboots it to clear it"
                       if self.can_reboot
-                      else "power-cycle the servo once the cause is gone"))
+                      else "power-cycle the servo once the cause is gone"),
+                remedies=(REBOOT,) if self.can_reboot else ())
 
     # -- setting up servos ----------------------------------------------------------------
 
@@ -467,6 +474,18 @@ class Bus(abc.ABC):
 
     def reboot(self, servo_id: int) -> None:
         self._transact(servo_id, "reboot", lambda: self._reboot(servo_id))
+
+    @property
+    def can_factory_reset(self) -> bool:
+        return type(self)._factory_reset is not Bus._factory_reset
+
+    def factory_reset(self, servo_id: int, *, keep_id: bool = True,
+                      keep_baud: bool = True) -> None:
+        """The servo's EEPROM back to its factory values (it reboots), keeping its ID and
+        baud rate unless told otherwise (without them it answers at the factory id and rate,
+        where it may collide with other new servos)."""
+        self._transact(servo_id, "factory reset",
+                       lambda: self._factory_reset(servo_id, keep_id, keep_baud), retries=0)
 
     def change_id(self, servo_id: int, new_id: int) -> None:
         """Give the servo at ``servo_id`` the id ``new_id`` (torque goes off: ID is EEPROM)."""
@@ -527,6 +546,9 @@ class Bus(abc.ABC):
     def _reboot(self, servo_id: int) -> None:
         raise BusError(f"{self.protocol} servos cannot be rebooted over the bus: "
                        "power-cycle them instead")
+
+    def _factory_reset(self, servo_id: int, keep_id: bool, keep_baud: bool) -> None:
+        raise BusError(f"{type(self).__name__} has no factory reset")
 
     def _reg_write(self, servo_id: int, reg: servos.Register, value: int) -> None:
         raise BusError(f"{type(self).__name__} has no Reg Write")

@@ -26,9 +26,13 @@ COMMAND_MODULES = (
     "servokin.cli.kin",
     "servokin.cli.arm",
     "servokin.cli.servos",
+    "servokin.cli.registers",
     "servokin.cli.jog",
     "servokin.cli.calibrate",
+    "servokin.cli.gripper",
+    "servokin.cli.mirror",
     "servokin.cli.poses",
+    "servokin.cli.walk",
     "servokin.cli.plot",
     "servokin.cli.hardware",
     "servokin.cli.simport",
@@ -48,11 +52,13 @@ examples:
   servokin ik 2.0 5.5 2.0 --json      joint angles that put the hand at (2.0, 5.5, 2.0)
   servokin move 2.0 5.5 2.0           move the (simulated) arm's hand there
   servokin jog                        drive the hand with the keyboard
+  servokin walk                       the study's whole figure walks; its hands reach
   servokin ports                      which serial adapter is yours (real hardware)
   servokin --port /dev/ttyUSB0 doctor what is wrong with a real arm's bus
   servokin COMMAND --help             what a command does, with an example
 
-exit codes: 0 ok, 1 goal not reached, 2 bad input, 3 hardware/bus trouble, 130 interrupted"""
+exit codes: 0 ok, 1 goal not reached, 2 bad input, 3 hardware/bus trouble, 130 interrupted,
+143 terminated (SIGTERM)"""
 
 
 def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> None:
@@ -66,7 +72,8 @@ def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> N
     group.add_argument("--arm", metavar="FILE", default=default(DEFAULT_ARM),
                        help=f"arm description (TOML or URDF); default {DEFAULT_ARM}")
     group.add_argument("--calibration", metavar="FILE", default=default(None),
-                       help="calibration file (servo ids, zero ticks, ranges)")
+                       help="calibration file (servo ids, zero ticks, ranges), or a LeRobot "
+                            "calibration file (.json)")
     group.add_argument("--json", action="store_true", default=default(False),
                        help="print machine-readable JSON instead of text")
     group.add_argument("--patience", metavar="S", type=_seconds, default=default(None),
@@ -92,18 +99,30 @@ def _tries(text: str) -> int:
     return positive_int(text)
 
 
+class _Parser(argparse.ArgumentParser):
+    """Bad options are one line, like every other error (no usage dump above it: a value
+    out of range reads the same whether argparse or the command finds it), and end with
+    where to read more."""
+
+    def error(self, message: str):
+        from .output import QUOTE_LIMIT, shown
+
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {shown(message, 4 * QUOTE_LIMIT)} "
+                                  f"(see {self.prog} --help)\n")
+
+
 class _Formatter(argparse.RawDescriptionHelpFormatter):
     def __init__(self, prog: str) -> None:
         super().__init__(prog, max_help_position=32)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="servokin", description=DESCRIPTION, epilog=EPILOG,
-                                     formatter_class=_Formatter)
+    parser = _Parser(prog="servokin", description=DESCRIPTION, epilog=EPILOG,
+                     formatter_class=_Formatter)
     parser.add_argument("--version", action="version", version=f"servokin {__version__}")
     _add_global_options(parser, suppress=False)
 
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     _add_global_options(common, suppress=True)
 
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
@@ -138,7 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _main(argv, terminated)
     except KeyboardInterrupt:  # while building the parser (imports): no traceback either
-        print("servokin: interrupted", file=sys.stderr)
+        print("servokin: terminated (SIGTERM)" if terminated else "servokin: interrupted",
+              file=sys.stderr)
         return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
     finally:
         if previous is not None:
@@ -154,7 +174,12 @@ def _main(argv, terminated: list[int]) -> int:
     try:
         code = args.run(args)
     except ServokinError as error:
-        print(f"servokin: error: {error}", file=sys.stderr)
+        from .hints import error_text
+        from .output import shown
+
+        # errors quote what they were given (a file's line, a name, a URL): no control
+        # character of it reaches the terminal, and no megabyte of it either
+        print(f"servokin: error: {shown(error_text(error), 1000)}", file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt:
         if terminated:

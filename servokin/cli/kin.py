@@ -15,7 +15,6 @@ Exit codes: 0 converged, 1 not converged or out of reach, 2 bad input.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import textwrap
@@ -23,7 +22,9 @@ from pathlib import Path
 
 from ..errors import EXIT_NOT_REACHED, ConfigError, UnreachableError, UsageError
 from . import add_command
-from .output import _fixed, fmt_point
+from . import argtypes
+from .hints import error_text
+from .output import QUOTE_LIMIT, _fixed, fmt_point, json_text, shown
 
 FK_EXAMPLE = """\
 servokin fk 30 0 45
@@ -74,13 +75,15 @@ def register(subparsers, common) -> None:
                     help="target position (three numbers)")
     ik.add_argument("--solver", choices=SOLVERS, default="auto",
                     help="IK method (default auto)")
-    ik.add_argument("--gain", type=float, metavar="G",
-                    help="step gain; for 'jacobian' the study's convergence coefficient "
-                         "(default 0.1 there, 1 elsewhere)")
-    ik.add_argument("--tol", type=float, metavar="T",
-                    help="distance that counts as reached (default: the arm file's tolerance)")
-    ik.add_argument("--max-iter", type=int, metavar="N",
-                    help="iteration budget over all searches (1 = exactly one step)")
+    ik.add_argument("--gain", type=argtypes.gain, metavar="G",
+                    help=f"step gain, {argtypes.gain.range_text}; for 'jacobian' the study's "
+                         "convergence coefficient (default 0.1 there, 1 elsewhere)")
+    ik.add_argument("--tol", type=argtypes.tolerance, metavar="T",
+                    help=f"distance that counts as reached, {argtypes.tolerance.range_text} "
+                         "(default: the arm file's tolerance)")
+    ik.add_argument("--max-iter", type=argtypes.max_iter, metavar="N",
+                    help=f"iteration budget over all searches, {argtypes.max_iter.range_text} "
+                         "(1 = exactly one step)")
     ik.add_argument("--start", nargs="+", type=float, metavar="A",
                     help="start pose in degrees (default: the rest pose)")
     ik.add_argument("--tip", metavar="NAME",
@@ -133,7 +136,7 @@ def run_fk(args) -> int:
                "joints": {n: _vec(p) for n, p in pose.joints.items()},
                "tips": {n: _vec(p) for n, p in pose.tips.items()}, "units": arm.units,
                "outside_limits": outside}
-        print(json.dumps(out))
+        print(json_text(out))
         return 0
     angles = ", ".join(f"{n}={v:g}{'°' if r else ' ' + arm.units}"
                        for n, v, r in zip(arm.joint_names, args.angles, arm.revolute))
@@ -192,8 +195,8 @@ def _as_json(result, error, args) -> str:
     if error is not None:
         out["reachable"] = False
         out["nearest"] = list(error.nearest)
-        out["message"] = str(error)
-    return json.dumps(out)
+        out["message"] = error_text(error)
+    return json_text(out)
 
 
 def _print_text(arm, result) -> None:
@@ -203,7 +206,7 @@ def _print_text(arm, result) -> None:
           f"{units} (tolerance {result.tolerance:g})")
     print(f"solver {result.solver}: {result.message}")
     width = max(len(n) for n in result.joint_names)
-    for name, value, revolute in zip(result.joint_names, result.angles_deg, result._revolute):
+    for name, value, revolute in zip(result.joint_names, result.angles_deg, result.revolute):
         unit = "°" if revolute else f" {units}"
         print(f"  {name:<{width}}  {_fixed(value, 3):>9}{unit}")
     print(f"tip at {fmt_point(result.tip_position, 4)} {units}")
@@ -227,7 +230,7 @@ def run_ik(args) -> int:
             print("out of reach: best effort")
         _print_text(arm, result)
     if error is not None:
-        print(f"servokin: error: {error}", file=sys.stderr)
+        print(f"servokin: error: {error_text(error)}", file=sys.stderr)
         return error.exit_code
     return 0 if result.converged else EXIT_NOT_REACHED
 
@@ -250,7 +253,8 @@ def _read_targets(path: Path) -> list[tuple[float, float, float]]:
         except ValueError:
             values = ()
         if len(values) != 3 or not all(math.isfinite(v) for v in values):
-            raise ConfigError(f"expected 'x,y,z' (three finite numbers), got {line!r}",
+            raise ConfigError(f"expected 'x,y,z' (three finite numbers), got "
+                              f"'{shown(line, QUOTE_LIMIT)}'",
                               path=path, field=f"line {number}")
         targets.append(values)
     if not targets:

@@ -15,10 +15,10 @@ from __future__ import annotations
 import time
 from typing import Callable, Mapping
 
-from ..errors import PortError
+from ..errors import PortError, PortURLError, UsageError
 from .bus import SimBus
 from .servo import Refused as SimRefused
-from .servo import SimServo
+from .servo import SimServo, offset_servo
 from .. import servos as tables
 from ..buses.interface import DEFAULT_BAUD, DEFAULT_RETRIES, Bus, Refused, TransientFault
 from ..buses.status import P2_ALERT_WORDS
@@ -34,12 +34,25 @@ _REFUSAL_WORDS = {
 }
 
 
+def _only_objects(extra: str) -> bool:
+    """Whether a ``mock://`` URL's tail is a query of ``object=...`` items only."""
+    import urllib.parse
+
+    if not extra.startswith("?"):
+        return False
+    items = urllib.parse.parse_qsl(extra[1:], keep_blank_values=True)
+    return bool(items) and all(name == "object" for name, _ in items)
+
+
 class MockBus(Bus):
     """A bus of simulated servos, in memory.
 
     Without ``sim_bus``, one servo is created for each id of ``models`` (default: ids 1, 2, 3
     of the protocol's default model; ``{}``: none), answering at ``sim_baud`` (default: the
-    bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick). Pass
+    bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick), with
+    ``homing_offsets[id]`` in their Homing_Offset register (``positions`` is then what they
+    read, the offset applied), and an object at ``objects[id]`` ticks that the servo cannot
+    pass (see :meth:`SimServo.place_object`). Pass
     ``sim_bus`` to share a simulated bus with a test (to move servos by hand, inject faults,
     or use a manual clock).
     """
@@ -49,7 +62,21 @@ class MockBus(Bus):
                  models: Mapping[int, str | tables.ModelSpec] | None = None,
                  sim_bus: SimBus | None = None, positions: Mapping[int, float] | None = None,
                  sim_baud: int | None = None,
+                 homing_offsets: Mapping[int, int] | None = None,
+                 objects: Mapping[int, float] | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
+        extra = str(port)[len("mock://"):] if str(port).startswith("mock://") else ""
+        if _only_objects(extra) and objects is not None:
+            # mock://?object=JOINT:VALUE: the joints are the calibration's, so the command
+            # line reads it and passes ``objects`` (ticks by servo id)
+            extra = ""
+        if extra:
+            # like sim://, which refuses an option it does not know: "mock://?x=1" was
+            # accepted and the ?x=1 silently ignored
+            raise PortURLError(f"{port}: mock:// takes no name and no options but "
+                               f"object=JOINT:VALUE from the command line (got {extra!r}); "
+                               "sim://NAME?OPTIONS is the simulated bus that does",
+                               port=str(port))
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
         if sim_bus is None:
             wanted = models if models is not None else {
@@ -57,8 +84,13 @@ class MockBus(Bus):
             servos = []
             for servo_id, spec in wanted.items():
                 spec = tables.model(spec) if isinstance(spec, str) else spec
-                servos.append(SimServo(spec, servo_id, baud=sim_baud or baud, clock=clock,
-                                       position=(positions or {}).get(servo_id)))
+                servos.append(offset_servo(
+                    spec, servo_id, baud=sim_baud or baud, clock=clock,
+                    position=(positions or {}).get(servo_id),
+                    homing_offset=(homing_offsets or {}).get(servo_id)))
+            for servo in servos:
+                if servo.id in (objects or {}):
+                    servo.place_object(objects[servo.id])
             sim_bus = SimBus(protocol, servos, host_baud=baud)
         elif sim_bus.protocol != protocol:
             raise ValueError(f"the simulated bus speaks {sim_bus.protocol}, not {protocol}")
@@ -75,10 +107,13 @@ class MockBus(Bus):
     def _close(self) -> None:
         pass
 
-    def _one(self, servo_id: int) -> SimServo:
+    def _check_plugged(self) -> None:
         if self.sim.unplugged:
             raise PortError(f"{self.port} vanished (the simulated adapter was unplugged)",
                             port=self.port, hint="plug it back in and run the command again")
+
+    def _one(self, servo_id: int) -> SimServo:
+        self._check_plugged()
         self.sim.instruction_heard()
         servos = self.sim.listeners(servo_id)
         if not servos:
@@ -117,7 +152,9 @@ class MockBus(Bus):
             raise Refused(_REFUSAL_WORDS[refusal.reason] + detail) from None
 
     def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
-        # A broadcast: servos that are missing or refuse stay silent, as on a real bus.
+        # A broadcast: servos that are missing or refuse stay silent, as on a real bus; an
+        # unplugged adapter cannot send it at all.
+        self._check_plugged()
         self.sim.instruction_heard()
         for servo_id, value in values.items():
             for servo in self.sim.listeners(servo_id):
@@ -151,6 +188,19 @@ class MockBus(Bus):
         if not self.can_reboot:
             super()._reboot(servo_id)
         self._one(servo_id).reboot()
+
+    def _factory_reset(self, servo_id: int, keep_id: bool, keep_baud: bool) -> None:
+        # as the drivers: Protocol 2.0 resets with or without ID and rate, Protocol 1.0
+        # always with them, Feetech has no reset in its SDK
+        if self.protocol == "feetech":
+            super()._factory_reset(servo_id, keep_id, keep_baud)
+        if self.protocol == "dxl1" and (keep_id or keep_baud):
+            raise UsageError("a Protocol 1.0 factory reset also resets the servo's id to 1 "
+                             "and its baud rate: it cannot keep them")
+        if keep_baud and not keep_id:
+            raise UsageError("Protocol 2.0's factory reset can keep the baud rate only "
+                             "together with the id")
+        self._one(servo_id).factory_reset(keep_id=keep_id, keep_baud=keep_baud)
 
     def _last_error_flags(self, servo_id: int) -> int:
         return self._one(servo_id).fault_bits

@@ -12,7 +12,16 @@ one value for all servos or one per servo in the order of ``ids`` (default the c
 servos at one id with different positions give colliding, garbled position reads, as real
 ones do); ``hw-error`` ``ID:KIND`` or ``ID:KIND@N`` (after N
 transactions), comma separated; probabilities 0..1; ``echo`` 0/1; ``latency-ms`` the
-adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer).
+adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer);
+``wire-timing`` 0/1: replies no earlier than the bytes' time on the wire and the servos' Return
+Delay Time allow (see :mod:`servokin.sim.bus`). Its default depends on the port: off for
+``sim://`` (in-process tests stay fast), on for ``servokin sim-port`` (a pty stands in for a
+real adapter); :func:`build_bus` takes the port's default.
+``object`` ``ID:TICK`` pairs: an object the servo's shaft cannot pass at that present position
+(what a gripper closes on; the servo presses against it with a load that grows with its goal
+beyond it); ``homing-offset`` one value for all or ``ID:VALUE`` pairs: the servos' Homing_Offset
+register (as a LeRobot calibration leaves it; ``position`` is then what they read, the offset
+applied).
 """
 
 from __future__ import annotations
@@ -26,7 +35,7 @@ from .faults import FaultConfig, HardwareErrorPlan
 
 OPTION_NAMES = ("protocol", "ids", "model", "baud", "drop", "corrupt", "late", "late-ms",
                 "unplug-after", "seed", "echo", "hw-error", "voltage", "temperature",
-                "latency-ms", "position")
+                "latency-ms", "position", "wire-timing", "object", "homing-offset")
 
 DEFAULT_IDS = (1, 2, 3)
 DEFAULT_BAUD = 1_000_000
@@ -46,7 +55,10 @@ class SimOptions:
     voltages: tuple[tuple[int | None, float], ...] = ()      # (id or None for all, volts)
     temperatures: tuple[tuple[int | None, float], ...] = ()
     positions: tuple[float, ...] = ()                          # empty: every servo at centre
+    objects: tuple[tuple[int, float], ...] = ()                # (id, tick) of an object
+    homing_offsets: tuple[tuple[int | None, float], ...] = ()  # (id or None for all, value)
     faults: FaultConfig = field(default_factory=FaultConfig)
+    wire_timing: bool | None = None                            # None: the port's default
 
     def __post_init__(self) -> None:
         if self.protocol not in tables.PROTOCOLS:
@@ -89,6 +101,20 @@ class SimOptions:
             if plan.kind not in spec.fault_table:
                 raise OptionError(f"hw-error: {spec.name} has no fault {plan.kind!r}; it has "
                                   + ", ".join(spec.fault_table))
+        for servo_id, _ in self.objects:
+            if servo_id not in known:
+                raise OptionError(f"object: no servo at id {servo_id}")
+        for servo_id, value in self.homing_offsets:
+            if servo_id is not None and servo_id not in known:
+                raise OptionError(f"homing-offset: no servo at id {servo_id}")
+            for i, other in enumerate(self.ids):
+                spec = self.spec_for(i)
+                if servo_id in (None, other) and (
+                        "Homing_Offset" not in spec
+                        or not spec.register("Homing_Offset").accepts(int(value))
+                        or value != int(value)):
+                    raise OptionError(f"homing-offset: {value:g} is not a Homing_Offset a "
+                                      f"{spec.name} can hold")
         for name, pairs in (("voltage", self.voltages), ("temperature", self.temperatures)):
             for servo_id, _ in pairs:
                 if servo_id is not None and servo_id not in known:
@@ -170,7 +196,12 @@ def _for_servo(values: tuple, index: int):
     return values[0] if len(values) == 1 else values[index]
 
 
-def parse_number(name: str, text: str, kind=float, minimum: float = 0):
+#: the longest delay (ms) a simulated reply may be given: a latency of 1e308 ms hung a command
+MAX_DELAY_MS = 10_000.0
+
+
+def parse_number(name: str, text: str, kind=float, minimum: float = 0,
+                 maximum: float = math.inf):
     try:
         value = kind(text)
     except ValueError:
@@ -179,6 +210,8 @@ def parse_number(name: str, text: str, kind=float, minimum: float = 0):
         raise OptionError(f"{name}: expected a finite number, not {text!r}")
     if value < minimum:
         raise OptionError(f"{name}: must be at least {minimum}, not {text!r}")
+    if value > maximum:
+        raise OptionError(f"{name}: must be at most {maximum:g}, not {text!r}")
     return value
 
 
@@ -216,8 +249,14 @@ def parse_hw_errors(text: str) -> tuple[HardwareErrorPlan, ...]:
     return tuple(plans)
 
 
+#: What a simulated servo may be given: its voltage and temperature registers are one unsigned
+#: byte (0.1 V and 1 °C units), so a negative or huge value cannot be reported truthfully.
+READING_RANGES = {"voltage": (0.0, 25.5, "V"), "temperature": (0.0, 150.0, "°C")}
+
+
 def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...]:
     pairs: list[tuple[int | None, float]] = []
+    low, high, unit = READING_RANGES.get(name, (-math.inf, math.inf, ""))
     for part in text.split(","):
         part = part.strip()
         if not part:
@@ -231,7 +270,16 @@ def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...
         except ValueError:
             raise OptionError(f"{name}: expected a finite number or ID:NUMBER pairs, "
                               f"not {part!r}") from None
+        if not low <= pairs[-1][1] <= high:
+            raise OptionError(f"{name}: {pairs[-1][1]:g} is outside {low:g} to {high:g} {unit}")
     return tuple(pairs)
+
+
+def parse_objects(text: str) -> tuple[tuple[int, float], ...]:
+    pairs = parse_per_servo("object", text)
+    if any(servo_id is None for servo_id, _ in pairs):
+        raise OptionError(f"object: expected ID:TICK pairs (e.g. 6:2500), not {text!r}")
+    return tuple((int(servo_id), ticks) for servo_id, ticks in pairs)
 
 
 def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") -> SimOptions:
@@ -247,13 +295,13 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         drop=parse_probability("drop", get("drop", "0")),
         corrupt=parse_probability("corrupt", get("corrupt", "0")),
         late=parse_probability("late", get("late", "0")),
-        late_ms=parse_number("late-ms", get("late-ms", "50")),
+        late_ms=parse_number("late-ms", get("late-ms", "50"), maximum=MAX_DELAY_MS),
         unplug_after=(parse_number("unplug-after", get("unplug-after"), int)
                       if get("unplug-after") not in (None, "") else None),
         echo=parse_flag("echo", get("echo", "0")),
         hw_errors=parse_hw_errors(get("hw-error", "")),
         seed=parse_number("seed", get("seed"), int) if get("seed") not in (None, "") else None,
-        latency_ms=parse_number("latency-ms", get("latency-ms", "0")),
+        latency_ms=parse_number("latency-ms", get("latency-ms", "0"), maximum=MAX_DELAY_MS),
     )
     return SimOptions(
         protocol=protocol.strip().lower(),
@@ -263,27 +311,58 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         voltages=parse_per_servo("voltage", get("voltage", "")),
         temperatures=parse_per_servo("temperature", get("temperature", "")),
         positions=parse_positions(get("position", "")),
+        objects=parse_objects(get("object", "")),
+        homing_offsets=parse_per_servo("homing-offset", get("homing-offset", "")),
         faults=faults,
+        wire_timing=(parse_flag("wire-timing", get("wire-timing"))
+                     if get("wire-timing") is not None else None),
     )
 
 
-def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
-    """A fresh :class:`~servokin.sim.bus.SimBus` as the options say."""
-    from .bus import SimBus
-    from .servo import SimServo
+#: how far apart (ticks) servos that share an id start, when no position is given
+DUPLICATE_OFFSET_TICKS = 7
 
+
+def build_bus(options: SimOptions, *, clock=None, name: str | None = None,
+              wire_timing: bool = False, servo_class=None):
+    """A fresh :class:`~servokin.sim.bus.SimBus` as the options say; ``wire_timing`` is the
+    port's default, used when the options do not say; ``servo_class`` a
+    :class:`~servokin.sim.servo.SimServo` subclass for the servos (e.g. one that records)."""
+    from .bus import SimBus
+    from .servo import SimServo, offset_servo
+
+    servo_class = servo_class or SimServo
     extra = {} if clock is None else {"clock": clock}
     servos = []
     for i, servo_id in enumerate(options.ids):
         spec = options.spec_for(i)
         baud = options.baud_for(i)
-        servo = SimServo(spec, servo_id, baud=None if baud == FACTORY else int(baud),
-                         position=options.position_for(i), **extra)
+        position = options.position_for(i)
+        earlier = options.ids[:i].count(servo_id)
+        if position is None and earlier:
+            # Real servos sharing an id never rest at exactly the same tick (each sits where
+            # its horn was left, and the ADC is not that exact): without a position given,
+            # the 2nd, 3rd ... servo at an id sits a few ticks off centre, so that reading
+            # their positions collides on the wire as it does on a real bus.
+            position = spec.positions // 2 + DUPLICATE_OFFSET_TICKS * earlier
+        offset = None
+        for target, value in options.homing_offsets:
+            if target in (None, servo_id):
+                offset = int(value)
+        servo = offset_servo(spec, servo_id, baud=None if baud == FACTORY else int(baud),
+                             position=position, homing_offset=offset,
+                             servo_class=servo_class, **extra)
         for target, volts in options.voltages:
             if target in (None, servo_id):
                 servo.set_voltage(volts)
         for target, celsius in options.temperatures:
             if target in (None, servo_id):
                 servo.set_temperature(celsius)
+        for target, ticks in options.objects:
+            if target == servo_id:
+                servo.place_object(ticks)
         servos.append(servo)
-    return SimBus(options.protocol, servos, faults=options.faults, name=name)
+    if options.wire_timing is not None:
+        wire_timing = options.wire_timing
+    return SimBus(options.protocol, servos, faults=options.faults, name=name,
+                  wire_timing=wire_timing)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, field, replace
-from typing import Sequence
+from typing import Callable, Sequence
 
 from ..errors import PortError, ServokinError
 
@@ -64,6 +64,9 @@ class BusView:
 
     @property
     def torque_words(self) -> str:
+        if not self.connected:
+            # the servos keep whatever torque they had; nothing here can tell which
+            return "torque unknown"
         if self.torque_by_id is None:
             return "torque on" if self.torque_on else "torque off"
         on = [i for i, t in sorted(self.torque_by_id.items()) if t]
@@ -88,8 +91,10 @@ class Mover:
     tests); only its ``sleep`` is wrapped, for superseding, until :meth:`stop`.
     """
 
-    def __init__(self, controller, *, poll_s: float = POLL_S, health_s: float = HEALTH_S) -> None:
+    def __init__(self, controller, *, poll_s: float = POLL_S, health_s: float = HEALTH_S,
+                 describe_error: Callable[[BaseException], str] = str) -> None:
         self.controller = controller
+        self.describe_error = describe_error
         self.poll_s = float(poll_s)
         self.health_s = float(health_s)
         self._lock = threading.Condition()
@@ -307,7 +312,11 @@ class Mover:
             # the adapter vanished: look for it between polls until it is back (or q)
             changes["move"] = ADAPTER_GONE
             self._next_poll = time.monotonic() + RECONNECT_S
-        self._publish(errors=self._view.errors + 1, last_error=str(error), connected=connected,
+        elif not connected:
+            # what the servos do now is not known: not "moving", not "arrived"
+            changes["move"] = "unknown (port lost)"
+        self._publish(errors=self._view.errors + 1, last_error=self.describe_error(error),
+                      connected=connected,
                       **changes)
 
     def _try_reconnect(self) -> None:

@@ -13,7 +13,10 @@ ones to pass):
 6. ``hardware_error``: the servo's hardware error bits, in words, with what to do; a reboot
    clears them where the protocol has one (Protocol 2.0), with ``fix=True`` or when
    ``confirm`` says yes;
-7. ``round_trip``: the time a read takes, against what the wire and the servo's return delay
+7. ``homing_offset``: for a calibration that records each servo's Homing_Offset (a LeRobot
+   file, or one converted from it), the register holds that value: otherwise every position
+   reads shifted and the file's ranges and angles are wrong for this arm;
+8. ``round_trip``: the time a read takes, against what the wire and the servo's return delay
    need at this rate; slow reads point at the adapter's USB latency timer.
 
 Each check gives a :class:`Check` (name, ok, message, hint and the measured values).
@@ -28,10 +31,11 @@ from typing import Callable, Sequence
 
 from . import adapters
 from .. import servos
-from ..buses.interface import Bus
+from ..buses.interface import FIND_SERVO, REBOOT, Bus
 from ..buses.status import ServoInfo
 from ..calibration import Calibration
-from ..errors import CommunicationError, PortError, ServokinError
+from ..errors import CommunicationError, PortError, Remedy, ServokinError
+from .setup import SET_UP
 from .probe import (FACTORY_ID, BusOpener, bauds_for, describe, info_json, plan, protocol_order,
                     search, second_servo, total_pings)
 
@@ -43,9 +47,15 @@ VOLTAGE_MARGIN = 0.05        # within 5 % of a limit: worth a note
 REBOOT_SETTLE_S = 0.5        # a rebooted servo needs this long before it answers again
 ROUND_TRIP_READS = 10
 
+SLOWER = Remedy("slower", "move slower")
+ZERO_RETURN_DELAY = Remedy("write_register", "a write of 0 to each one's Return_Delay_Time",
+                           register="Return_Delay_Time", value=0)
+#: the remedies a check's hint may name without a joint of its own
+GENERAL_REMEDIES = (SET_UP, SLOWER, FIND_SERVO, REBOOT, adapters.LIST_PORTS)
+
 FAULT_HINTS = {
     "overload": "the joint was blocked or carried too much: free it, make sure the arm presses "
-                "against nothing, and move slower (--speed)",
+                f"against nothing, and {SLOWER.words}",
     "overheating": "let the servo cool down; it works too hard (a heavy load, a stiff joint, "
                    "holding a pose for long)",
     "voltage": "the supply voltage is outside the servo's range: see the voltage check",
@@ -75,12 +85,17 @@ class Check:
     servo_id: int | None = None
     joint: str | None = None
     data: dict = field(default_factory=dict)
+    remedies: tuple[Remedy, ...] = ()     # what the hint suggests servokin could do
 
     def to_json(self) -> dict:
         out = {"name": self.name, "ok": self.ok, "message": self.message, "hint": self.hint,
                "id": self.servo_id, "joint": self.joint}
         out.update(self.data)
         return out
+
+
+def _set_up(joint: str) -> Remedy:
+    return Remedy("set_up", f"the setup of joint {joint}", joint=joint)
 
 
 def _who(servo_id: int, joint: str) -> str:
@@ -144,6 +159,9 @@ class Doctor:
         self.checks: list[Check] = []
 
     def add(self, check: Check) -> Check:
+        if check.hint:
+            check.remedies += tuple(r for r in GENERAL_REMEDIES
+                                    if r.words in check.hint and r not in check.remedies)
         self.checks.append(check)
         return check
 
@@ -193,8 +211,8 @@ class Doctor:
                     f"{_who(joint.servo_id, joint.joint)} answers with garbled replies "
                     f"({error.cause})", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
-                         "them one at a time and run `servokin setup`; or a loose or noisy "
-                         "cable"))
+                         f"them one at a time and run {SET_UP.words}; or a loose or noisy "
+                         "cable", data={"shared_id": True}))
                 continue
             if info is None:
                 missing.append(joint)
@@ -209,8 +227,8 @@ class Doctor:
                     f"more than one servo answers at id {joint.servo_id} ({joint.joint}): "
                     f"{doubt}", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
-                         "them one at a time and run `servokin setup`",
-                    data={"found": info_json(info)}))
+                         f"them one at a time and run {SET_UP.words}",
+                    data={"found": info_json(info), "shared_id": True}))
                 continue
             answering[joint.servo_id] = info
             self.add(Check("answers", True,
@@ -240,6 +258,8 @@ class Doctor:
         else:
             result = search(self.opener, attempts)
         explained: set[tuple[str, int, int]] = set()
+        shared = sorted({c.servo_id for c in self.checks
+                         if c.name == "answers" and c.data.get("shared_id")})
         for joint in missing:
             who = _who(joint.servo_id, joint.joint)
             expected = f"id {joint.servo_id}, {cal.baud} bps ({cal.protocol})"
@@ -257,13 +277,14 @@ class Doctor:
                     "answers", False,
                     f"{who} does not answer at {expected}; it answers {what}: "
                     f"{describe(info)}", servo_id=joint.servo_id, joint=joint.joint,
-                    hint=(f"run `servokin setup --joint {joint.joint}` to give it the "
+                    hint=(f"run {_set_up(joint.joint).words} to give it the "
                           f"calibrated rate, or set baud = {info.baud} in the calibration"
                           if info.protocol == cal.protocol else
                           "this servo speaks another protocol than the calibration says: "
                           "fix `protocol` in the calibration, or switch the servo's protocol "
                           "with its vendor's tool"),
-                    data={**data, "found": info_json(info)}))
+                    data={**data, "found": info_json(info)},
+                    remedies=(_set_up(joint.joint),)))
             elif new:
                 info = new[0]
                 explained.add((info.protocol, info.baud, info.servo_id))
@@ -273,8 +294,19 @@ class Doctor:
                     f"{FACTORY_ID}, {info.baud} bps ({describe(info)}), where new servos sit: "
                     "probably this one, not set up yet", servo_id=joint.servo_id,
                     joint=joint.joint,
-                    hint=f"connect only that servo and run `servokin setup --joint "
-                         f"{joint.joint}`", data={**data, "found": info_json(info)}))
+                    hint=f"connect only that servo and run {_set_up(joint.joint).words}",
+                    data={**data, "found": info_json(info)},
+                    remedies=(_set_up(joint.joint),)))
+            elif shared:
+                # new servos all ship at one id: the missing ones are most likely the others
+                # answering there together, not unpowered
+                hint = (f"several servos answer together at id {', '.join(map(str, shared))}: "
+                        "this one is probably among them; connect them one at a time and run "
+                        f"{_set_up(joint.joint).words}")
+                self.add(Check("answers", False, f"{who} does not answer at {expected}, nor "
+                                                 "at its id at any other rate or protocol",
+                               servo_id=joint.servo_id, joint=joint.joint, hint=hint,
+                               data=data, remedies=(_set_up(joint.joint),)))
             else:
                 hint = ("nothing answers at any rate: is the servo supply switched on and "
                         "connected (an LED blinks on each servo at power-on)? is the adapter "
@@ -282,7 +314,7 @@ class Doctor:
                         if everyone_missing else
                         "check its cable (each servo passes the bus on to the next: a loose "
                         "plug cuts off every servo behind it) and its power; a servo at an "
-                        "unusual id is found with `servokin scan --baud all --protocol all`")
+                        f"unusual id is found with {FIND_SERVO.words}")
                 self.add(Check("answers", False, f"{who} does not answer at {expected}, nor "
                                                  "at its id at any other rate or protocol",
                                servo_id=joint.servo_id, joint=joint.joint, hint=hint,
@@ -374,6 +406,31 @@ class Doctor:
                                f"{who}: {celsius:.0f} °C, limit {limit:.0f} °C{warm}",
                                servo_id=joint.servo_id, joint=joint.joint, data=data))
 
+    # -- 7. homing offsets ---------------------------------------------------------------
+
+    def check_homing_offsets(self, bus: Bus, usable) -> None:
+        for joint, spec in usable:
+            if joint.homing_offset is None or "Homing_Offset" not in spec:
+                continue
+            who = _who(joint.servo_id, joint.joint)
+            found = bus.read(joint.servo_id, "Homing_Offset")
+            data = {"homing_offset": found, "expected": joint.homing_offset}
+            if found == joint.homing_offset:
+                self.add(Check("homing_offset", True, f"{who}: Homing_Offset {found}, as the "
+                                                      "calibration says",
+                               servo_id=joint.servo_id, joint=joint.joint, data=data))
+                continue
+            shift = found - joint.homing_offset
+            self.add(Check(
+                "homing_offset", False,
+                f"{who}: Homing_Offset {found}, but the calibration says {joint.homing_offset}: "
+                f"its positions read {abs(shift)} ticks "
+                f"({abs(shift) / joint.spec.ticks_per_rev * 360:.1f}°) away from what the file "
+                "means", servo_id=joint.servo_id, joint=joint.joint, data=data,
+                hint="the servo was calibrated again since this file was written (LeRobot "
+                     "writes the offset when it calibrates), or the file is another arm's: use "
+                     "the file of the last calibration, or calibrate again"))
+
     # -- 6. hardware errors ----------------------------------------------------------------
 
     def check_errors(self, bus: Bus, usable) -> None:
@@ -402,7 +459,7 @@ class Doctor:
             if not wanted:
                 self.add(Check("hardware_error", False, f"{who} reports: {words}",
                                servo_id=joint.servo_id, joint=joint.joint, data=data,
-                               hint=f"{advice}; then reboot it: `servokin doctor --fix` "
+                               hint=f"{advice}; then reboot it: {REBOOT.words} "
                                     "(its torque goes off)"))
                 continue
             bus.reboot(joint.servo_id)
@@ -438,21 +495,27 @@ class Doctor:
             bus.read(joint.servo_id, "Present_Position")
             times.append(self.timer() - start)
         measured = statistics.median(times)
+        # Judged by the fastest read: an adapter whose latency timer holds every reply shows in
+        # every read, the fastest included, while the computer's own scheduling (a busy machine)
+        # only ever adds time, so the median alone would blame the adapter for the computer.
+        fastest = min(times)
         delay_s = 0.0
         if "Return_Delay_Time" in spec:
             delay_s = spec.register("Return_Delay_Time").to_physical(
                 bus.read(joint.servo_id, "Return_Delay_Time")) / 1e6
-        fast, expected, allowed = judge_round_trip(measured, bus.protocol, reg.size, bus.baud,
+        fast, expected, allowed = judge_round_trip(fastest, bus.protocol, reg.size, bus.baud,
                                                    delay_s)
         wire = wire_time_s(bus.protocol, reg.size, bus.baud)
-        data = {"read_ms": round(measured * 1e3, 3), "wire_ms": round(wire * 1e3, 3),
+        data = {"read_ms": round(measured * 1e3, 3), "fastest_ms": round(fastest * 1e3, 3),
+                "wire_ms": round(wire * 1e3, 3),
                 "return_delay_ms": round(delay_s * 1e3, 3),
                 "allowed_ms": round(allowed * 1e3, 3), "reads": self.reads}
         parts = [f"the wire needs {wire * 1e3:.2f} ms at {bus.baud} bps"]
         if delay_s:
             parts.append(f"the servo waits {delay_s * 1e3:.2f} ms before replying "
                          "(Return_Delay_Time)")
-        message = (f"a read takes {measured * 1e3:.2f} ms (median of {self.reads}); "
+        message = (f"a read takes {measured * 1e3:.2f} ms (median of {self.reads}, fastest "
+                   f"{fastest * 1e3:.2f} ms); "
                    + ", ".join(parts))
         label = self.opener.label
         if measured < wire and ("://" in label):
@@ -460,10 +523,12 @@ class Doctor:
         hint = None
         if delay_s > 0.0001:
             hint = ("set Return_Delay_Time to 0 on every servo to save "
-                    f"{delay_s * 1e3:.1f} ms per read")
+                    f"{delay_s * 1e3:.1f} ms per read (with the torque off: "
+                    f"{ZERO_RETURN_DELAY.words})")
         if fast:
             self.add(Check("round_trip", True, message, servo_id=joint.servo_id,
-                           joint=joint.joint, hint=hint, data=data))
+                           joint=joint.joint, hint=hint, data=data,
+                           remedies=(ZERO_RETURN_DELAY,) if hint else ()))
             return
         self.add(Check("round_trip", False, message + f": slow (more than {allowed * 1e3:.1f} "
                                                       "ms)", servo_id=joint.servo_id,
@@ -479,8 +544,8 @@ class Doctor:
         guess = " (16 ms is the usual default)" if measured_s > 0.008 else ""
         return ("the USB adapter holds each reply back: its latency timer is most likely "
                 f"high{guess}. On an FTDI adapter (U2D2) on Linux: `echo 1 | sudo tee "
-                "/sys/bus/usb-serial/devices/ttyUSB0/latency_timer` (`servokin ports` shows "
-                "the value and a udev rule that keeps it); on Windows: Device Manager, the "
+                f"/sys/bus/usb-serial/devices/ttyUSB0/latency_timer` ({adapters.LIST_PORTS.words} "
+                "shows the value and a udev rule that keeps it); on Windows: Device Manager, the "
                 "port, Port Settings, Advanced, Latency Timer = 1")
 
     # -- all of it ---------------------------------------------------------------------------
@@ -499,11 +564,12 @@ class Doctor:
             self.check_voltage(bus, usable)
             self.check_temperature(bus, usable)
             self.check_errors(bus, usable)
+            self.check_homing_offsets(bus, usable)
             self.check_round_trip(bus, usable)
         except ServokinError as error:
             # a check that cannot finish (the adapter unplugged half-way) is itself a finding
             self.add(Check("bus", False, f"the checks stopped: {error.message}",
-                           hint=error.hint))
+                           hint=error.hint, remedies=error.remedies))
         finally:
             bus.close()
         return self.checks
