@@ -264,10 +264,12 @@ def shipped_arm_for_joints(names, source: Path | None = None) -> tuple[Path, Pat
     if not found:
         raise ConfigError("no shipped arm has the joints " + ", ".join(names),
                           hint=CHOOSE_ARM.words, remedies=(CHOOSE_ARM,))
+    choose = Remedy("choose_arm", "name the arm file, one of "
+                    + ", ".join(arm.name for arm, _ in found),
+                    choices=tuple(arm.name for arm, _ in found))
     raise ConfigError("several shipped calibrations have the joints " + ", ".join(names) + ": "
                       + ", ".join(cal.name for _, cal in found),
-                      hint=CHOOSE_ARM.words + " (" + ", ".join(arm.name for arm, _ in found)
-                      + ")", remedies=(CHOOSE_ARM,))
+                      hint=choose.words, remedies=(choose,))
 
 
 def _arm_named_by(calibration: Calibration, cal_file: Path | None):

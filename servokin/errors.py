@@ -48,7 +48,7 @@ class Remedy:
     ``action`` is one of :data:`REMEDY_ACTIONS`; ``words`` is how the hint says it (a
     phrase of the hint, which the command line replaces with the command that does it);
     ``joint`` and ``servo_id`` name what it concerns, ``register`` and ``value`` what to
-    write there.
+    write there, ``choices`` what there is to choose among (file names).
     """
 
     action: str
@@ -57,6 +57,7 @@ class Remedy:
     servo_id: int | None = None
     register: str | None = None
     value: int | None = None
+    choices: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.action not in REMEDY_ACTIONS:

@@ -55,10 +55,7 @@ def run_cli(capsys, argv, *, monkeypatch=None, stdin=None) -> tuple[int, str, st
     (needs ``monkeypatch``), that text is what the command reads from standard input."""
     if stdin is not None:
         monkeypatch.setattr(sys, "stdin", io.StringIO(stdin))
-    try:
-        code = main(list(argv))
-    except SystemExit as stop:      # argparse refuses an option value before main returns
-        code = stop.code
+    code = main(list(argv))
     out, err = capsys.readouterr()
     return code, out, err
 

@@ -30,7 +30,8 @@ COMMANDS: dict[str, Callable[[Remedy], str]] = {
     "slower": lambda r: f"{r.words} (--speed)",
     "save_plot": lambda r: "write the plot to an image instead with --save-plot FILE.png",
     "choose_calibration": lambda r: "give one with --calibration FILE",
-    "choose_arm": lambda r: "give the arm with --arm FILE",
+    "choose_arm": lambda r: "give the arm with " + (" or ".join(f"--arm {c}" for c in r.choices)
+                                                     or "--arm FILE"),
     "choose_solver": lambda r: "--solver auto",
     "walk_offscreen": lambda r: "run it offscreen with --frames N --save-plot FILE.png",
     "write_register": lambda r: (f"`servokin write {r.servo_id if r.servo_id is not None else 'ID'}"

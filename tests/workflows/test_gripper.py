@@ -105,8 +105,11 @@ def test_cli_gripper_holds_the_simulated_object(tmp_path, capsys):
 ])
 def test_cli_gripper_bad_input(tmp_path, capsys, argv, message):
     arm_file, _, json_file = write_six_arm(tmp_path)
-    code, out, err = run_cli(capsys, ["--arm", str(arm_file), "--calibration", str(json_file),
-                                      *argv])
+    try:
+        code, out, err = run_cli(capsys, ["--arm", str(arm_file), "--calibration",
+                                          str(json_file), *argv])
+    except SystemExit as stop:              # refused by the parser
+        code, err = stop.code, capsys.readouterr().err
     assert code == 2
     assert message in err
 
