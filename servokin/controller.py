@@ -521,8 +521,8 @@ class ArmController:
                         silent_s=silent_s, tries=tries, since=wall_start,
                         servo_id=error.servo_id, port=self.bus.port, instruction=what,
                         cause=error.cause,
-                        hint=error.hint or "a noisy or loose cable, or the servo lost power"
-                    ) from None
+                        hint=error.hint or "a noisy or loose cable, or the servo lost power",
+                        remedies=getattr(error, "remedies", ())) from None
                 self.faults_absorbed += 1
                 # one control period (less when the patience ends sooner), at least 1 ms
                 self.sleep(max(0.001, min(1.0 / self.rate_hz,

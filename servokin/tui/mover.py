@@ -28,7 +28,7 @@ POLL_S = 0.1        # present pose read between moves (10 Hz)
 HEALTH_S = 1.0      # hardware-error flags read between moves
 JOIN_S = 5.0        # how long stop() waits for a move's last bus transaction
 RECONNECT_S = 0.5   # while the adapter is gone: how often to look for it
-ADAPTER_GONE = "adapter gone, waiting"
+ADAPTER_GONE = "unknown (port lost): adapter gone, waiting"
 
 
 class Superseded(Exception):

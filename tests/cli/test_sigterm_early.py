@@ -32,7 +32,7 @@ def test_sigterm_while_connecting_still_turns_the_torque_off(monkeypatch, capsys
     bus = open_bus(port, "dxl2")
     assert [bus.read(i, "Torque_Enable") for i in (1, 2, 3)] == [1, 1, 1]
     bus.close()
-    monkeypatch.setattr(ArmController, "present_deg", _sigterm_here)   # the end of connect()
+    monkeypatch.setattr(ArmController, "present_ticks", _sigterm_here)   # the end of connect()
     assert main(["--port", port, "move", "2", "5.5", "2", "--torque-off"]) == 143
     assert "terminated" in capsys.readouterr().err
     bus = open_bus(port, "dxl2")
