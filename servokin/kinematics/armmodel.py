@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidTargetError, KinematicsError
-from . import nearest
+from . import nearest, pose
 from .analytic import ClosedForm
 from .chain import BASE_FRAME, Chain, joint_frame, point_in_frame
 from .checks import check_angles, check_point, check_vector
@@ -88,6 +88,7 @@ class Arm:
         self._closed: dict[str, ClosedForm | None] = {}
         self._workspaces: dict[str, Workspace] = {}
         self._parts: dict[str, tuple[Chain, ClosedForm | None]] = {}
+        self._pose_closed: dict = {}       # tip: pose.YawPlanarRoll or None, when first asked
         # Tips without a chain of their own: why not (fixed to the base, behind a mimic joint).
         self._no_chain: dict[str, str] = {}
         for tip in spec.tips:
@@ -168,6 +169,14 @@ class Arm:
         """(chain, closed form or None) of a tip, in one look-up (the solver's hot path)."""
         parts = self._parts.get(tip)
         return parts if parts is not None else self._parts[self._tip_name(tip)]
+
+    def pose_closed_form(self, tip: str):
+        """The closed form for pose goals of a tip's chain (see
+        :class:`~servokin.kinematics.pose.YawPlanarRoll`), or None when its geometry has none."""
+        name = self._tip_name(tip)
+        if name not in self._pose_closed:
+            self._pose_closed[name] = pose.YawPlanarRoll.for_chain(self._chains[name])
+        return self._pose_closed[name]
 
     def workspace(self, tip: str | None = None) -> Workspace:
         return self._workspaces[self._tip_name(tip)]

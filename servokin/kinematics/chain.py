@@ -124,6 +124,25 @@ def _halton(index: int, base: int) -> float:
 BASE_FRAME = IDENTITY + (0.0, 0.0, 0.0)
 
 
+def _tool_axis(tip: Tip) -> tuple[float, float, float] | None:
+    if tip.tool_axis is None:
+        return None
+    r = tip.rotation
+    x, y, z = tip.tool_axis
+    return (r[0] * x + r[1] * y + r[2] * z, r[3] * x + r[4] * y + r[5] * z,
+            r[6] * x + r[7] * y + r[8] * z)
+
+
+def _axis_point(joints, tip: Tip) -> tuple:
+    """(tool axis in the last joint's frame, the compiled point one unit along it) or Nones."""
+    axis = _tool_axis(tip)
+    if axis is None:
+        return None, None
+    ox, oy, oz = tip.origin
+    compiled, _ = compile_chain(joints, (ox + axis[0], oy + axis[1], oz + axis[2]))
+    return axis, compiled["tip_position"]
+
+
 def joint_frame(parent_frame: tuple, joint: Joint, q: float) -> tuple:
     """The frame (r00..r22, px, py, pz) of ``joint`` at value ``q`` (slow path, for drawing)."""
     return _step(parent_frame, _record(joint), q)
@@ -175,6 +194,11 @@ class Chain:
     # same results as iterative.dls_step, or None where that one takes the locking step.
     dls_step: Callable = field(repr=False)
     source: str = field(repr=False)
+    # The tool axis in the last joint's frame (the tip's rotation applied), or None.
+    tool_axis: tuple[float, float, float] | None = field(default=None, repr=False)
+    # The point one unit along the tool axis from the tip (compiled like tip_position), so
+    # that the tool axis is axis_point(q) - tip_position(q) without a slow frame pass.
+    axis_point: Callable | None = field(default=None, repr=False)
 
     @classmethod
     def build(cls, joints: tuple[Joint, ...], indices: tuple[int, ...], tip: Tip) -> Chain:
@@ -204,7 +228,8 @@ class Chain:
                    lower, upper, tuple(j.rest for j in joints),
                    tuple(j.revolute for j in joints), reach, seeds, probes, probe_tips, step_caps,
                    compiled["tip_position"], compiled["tip_and_axes"],
-                   compiled["tip_and_jacobian"], dls_step, source + "\n" + dls_source)
+                   compiled["tip_and_jacobian"], dls_step, source + "\n" + dls_source,
+                   *_axis_point(joints, tip))
 
     @property
     def size(self) -> int:

@@ -61,3 +61,6 @@ NEAREST_PROBES = 512
 #: arm's stretched poses, so the named point is a stretched pose towards the target, good to
 #: ~0.2 % of the reach sideways (measured on the 5-DOF arm: 1e154 vs 1e6 mm along +x).
 FAR_PROXY_REACH = 1e6
+
+#: A tool axis within this angle of the goal direction counts as reached (pose goals).
+APPROACH_TOLERANCE_RAD = math.radians(0.5)

@@ -64,11 +64,11 @@ KINDS = (REVOLUTE, CONTINUOUS, PRISMATIC)
 
 _TOP_KEYS = {"name", "description", "units", "tolerance", "joints", "tips", "tip", "tools"}
 _URDF_TOP_KEYS = {"name", "description", "units", "tolerance", "urdf", "tip", "tools",
-                  "rest_deg", "rest"}
+                  "rest_deg", "rest", "tool_axis"}
 _JOINT_KEYS = {"name", "parent", "kind", "axis", "origin", "rpy_deg", "rotation", "limits_deg",
                "rest_deg", "limits", "rest", "mimic"}
 _MIMIC_KEYS = {"joint", "multiplier", "offset"}
-_TIP_KEYS = {"name", "parent", "origin", "rpy_deg", "rotation"}
+_TIP_KEYS = {"name", "parent", "origin", "rpy_deg", "rotation", "tool_axis"}
 
 
 @dataclass(frozen=True)
@@ -108,12 +108,14 @@ class Joint:
 class Tip:
     """A named frame fixed to a joint's frame (``parent``, or ``"base"``): an end effector, or
     in a URDF arm any link. ``origin`` is its position and ``rotation`` (row-major 3x3) its
-    orientation in the parent's frame."""
+    orientation in the parent's frame. ``tool_axis`` is the unit direction the tool points
+    along, in the tip's own frame (a URDF tip: its z axis), or None when the file gives none."""
 
     name: str
     parent: str
     origin: tuple[float, float, float]
     rotation: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    tool_axis: tuple[float, float, float] | None = None
 
 
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
@@ -299,7 +301,19 @@ def _read_tip(reader: _Reader, raw, index: int, joints: set[str], tips: set[str]
         reader.fail(f"{field}.parent", f"unknown joint {parent!r}",
                     hint="a tip hangs from a joint of the arm")
     origin = reader.vector(table.get("origin", [0.0, 0.0, 0.0]), f"{field}.origin")
-    return Tip(name, parent, origin, reader.frame_rotation(table, field))
+    tool_axis = None
+    if "tool_axis" in table:
+        tool_axis = _unit(reader, table["tool_axis"], f"{field}.tool_axis")
+    return Tip(name, parent, origin, reader.frame_rotation(table, field), tool_axis)
+
+
+def _unit(reader: _Reader, raw, field: str) -> tuple[float, float, float]:
+    """A direction in a file, scaled to unit length (a zero vector is refused)."""
+    x, y, z = reader.vector(raw, field)
+    norm = math.sqrt(x * x + y * y + z * z)
+    if not norm > 1e-12:
+        reader.fail(field, "must be a direction (a non-zero vector)")
+    return (x / norm, y / norm, z / norm)
 
 
 @dataclass(frozen=True)
@@ -435,8 +449,14 @@ def parse_urdf_arm(data: dict, path: str | Path, urdf_spec: ArmSpec | None) -> A
                 reader.fail(field, f"{reader.number(raw, field):g} is outside the limits "
                             f"[{shown(joint.lower):g}, {shown(joint.upper):g}]")
             joints[joints.index(joint)] = replace(joint, rest=rest)
+    tips = urdf_spec.tips
+    if "tool_axis" in data:
+        # The default tip's tool axis, in that link's frame, where it is not the link's z axis.
+        axis = _unit(reader, data["tool_axis"], "tool_axis")
+        chosen = default_tip or tips[0].name
+        tips = tuple(replace(t, tool_axis=axis) if t.name == chosen else t for t in tips)
     return ArmSpec(name, description, urdf_spec.units, tolerance, tuple(joints),
-                   _default_first(urdf_spec.tips, default_tip), str(path), default_tip,
+                   _default_first(tips, default_tip), str(path), default_tip,
                    _tools(reader, data, set(by_name)), urdf_spec.urdf)
 
 

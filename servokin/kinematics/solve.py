@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from ..errors import KinematicsError, UnreachableError, UsageError
-from . import iterative
+from . import iterative, pose as pose_goals
 from .armmodel import Arm
 from .checks import check_count, check_point, check_positive
 
@@ -49,7 +49,8 @@ class SolveResult:
 
     __slots__ = ("angles_rad", "joint_names", "tip_name", "tip_position", "target",
                  "iterations", "error", "converged", "solver", "restarts", "path", "tolerance",
-                 "units", "_revolute", "_note")
+                 "units", "approach", "approach_goal", "approach_error_deg", "roll_deg",
+                 "_revolute", "_note")
 
     def __init__(self, angles_rad, joint_names, tip_name, tip_position, target, iterations,
                  error, converged, solver, restarts, path, tolerance, units, revolute, note):
@@ -68,6 +69,12 @@ class SolveResult:
         self.units = units
         self._revolute = revolute
         self._note = note
+        # Pose goals: the achieved tool axis, the goal direction, the angle between them (deg)
+        # and the roll joint's value where a roll was asked for.
+        self.approach = None
+        self.approach_goal = None
+        self.approach_error_deg = None
+        self.roll_deg = None
 
     @property
     def angles_deg(self) -> tuple[float, ...]:
@@ -107,6 +114,13 @@ class SolveResult:
                "restarts": self.restarts, "searches": self.searches,
                "tolerance": self.tolerance, "units": self.units,
                "message": self.message}
+        if self.approach is not None:
+            out["approach"] = list(self.approach)
+        if self.approach_goal is not None:
+            out["approach_goal"] = list(self.approach_goal)
+            out["approach_error_deg"] = self.approach_error_deg
+        if self.roll_deg is not None:
+            out["roll_deg"] = self.roll_deg
         if path and self.path is not None:
             out["path_deg"] = [[math.degrees(v) if r else v for v, r in zip(q, self._revolute)]
                                for q in self.path]
@@ -173,7 +187,9 @@ def _unreachable(arm: Arm, target, tips, start, best_effort: bool, solver: str, 
 def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: str = "auto",
           tol: float | None = None, max_iter: int | None = None, gain: float | None = None,
           best_effort: bool = False, keep_path: bool = False,
-          path: bool | None = None) -> SolveResult:
+          path: bool | None = None, approach=None, pitch_deg: float | None = None,
+          roll_deg: float | None = None,
+          approach_tol_deg: float | None = None) -> SolveResult:
     """Joint angles that put a tip at ``target``.
 
     Parameters
@@ -201,7 +217,19 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     keep_path : bool
         Record every intermediate pose in ``SolveResult.path``.
     path : bool, optional
-        The same as ``keep_path`` (the name the issue's call shape uses).
+        The same as ``keep_path``.
+    approach : sequence of 3 floats, optional
+        Pose goal: the tip's tool axis should point along this direction (base frame; any
+        length but zero).
+    pitch_deg : float, optional
+        Pose goal, instead of ``approach``: the tool axis in the vertical plane through the
+        chain's root and the target, pointing away from the root, this many degrees above the
+        horizontal (-90: straight down).
+    roll_deg : float, optional
+        Pose goal: the value of the joint that turns the tool about its axis (the SO-101's
+        wrist_roll), held there during the solve.
+    approach_tol_deg : float, optional
+        Angle between tool axis and goal that counts as reached (default 0.5 degrees).
 
     Raises
     ------
@@ -212,8 +240,13 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     UsageError
         Unknown solver or a bad tol/gain/max_iter.
     KinematicsError
-        ``analytic`` on a chain without a closed form, or an unknown tip.
+        ``analytic`` on a chain without a closed form, or an unknown tip; a pose goal for a
+        tip without a tool axis (or a roll for a tip no joint turns).
     """
+    if approach is not None or pitch_deg is not None or roll_deg is not None:
+        return _solve_pose(arm, target, tip, start_rad, solver, tol, max_iter, gain,
+                           best_effort, keep_path or bool(path), approach, pitch_deg, roll_deg,
+                           approach_tol_deg)
     target = check_point(target)
     if path is not None:
         keep_path = keep_path or bool(path)
@@ -312,6 +345,87 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     result = SolveResult(q, chain.joint_names, tip_name, at, target, run.iterations, error,
                          error <= tol, method, run.searches - 1, path, tol, arm.units,
                          chain.revolute, None)
+    if note:
+        result._note = note + result.message
+    return result
+
+
+def _solve_pose(arm: Arm, target, tip, start_rad, solver, tol, max_iter, gain, best_effort,
+                keep_path, approach, pitch_deg, roll_deg, approach_tol_deg) -> SolveResult:
+    """:func:`solve` with a pose goal (see :mod:`~servokin.kinematics.pose`)."""
+    target = check_point(target)
+    if solver not in _SOLVER_SET:
+        raise UsageError(f"unknown solver {solver!r}", hint="one of " + ", ".join(SOLVERS))
+    tol = arm.tolerance if tol is None else check_positive(tol, "tolerance")
+    if approach_tol_deg is not None:
+        approach_tol_deg = check_positive(approach_tol_deg, "approach tolerance")
+    tip_name = arm._tip_name(tip)
+    chain, _ = arm.parts(tip_name)
+    goal = pose_goals.make_goal(chain, target, approach=approach, pitch_deg=pitch_deg,
+                                roll_deg=roll_deg, tol=tol, approach_tol_deg=approach_tol_deg)
+    if start_rad is None:
+        start, clamped = list(chain.rest), False
+    else:
+        start, clamped = _start_pose(arm, chain, start_rad)
+    closed = arm.pose_closed_form(tip_name) if solver in ("auto", "analytic") else None
+    if solver == "analytic" and closed is None:
+        raise KinematicsError(
+            f"pose goals have a closed form only on a chain of a base yaw, three parallel "
+            f"pitch joints and a roll joint; the chain to {tip_name!r} "
+            f"({', '.join(chain.joint_names)}) is not one",
+            hint="use --solver auto or an iterative solver (ccd, jacobian, pinv, transpose, dls)")
+    method = "analytic" if closed is not None else (AUTO_ITERATIVE if solver == "auto"
+                                                     else solver)
+    if method == "analytic":
+        found = closed.solve(goal, start)
+        if found.converged or solver == "analytic":
+            run = found
+        else:
+            # The closed form covers pitch goals; anything else (or a miss) goes on to dls.
+            method = AUTO_ITERATIVE
+    if method != "analytic":
+        gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
+        budget_given = max_iter is not None
+        if max_iter is None:
+            max_iter = AUTO_MAX_ITER if solver == "auto" else iterative.DEFAULT_MAX_ITER[method]
+        else:
+            max_iter = check_count(max_iter, "max_iter")
+        run = pose_goals.run(chain, goal, method, start, max_iter, gain, keep_path)
+    note = "start pose clamped into the joint limits; " if clamped else ""
+    if not run.converged and (solver == "auto" or method == "analytic" or not budget_given):
+        # Out of reach: the position itself (the same answer as without a pose goal), or the
+        # approach at that point (the nearest found is named).
+        try:
+            solve(arm, target, tip=tip_name, start_rad=start, tol=tol)
+        except UnreachableError:
+            if not best_effort:
+                raise
+            note += "best effort: target out of reach; "
+        else:
+            if not best_effort:
+                error = UnreachableError(
+                    f"approach {_fmt(goal.approach or ())} cannot be taken at "
+                    f"{_fmt(target)}" + (f" with roll {roll_deg:g}°" if roll_deg is not None
+                                          else "") +
+                    f": the nearest found is {_fmt(run.axis or ())}, "
+                    f"{math.degrees(run.approach_error):.3g}° off, with the tip "
+                    f"{run.error:.3g} {arm.units} from the target",
+                    target=target, nearest=run.tip, distance=run.error)
+                error.nearest_approach = run.axis
+                raise error
+            note += "best effort: approach out of reach at the target; "
+    path = run.path
+    if path is not None and path[-1] != run.q:
+        path.append(run.q)
+    result = SolveResult(run.q, chain.joint_names, tip_name, run.tip, target, run.iterations,
+                         run.error, run.converged, method, max(run.searches - 1, 0), path, tol,
+                         arm.units, chain.revolute, None)
+    result.approach = pose_goals.tool_axis(chain, run.q)
+    result.approach_goal = goal.approach
+    result.approach_error_deg = (None if goal.approach is None
+                                 else math.degrees(run.approach_error))
+    if goal.roll_index is not None:
+        result.roll_deg = math.degrees(run.q[goal.roll_index])
     if note:
         result._note = note + result.message
     return result

@@ -38,6 +38,9 @@ from .description import (BASE, CONTINUOUS, IDENTITY, PRISMATIC, REVOLUTE, ArmSp
 
 #: The default IK tolerance of a URDF arm, in metres (half a millimetre).
 URDF_TOLERANCE_M = 0.0005
+#: The tool axis of every URDF link, in the link's own frame: its z axis (the convention of
+#: ROS end-effector frames, and of the SO-101's gripper_frame_link).
+URDF_TOOL_AXIS = (0.0, 0.0, 1.0)
 
 _MOVING = {"revolute": REVOLUTE, "continuous": CONTINUOUS, "prismatic": PRISMATIC}
 _REFUSED = ("floating", "planar")
@@ -264,7 +267,7 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
     movable = {j.name: j for j in joints}
     joints = [_resolve_mimic(reader, j, movable) for j in joints]
 
-    tips = [Tip(link, above, frame[1], frame[0])
+    tips = [Tip(link, above, frame[1], frame[0], URDF_TOOL_AXIS)
             for link in order for above, frame, _ in (link_frames[link],) if above != BASE]
     if not tips:
         reader.fail("<robot>", "no link is moved by a joint")
