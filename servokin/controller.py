@@ -73,6 +73,9 @@ class MoveReport:
     iterations: int | None = None
     duration_s: float = 0.0
     goals_sent: int = 0
+    # Pose goals: the tool axis at the achieved pose, and its angle to the goal direction.
+    approach: tuple[float, float, float] | None = None
+    approach_error_deg: float | None = None
 
     def to_json(self) -> dict:
         """The ``servokin move --json`` object (fields relied on by scripts)."""
@@ -88,6 +91,9 @@ class MoveReport:
                     requested_deg=list(self.requested_deg), clamped=list(self.clamped),
                     solver=self.solver, iterations=self.iterations,
                     duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent)
+        if self.approach is not None:
+            data.update(approach=list(self.approach),
+                        approach_error_deg=self.approach_error_deg)
         return data
 
 
@@ -264,7 +270,10 @@ class ArmController:
                 timeout_s: float | None = None, stream: bool = False,
                 stream_rate_hz: float | None = None, **solve_options) -> MoveReport:
         """Move the tip to ``target`` through the named solver. An unreachable target raises
-        :class:`UnreachableError` and moves nothing. With ``stream``, every solver iteration
+        :class:`UnreachableError` and moves nothing. ``solve_options`` go to
+        :func:`~servokin.kinematics.solve`, among them the pose goals ``approach`` (a
+        direction), ``pitch_deg`` and ``roll_deg``; the report then carries the tool axis at
+        the achieved pose and its angle to the goal. With ``stream``, every solver iteration
         is sent as a goal (at ``stream_rate_hz``, default the controller's rate), like the
         study's animation of the iterations."""
         from .kinematics import solve
@@ -302,7 +311,16 @@ class ArmController:
                            # the tip the solver went for: on a tree without --tip, the one
                            # whose arm reaches the target, not the first one in the file
                            tip=result.tip_name)
-        return _with_solver(report, result.solver, result.iterations)
+        report = _with_solver(report, result.solver, result.iterations)
+        if result.approach_goal is not None or result.roll_deg is not None:
+            from .kinematics.pose import angle_between
+
+            axis = self.arm.tool_axis([math.radians(a) for a in report.achieved_deg],
+                                      result.tip_name)
+            error = (None if result.approach_goal is None
+                     else math.degrees(angle_between(axis, result.approach_goal)))
+            report = replace(report, approach=axis, approach_error_deg=error)
+        return report
 
     def _start_rad(self) -> list[float]:
         current = self._goal_deg if self._goal_deg is not None else self.present_deg()

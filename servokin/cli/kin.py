@@ -37,7 +37,37 @@ servokin ik 2.0 5.5 2.0 --solver ccd --json
 servokin ik 2.0 5.5 2.0 --solver jacobian --gain 0.2 --start 0 0 60
 servokin ik 150 40 120 --arm calibration/so100-arm.toml
 servokin ik --from-file targets.csv --json       # one x,y,z per line
-servokin ik --json -- -1e3 5 2                   # -- before a target like -1e3"""
+servokin ik --json -- -1e3 5 2                   # -- before a target like -1e3
+servokin ik 0.25 0 0.05 --arm so101-arm.toml --pitch -90   # gripper straight down
+servokin ik 0.3 0.05 0.15 --arm so101-arm.toml --approach 1 0 0 --roll 30 --json"""
+
+
+def add_pose_options(parser) -> None:
+    """--approach, --pitch and --roll: the pose goals of ``ik`` and ``move``."""
+    parser.add_argument("--approach", nargs=3, type=float, metavar=("DX", "DY", "DZ"),
+                        help="the tool axis should point along this direction (base frame, "
+                             "any length); JSON adds 'approach' and 'approach_error_deg'")
+    parser.add_argument("--pitch", type=float, metavar="DEG",
+                        help="instead of --approach: the tool axis in the vertical plane "
+                             "through the target, pointing away from the base, DEG above the "
+                             "horizontal (-90 points straight down, 0 level)")
+    parser.add_argument("--roll", type=float, metavar="DEG",
+                        help="the angle of the joint that turns the tool about its axis "
+                             "(the SO-101's wrist_roll)")
+
+
+def pose_options(args) -> dict:
+    """The pose-goal keywords of solve() and move_to() from the parsed options."""
+    if args.approach is not None and args.pitch is not None:
+        raise UsageError("give --approach or --pitch, not both")
+    out = {}
+    if args.approach is not None:
+        out["approach"] = tuple(args.approach)
+    if args.pitch is not None:
+        out["pitch_deg"] = args.pitch
+    if args.roll is not None:
+        out["roll_deg"] = args.roll
+    return out
 
 
 def register(subparsers, common) -> None:
@@ -90,6 +120,7 @@ def register(subparsers, common) -> None:
                     help="for a target out of reach, print the closest pose instead of an error")
     ik.add_argument("--path", action="store_true",
                     help="with --json, add 'path_deg': every intermediate pose")
+    add_pose_options(ik)
     ik.add_argument("--from-file", metavar="FILE",
                     help="solve one 'x,y,z' per line (# comments and blank lines skipped; "
                          "'-' reads standard input)")
@@ -171,7 +202,7 @@ def _options(arm, args) -> dict:
         raise UsageError(f"--max-iter must be at least 1, not {args.max_iter}")
     return {"tip": args.tip, "start_rad": _start_rad(arm, args), "solver": args.solver,
             "tol": args.tol, "max_iter": args.max_iter, "gain": args.gain,
-            "keep_path": args.path}
+            "keep_path": args.path, **pose_options(args)}
 
 
 def _solve_one(arm, target, args, options):
@@ -192,6 +223,8 @@ def _as_json(result, error, args) -> str:
     if error is not None:
         out["reachable"] = False
         out["nearest"] = list(error.nearest)
+        if getattr(error, "nearest_approach", None) is not None:
+            out["nearest_approach"] = list(error.nearest_approach)
         out["message"] = str(error)
     return json.dumps(out)
 
@@ -207,6 +240,11 @@ def _print_text(arm, result) -> None:
         unit = "°" if revolute else f" {units}"
         print(f"  {name:<{width}}  {_fixed(value, 3):>9}{unit}")
     print(f"tip at {fmt_point(result.tip_position, 4)} {units}")
+    if result.approach_goal is not None:
+        print(f"tool axis {fmt_point(result.approach, 4)}: {result.approach_error_deg:.3g}° "
+              f"from the goal {fmt_point(result.approach_goal, 4)}")
+    if result.roll_deg is not None:
+        print(f"roll {result.roll_deg:.3g}°")
 
 
 def run_ik(args) -> int:

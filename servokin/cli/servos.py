@@ -9,6 +9,7 @@ import sys
 from ..errors import EXIT_NOT_REACHED, PortURLError, UnreachableError, UsageError
 from . import add_command
 from .argtypes import number, positive_type
+from .kin import add_pose_options, pose_options
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_angles, fmt_point, progress, table
 from .session import (is_mock, load_arm_and_calibration, open_controller, open_plain_bus)
@@ -93,6 +94,7 @@ def register(subparsers, common) -> None:
     p.add_argument("--tip", default=None, help="end effector to move, or any link of a URDF "
                                                "arm (default: the arm file's tip; without one, "
                                                "the one whose workspace holds the target)")
+    add_pose_options(p)
     _motion_options(p)
     add_plot_options(p)
     p.set_defaults(run=run_move)
@@ -294,6 +296,11 @@ def _print_report(args, controller, report, state: str) -> None:
     if report.error is not None:
         tip += f"  error {report.error:.4f} {controller.arm.units}"
     lines.append(tip)
+    if report.approach is not None:
+        line = f"tool axis {fmt_point(report.approach)}"
+        if report.approach_error_deg is not None:
+            line += f"  {report.approach_error_deg:.3g}° from the goal"
+        lines.append(line)
     if report.clamped:
         lines.append("clamped   " + ", ".join(report.clamped) + " (outside the joint's range)")
     verdict = "arrived" if report.reached else "did NOT arrive before the timeout"
@@ -309,7 +316,8 @@ def run_move(args) -> int:
                        keep_open=True):
             try:
                 report = controller.move_to(target, solver=args.solver, tip=args.tip,
-                                            stream=args.stream, timeout_s=args.timeout)
+                                            stream=args.stream, timeout_s=args.timeout,
+                                            **pose_options(args))
             except UnreachableError as error:
                 if not args.json:
                     raise

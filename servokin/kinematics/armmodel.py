@@ -232,6 +232,14 @@ class Arm:
         _, jx, jy, jz = chain.tip_and_jacobian(self.chain_pose(q_rad, tip))
         return np.array((jx, jy, jz), dtype=float)
 
+    def tool_axis(self, q_rad, tip: str | None = None) -> tuple[float, float, float] | None:
+        """The unit tool axis of a tip in the base frame at pose ``q_rad`` (the chain's joint
+        values or every joint's), or None when the tip has no tool axis."""
+        chain = self.chain(self._tip_name(tip))
+        if chain.tool_axis is None:
+            return None
+        return pose.tool_axis(chain, self.chain_pose(q_rad, chain.tip_name))
+
     # -- workspace ----------------------------------------------------------------------------
 
     def reachable(self, point, tip: str | None = None) -> bool:

@@ -21,6 +21,8 @@ An arm file (see ``calibration/thesis-arm.toml``) holds::
     parent = "elbow"
     origin = [0, 0, 1.5]
     rpy_deg = [0, 0, 0]          # optional orientation of the tip's frame
+    tool_axis = [0, 0, 1]        # optional: the direction the tool points, in the tip's
+                                 # frame (pose goals: ik/move --approach, --pitch, --roll)
 
 Optional top-level keys: ``tip = "hand"`` (the default end effector: commands and solves that
 name none use it, instead of choosing among several by their workspaces) and
@@ -38,6 +40,8 @@ An arm file may instead take its joints and tips from a URDF beside it (see
     tip = "gripper_frame_link"   # default end effector (a link of the URDF)
     tolerance = 0.0005           # in the URDF's metres
     tools = ["gripper"]
+    tool_axis = [0, 0, 1]        # the default tip's tool axis in its link's frame (this is
+                                 # the default for a URDF link: its z axis)
     [rest_deg]                   # rest pose per joint (default: 0, or the middle of the range)
     shoulder_lift = -30
 

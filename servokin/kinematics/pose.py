@@ -396,6 +396,10 @@ def _rotate2(x, angle: float):
 #: the roll's extreme the other yaw can ask a little more than the offset gives: up to this
 #: fraction more counts as the extreme (the polish then does the rest).
 ROLL_SLACK = 0.05
+#: Below this sine of its angle to the yaw axis an approach leaves the yaw to the position.
+NEAR_VERTICAL = 0.05
+#: A decomposed pose within this many tolerances of the goal is polished; worse ones dropped.
+CANDIDATE_SCORE = 100.0
 
 
 class YawPlanarRoll:
@@ -482,19 +486,21 @@ class YawPlanarRoll:
         """Every pose of the decomposition within the limits, nearest the start first."""
         chain = self.chain
         target, direction = goal.target, goal.approach
-        vertical = direction is None or math.hypot(_dot(direction, self.v0),
-                                                   _dot(direction, self.side)) < 1e-9
+        across = (math.inf if direction is None else
+                  math.hypot(_dot(direction, self.v0), _dot(direction, self.side)))
         pairs = []                       # (yaw, roll)
         rolls = [goal.roll_rad] if goal.roll_index is not None else None
-        if vertical or rolls is not None:
+        if across < NEAR_VERTICAL or rolls is not None or direction is None:
+            # The direction hardly fixes the yaw (it is nearly along the yaw axis), or the
+            # roll is given: the yaw that puts the plane through the target.
             for r in rolls or [start[4]]:
                 for yaw in self._yaws_for_position(target, self._lambda_tip(r)):
                     pairs.append((yaw, r))
-        else:
+        if direction is not None and across >= NEAR_VERTICAL * 1e-3:
             c0, c1, c2 = self.lambda_coef
             for yaw in self._yaws_for_direction(direction, self._along(start[4])):
                 lam = _dot(_sub(target, self.p0), _turn(self.u, yaw, self.v0))
-                for r in _cos_sin_roots(c1, c2, lam - c0, ROLL_SLACK):
+                for r in (rolls or _cos_sin_roots(c1, c2, lam - c0, ROLL_SLACK)):
                     # the direction's yaw shifts a little with the roll (a_v(r)): once more
                     for again in self._yaws_for_direction(direction, self._along(r)):
                         if abs(math.remainder(again - yaw, 2.0 * math.pi)) < 0.1:
@@ -518,8 +524,18 @@ class YawPlanarRoll:
                     break
             if len(fitted) == len(q):
                 inside.append(fitted)
-        inside.sort(key=lambda q: sum((a - b) ** 2 for a, b in zip(q, start)))
-        return inside
+        # Keep the ones that nearly meet the goal (the polish does the rest), nearest first.
+        problem = _Problem(chain, goal)
+        near = []
+        for q in inside:
+            tip = chain.tip_position(q)
+            distance = math.dist(tip, target)
+            angle = 0.0 if direction is None else angle_between(
+                _sub(chain.axis_point(q), tip), direction)
+            if problem.score(distance, angle) <= CANDIDATE_SCORE:
+                near.append(q)
+        near.sort(key=lambda q: sum((a - b) ** 2 for a, b in zip(q, start)))
+        return near
 
     def _planar(self, target, direction, yaw: float, roll: float) -> list[list[float]]:
         points, tip0, axis0 = self._reference(roll)
@@ -579,4 +595,6 @@ class YawPlanarRoll:
         if result.q is None:
             tip, axis, distance, angle, _, _ = problem.evaluate(list(start))
             _keep(problem, result, start, tip, axis, distance, angle)
+        # the decomposition itself counts as one step (as the position closed form's does)
+        result.iterations += 1
         return result

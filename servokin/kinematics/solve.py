@@ -383,16 +383,26 @@ def _solve_pose(arm: Arm, target, tip, start_rad, solver, tol, max_iter, gain, b
         else:
             # The closed form covers pitch goals; anything else (or a miss) goes on to dls.
             method = AUTO_ITERATIVE
+    budget_given = max_iter is not None
     if method != "analytic":
         gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
-        budget_given = max_iter is not None
-        if max_iter is None:
-            max_iter = AUTO_MAX_ITER if solver == "auto" else iterative.DEFAULT_MAX_ITER[method]
-        else:
-            max_iter = check_count(max_iter, "max_iter")
+        # Pose goals take every method more steps than positions: one budget for all.
+        max_iter = AUTO_MAX_ITER if max_iter is None else check_count(max_iter, "max_iter")
         run = pose_goals.run(chain, goal, method, start, max_iter, gain, keep_path)
     note = "start pose clamped into the joint limits; " if clamped else ""
-    if not run.converged and (solver == "auto" or method == "analytic" or not budget_given):
+    if not run.converged and solver not in ("auto", "analytic") and not budget_given:
+        # The method gave up on its own budget: does auto meet the goal? Then it is reachable
+        # and the method's own answer comes back, saying so; else the same refusal as auto's.
+        try:
+            solve(arm, target, tip=tip_name, start_rad=start, tol=tol, approach=approach,
+                  pitch_deg=pitch_deg, roll_deg=roll_deg, approach_tol_deg=approach_tol_deg)
+        except UnreachableError:
+            if not best_effort:
+                raise
+            note += "best effort: out of reach; "
+        else:
+            note += "the goal is reachable (auto meets it) but "
+    elif not run.converged and (solver == "auto" or method == "analytic"):
         # Out of reach: the position itself (the same answer as without a pose goal), or the
         # approach at that point (the nearest found is named).
         try:

@@ -1,0 +1,184 @@
+"""Pose goals: a position plus a tool-axis direction (and a roll), for every solver."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+
+from servokin.errors import ConfigError, InvalidTargetError, KinematicsError, UnreachableError
+from servokin.kinematics import load_arm, parse_arm, solve
+from servokin.kinematics.pose import angle_between, approach_from_pitch, roll_joint, tool_axis
+
+SO101 = "calibration/so101-arm.toml"
+TOL_M = 1e-4
+APPROACH_TOL_DEG = 0.5
+
+
+@pytest.fixture(scope="module")
+def so101():
+    return load_arm(SO101)
+
+
+def _random_goals(arm, count, seed, spread=None):
+    """(pose, tip, tool axis) of random poses within the limits (near the rest pose when
+    ``spread`` radians is given)."""
+    chain = arm.chain()
+    rng = random.Random(seed)
+    out = []
+    for _ in range(count):
+        if spread is None:
+            q = [rng.uniform(lo, hi) for lo, hi in zip(chain.lower, chain.upper)]
+        else:
+            q = [min(max(r + rng.uniform(-spread, spread), lo), hi)
+                 for r, lo, hi in zip(chain.rest, chain.lower, chain.upper)]
+        out.append((q, chain.tip_position(q), tool_axis(chain, q)))
+    return out
+
+
+def _check(arm, result, target, direction):
+    chain = arm.chain(result.tip_name)
+    q = result.angles_rad
+    assert all(lo <= v <= hi for v, lo, hi in zip(q, chain.lower, chain.upper))
+    # independent of what the solver says: the pose's own forward kinematics
+    assert math.dist(chain.tip_position(q), target) <= TOL_M
+    assert math.degrees(angle_between(tool_axis(chain, q), direction)) <= APPROACH_TOL_DEG
+    assert result.approach_error_deg <= APPROACH_TOL_DEG
+
+
+def test_the_so101_tip_points_along_its_z_axis_and_wrist_roll_turns_it(so101):
+    chain = so101.chain()
+    # at zero the gripper points forward (+x of the base), and wrist_roll turns about that
+    assert angle_between(tool_axis(chain, chain.rest), (1.0, 0.0, 0.0)) < 1e-4
+    assert chain.joint_names[roll_joint(chain)] == "wrist_roll"
+
+
+@pytest.mark.parametrize("solver", ["auto", "analytic", "dls", "pinv", "jacobian"])
+def test_random_reachable_approach_goals_are_met(so101, solver):
+    for q, target, direction in _random_goals(so101, 12, seed=7):
+        result = solve(so101, target, approach=direction, solver=solver, tol=TOL_M)
+        assert result.converged, (q, result.message)
+        _check(so101, result, target, direction)
+
+
+def test_ccd_meets_goals_near_the_start(so101):
+    for q, target, direction in _random_goals(so101, 6, seed=3, spread=0.4):
+        result = solve(so101, target, approach=direction, solver="ccd", tol=TOL_M)
+        assert result.converged, (q, result.message)
+        _check(so101, result, target, direction)
+
+
+def test_transpose_gets_closer_and_says_the_goal_is_reachable(so101):
+    # Jacobian transpose crawls on the stacked position + direction system (measured: about
+    # 0.5 mm short after 3000 steps); it must still only ever improve and tell the truth.
+    chain = so101.chain()
+    for q, target, direction in _random_goals(so101, 3, seed=3, spread=0.4):
+        result = solve(so101, target, approach=direction, solver="transpose", tol=TOL_M)
+        start_error = math.dist(chain.tip_position(chain.rest), target)
+        assert result.error < start_error
+        assert all(lo <= v <= hi for v, lo, hi in zip(result.angles_rad, chain.lower,
+                                                       chain.upper))
+        assert result.converged or "reachable (auto meets it)" in result.message
+
+
+def test_auto_uses_the_closed_form_for_a_pitch_goal(so101):
+    result = solve(so101, (0.25, 0.0, 0.05), pitch_deg=-90)
+    assert result.converged and result.solver == "analytic"
+    down = tool_axis(so101.chain(), result.angles_rad)
+    assert math.degrees(angle_between(down, (0.0, 0.0, -1.0))) <= APPROACH_TOL_DEG
+
+
+def test_pitch_points_in_the_vertical_plane_through_the_target(so101):
+    chain = so101.chain()
+    direction = approach_from_pitch(chain, (0.2, 0.1, 0.1), math.radians(-30))
+    root = chain.root_position()
+    heading = math.atan2(0.1 - root[1], 0.2 - root[0])
+    assert direction[2] == pytest.approx(-0.5)
+    assert math.atan2(direction[1], direction[0]) == pytest.approx(heading)
+
+
+def test_a_roll_goal_holds_the_roll_joint_there(so101):
+    chain = so101.chain()
+    q = [0.3, 0.2, 0.4, -0.3, 0.7]
+    target, direction = chain.tip_position(q), tool_axis(chain, q)
+    for solver in ("auto", "dls"):
+        result = solve(so101, target, approach=direction, roll_deg=math.degrees(0.7),
+                       solver=solver, tol=TOL_M)
+        assert result.converged
+        assert result.angles_rad[4] == pytest.approx(0.7, abs=1e-12)
+        assert result.roll_deg == pytest.approx(math.degrees(0.7))
+        _check(so101, result, target, direction)
+
+
+def test_an_approach_the_arm_cannot_take_there_is_refused_with_the_nearest_found(so101):
+    # level along +x, but 5 cm to the side: the plane of the arm cannot hold both
+    with pytest.raises(UnreachableError) as caught:
+        solve(so101, (0.25, 0.05, 0.1), approach=(1, 0, 0))
+    error = caught.value
+    assert "cannot be taken" in str(error)
+    assert len(error.nearest_approach) == 3 and error.nearest is not None
+    best = solve(so101, (0.25, 0.05, 0.1), approach=(1, 0, 0), best_effort=True)
+    assert not best.converged and best.approach_error_deg > APPROACH_TOL_DEG
+
+
+def test_a_position_out_of_reach_is_refused_as_without_a_pose_goal(so101):
+    with pytest.raises(UnreachableError) as caught:
+        solve(so101, (2.0, 0.0, 0.0), pitch_deg=0)
+    assert "out of reach" in str(caught.value)
+
+
+def test_bad_pose_goals_are_refused(so101):
+    with pytest.raises(InvalidTargetError):
+        solve(so101, (0.25, 0, 0.1), approach=(0, 0, 0))
+    with pytest.raises(InvalidTargetError):
+        solve(so101, (0.25, 0, 0.1), approach=(1, 0, 0), pitch_deg=10)
+    with pytest.raises(InvalidTargetError, match="wrist_roll"):
+        solve(so101, (0.25, 0, 0.1), pitch_deg=0, roll_deg=400)
+    with pytest.raises(InvalidTargetError):
+        solve(so101, (0.25, 0, 0.1), pitch_deg=float("nan"))
+
+
+def test_a_tip_without_a_tool_axis_takes_no_pose_goal():
+    arm = load_arm("calibration/thesis-arm.toml")
+    with pytest.raises(KinematicsError, match="no tool axis"):
+        solve(arm, (2.0, 5.5, 2.0), pitch_deg=0)
+
+
+ARM = """
+name = "planar"
+units = "m"
+tolerance = 0.0001
+[[joints]]
+name = "yaw"
+axis = [0, 0, 1]
+limits_deg = [-170, 170]
+[[joints]]
+name = "pitch"
+parent = "yaw"
+axis = [0, 1, 0]
+origin = [0, 0, 1]
+limits_deg = [-170, 170]
+[[tips]]
+name = "hand"
+parent = "pitch"
+origin = [1, 0, 0]
+"""
+
+
+def test_a_toml_tip_takes_a_tool_axis_scaled_to_unit_length():
+    arm = load_arm_text(ARM + "tool_axis = [2, 0, 0]\n")
+    chain = arm.chain()
+    assert chain.tool_axis == (1.0, 0.0, 0.0)
+    result = solve(arm, (0.0, 1.0, 1.0), approach=(0, 1, 0))
+    assert result.converged and result.approach_error_deg < APPROACH_TOL_DEG
+    with pytest.raises(ConfigError, match="tool_axis"):
+        load_arm_text(ARM + "tool_axis = [0, 0, 0]\n")
+
+
+def load_arm_text(text):
+    import tomllib
+
+    from servokin.kinematics import Arm
+
+    return Arm(parse_arm(tomllib.loads(text), "planar.toml"))
