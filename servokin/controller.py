@@ -76,6 +76,8 @@ class MoveReport:
     # Pose goals: the tool axis at the achieved pose, and its angle to the goal direction.
     approach: tuple[float, float, float] | None = None
     approach_error_deg: float | None = None
+    # A straight-line move: the farthest the tip was seen from the line (present positions).
+    max_line_deviation: float | None = None
 
     def to_json(self) -> dict:
         """The ``servokin move --json`` object (fields relied on by scripts)."""
@@ -94,6 +96,8 @@ class MoveReport:
         if self.approach is not None:
             data.update(approach=list(self.approach),
                         approach_error_deg=self.approach_error_deg)
+        if self.max_line_deviation is not None:
+            data["max_line_deviation"] = self.max_line_deviation
         return data
 
 
@@ -321,6 +325,29 @@ class ArmController:
                      else math.degrees(angle_between(axis, result.approach_goal)))
             report = replace(report, approach=axis, approach_error_deg=error)
         return report
+
+    def follow(self, poses_deg: Sequence[Sequence[float]], *, rate_hz: float,
+               speed_deg_s: float | None = None, target: Sequence[float] | None = None,
+               tip: str | None = None, wait: bool = True,
+               timeout_s: float | None = None) -> MoveReport:
+        """Send a planned sequence of joint poses (degrees, arm order), one every 1/rate_hz
+        seconds, each clamped into the calibrated range; no joint goes faster than
+        ``speed_deg_s`` (a pose farther away is reached in several goals). ``target`` is
+        where the tip should end (for the report's error)."""
+        rate = float(rate_hz)
+        if not (math.isfinite(rate) and rate > 0.0):
+            raise InvalidTargetError(f"rate {rate_hz!r} Hz must be a positive number")
+        plan = []
+        clamped: set[str] = set()
+        for pose in poses_deg:
+            goal, hit = self._clamp(self._check_angles(pose))
+            plan.append(goal)
+            clamped.update(hit)
+        if not plan:
+            raise InvalidTargetError("no poses to follow")
+        return self._run(plan, requested=plan[-1], clamped=tuple(sorted(clamped)),
+                         speed=speed_deg_s, wait=wait, timeout_s=timeout_s, target=target,
+                         rate_hz=rate, tip=tip)
 
     def _start_rad(self) -> list[float]:
         current = self._goal_deg if self._goal_deg is not None else self.present_deg()

@@ -32,6 +32,7 @@ COMMAND_MODULES = (
     "servokin.cli.plot",
     "servokin.cli.hardware",
     "servokin.cli.simport",
+    "servokin.cli.path",
 )
 
 DEFAULT_PORT = "mock://"

@@ -95,6 +95,13 @@ def register(subparsers, common) -> None:
                                                "arm (default: the arm file's tip; without one, "
                                                "the one whose workspace holds the target)")
     add_pose_options(p)
+    p.add_argument("--line", action="store_true",
+                   help="go along the straight line from where the tip is (solved waypoint by "
+                        "waypoint, pose goal held; refused before moving if the line leaves "
+                        "the workspace or a joint would jump); JSON adds max_line_deviation")
+    p.add_argument("--speed-units-s", type=positive_type("the tip speed must be a positive number of units per second"), metavar="V", default=None,
+                   help="with --line: the tip's speed in the arm's units per second (default: "
+                        "a tenth of the arm's reach per second)")
     _motion_options(p)
     add_plot_options(p)
     p.set_defaults(run=run_move)
@@ -296,6 +303,9 @@ def _print_report(args, controller, report, state: str) -> None:
     if report.error is not None:
         tip += f"  error {report.error:.4f} {controller.arm.units}"
     lines.append(tip)
+    if report.max_line_deviation is not None:
+        lines.append(f"line      at most {report.max_line_deviation:.4g} "
+                     f"{controller.arm.units} off the straight line (present positions)")
     if report.approach is not None:
         line = f"tool axis {fmt_point(report.approach)}"
         if report.approach_error_deg is not None:
@@ -310,14 +320,26 @@ def _print_report(args, controller, report, state: str) -> None:
 
 def run_move(args) -> int:
     check_plot_options(args)
+    if args.line and args.stream:
+        raise UsageError("--line and --stream do not go together: a line sends its own "
+                         "waypoints")
+    if args.speed_units_s is not None and not args.line:
+        raise UsageError("--speed-units-s sets the tip speed of --line; for a joint move use "
+                         "--speed")
     target = (args.X, args.Y, args.Z)
     with _controller(args) as controller:
         with live_plot(args, controller, title=f"servokin move {fmt_point(target)}",
                        keep_open=True):
             try:
-                report = controller.move_to(target, solver=args.solver, tip=args.tip,
-                                            stream=args.stream, timeout_s=args.timeout,
-                                            **pose_options(args))
+                if args.line:
+                    from ..workflows.path import move_line
+
+                    report = move_line(controller, target, tip=args.tip, solver=args.solver,
+                                       speed_units_s=args.speed_units_s, **pose_options(args))
+                else:
+                    report = controller.move_to(target, solver=args.solver, tip=args.tip,
+                                                stream=args.stream, timeout_s=args.timeout,
+                                                **pose_options(args))
             except UnreachableError as error:
                 if not args.json:
                     raise

@@ -1,0 +1,96 @@
+"""``servokin path FILE``: the tip follows waypoints as straight segments."""
+
+from __future__ import annotations
+
+from ..errors import EXIT_NOT_REACHED
+from . import add_command
+from .argtypes import positive_type
+from .liveplot import add_plot_options, check_plot_options, live_plot
+from .output import emit_json, fmt_point
+from .servos import _controller
+
+EXAMPLE = """\
+servokin --arm so101-arm.toml path so101-square.csv
+servokin --arm so101-arm.toml path so101-circle.csv --speed-units-s 0.05 --loop --plot
+servokin path thesis-rectangle.csv --json"""
+
+
+def register(subparsers, common) -> None:
+    p = add_command(
+        subparsers, common, "path", help="follow a path of waypoints with the tip",
+        description="Move the tip through the waypoints of FILE as straight segments, from "
+                    "where it is to the first waypoint and on. FILE is CSV (x,y,z per line, "
+                    "optionally a pitch as a 4th column or an approach direction as 4th-6th; "
+                    "or a header naming the columns x,y,z,pitch,roll,ax,ay,az) or JSON lines "
+                    "({\"x\": .., \"y\": .., \"z\": .., \"pitch\": ..}), in the arm's units. "
+                    "The whole path is planned before anything moves, and refused (exit 1) "
+                    "where it leaves the workspace or a joint would jump. Ctrl-C stops the "
+                    "arm where it is. Shipped examples: so101-square.csv, so101-circle.csv, "
+                    "thesis-rectangle.csv.",
+        example=EXAMPLE)
+    p.add_argument("file", metavar="FILE", help="the path: CSV or JSON lines")
+    p.add_argument("--speed-units-s", type=positive_type(
+        "the tip speed must be a positive number of units per second"), metavar="V",
+        default=None, help="the tip's speed in the arm's units per second (default: a tenth "
+                           "of the arm's reach per second)")
+    p.add_argument("--loop", action="store_true",
+                   help="go round again and again (back to the first waypoint) until Ctrl-C")
+    p.add_argument("--tip", default=None, help="end effector to move (default: the arm "
+                                               "file's tip)")
+    p.add_argument("--solver", default="auto",
+                   help="IK method for the waypoints (default auto)")
+    p.add_argument("--torque-off", action="store_true",
+                   help="turn torque off when done (the arm goes limp); default: hold")
+    add_plot_options(p)
+    p.set_defaults(run=run_path)
+
+
+def run_path(args) -> int:
+    from ..resources import resolve
+    from ..workflows.path import (DeviationMeter, check_speed, follow, plan_path, read_path,
+                                  spacing_for)
+
+    check_plot_options(args)
+    waypoints = read_path(resolve(args.file, what="path file"))
+    with _controller(args) as controller:
+        arm = controller.arm
+        speed = check_speed(args.speed_units_s, arm, args.tip)
+        spacing = spacing_for(arm, args.tip, speed, controller.rate_hz)
+        meter = DeviationMeter(arm, args.tip)
+        controller.observers.append(meter)
+        units = arm.units
+        loop = 0
+        with live_plot(args, controller, title=f"servokin path {args.file}", keep_open=True):
+            while True:
+                loop += 1
+                present = controller.present_deg()
+                start = controller.tip_at(present, args.tip)
+                segments = plan_path(arm, present, start, waypoints, tip=args.tip,
+                                     spacing=spacing, solver=args.solver)
+
+                def progress(index, segment, total=len(segments)):
+                    if not args.json:
+                        print(f"segment {index + 1}/{total} to {fmt_point(segment.end)} "
+                              f"({len(segment.points)} waypoints)", flush=True)
+
+                report = follow(controller, segments, speed_units_s=speed, spacing=spacing,
+                                tip=args.tip, meter=meter, on_segment=progress)
+                meter.add(report.achieved_deg)
+                if args.json:
+                    emit_json({"loop": loop, "segments": len(segments),
+                               "waypoints": sum(len(s.points) for s in segments),
+                               "achieved": list(report.achieved_tip), "error": report.error,
+                               "reached": report.reached,
+                               "max_path_deviation": meter.worst,
+                               "duration_s": round(report.duration_s, 4)})
+                else:
+                    print(f"loop {loop}: tip at {fmt_point(report.achieved_tip)}, at most "
+                          f"{meter.worst:.4g} {units} off the path (present positions)",
+                          flush=True)
+                if not args.loop:
+                    break
+        controller.observers.remove(meter)
+        state = controller.close()
+    if not args.json:
+        print(f"the arm is left {state}")
+    return 0 if report.reached else EXIT_NOT_REACHED

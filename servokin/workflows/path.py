@@ -1,0 +1,413 @@
+"""Straight lines and paths of the tip: planned waypoint by waypoint, checked, then driven.
+
+A segment from A to B is cut into waypoints about one controller period apart at the asked
+tip speed; each is solved from the previous one's solution (so the joints follow one branch
+and never flip), with the same pose goal (approach, pitch, roll) at every waypoint when one is
+given (where the segment starts with another tool axis, the goal is blended in evenly along
+the segment, reached at its end). The whole plan is made before anything moves: a waypoint that cannot be reached (the
+segment leaves the workspace, or the approach cannot be held there) or a joint that would
+jump between neighbouring waypoints refuses the move, naming where.
+
+Path files (:func:`read_path`), in the arm's units and base frame, one waypoint per line:
+
+* CSV: ``x,y,z`` and optionally a pitch (``x,y,z,pitch``) or an approach direction
+  (``x,y,z,ax,ay,az``); or a header line naming the columns (``x,y,z,pitch,roll`` or
+  ``x,y,z,ax,ay,az``);
+* JSON lines: ``{"x": .., "y": .., "z": .., "pitch": ..}`` (or ``"approach": [ax, ay, az]``,
+  ``"roll": deg``).
+
+``#`` starts a comment; blank lines are skipped.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+from ..errors import ConfigError, InvalidTargetError, UnreachableError
+
+#: Largest change of any revolute joint between neighbouring waypoints (degrees): more is a
+#: jump (a flip of branch, or a pass by a singularity) and refuses the line.
+JUMP_LIMIT_DEG = 10.0
+#: ... checked by halving the step up to this many times: a change that shrinks with the
+#: step is fast motion (near a singular pose) and is followed; one that does not is a jump.
+JUMP_SPLITS = 8
+#: Waypoints are at most this fraction of the arm's reach apart, whatever the speed.
+MAX_SPACING_REACH_FRACTION = 0.01
+#: A start whose pitch is this close to the goal's holds the goal's pitch all along.
+HELD_DEG = 0.5
+#: Default tip speed along lines and paths: this fraction of the reach per second.
+DEFAULT_SPEED_REACH_FRACTION = 0.1
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A point of a path and its pose goal (at most one of approach and pitch_deg)."""
+
+    point: tuple[float, float, float]
+    approach: tuple[float, float, float] | None = None
+    pitch_deg: float | None = None
+    roll_deg: float | None = None
+
+    def goal(self) -> dict:
+        out = {}
+        if self.approach is not None:
+            out["approach"] = self.approach
+        if self.pitch_deg is not None:
+            out["pitch_deg"] = self.pitch_deg
+        if self.roll_deg is not None:
+            out["roll_deg"] = self.roll_deg
+        return out
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A planned straight segment: its ends, the waypoints and the arm pose (degrees, every
+    joint in arm order) at each."""
+
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+    points: tuple[tuple[float, float, float], ...]
+    poses_deg: tuple[tuple[float, ...], ...]
+
+
+def reach_of(arm, tip: str | None) -> float:
+    return arm.chain(tip).reach
+
+
+def spacing_for(arm, tip: str | None, speed_units_s: float, rate_hz: float) -> float:
+    """Waypoint spacing (arm units): one controller period at that speed, capped."""
+    return min(speed_units_s / rate_hz, MAX_SPACING_REACH_FRACTION * reach_of(arm, tip))
+
+
+def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoint: Waypoint,
+                 *, tip: str | None, spacing: float, solver: str = "auto") -> Segment:
+    """Waypoints from ``start`` (where the tip is, at arm pose ``start_deg``) to
+    ``waypoint``, each solved from the previous solution.
+
+    Raises
+    ------
+    UnreachableError
+        A waypoint cannot be reached (with its pose goal), or a joint would jump more than
+        JUMP_LIMIT_DEG between neighbours; nothing has moved.
+    """
+    from ..kinematics import solve
+
+    a = tuple(float(v) for v in start)
+    b = waypoint.point
+    length = math.dist(a, b)
+    count = max(1, math.ceil(length / spacing - 1e-9))
+    names = list(arm.joint_names)
+    pose = [math.radians(v) if r else v for v, r in zip(start_deg, arm.revolute)]
+    points, poses = [], []
+    blend = _goal_blend(arm, pose, tip, waypoint)
+
+    def solved(f: float, start_pose):
+        point = tuple(u + (v - u) * f for u, v in zip(a, b))
+        try:
+            result = solve(arm, point, tip=tip, start_rad=start_pose, solver=solver,
+                           **blend(f))
+        except UnreachableError as error:
+            raise UnreachableError(
+                f"the line from {_fmt(a)} to {_fmt(b)} leaves what the arm can reach at "
+                f"{_fmt(point)} ({100 * f:.0f} % of the way): {error}; nothing moved",
+                target=b, nearest=error.nearest, distance=error.distance) from None
+        if not result.converged:
+            raise UnreachableError(
+                f"the line from {_fmt(a)} to {_fmt(b)} cannot be followed at {_fmt(point)} "
+                f"({100 * f:.0f} % of the way): {result.message}; nothing moved",
+                target=b, nearest=result.tip_position, distance=result.error)
+        new = list(start_pose)
+        for name, value in zip(result.joint_names, result.angles_rad):
+            new[names.index(name)] = value
+        return point, new
+
+    def biggest_change(old, new):
+        return max(((abs(math.degrees(v - u)), name) for name, u, v, r
+                    in zip(names, old, new, arm.revolute) if r), default=(0.0, ""))
+
+    def step(f0: float, f1: float, old, depth: int = 0) -> list:
+        """[(point, pose)] from fraction f0 (pose ``old``) to f1: a step whose joints move
+        more than the limit is halved; a jump that halving does not shrink is a flip."""
+        point, new = solved(f1, old)
+        change, name = biggest_change(old, new)
+        if change <= JUMP_LIMIT_DEG:
+            return [(point, new)]
+        if depth >= JUMP_SPLITS:
+            raise UnreachableError(
+                f"the line from {_fmt(a)} to {_fmt(b)} needs {name} to jump {change:.1f}° "
+                f"near {_fmt(point)} ({100 * f1:.0f} % of the way; at most "
+                f"{JUMP_LIMIT_DEG:g}° between waypoints {(f1 - f0) * length:.3g} "
+                f"{arm.units} apart); nothing moved", target=b)
+        middle = (f0 + f1) / 2.0
+        first = step(f0, middle, old, depth + 1)
+        return first + step(middle, f1, first[-1][1], depth + 1)
+
+    for k in range(1, count + 1):
+        for point, new in step((k - 1) / count, k / count, pose):
+            pose = new
+            points.append(point)
+            poses.append(tuple(math.degrees(v) if r else v for v, r in zip(pose, arm.revolute)))
+    return Segment(a, b, tuple(points), tuple(poses))
+
+
+def _goal_blend(arm, start_rad, tip, waypoint: Waypoint) -> Callable[[float], dict]:
+    """The pose goal at fraction f of a segment: the waypoint's goal where the start already
+    meets it (held all along), else turning evenly from the start's tool axis (pitch, roll)
+    to the waypoint's, so that a segment may begin from any pose."""
+    from ..kinematics.pose import roll_joint
+
+    goal = waypoint.goal()
+    if not goal:
+        return lambda f: goal
+    chain = arm.chain(tip)
+    axis = arm.tool_axis(start_rad, tip)
+    parts = []
+    if waypoint.pitch_deg is not None:
+        start_pitch = math.degrees(math.asin(max(-1.0, min(1.0, axis[2]))))
+        end_pitch = waypoint.pitch_deg
+        if abs(start_pitch - end_pitch) <= HELD_DEG:
+            start_pitch = end_pitch
+        parts.append(lambda f, out: out.__setitem__(
+            "pitch_deg", start_pitch + (end_pitch - start_pitch) * f))
+    if waypoint.approach is not None:
+        end = waypoint.approach
+        parts.append(lambda f, out: out.__setitem__("approach", _slerp(axis, end, f)))
+    if waypoint.roll_deg is not None:
+        index = roll_joint(chain)
+        chain_pose = arm.chain_pose(start_rad, chain.tip_name)
+        start_roll = math.degrees(chain_pose[index]) if index is not None else waypoint.roll_deg
+        end_roll = waypoint.roll_deg
+        parts.append(lambda f, out: out.__setitem__(
+            "roll_deg", start_roll + (end_roll - start_roll) * f))
+
+    def at(f: float) -> dict:
+        out = {}
+        for part in parts:
+            part(f, out)
+        return out
+
+    return at
+
+
+def _slerp(a, b, f: float):
+    """The unit direction a fraction f of the way from a to b (b's direction at f = 1)."""
+    norm = math.sqrt(sum(v * v for v in b))
+    b = [v / norm for v in b]
+    dot = max(-1.0, min(1.0, sum(x * y for x, y in zip(a, b))))
+    angle = math.acos(dot)
+    if angle < 1e-9 or f >= 1.0:
+        return tuple(b)
+    if math.pi - angle < 1e-6:
+        raise InvalidTargetError("the approach turns half a circle along a segment: the "
+                                 "way round is not defined; add a waypoint in between")
+    s = math.sin(angle)
+    wa, wb = math.sin((1.0 - f) * angle) / s, math.sin(f * angle) / s
+    return tuple(wa * x + wb * y for x, y in zip(a, b))
+
+
+def plan_path(arm, start_deg, start, waypoints: Sequence[Waypoint], *, tip: str | None,
+              spacing: float, solver: str = "auto") -> list[Segment]:
+    """Every segment of a path from where the tip is through each waypoint in turn."""
+    segments = []
+    pose, point = tuple(start_deg), tuple(start)
+    for waypoint in waypoints:
+        segment = plan_segment(arm, pose, point, waypoint, tip=tip, spacing=spacing,
+                               solver=solver)
+        segments.append(segment)
+        pose, point = segment.poses_deg[-1], segment.end
+    return segments
+
+
+def distance_to_segment(p, a, b) -> float:
+    """Distance from point ``p`` to the segment from ``a`` to ``b``."""
+    d = [bb - aa for aa, bb in zip(a, b)]
+    length2 = sum(x * x for x in d)
+    t = 0.0 if length2 == 0.0 else max(0.0, min(1.0, sum(
+        (pp - aa) * x for pp, aa, x in zip(p, a, d)) / length2))
+    return math.dist(p, [aa + t * x for aa, x in zip(a, d)])
+
+
+class DeviationMeter:
+    """An observer of the controller: the farthest the tip (from the present positions the
+    controller reads while moving) strays from the segment being followed."""
+
+    def __init__(self, arm, tip: str | None) -> None:
+        self.arm = arm
+        self.tip = tip
+        self.segment: Segment | None = None
+        self.worst = 0.0
+        self.readings = 0
+
+    def __call__(self, sample) -> None:
+        if sample.present_deg is not None:
+            self.add(sample.present_deg)
+
+    def add(self, present_deg) -> None:
+        """One reading of the present joint angles (degrees, arm order)."""
+        if self.segment is None:
+            return
+        q = [math.radians(v) if r else v for v, r in zip(present_deg, self.arm.revolute)]
+        fk = self.arm.fk(q)
+        tip = fk.tip if self.tip is None else fk.tips[self.tip]
+        self.readings += 1
+        self.worst = max(self.worst, distance_to_segment(tip, self.segment.start,
+                                                         self.segment.end))
+
+
+def follow(controller, segments: Sequence[Segment], *, speed_units_s: float, spacing: float,
+           tip: str | None, meter: DeviationMeter,
+           on_segment: Callable[[int, Segment], None] | None = None):
+    """Drive the planned segments one after the other without stopping between them (the
+    controller waits for arrival only at the end); returns the last MoveReport."""
+    rate_hz = speed_units_s / spacing
+    report = None
+    for index, segment in enumerate(segments):
+        meter.segment = segment
+        last = index == len(segments) - 1
+        report = controller.follow(segment.poses_deg, rate_hz=rate_hz, target=segment.end,
+                                   tip=tip, wait=last)
+        if on_segment is not None:
+            on_segment(index, segment)
+    return report
+
+
+def check_speed(speed_units_s, arm, tip) -> float:
+    if speed_units_s is None:
+        return DEFAULT_SPEED_REACH_FRACTION * reach_of(arm, tip)
+    speed = float(speed_units_s)
+    if not (math.isfinite(speed) and speed > 0.0):
+        raise InvalidTargetError(f"tip speed {speed_units_s!r} must be a positive number "
+                                 f"({arm.units} per second)")
+    return speed
+
+
+def move_line(controller, target, *, tip: str | None = None, speed_units_s=None,
+              solver: str = "auto", **goal):
+    """Move the tip along the straight line from where it is to ``target`` (pose goal
+    ``goal``: approach, pitch_deg, roll_deg, held along the way). Returns the MoveReport
+    with ``max_line_deviation`` measured from the present positions read while moving."""
+    from dataclasses import replace
+
+    arm = controller.arm
+    speed = check_speed(speed_units_s, arm, tip)
+    spacing = spacing_for(arm, tip, speed, controller.rate_hz)
+    present = controller.present_deg()
+    start = controller.tip_at(present, tip)
+    waypoint = Waypoint(tuple(float(v) for v in target), goal.get("approach"),
+                        goal.get("pitch_deg"), goal.get("roll_deg"))
+    segment = plan_segment(arm, present, start, waypoint, tip=tip, spacing=spacing,
+                           solver=solver)
+    meter = DeviationMeter(arm, tip)
+    controller.observers.append(meter)
+    try:
+        report = follow(controller, [segment], speed_units_s=speed, spacing=spacing, tip=tip,
+                        meter=meter)
+    finally:
+        controller.observers.remove(meter)
+    if report.approach is None and waypoint.goal():
+        axis = arm.tool_axis([math.radians(v) for v in report.achieved_deg], tip)
+        report = replace(report, approach=axis)
+    # The settled end counts too (the last reading of the move).
+    meter.add(report.achieved_deg)
+    return replace(report, solver=solver, iterations=len(segment.points),
+                   max_line_deviation=meter.worst)
+
+
+# -- path files ---------------------------------------------------------------------------------
+
+_COLUMNS = {"x", "y", "z", "pitch", "roll", "ax", "ay", "az"}
+
+
+def read_path(path: str | Path) -> list[Waypoint]:
+    """The waypoints of a path file (CSV or JSON lines; see the module docstring)."""
+    file = Path(path)
+    try:
+        text = file.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError("path file not found", path=file) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"cannot read the path file: {error}", path=file) from None
+    header = None
+    out = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        where = f"line {number}"
+        if line.startswith("{"):
+            out.append(_json_waypoint(file, where, line))
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        if header is None and not out and all(c.lower() in _COLUMNS for c in cells):
+            header = [c.lower() for c in cells]
+            if not {"x", "y", "z"} <= set(header) or len(set(header)) != len(header):
+                raise ConfigError("the header must name x, y and z once each (and may add "
+                                  "pitch, roll or ax, ay, az)", path=file, field=where)
+            continue
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            raise ConfigError(f"expected numbers separated by commas, got {line!r}",
+                              path=file, field=where) from None
+        if not all(math.isfinite(v) for v in values):
+            raise ConfigError(f"not a finite number in {line!r}", path=file, field=where)
+        names = header or {3: ["x", "y", "z"], 4: ["x", "y", "z", "pitch"],
+                           6: ["x", "y", "z", "ax", "ay", "az"]}.get(len(values))
+        if names is None or len(names) != len(values):
+            raise ConfigError(f"expected {len(names) if names else '3, 4 or 6'} values "
+                              "(x,y,z[,pitch] or x,y,z,ax,ay,az), got " + str(len(values)),
+                              path=file, field=where)
+        out.append(_waypoint(file, where, dict(zip(names, values))))
+    if not out:
+        raise ConfigError("no waypoints in the path file", path=file)
+    return out
+
+
+def _json_waypoint(file, where, line) -> Waypoint:
+    try:
+        data = json.loads(line)
+    except json.JSONDecodeError as error:
+        raise ConfigError(f"not a JSON object: {error.msg}", path=file, field=where) from None
+    if not isinstance(data, dict):
+        raise ConfigError("expected a JSON object", path=file, field=where)
+    values = {}
+    for key, value in data.items():
+        if key == "approach":
+            if not (isinstance(value, list) and len(value) == 3):
+                raise ConfigError("approach must be three numbers", path=file, field=where)
+            values["ax"], values["ay"], values["az"] = value
+        elif key in ("x", "y", "z", "pitch", "roll"):
+            values[key] = value
+        else:
+            raise ConfigError(f"unknown key {key!r} (x, y, z, pitch, approach, roll)",
+                              path=file, field=where)
+    for key, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            raise ConfigError(f"{key} must be a finite number, not {value!r}", path=file,
+                              field=where)
+    return _waypoint(file, where, values)
+
+
+def _waypoint(file, where, values: dict) -> Waypoint:
+    missing = [k for k in ("x", "y", "z") if k not in values]
+    if missing:
+        raise ConfigError(f"missing {', '.join(missing)}", path=file, field=where)
+    has_axis = any(k in values for k in ("ax", "ay", "az"))
+    if has_axis and not all(k in values for k in ("ax", "ay", "az")):
+        raise ConfigError("an approach needs ax, ay and az", path=file, field=where)
+    if has_axis and "pitch" in values:
+        raise ConfigError("give an approach or a pitch, not both", path=file, field=where)
+    approach = ((float(values["ax"]), float(values["ay"]), float(values["az"]))
+                if has_axis else None)
+    return Waypoint((float(values["x"]), float(values["y"]), float(values["z"])), approach,
+                    float(values["pitch"]) if "pitch" in values else None,
+                    float(values["roll"]) if "roll" in values else None)
+
+
+def _fmt(point) -> str:
+    return "(" + ", ".join(f"{v:.4g}" for v in point) + ")"

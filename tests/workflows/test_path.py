@@ -1,0 +1,105 @@
+"""Straight lines and path files: planning waypoint by waypoint, the checks, the files."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from servokin.errors import ConfigError, UnreachableError
+from servokin.kinematics import load_arm
+from servokin.workflows import path as paths
+from servokin.workflows.path import Waypoint, distance_to_segment, plan_path, plan_segment, read_path
+
+
+def _rest(arm):
+    start = [math.degrees(v) if r else v for v, r in zip(arm.rest_rad, arm.revolute)]
+    return start, arm.fk(list(arm.rest_rad)).tip
+
+
+def _fk_tip(arm, pose_deg):
+    return arm.fk([math.radians(v) if r else v for v, r in zip(pose_deg, arm.revolute)]).tip
+
+
+@pytest.mark.parametrize("arm_file, end", [("calibration/thesis-arm.toml", (1.5, 5.0, 1.8)),
+                                           ("calibration/so101-arm.toml", (0.25, 0.05, 0.1))])
+def test_a_line_is_solved_point_by_point_on_the_segment(arm_file, end):
+    arm = load_arm(arm_file)
+    start, tip = _rest(arm)
+    segment = plan_segment(arm, start, tip, Waypoint(end), tip=None,
+                           spacing=0.005 * arm.chain().reach)
+    assert segment.points[-1] == pytest.approx(end)
+    previous = start
+    for point, pose in zip(segment.points, segment.poses_deg):
+        assert distance_to_segment(point, tip, end) < 1e-9
+        # each pose puts the tip at its waypoint (its own forward kinematics) ...
+        assert math.dist(_fk_tip(arm, pose), point) <= arm.tolerance
+        # ... within the limits, and no joint jumps between neighbours
+        for value, (lo, hi), revolute in zip(pose, arm.limits_deg, arm.revolute):
+            assert lo - 1e-9 <= value <= hi + 1e-9
+        assert max(abs(a - b) for a, b in zip(pose, previous)) <= paths.JUMP_LIMIT_DEG
+        previous = pose
+
+
+def test_a_pitch_goal_is_held_along_a_line_that_starts_with_it():
+    arm = load_arm("calibration/so101-arm.toml")
+    start, tip = _rest(arm)
+    first = plan_segment(arm, start, tip, Waypoint((0.22, 0.0, 0.05), pitch_deg=-90),
+                         tip=None, spacing=0.003)
+    line = plan_segment(arm, first.poses_deg[-1], first.end,
+                        Waypoint((0.26, 0.03, 0.05), pitch_deg=-90), tip=None, spacing=0.003)
+    for pose in line.poses_deg:
+        axis = arm.tool_axis([math.radians(v) for v in pose])
+        assert math.degrees(math.acos(max(-1.0, -axis[2]))) <= 0.5
+
+
+def test_a_line_out_of_the_workspace_is_refused_naming_where():
+    arm = load_arm("calibration/so101-arm.toml")
+    start, tip = _rest(arm)
+    with pytest.raises(UnreachableError, match="leaves what the arm can reach at"):
+        plan_segment(arm, start, tip, Waypoint((0.7, 0.0, 0.2)), tip=None, spacing=0.005)
+
+
+def test_a_joint_that_would_jump_refuses_the_line(monkeypatch):
+    monkeypatch.setattr(paths, "JUMP_LIMIT_DEG", 1e-3)
+    monkeypatch.setattr(paths, "JUMP_SPLITS", 1)
+    arm = load_arm("calibration/thesis-arm.toml")
+    start, tip = _rest(arm)
+    with pytest.raises(UnreachableError, match="to jump"):
+        plan_segment(arm, start, tip, Waypoint((1.5, 5.0, 1.8)), tip=None, spacing=0.05)
+
+
+@pytest.mark.parametrize("arm_file, path_file", [
+    ("calibration/so101-arm.toml", "calibration/so101-square.csv"),
+    ("calibration/so101-arm.toml", "calibration/so101-circle.csv"),
+    ("calibration/thesis-arm.toml", "calibration/thesis-rectangle.csv")])
+def test_the_shipped_paths_plan_from_the_rest_pose(arm_file, path_file):
+    arm = load_arm(arm_file)
+    waypoints = read_path(path_file)
+    start, tip = _rest(arm)
+    segments = plan_path(arm, start, tip, waypoints, tip=None,
+                         spacing=0.01 * arm.chain().reach)
+    assert [s.end for s in segments] == [w.point for w in waypoints]
+
+
+def test_path_files_csv_header_and_json_lines(tmp_path):
+    file = tmp_path / "p.csv"
+    file.write_text("# comment\nx,y,z,roll\n1,2,3,10\n\n4,5,6,-5  # end\n")
+    assert read_path(file) == [Waypoint((1, 2, 3), roll_deg=10), Waypoint((4, 5, 6),
+                                                                          roll_deg=-5)]
+    file.write_text("1,2,3\n1,2,3,-90\n1,2,3,0,0,-1\n")
+    assert [w.pitch_deg for w in read_path(file)] == [None, -90, None]
+    assert read_path(file)[2].approach == (0, 0, -1)
+    file.write_text('{"x": 1, "y": 2, "z": 3, "approach": [0, 0, -1]}\n')
+    assert read_path(file) == [Waypoint((1, 2, 3), approach=(0, 0, -1))]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("1,2\n", "line 1"), ("1,2,x\n", "numbers"), ("1,2,nan\n", "finite"),
+    ('{"x": 1, "y": 2}\n', "missing z"), ('{"x": 1, "y": 2, "z": 3, "w": 4}\n', "unknown key"),
+    ("x,y,z,pitch,ax,ay,az\n1,2,3,4,0,0,1\n", "not both"), ("# nothing\n", "no waypoints")])
+def test_bad_path_files_say_which_line(tmp_path, text, message):
+    file = tmp_path / "bad.csv"
+    file.write_text(text)
+    with pytest.raises(ConfigError, match=message):
+        read_path(file)
