@@ -66,7 +66,8 @@ def run_path(args) -> int:
                 present = controller.present_deg()
                 start = controller.tip_at(present, args.tip)
                 segments = plan_path(arm, present, start, waypoints, tip=args.tip,
-                                     spacing=spacing, solver=args.solver)
+                                     spacing=spacing, solver=args.solver,
+                                     limits=controller.commandable_limits_rad)
 
                 def progress(index, segment, total=len(segments)):
                     if not args.json:

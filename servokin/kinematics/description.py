@@ -5,6 +5,8 @@ An arm file (see ``calibration/thesis-arm.toml``) holds::
     name = "thesis-arm"          # optional, defaults to the file name
     units = "unit"               # length unit of every origin, target and tolerance
     tolerance = 0.01             # default IK tolerance, in units
+    axes = "+y,+x,+z"            # optional: the base-frame axes that point up, to the arm's
+                                 # left and forward (what the jog's arrow keys move along)
 
     [[joints]]                   # one table per joint; a parent comes before its children
     name = "shoulder_ud"
@@ -66,9 +68,10 @@ PRISMATIC = "prismatic"
 BASE = "base"
 KINDS = (REVOLUTE, CONTINUOUS, PRISMATIC)
 
-_TOP_KEYS = {"name", "description", "units", "tolerance", "joints", "tips", "tip", "tools"}
+_TOP_KEYS = {"name", "description", "units", "tolerance", "joints", "tips", "tip", "tools",
+             "axes"}
 _URDF_TOP_KEYS = {"name", "description", "units", "tolerance", "urdf", "tip", "tools",
-                  "rest_deg", "rest", "tool_axis"}
+                  "rest_deg", "rest", "axes", "tool_axis"}
 _JOINT_KEYS = {"name", "parent", "kind", "axis", "origin", "rpy_deg", "rotation", "limits_deg",
                "rest_deg", "limits", "rest", "mimic"}
 _MIMIC_KEYS = {"joint", "multiplier", "offset"}
@@ -83,6 +86,13 @@ class Mimic:
     joint: str
     multiplier: float = 1.0
     offset: float = 0.0
+
+#: The largest length (origin component, prismatic limit, tolerance) an arm file may give, in
+#: its units: a kilometre even in millimetres. Beyond, the maths overflows (a 1e160 link) or
+#: the solvers' recursion runs away (an origin of 1e308), so it is refused as bad input.
+MAX_LENGTH = 1e6
+#: The largest angle (limits, rest, rpy) in degrees: ten turns.
+MAX_ANGLE_DEG = 3600.0
 
 
 @dataclass(frozen=True)
@@ -189,7 +199,9 @@ class _Reader:
             self.fail(f"{field}.{key}", "missing")
         return table[key]
 
-    def number(self, value, field: str, *, positive: bool = False) -> float:
+    def number(self, value, field: str, *, positive: bool = False,
+               bound: float = MAX_LENGTH) -> float:
+        """A finite number of magnitude at most ``bound`` (positive, if asked)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(field, f"must be a number, not {value!r}")
         number = float(value)
@@ -197,6 +209,8 @@ class _Reader:
             self.fail(field, f"must be finite, not {value!r}")
         if positive and number <= 0.0:
             self.fail(field, f"must be positive, not {value!r}")
+        if abs(number) > bound:
+            self.fail(field, f"{value!r} is too large: at most {bound:g} in magnitude")
         return number
 
     def text(self, value, field: str) -> str:
@@ -210,10 +224,11 @@ class _Reader:
             self.fail(field, f"{name!r} may hold only letters, digits, '_' and '-'")
         return name
 
-    def vector(self, value, field: str, size: int = 3) -> tuple[float, ...]:
+    def vector(self, value, field: str, size: int = 3, *,
+               bound: float = MAX_LENGTH) -> tuple[float, ...]:
         if not isinstance(value, list) or len(value) != size:
             self.fail(field, f"must be a list of {size} numbers, not {value!r}")
-        return tuple(self.number(v, f"{field}[{i}]") for i, v in enumerate(value))
+        return tuple(self.number(v, f"{field}[{i}]", bound=bound) for i, v in enumerate(value))
 
     def frame_rotation(self, table: dict, field: str) -> tuple[float, ...]:
         """The fixed rotation of a joint or tip: ``rpy_deg`` (roll, pitch, yaw) or ``rotation``
@@ -221,7 +236,8 @@ class _Reader:
         if "rpy_deg" in table and "rotation" in table:
             self.fail(f"{field}.rotation", "give rpy_deg or rotation, not both")
         if "rpy_deg" in table:
-            return rotation_from_rpy_deg(*self.vector(table["rpy_deg"], f"{field}.rpy_deg"))
+            return rotation_from_rpy_deg(*self.vector(table["rpy_deg"], f"{field}.rpy_deg",
+                                                      bound=MAX_ANGLE_DEG))
         if "rotation" not in table:
             return IDENTITY
         rows = table["rotation"]
@@ -268,18 +284,20 @@ def _read_joint(reader: _Reader, raw, index: int, known: set[str]) -> Joint:
     if kind != PRISMATIC:
         limits_key, rest_key, to_internal = "limits_deg", "rest_deg", math.radians
         wrong = [k for k in ("limits", "rest") if k in table]
+        bound = MAX_ANGLE_DEG
     else:
         limits_key, rest_key, to_internal = "limits", "rest", float
         wrong = [k for k in ("limits_deg", "rest_deg") if k in table]
+        bound = MAX_LENGTH
     if wrong:
         reader.fail(f"{field}.{wrong[0]}", f"does not apply to a {kind} joint",
                     hint=f"use {limits_key} and {rest_key}")
     lower, upper = reader.vector(reader.required(table, limits_key, field),
-                                 f"{field}.{limits_key}", 2)
+                                 f"{field}.{limits_key}", 2, bound=bound)
     if not lower < upper:
         reader.fail(f"{field}.{limits_key}",
                     f"lower limit {lower:g} must be below upper limit {upper:g}")
-    rest = reader.number(table.get(rest_key, 0.0), f"{field}.{rest_key}")
+    rest = reader.number(table.get(rest_key, 0.0), f"{field}.{rest_key}", bound=bound)
     if not lower <= rest <= upper:
         reader.fail(f"{field}.{rest_key}", f"{rest:g} is outside the limits [{lower:g}, {upper:g}]")
     mimic = None
@@ -338,6 +356,8 @@ class ArmSpec:
     default_tip: str | None = None
     tools: tuple[str, ...] = ()
     urdf: str | None = None
+    #: up, left, forward as signed base-frame axes ("+y", "+x", "+z"); None: not given
+    axes: tuple[str, str, str] | None = None
 
 
 def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
@@ -383,7 +403,26 @@ def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
     default_tip = _default_tip(reader, data, tip_names)
     return ArmSpec(name, description, units, tolerance, tuple(joints),
                    _default_first(tuple(tips), default_tip), str(path), default_tip,
-                   _tools(reader, data, names))
+                   _tools(reader, data, names), axes=_axes(reader, data))
+
+
+def _axes(reader: _Reader, data: dict) -> tuple[str, str, str] | None:
+    """The file's ``axes``: ``"+z,+y,+x"`` -> ("+z", "+y", "+x"), up, left and forward, three
+    different axes; None when the file has none."""
+    if "axes" not in data:
+        return None
+    value = data["axes"]
+    parts = [p.strip().lower() for p in value.split(",")] if isinstance(value, str) else []
+    picked = []
+    for part in parts:
+        name = part.lstrip("+-")
+        if len(part) - len(name) > 1 or name not in ("x", "y", "z"):
+            break
+        picked.append(("-" if part.startswith("-") else "+") + name)
+    if len(picked) != 3 or len(parts) != 3 or len({p[1] for p in picked}) != 3:
+        reader.fail("axes", f"{value!r} is not three different axes for up, left and forward",
+                    hint='for example "+y,+x,+z" (y up, x to the left, z forward)')
+    return tuple(picked)
 
 
 def _default_tip(reader: _Reader, data: dict, tips) -> str | None:
@@ -461,7 +500,7 @@ def parse_urdf_arm(data: dict, path: str | Path, urdf_spec: ArmSpec | None) -> A
         tips = tuple(replace(t, tool_axis=axis) if t.name == chosen else t for t in tips)
     return ArmSpec(name, description, urdf_spec.units, tolerance, tuple(joints),
                    _default_first(tips, default_tip), str(path), default_tip,
-                   _tools(reader, data, set(by_name)), urdf_spec.urdf)
+                   _tools(reader, data, set(by_name)), urdf_spec.urdf, axes=_axes(reader, data))
 
 
 def read_toml(file: Path) -> dict:

@@ -30,6 +30,7 @@ from ..errors import KinematicsError, UnreachableError, UsageError
 from . import iterative, pose as pose_goals
 from .armmodel import Arm
 from .checks import check_count, check_point, check_positive
+from .constants import MAX_GAIN, MAX_ITERATIONS
 
 SOLVERS = ("auto", "analytic", "ccd", "jacobian", "pinv", "transpose", "dls")
 _SOLVER_SET = frozenset(SOLVERS)
@@ -187,8 +188,8 @@ def _unreachable(arm: Arm, target, tips, start, best_effort: bool, solver: str, 
 def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: str = "auto",
           tol: float | None = None, max_iter: int | None = None, gain: float | None = None,
           best_effort: bool = False, keep_path: bool = False,
-          path: bool | None = None, approach=None, pitch_deg: float | None = None,
-          roll_deg: float | None = None,
+          path: bool | None = None, limits=None, approach=None,
+          pitch_deg: float | None = None, roll_deg: float | None = None,
           approach_tol_deg: float | None = None) -> SolveResult:
     """Joint angles that put a tip at ``target``.
 
@@ -218,6 +219,11 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         Record every intermediate pose in ``SolveResult.path``.
     path : bool, optional
         The same as ``keep_path``.
+    limits : sequence of (lower, upper), shape (len(arm.joint_names), 2), optional
+        Narrower joint limits to solve within (radians; the arm's units for prismatic
+        joints), intersected with the arm's own: e.g. the range the servos are calibrated to,
+        so the answer is a pose the arm can really take. Reachability, the nearest reachable
+        point and every returned pose then respect them. Default: the arm's limits.
     approach : sequence of 3 floats, optional
         Pose goal: the tip's tool axis should point along this direction (base frame; any
         length but zero).
@@ -243,6 +249,8 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         ``analytic`` on a chain without a closed form, or an unknown tip; a pose goal for a
         tip without a tool axis (or a roll for a tip no joint turns).
     """
+    if limits is not None:
+        arm = arm.with_limits(limits)
     if approach is not None or pitch_deg is not None or roll_deg is not None:
         return _solve_pose(arm, target, tip, start_rad, solver, tol, max_iter, gain,
                            best_effort, keep_path or bool(path), approach, pitch_deg, roll_deg,
@@ -279,12 +287,13 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
             hint="use --solver auto or an iterative solver (ccd, jacobian, pinv, transpose, dls)")
     if method != "analytic":
         # Check the parameters before any work, so a bad one fails the same way everywhere.
-        gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
+        gain = (iterative.DEFAULT_GAIN[method] if gain is None
+                else check_positive(gain, "gain", MAX_GAIN))
         budget_given = max_iter is not None
         if max_iter is None:
             max_iter = AUTO_MAX_ITER if solver == "auto" else iterative.DEFAULT_MAX_ITER[method]
         else:
-            max_iter = check_count(max_iter, "max_iter")
+            max_iter = check_count(max_iter, "max_iter", MAX_ITERATIONS)
     note = "start pose clamped into the joint limits; " if clamped else ""
 
     # Reachability first: a target nobody can reach gets the same answer from every solver.

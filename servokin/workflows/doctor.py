@@ -194,7 +194,7 @@ class Doctor:
                     f"({error.cause})", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
                          "them one at a time and run `servokin setup`; or a loose or noisy "
-                         "cable"))
+                         "cable", data={"shared_id": True}))
                 continue
             if info is None:
                 missing.append(joint)
@@ -210,7 +210,7 @@ class Doctor:
                     f"{doubt}", servo_id=joint.servo_id, joint=joint.joint,
                     hint="two servos share this id (new servos all ship as id 1): connect "
                          "them one at a time and run `servokin setup`",
-                    data={"found": info_json(info)}))
+                    data={"found": info_json(info), "shared_id": True}))
                 continue
             answering[joint.servo_id] = info
             self.add(Check("answers", True,
@@ -240,6 +240,8 @@ class Doctor:
         else:
             result = search(self.opener, attempts)
         explained: set[tuple[str, int, int]] = set()
+        shared = sorted({c.servo_id for c in self.checks
+                         if c.name == "answers" and c.data.get("shared_id")})
         for joint in missing:
             who = _who(joint.servo_id, joint.joint)
             expected = f"id {joint.servo_id}, {cal.baud} bps ({cal.protocol})"
@@ -275,6 +277,16 @@ class Doctor:
                     joint=joint.joint,
                     hint=f"connect only that servo and run `servokin setup --joint "
                          f"{joint.joint}`", data={**data, "found": info_json(info)}))
+            elif shared:
+                # new servos all ship at one id: the missing ones are most likely the others
+                # answering there together, not unpowered
+                hint = (f"several servos answer together at id {', '.join(map(str, shared))}: "
+                        "this one is probably among them; connect them one at a time and run "
+                        f"`servokin setup --joint {joint.joint}`")
+                self.add(Check("answers", False, f"{who} does not answer at {expected}, nor "
+                                                 "at its id at any other rate or protocol",
+                               servo_id=joint.servo_id, joint=joint.joint, hint=hint,
+                               data=data))
             else:
                 hint = ("nothing answers at any rate: is the servo supply switched on and "
                         "connected (an LED blinks on each servo at power-on)? is the adapter "
@@ -438,21 +450,27 @@ class Doctor:
             bus.read(joint.servo_id, "Present_Position")
             times.append(self.timer() - start)
         measured = statistics.median(times)
+        # Judged by the fastest read: an adapter whose latency timer holds every reply shows in
+        # every read, the fastest included, while the computer's own scheduling (a busy machine)
+        # only ever adds time, so the median alone would blame the adapter for the computer.
+        fastest = min(times)
         delay_s = 0.0
         if "Return_Delay_Time" in spec:
             delay_s = spec.register("Return_Delay_Time").to_physical(
                 bus.read(joint.servo_id, "Return_Delay_Time")) / 1e6
-        fast, expected, allowed = judge_round_trip(measured, bus.protocol, reg.size, bus.baud,
+        fast, expected, allowed = judge_round_trip(fastest, bus.protocol, reg.size, bus.baud,
                                                    delay_s)
         wire = wire_time_s(bus.protocol, reg.size, bus.baud)
-        data = {"read_ms": round(measured * 1e3, 3), "wire_ms": round(wire * 1e3, 3),
+        data = {"read_ms": round(measured * 1e3, 3), "fastest_ms": round(fastest * 1e3, 3),
+                "wire_ms": round(wire * 1e3, 3),
                 "return_delay_ms": round(delay_s * 1e3, 3),
                 "allowed_ms": round(allowed * 1e3, 3), "reads": self.reads}
         parts = [f"the wire needs {wire * 1e3:.2f} ms at {bus.baud} bps"]
         if delay_s:
             parts.append(f"the servo waits {delay_s * 1e3:.2f} ms before replying "
                          "(Return_Delay_Time)")
-        message = (f"a read takes {measured * 1e3:.2f} ms (median of {self.reads}); "
+        message = (f"a read takes {measured * 1e3:.2f} ms (median of {self.reads}, fastest "
+                   f"{fastest * 1e3:.2f} ms); "
                    + ", ".join(parts))
         label = self.opener.label
         if measured < wire and ("://" in label):
@@ -460,7 +478,8 @@ class Doctor:
         hint = None
         if delay_s > 0.0001:
             hint = ("set Return_Delay_Time to 0 on every servo to save "
-                    f"{delay_s * 1e3:.1f} ms per read")
+                    f"{delay_s * 1e3:.1f} ms per read (with the torque off: `servokin write "
+                    "ID Return_Delay_Time 0`)")
         if fast:
             self.add(Check("round_trip", True, message, servo_id=joint.servo_id,
                            joint=joint.joint, hint=hint, data=data))

@@ -84,9 +84,13 @@ def spacing_for(arm, tip: str | None, speed_units_s: float, rate_hz: float) -> f
 
 
 def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoint: Waypoint,
-                 *, tip: str | None, spacing: float, solver: str = "auto") -> Segment:
+                 *, tip: str | None, spacing: float, solver: str = "auto",
+                 limits=None) -> Segment:
     """Waypoints from ``start`` (where the tip is, at arm pose ``start_deg``) to
     ``waypoint``, each solved from the previous solution.
+
+    ``limits`` (per joint (lower, upper), radians) narrows the joint limits, as in
+    :func:`~servokin.kinematics.solve` (a controller's calibrated range).
 
     Raises
     ------
@@ -109,7 +113,7 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         point = tuple(u + (v - u) * f for u, v in zip(a, b))
         try:
             result = solve(arm, point, tip=tip, start_rad=start_pose, solver=solver,
-                           **blend(f))
+                           limits=limits, **blend(f))
         except UnreachableError as error:
             raise UnreachableError(
                 f"the line from {_fmt(a)} to {_fmt(b)} leaves what the arm can reach at "
@@ -210,13 +214,13 @@ def _slerp(a, b, f: float):
 
 
 def plan_path(arm, start_deg, start, waypoints: Sequence[Waypoint], *, tip: str | None,
-              spacing: float, solver: str = "auto") -> list[Segment]:
+              spacing: float, solver: str = "auto", limits=None) -> list[Segment]:
     """Every segment of a path from where the tip is through each waypoint in turn."""
     segments = []
     pose, point = tuple(start_deg), tuple(start)
     for waypoint in waypoints:
         segment = plan_segment(arm, pose, point, waypoint, tip=tip, spacing=spacing,
-                               solver=solver)
+                               solver=solver, limits=limits)
         segments.append(segment)
         pose, point = segment.poses_deg[-1], segment.end
     return segments
@@ -300,7 +304,7 @@ def move_line(controller, target, *, tip: str | None = None, speed_units_s=None,
     waypoint = Waypoint(tuple(float(v) for v in target), goal.get("approach"),
                         goal.get("pitch_deg"), goal.get("roll_deg"))
     segment = plan_segment(arm, present, start, waypoint, tip=tip, spacing=spacing,
-                           solver=solver)
+                           solver=solver, limits=controller.commandable_limits_rad)
     meter = DeviationMeter(arm, tip)
     controller.observers.append(meter)
     try:
