@@ -107,7 +107,8 @@ class MoveReport:
             data.update(approach=list(self.approach),
                         approach_error_deg=self.approach_error_deg)
         if self.max_line_deviation is not None:
-            data["max_line_deviation"] = self.max_line_deviation
+            # a line: iterations counts its waypoints
+            data.update(max_line_deviation=self.max_line_deviation, waypoints=self.iterations)
         return data
 
 

@@ -1,6 +1,10 @@
 """Benchmark servokin's IK solvers against ikpy (and roboticstoolbox-python if installed).
 
     .venv/bin/python tools/bench_ik.py [--targets 1000] [--seed 1] [--no-peers] [--passes 3]
+                                       [--pose-targets 300] [--pose-only]
+
+The last table is pose goals on the SO-101 (position + pitch, every solver, with ikpy and
+pinocchio loading the same URDF where installed): see ``run_pose``.
 
 Targets: seeded random joint angles within the limits, through forward kinematics, so every
 target is reachable. Every solve starts from the rest pose (straight forward on the thesis
@@ -252,6 +256,182 @@ def run_arm(path: str, count: int, seed: int, peers: bool, solvers, coarse, fine
     return arm, targets
 
 
+# -- pose goals on the SO-101 ------------------------------------------------------------------
+#
+# Goals: seeded random poses within the limits with wrist_roll at 0 (so that the plane of the
+# arm holds the base axis), kept where the tool axis lies in the vertical plane through the
+# base axis and the tip, pointing away from it (within 0.05°): a position + pitch goal the arm
+# reaches. Success: tip within 0.1 mm and tool axis within 0.5° of the goal, judged on
+# servokin's forward kinematics of the returned angles (the peers' answers clamped into the
+# limits first). Every solver and peer starts from the zero pose, with joint limits.
+
+POSE_TOL_M = 1e-4
+POSE_TOL_DEG = 0.5
+SO101 = "calibration/so101-arm.toml"
+SO101_URDF = "calibration/so101.urdf"
+TIP_LINK = "gripper_frame_link"
+
+
+def pose_goals(arm, count: int, seed: int):
+    from servokin.kinematics.pose import angle_between, approach_from_pitch, tool_axis
+
+    rng = random.Random(seed)
+    chain = arm.chain()
+    goals = []
+    while len(goals) < count:
+        q = [rng.uniform(lo, hi) for lo, hi in zip(chain.lower, chain.upper)]
+        q[4] = 0.0
+        tip, axis = chain.tip_position(q), tool_axis(chain, q)
+        pitch = math.asin(max(-1.0, min(1.0, axis[2])))
+        direction = approach_from_pitch(chain, tip, pitch)
+        if angle_between(axis, direction) <= math.radians(0.05):
+            goals.append((tip, math.degrees(pitch), direction))
+    return goals
+
+
+def judge_pose(arm, q, goal) -> bool:
+    from servokin.kinematics.pose import angle_between, tool_axis
+
+    chain = arm.chain()
+    q = chain.clamp(q)
+    tip, _, direction = goal
+    return (math.dist(chain.tip_position(q), tip) <= POSE_TOL_M
+            and math.degrees(angle_between(tool_axis(chain, q), direction)) <= POSE_TOL_DEG)
+
+
+def pose_row(name, times_ns, ok, extra="") -> tuple:
+    times = sorted(times_ns)
+    pick = lambda f: times[min(len(times) - 1, int(f * len(times)))] / 1e3  # noqa: E731
+    return (name, 100.0 * sum(ok) / len(ok), statistics.median(times) / 1e3, pick(0.95),
+            pick(0.99), extra)
+
+
+def bench_pose_servokin(arm, goals, solver: str, passes: int):
+    start = [0.0] * arm.chain().size
+    solved = {}
+
+    def one(goal):
+        tip, pitch, _ = goal
+        try:
+            result = solve(arm, tip, pitch_deg=pitch, solver=solver, tol=POSE_TOL_M,
+                           start_rad=start)
+        except Exception:                  # an unreachable verdict is a failure here
+            return None
+        return result.angles_rad
+
+    times = []
+    for i, goal in enumerate(goals):
+        best = None
+        for _ in range(passes):
+            t0 = time.perf_counter_ns()
+            q = one(goal)
+            dt = time.perf_counter_ns() - t0
+            best = dt if best is None else min(best, dt)
+        solved[i] = q
+        times.append(best)
+    ok = [q is not None and judge_pose(arm, q, g) for q, g in zip(solved.values(), goals)]
+    return pose_row(solver, times, ok)
+
+
+def bench_pose_ikpy(arm, goals, passes: int):
+    import ikpy
+    from ikpy.chain import Chain
+
+    chain = arm.chain()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ik = Chain.from_urdf_file(SO101_URDF, base_elements=["base_link"],
+                                  last_link_vector=None)
+    names = [link.name for link in ik.links]
+    # the links ikpy made active, by joint name; anything else (fixed, the gripper) stays 0
+    active = [n in chain.joint_names for n in names]
+    ik.active_links_mask = np.array(active)
+    index = [names.index(n) for n in chain.joint_names]
+    times, ok = [], []
+    for tip, _, direction in goals:
+        best = None
+        for _ in range(passes):
+            t0 = time.perf_counter_ns()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                out = ik.inverse_kinematics(target_position=list(tip),
+                                            target_orientation=list(direction),
+                                            orientation_mode="Z",
+                                            initial_position=[0.0] * len(names))
+            dt = time.perf_counter_ns() - t0
+            best = dt if best is None else min(best, dt)
+        times.append(best)
+        ok.append(judge_pose(arm, [out[i] for i in index], (tip, None, direction)))
+    return pose_row(f"ikpy {ikpy.__version__}", times, ok, "SLSQP, tool z axis")
+
+
+def bench_pose_pinocchio(arm, goals, passes: int):
+    """pinocchio loading the same URDF, with the damped least-squares loop of its own
+    inverse-kinematics example (position + the tool z axis, 5 rows), clamped to the limits."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(SO101_URDF)
+    data = model.createData()
+    frame = model.getFrameId(TIP_LINK)
+    chain = arm.chain()
+    names = [model.names[i] for i in range(1, model.njoints)]
+    index = [names.index(n) for n in chain.joint_names]
+    lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+
+    def one(tip, direction):
+        q = pin.neutral(model)
+        target = np.array(tip)
+        axis_goal = np.array(direction)
+        for _ in range(1000):
+            pin.framesForwardKinematics(model, data, q)
+            placement = data.oMf[frame]
+            z = placement.rotation[:, 2]
+            err = np.concatenate([target - placement.translation, np.cross(z, axis_goal)])
+            if (np.linalg.norm(err[:3]) <= POSE_TOL_M
+                    and math.degrees(math.acos(max(-1.0, min(1.0, float(z @ axis_goal)))))
+                    <= POSE_TOL_DEG):
+                break
+            jac = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
+            rows = np.vstack([jac[:3], jac[3:] - np.outer(z, z @ jac[3:])])
+            dq = rows.T @ np.linalg.solve(rows @ rows.T + 1e-6 * np.eye(6), err)
+            q = np.clip(q + dq, lower, upper)
+        return q
+
+    times, ok = [], []
+    for tip, _, direction in goals:
+        best = None
+        for _ in range(passes):
+            t0 = time.perf_counter_ns()
+            q = one(tip, direction)
+            dt = time.perf_counter_ns() - t0
+            best = dt if best is None else min(best, dt)
+        times.append(best)
+        ok.append(judge_pose(arm, [q[i] for i in index], (tip, None, direction)))
+    return pose_row(f"pinocchio {pin.__version__}", times, ok, "DLS loop, 1000 it")
+
+
+def run_pose(count: int, seed: int, peers: bool, passes: int) -> None:
+    arm = load_arm(SO101)
+    goals = pose_goals(arm, count, seed)
+    print(f"SO-101 ({SO101}): {count} reachable position + pitch goals, from the zero pose; "
+          f"success = tip within {POSE_TOL_M * 1e3:g} mm and tool axis within {POSE_TOL_DEG:g}°")
+    rows = [bench_pose_servokin(arm, goals, solver, passes) for solver in SOLVERS]
+    if peers:
+        for bench, name in ((bench_pose_ikpy, "ikpy"), (bench_pose_pinocchio, "pinocchio")):
+            try:
+                rows.append(bench(arm, goals, passes))
+            except ImportError:
+                print(f"  ({name} not installed: skipped)")
+        try:
+            import placo  # noqa: F401
+            print("  (placo installed, but its comparison is not written yet)")
+        except ImportError:
+            print("  (placo not installed: skipped)")
+    print(f"  {'solver':<18} {'success %':>9} {'median µs':>10} {'p95 µs':>10} {'p99 µs':>10}")
+    for name, success, median, p95, p99, extra in rows:
+        print(f"  {name:<18} {success:9.1f} {median:10.1f} {p95:10.1f} {p99:10.1f}  {extra}")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--targets", type=int, default=1000)
@@ -260,7 +440,14 @@ def main(argv=None) -> int:
     parser.add_argument("--passes", type=int, default=3,
                         help="time every solve this many times and keep the shortest "
                              "(default 3; 1 = a single pass)")
+    parser.add_argument("--pose-targets", type=int, default=300,
+                        help="SO-101 position + pitch goals (default 300)")
+    parser.add_argument("--pose-only", action="store_true",
+                        help="only the SO-101 pose-goal table")
     args = parser.parse_args(argv)
+    if args.pose_only:
+        run_pose(args.pose_targets, args.seed, not args.no_peers, args.passes)
+        return 0
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}; times: per target the "
           f"shortest of {args.passes} pass(es), for every solver and peer alike")
     print()
@@ -273,6 +460,8 @@ def main(argv=None) -> int:
     run_arm("calibration/so100-arm.toml", args.targets, args.seed, not args.no_peers,
             ("auto", "dls", "pinv", "jacobian", "ccd", "transpose"), 0.5, 0.005, (0.5, 0.005),
             args.passes)
+    print()
+    run_pose(args.pose_targets, args.seed, not args.no_peers, args.passes)
     return 0
 
 

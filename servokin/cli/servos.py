@@ -320,8 +320,13 @@ def _print_report(args, controller, report, state: str) -> None:
     names = controller.calibration.joint_names
     lines = []
     if report.target is not None:
-        lines.append(f"target    {fmt_point(report.target)}  ({report.solver}, "
-                     f"{report.iterations} iteration(s))")
+        if report.max_line_deviation is not None:
+            # a line: its waypoints, each solved by that solver from the one before
+            lines.append(f"target    {fmt_point(report.target)}  (straight line: "
+                         f"{report.iterations} waypoints solved by {report.solver})")
+        else:
+            lines.append(f"target    {fmt_point(report.target)}  ({report.solver}, "
+                         f"{report.iterations} iteration(s))")
     lines.append(f"commanded {fmt_angles(names, report.commanded_deg)}")
     lines.append("ticks     " + ", ".join(f"id {i}: {t}" for i, t in
                                          report.commanded_ticks.items()))
@@ -370,6 +375,7 @@ def run_move(args) -> int:
 
                     report = move_line(controller, target, tip=args.tip, solver=args.solver,
                                        speed_units_s=args.speed_units_s, **pose_options(args))
+                    # MoveReport.iterations holds the number of waypoints of a line
                 else:
                     report = controller.move_to(target, solver=args.solver, tip=args.tip,
                                                 stream=args.stream, timeout_s=args.timeout,
