@@ -29,7 +29,10 @@ COMMAND_MODULES = (
     "servokin.cli.registers",
     "servokin.cli.jog",
     "servokin.cli.calibrate",
+    "servokin.cli.gripper",
+    "servokin.cli.mirror",
     "servokin.cli.poses",
+    "servokin.cli.walk",
     "servokin.cli.plot",
     "servokin.cli.hardware",
     "servokin.cli.simport",
@@ -50,6 +53,7 @@ examples:
   servokin ik 2.0 5.5 2.0 --json      joint angles that put the hand at (2.0, 5.5, 2.0)
   servokin move 2.0 5.5 2.0           move the (simulated) arm's hand there
   servokin jog                        drive the hand with the keyboard
+  servokin walk                       the study's whole figure walks; its hands reach
   servokin ports                      which serial adapter is yours (real hardware)
   servokin --port /dev/ttyUSB0 doctor what is wrong with a real arm's bus
   servokin COMMAND --help             what a command does, with an example
@@ -69,7 +73,8 @@ def _add_global_options(parser: argparse.ArgumentParser, *, suppress: bool) -> N
     group.add_argument("--arm", metavar="FILE", default=default(DEFAULT_ARM),
                        help=f"arm description (TOML or URDF); default {DEFAULT_ARM}")
     group.add_argument("--calibration", metavar="FILE", default=default(None),
-                       help="calibration file (servo ids, zero ticks, ranges)")
+                       help="calibration file (servo ids, zero ticks, ranges), or a LeRobot "
+                            "calibration file (.json)")
     group.add_argument("--json", action="store_true", default=default(False),
                        help="print machine-readable JSON instead of text")
 

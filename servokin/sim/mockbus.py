@@ -18,7 +18,7 @@ from typing import Callable, Mapping
 from ..errors import PortError, PortURLError, UsageError
 from .bus import SimBus
 from .servo import Refused as SimRefused
-from .servo import SimServo
+from .servo import SimServo, offset_servo
 from .. import servos as tables
 from ..buses.interface import DEFAULT_BAUD, DEFAULT_RETRIES, Bus, Refused, TransientFault
 from ..buses.status import P2_ALERT_WORDS
@@ -34,12 +34,25 @@ _REFUSAL_WORDS = {
 }
 
 
+def _only_objects(extra: str) -> bool:
+    """Whether a ``mock://`` URL's tail is a query of ``object=...`` items only."""
+    import urllib.parse
+
+    if not extra.startswith("?"):
+        return False
+    items = urllib.parse.parse_qsl(extra[1:], keep_blank_values=True)
+    return bool(items) and all(name == "object" for name, _ in items)
+
+
 class MockBus(Bus):
     """A bus of simulated servos, in memory.
 
     Without ``sim_bus``, one servo is created for each id of ``models`` (default: ids 1, 2, 3
     of the protocol's default model; ``{}``: none), answering at ``sim_baud`` (default: the
-    bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick). Pass
+    bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick), with
+    ``homing_offsets[id]`` in their Homing_Offset register (``positions`` is then what they
+    read, the offset applied), and an object at ``objects[id]`` ticks that the servo cannot
+    pass (see :meth:`SimServo.place_object`). Pass
     ``sim_bus`` to share a simulated bus with a test (to move servos by hand, inject faults,
     or use a manual clock).
     """
@@ -49,13 +62,20 @@ class MockBus(Bus):
                  models: Mapping[int, str | tables.ModelSpec] | None = None,
                  sim_bus: SimBus | None = None, positions: Mapping[int, float] | None = None,
                  sim_baud: int | None = None,
+                 homing_offsets: Mapping[int, int] | None = None,
+                 objects: Mapping[int, float] | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         extra = str(port)[len("mock://"):] if str(port).startswith("mock://") else ""
+        if _only_objects(extra) and objects is not None:
+            # mock://?object=JOINT:VALUE: the joints are the calibration's, so the command
+            # line reads it and passes ``objects`` (ticks by servo id)
+            extra = ""
         if extra:
             # like sim://, which refuses an option it does not know: "mock://?x=1" was
             # accepted and the ?x=1 silently ignored
-            raise PortURLError(f"{port}: mock:// takes no name and no options (got "
-                               f"{extra!r}); sim://NAME?OPTIONS is the simulated bus that does",
+            raise PortURLError(f"{port}: mock:// takes no name and no options but "
+                               f"object=JOINT:VALUE from the command line (got {extra!r}); "
+                               "sim://NAME?OPTIONS is the simulated bus that does",
                                port=str(port))
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
         if sim_bus is None:
@@ -64,8 +84,13 @@ class MockBus(Bus):
             servos = []
             for servo_id, spec in wanted.items():
                 spec = tables.model(spec) if isinstance(spec, str) else spec
-                servos.append(SimServo(spec, servo_id, baud=sim_baud or baud, clock=clock,
-                                       position=(positions or {}).get(servo_id)))
+                servos.append(offset_servo(
+                    spec, servo_id, baud=sim_baud or baud, clock=clock,
+                    position=(positions or {}).get(servo_id),
+                    homing_offset=(homing_offsets or {}).get(servo_id)))
+            for servo in servos:
+                if servo.id in (objects or {}):
+                    servo.place_object(objects[servo.id])
             sim_bus = SimBus(protocol, servos, host_baud=baud)
         elif sim_bus.protocol != protocol:
             raise ValueError(f"the simulated bus speaks {sim_bus.protocol}, not {protocol}")
@@ -82,10 +107,13 @@ class MockBus(Bus):
     def _close(self) -> None:
         pass
 
-    def _one(self, servo_id: int) -> SimServo:
+    def _check_plugged(self) -> None:
         if self.sim.unplugged:
             raise PortError(f"{self.port} vanished (the simulated adapter was unplugged)",
                             port=self.port, hint="plug it back in and run the command again")
+
+    def _one(self, servo_id: int) -> SimServo:
+        self._check_plugged()
         servos = self.sim.listeners(servo_id)
         if not servos:
             raise TransientFault("no reply (there is no status packet)")
@@ -123,7 +151,9 @@ class MockBus(Bus):
             raise Refused(_REFUSAL_WORDS[refusal.reason] + detail) from None
 
     def _sync_write(self, reg: tables.Register, values: dict[int, int]) -> None:
-        # A broadcast: servos that are missing or refuse stay silent, as on a real bus.
+        # A broadcast: servos that are missing or refuse stay silent, as on a real bus; an
+        # unplugged adapter cannot send it at all.
+        self._check_plugged()
         for servo_id, value in values.items():
             for servo in self.sim.listeners(servo_id):
                 try:

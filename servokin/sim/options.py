@@ -12,7 +12,16 @@ one value for all servos or one per servo in the order of ``ids`` (default the c
 servos at one id with different positions give colliding, garbled position reads, as real
 ones do); ``hw-error`` ``ID:KIND`` or ``ID:KIND@N`` (after N
 transactions), comma separated; probabilities 0..1; ``echo`` 0/1; ``latency-ms`` the
-adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer).
+adapter's reply latency in ms (16 emulates an FTDI adapter's default latency timer);
+``wire-timing`` 0/1: replies no earlier than the bytes' time on the wire and the servos' Return
+Delay Time allow (see :mod:`servokin.sim.bus`). Its default depends on the port: off for
+``sim://`` (in-process tests stay fast), on for ``servokin sim-port`` (a pty stands in for a
+real adapter); :func:`build_bus` takes the port's default.
+``object`` ``ID:TICK`` pairs: an object the servo's shaft cannot pass at that present position
+(what a gripper closes on; the servo presses against it with a load that grows with its goal
+beyond it); ``homing-offset`` one value for all or ``ID:VALUE`` pairs: the servos' Homing_Offset
+register (as a LeRobot calibration leaves it; ``position`` is then what they read, the offset
+applied).
 """
 
 from __future__ import annotations
@@ -26,7 +35,7 @@ from .faults import FaultConfig, HardwareErrorPlan
 
 OPTION_NAMES = ("protocol", "ids", "model", "baud", "drop", "corrupt", "late", "late-ms",
                 "unplug-after", "seed", "echo", "hw-error", "voltage", "temperature",
-                "latency-ms", "position")
+                "latency-ms", "position", "wire-timing", "object", "homing-offset")
 
 DEFAULT_IDS = (1, 2, 3)
 DEFAULT_BAUD = 1_000_000
@@ -46,7 +55,10 @@ class SimOptions:
     voltages: tuple[tuple[int | None, float], ...] = ()      # (id or None for all, volts)
     temperatures: tuple[tuple[int | None, float], ...] = ()
     positions: tuple[float, ...] = ()                          # empty: every servo at centre
+    objects: tuple[tuple[int, float], ...] = ()                # (id, tick) of an object
+    homing_offsets: tuple[tuple[int | None, float], ...] = ()  # (id or None for all, value)
     faults: FaultConfig = field(default_factory=FaultConfig)
+    wire_timing: bool | None = None                            # None: the port's default
 
     def __post_init__(self) -> None:
         if self.protocol not in tables.PROTOCOLS:
@@ -89,6 +101,20 @@ class SimOptions:
             if plan.kind not in spec.fault_table:
                 raise OptionError(f"hw-error: {spec.name} has no fault {plan.kind!r}; it has "
                                   + ", ".join(spec.fault_table))
+        for servo_id, _ in self.objects:
+            if servo_id not in known:
+                raise OptionError(f"object: no servo at id {servo_id}")
+        for servo_id, value in self.homing_offsets:
+            if servo_id is not None and servo_id not in known:
+                raise OptionError(f"homing-offset: no servo at id {servo_id}")
+            for i, other in enumerate(self.ids):
+                spec = self.spec_for(i)
+                if servo_id in (None, other) and (
+                        "Homing_Offset" not in spec
+                        or not spec.register("Homing_Offset").accepts(int(value))
+                        or value != int(value)):
+                    raise OptionError(f"homing-offset: {value:g} is not a Homing_Offset a "
+                                      f"{spec.name} can hold")
         for name, pairs in (("voltage", self.voltages), ("temperature", self.temperatures)):
             for servo_id, _ in pairs:
                 if servo_id is not None and servo_id not in known:
@@ -249,6 +275,13 @@ def parse_per_servo(name: str, text: str) -> tuple[tuple[int | None, float], ...
     return tuple(pairs)
 
 
+def parse_objects(text: str) -> tuple[tuple[int, float], ...]:
+    pairs = parse_per_servo("object", text)
+    if any(servo_id is None for servo_id, _ in pairs):
+        raise OptionError(f"object: expected ID:TICK pairs (e.g. 6:2500), not {text!r}")
+    return tuple((int(servo_id), ticks) for servo_id, ticks in pairs)
+
+
 def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") -> SimOptions:
     """Options from name -> text (URL query or command line); unknown names are an error."""
     unknown = [name for name in pairs if name not in OPTION_NAMES]
@@ -278,7 +311,11 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         voltages=parse_per_servo("voltage", get("voltage", "")),
         temperatures=parse_per_servo("temperature", get("temperature", "")),
         positions=parse_positions(get("position", "")),
+        objects=parse_objects(get("object", "")),
+        homing_offsets=parse_per_servo("homing-offset", get("homing-offset", "")),
         faults=faults,
+        wire_timing=(parse_flag("wire-timing", get("wire-timing"))
+                     if get("wire-timing") is not None else None),
     )
 
 
@@ -286,11 +323,15 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
 DUPLICATE_OFFSET_TICKS = 7
 
 
-def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
-    """A fresh :class:`~servokin.sim.bus.SimBus` as the options say."""
+def build_bus(options: SimOptions, *, clock=None, name: str | None = None,
+              wire_timing: bool = False, servo_class=None):
+    """A fresh :class:`~servokin.sim.bus.SimBus` as the options say; ``wire_timing`` is the
+    port's default, used when the options do not say; ``servo_class`` a
+    :class:`~servokin.sim.servo.SimServo` subclass for the servos (e.g. one that records)."""
     from .bus import SimBus
-    from .servo import SimServo
+    from .servo import offset_servo
 
+    servo_class = servo_class or SimServo
     extra = {} if clock is None else {"clock": clock}
     servos = []
     for i, servo_id in enumerate(options.ids):
@@ -304,13 +345,24 @@ def build_bus(options: SimOptions, *, clock=None, name: str | None = None):
             # the 2nd, 3rd ... servo at an id sits a few ticks off centre, so that reading
             # their positions collides on the wire as it does on a real bus.
             position = spec.positions // 2 + DUPLICATE_OFFSET_TICKS * earlier
-        servo = SimServo(spec, servo_id, baud=None if baud == FACTORY else int(baud),
-                         position=position, **extra)
+        offset = None
+        for target, value in options.homing_offsets:
+            if target in (None, servo_id):
+                offset = int(value)
+        servo = offset_servo(spec, servo_id, baud=None if baud == FACTORY else int(baud),
+                             position=position, homing_offset=offset,
+                             servo_class=servo_class, **extra)
         for target, volts in options.voltages:
             if target in (None, servo_id):
                 servo.set_voltage(volts)
         for target, celsius in options.temperatures:
             if target in (None, servo_id):
                 servo.set_temperature(celsius)
+        for target, ticks in options.objects:
+            if target == servo_id:
+                servo.place_object(ticks)
         servos.append(servo)
-    return SimBus(options.protocol, servos, faults=options.faults, name=name)
+    if options.wire_timing is not None:
+        wire_timing = options.wire_timing
+    return SimBus(options.protocol, servos, faults=options.faults, name=name,
+                  wire_timing=wire_timing)

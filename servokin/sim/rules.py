@@ -179,7 +179,12 @@ class XSeriesRules(FamilyRules):
         return self._MODES.get(servo.image_value("Operating_Mode"), "hold")
 
     def position_offset(self, servo: SimServo) -> float:
-        return servo.image_value("Homing_Offset")
+        # in (single-turn) position mode only offsets within +-1024 are honoured, others
+        # ignored (ROBOTIS e-Manual, XL430-W250, Control Table: Homing Offset (20))
+        offset = servo.image_value("Homing_Offset")
+        if servo.mode == "position" and abs(offset) > 1024:
+            return 0
+        return offset
 
     def on_write(self, servo: SimServo, reg: Register, value: int) -> int:
         if reg.name == "Operating_Mode" and value != servo.image_value("Operating_Mode"):
