@@ -387,6 +387,12 @@ def _cos_sin_roots(a: float, b: float, c: float, slack: float = 1e-12) -> list[f
     return [base + spread, base - spread] if spread > 1e-12 else [base]
 
 
+def _fits(angle: float, lo: float, hi: float) -> bool:
+    """Whether some whole-turn shift of ``angle`` lies within [lo, hi] (with rounding)."""
+    shifted = lo + (angle - lo) % (2.0 * math.pi)
+    return shifted <= hi + 1e-9 or shifted >= lo + 2.0 * math.pi - 1e-9
+
+
 def _rotate2(x, angle: float):
     c, s = math.cos(angle), math.sin(angle)
     return (c * x[0] - s * x[1], s * x[0] + c * x[1])
@@ -506,10 +512,12 @@ class YawPlanarRoll:
                         if abs(math.remainder(again - yaw, 2.0 * math.pi)) < 0.1:
                             yaw = again
                     pairs.append((yaw, r))
+        lower, upper = chain.lower, chain.upper
         out = []
         for yaw, roll in pairs:
-            out.extend(self._planar(target, direction, yaw, roll))
-        lower, upper = chain.lower, chain.upper
+            # a yaw or roll no turn of which lies within its limits needs no planar solve
+            if _fits(yaw, lower[0], upper[0]) and _fits(roll, lower[4], upper[4]):
+                out.extend(self._planar(target, direction, yaw, roll))
         inside = []
         for q in out:
             fitted = []
