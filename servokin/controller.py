@@ -97,6 +97,11 @@ class MoveReport:
     goals_sent: int = 0
     arrived: bool = True                       # all joints arrived before the timeout
     tolerance: float | None = None             # what error counted as reached (arm units)
+    # Pose goals: the tool axis at the achieved pose, and its angle to the goal direction.
+    approach: tuple[float, float, float] | None = None
+    approach_error_deg: float | None = None
+    # A straight-line move: the farthest the tip was seen from the line (present positions).
+    max_line_deviation: float | None = None
 
     @property
     def achieved(self) -> tuple[float, float, float]:
@@ -118,6 +123,12 @@ class MoveReport:
                     solver=self.solver, iterations=self.iterations,
                     duration_s=round(self.duration_s, 4), goals_sent=self.goals_sent,
                     arrived=self.arrived, tolerance=self.tolerance)
+        if self.approach is not None:
+            data.update(approach=list(self.approach),
+                        approach_error_deg=self.approach_error_deg)
+        if self.max_line_deviation is not None:
+            # a line: iterations counts its waypoints
+            data.update(max_line_deviation=self.max_line_deviation, waypoints=self.iterations)
         return data
 
 
@@ -785,7 +796,10 @@ class ArmController:
                 timeout_s: float | None = None, stream: bool = False,
                 stream_rate_hz: float | None = None, **solve_options) -> MoveReport:
         """Move the tip to ``target`` through the named solver. An unreachable target raises
-        :class:`UnreachableError` and moves nothing. With ``stream``, every solver iteration
+        :class:`UnreachableError` and moves nothing. ``solve_options`` go to
+        :func:`~servokin.kinematics.solve`, among them the pose goals ``approach`` (a
+        direction), ``pitch_deg`` and ``roll_deg``; the report then carries the tool axis at
+        the achieved pose and its angle to the goal. With ``stream``, every solver iteration
         is sent as a goal (at ``stream_rate_hz``, default the controller's rate), like the
         study's animation of the iterations."""
         start = self._start_rad()
@@ -821,7 +835,39 @@ class ArmController:
                            # the tip the solver went for: on a tree without --tip, the one
                            # whose arm reaches the target, not the first one in the file
                            tip=result.tip_name)
-        return _with_solver(report, result.solver, result.iterations)
+        report = _with_solver(report, result.solver, result.iterations)
+        if result.approach_goal is not None or result.roll_deg is not None:
+            from .kinematics.pose import angle_between
+
+            axis = self.arm.tool_axis([math.radians(a) for a in report.achieved_deg],
+                                      result.tip_name)
+            error = (None if result.approach_goal is None
+                     else math.degrees(angle_between(axis, result.approach_goal)))
+            report = replace(report, approach=axis, approach_error_deg=error)
+        return report
+
+    def follow(self, poses_deg: Sequence[Sequence[float]], *, rate_hz: float,
+               speed_deg_s: float | None = None, target: Sequence[float] | None = None,
+               tip: str | None = None, wait: bool = True,
+               timeout_s: float | None = None) -> MoveReport:
+        """Send a planned sequence of joint poses (degrees, arm order), one every 1/rate_hz
+        seconds, each clamped into the calibrated range; no joint goes faster than
+        ``speed_deg_s`` (a pose farther away is reached in several goals). ``target`` is
+        where the tip should end (for the report's error)."""
+        rate = float(rate_hz)
+        if not (math.isfinite(rate) and rate > 0.0):
+            raise InvalidTargetError(f"rate {rate_hz!r} Hz must be a positive number")
+        plan = []
+        clamped: set[str] = set()
+        for pose in poses_deg:
+            goal, hit = self._clamp(self._check_angles(pose))
+            plan.append(goal)
+            clamped.update(hit)
+        if not plan:
+            raise InvalidTargetError("no poses to follow")
+        return self._run(plan, requested=plan[-1], clamped=tuple(sorted(clamped)),
+                         speed=speed_deg_s, wait=wait, timeout_s=timeout_s, target=target,
+                         rate_hz=rate, tip=tip)
 
     def _start_rad(self) -> list[float]:
         current = self._goal_deg if self._goal_deg is not None else self.present_deg()

@@ -13,6 +13,8 @@ from .argtypes import number
 from .argtypes import speed as _speed
 from .argtypes import timeout as _timeout
 from .hints import error_text
+from .argtypes import positive_type
+from .kin import add_pose_options, pose_options
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_angles, fmt_point, left_words, progress, table
 from .session import (is_mock, load_arm_and_calibration, open_controller, open_plain_bus)
@@ -99,6 +101,14 @@ def register(subparsers, common) -> None:
     p.add_argument("--tip", default=None, help="end effector to move, or any link of a URDF "
                                                "arm (default: the arm file's tip; without one, "
                                                "the one whose workspace holds the target)")
+    add_pose_options(p)
+    p.add_argument("--line", action="store_true",
+                   help="go along the straight line from where the tip is (solved waypoint by "
+                        "waypoint, pose goal held; refused before moving if the line leaves "
+                        "the workspace or a joint would jump); JSON adds max_line_deviation")
+    p.add_argument("--speed-units-s", type=positive_type("the tip speed must be a positive number of units per second"), metavar="V", default=None,
+                   help="with --line: the tip's speed in the arm's units per second (default: "
+                        "a tenth of the arm's reach per second)")
     _motion_options(p)
     add_plot_options(p)
     p.set_defaults(run=run_move)
@@ -333,8 +343,13 @@ def _print_report(args, controller, report, state: str) -> None:
     percent = controller.calibration.percent_joints
     lines = []
     if report.target is not None:
-        lines.append(f"target    {fmt_point(report.target)}  ({report.solver}, "
-                     f"{report.iterations} iteration(s))")
+        if report.max_line_deviation is not None:
+            # a line: its waypoints, each solved by that solver from the one before
+            lines.append(f"target    {fmt_point(report.target)}  (straight line: "
+                         f"{report.iterations} waypoints solved by {report.solver})")
+        else:
+            lines.append(f"target    {fmt_point(report.target)}  ({report.solver}, "
+                         f"{report.iterations} iteration(s))")
     lines.append(f"commanded {fmt_angles(names, report.commanded_deg, percent=percent)}")
     lines.append("ticks     " + ", ".join(f"id {i}: {t}" for i, t in
                                          report.commanded_ticks.items()))
@@ -343,6 +358,14 @@ def _print_report(args, controller, report, state: str) -> None:
     if report.error is not None:
         tip += f"  error {report.error:.4f} {controller.arm.units}"
     lines.append(tip)
+    if report.max_line_deviation is not None:
+        lines.append(f"line      at most {report.max_line_deviation:.4g} "
+                     f"{controller.arm.units} off the straight line (present positions)")
+    if report.approach is not None:
+        line = f"tool axis {fmt_point(report.approach)}"
+        if report.approach_error_deg is not None:
+            line += f"  {report.approach_error_deg:.3g}° from the goal"
+        lines.append(line)
     if report.clamped:
         lines.append("clamped   " + ", ".join(report.clamped) + " (outside the joint's range)")
     if report.reached:
@@ -359,13 +382,27 @@ def _print_report(args, controller, report, state: str) -> None:
 
 def run_move(args) -> int:
     check_plot_options(args)
+    if args.line and args.stream:
+        raise UsageError("--line and --stream do not go together: a line sends its own "
+                         "waypoints")
+    if args.speed_units_s is not None and not args.line:
+        raise UsageError("--speed-units-s sets the tip speed of --line; for a joint move use "
+                         "--speed")
     target = (args.X, args.Y, args.Z)
     with _controller(args) as controller:
         with live_plot(args, controller, title=f"servokin move {fmt_point(target)}",
                        keep_open=True):
             try:
-                report = controller.move_to(target, solver=args.solver, tip=args.tip,
-                                            stream=args.stream, timeout_s=args.timeout)
+                if args.line:
+                    from ..workflows.path import move_line
+
+                    report = move_line(controller, target, tip=args.tip, solver=args.solver,
+                                       speed_units_s=args.speed_units_s, **pose_options(args))
+                    # MoveReport.iterations holds the number of waypoints of a line
+                else:
+                    report = controller.move_to(target, solver=args.solver, tip=args.tip,
+                                                stream=args.stream, timeout_s=args.timeout,
+                                                **pose_options(args))
             except UnreachableError as error:
                 if not args.json:
                     raise

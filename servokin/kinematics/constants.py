@@ -69,3 +69,6 @@ MAX_GAIN = 10.0
 #: The largest iteration budget a solve accepts (a million DLS steps on a 6-joint chain take
 #: about a minute).
 MAX_ITERATIONS = 1_000_000
+
+#: A tool axis within this angle of the goal direction counts as reached (pose goals).
+APPROACH_TOLERANCE_RAD = math.radians(0.5)

@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import KinematicsError, Remedy, UnreachableError, UsageError
-from . import iterative
+from . import iterative, pose as pose_goals
 from .armmodel import Arm
 from .checks import check_count, check_point, check_positive
 from .constants import MAX_GAIN, MAX_ITERATIONS
@@ -73,6 +73,12 @@ class SolveResult:
     restarts: int = 0
     path: list | None = None
     note: str | None = None
+    #: pose goals: the achieved tool axis, the goal direction, the angle between them
+    #: (degrees) and the roll joint's value (degrees) where a roll was asked for
+    approach: tuple[float, float, float] | None = None
+    approach_goal: tuple[float, float, float] | None = None
+    approach_error_deg: float | None = None
+    roll_deg: float | None = None
 
     @property
     def angles_deg(self) -> tuple[float, ...]:
@@ -115,6 +121,13 @@ class SolveResult:
                "restarts": self.restarts, "searches": self.searches,
                "tolerance": self.tolerance, "units": self.units,
                "message": self.message}
+        if self.approach is not None:
+            out["approach"] = list(self.approach)
+        if self.approach_goal is not None:
+            out["approach_goal"] = list(self.approach_goal)
+            out["approach_error_deg"] = self.approach_error_deg
+        if self.roll_deg is not None:
+            out["roll_deg"] = self.roll_deg
         if path and self.path is not None:
             out["path_deg"] = [[math.degrees(v) if r else v for v, r in zip(q, self.revolute)]
                                for q in self.path]
@@ -129,7 +142,9 @@ class SolveResult:
 def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: str = "auto",
           tol: float | None = None, max_iter: int | None = None, gain: float | None = None,
           best_effort: bool = False, keep_path: bool = False,
-          path: bool | None = None, limits=None) -> SolveResult:
+          path: bool | None = None, limits=None, approach=None,
+          pitch_deg: float | None = None, roll_deg: float | None = None,
+          approach_tol_deg: float | None = None) -> SolveResult:
     """Joint angles that put a tip at ``target``.
 
     Parameters
@@ -163,6 +178,18 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
         joints), intersected with the arm's own: e.g. the range the servos are calibrated to,
         so the answer is a pose the arm can really take. Reachability, the nearest reachable
         point and every returned pose then respect them. Default: the arm's limits.
+    approach : sequence of 3 floats, optional
+        Pose goal: the tip's tool axis should point along this direction (base frame; any
+        length but zero).
+    pitch_deg : float, optional
+        Pose goal, instead of ``approach``: the tool axis in the vertical plane through the
+        chain's root and the target, pointing away from the root, this many degrees above the
+        horizontal (-90: straight down).
+    roll_deg : float, optional
+        Pose goal: the value of the joint that turns the tool about its axis (the SO-101's
+        wrist_roll), held there during the solve.
+    approach_tol_deg : float, optional
+        Angle between tool axis and goal that counts as reached (default 0.5 degrees).
 
     Returns
     -------
@@ -179,12 +206,17 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     UsageError
         Unknown solver or a bad tol/gain/max_iter.
     KinematicsError
-        ``analytic`` on a chain without a closed form, or an unknown tip.
+        ``analytic`` on a chain without a closed form, or an unknown tip; a pose goal for a
+        tip without a tool axis (or a roll for a tip no joint turns).
     """
-    target = check_point(target)
     if limits is not None:
         arm = arm.with_limits(limits)
     keep_path = keep_path or bool(path)
+    if approach is not None or pitch_deg is not None or roll_deg is not None:
+        return _solve_pose(arm, target, tip, start_rad, solver, tol, max_iter, gain,
+                           best_effort, keep_path, approach, pitch_deg, roll_deg,
+                           approach_tol_deg)
+    target = check_point(target)
     if solver not in _SOLVER_SET:
         raise UsageError(f"unknown solver {solver!r}", hint="one of " + ", ".join(SOLVERS))
     tol = arm.tolerance if tol is None else check_positive(tol, "tolerance")
@@ -403,3 +435,93 @@ def _fmt(point) -> str:
     # The scale is capped: next to a huge coordinate (a target of 1e20) a 1 is no residue.
     scale = min(max(1.0, *(abs(v) for v in point)), 1e3)
     return "(" + ", ".join(f"{(v if abs(v) > 1e-9 * scale else 0.0):.4g}" for v in point) + ")"
+
+
+def _solve_pose(arm: Arm, target, tip, start_rad, solver, tol, max_iter, gain, best_effort,
+                keep_path, approach, pitch_deg, roll_deg, approach_tol_deg) -> SolveResult:
+    """:func:`solve` with a pose goal (see :mod:`~servokin.kinematics.pose`)."""
+    target = check_point(target)
+    if solver not in _SOLVER_SET:
+        raise UsageError(f"unknown solver {solver!r}", hint="one of " + ", ".join(SOLVERS))
+    tol = arm.tolerance if tol is None else check_positive(tol, "tolerance")
+    if approach_tol_deg is not None:
+        approach_tol_deg = check_positive(approach_tol_deg, "approach tolerance")
+    tip_name = arm._tip_name(tip)
+    chain, _ = arm.parts(tip_name)
+    goal = pose_goals.make_goal(chain, target, approach=approach, pitch_deg=pitch_deg,
+                                roll_deg=roll_deg, tol=tol, approach_tol_deg=approach_tol_deg)
+    if start_rad is None:
+        start, clamped = list(chain.rest), False
+    else:
+        start, clamped = _start_pose(arm, chain, start_rad)
+    closed = arm.pose_closed_form(tip_name) if solver in ("auto", "analytic") else None
+    if solver == "analytic" and closed is None:
+        raise KinematicsError(
+            f"pose goals have a closed form only on a chain of a base yaw, three parallel "
+            f"pitch joints and a roll joint; the chain to {tip_name!r} "
+            f"({', '.join(chain.joint_names)}) is not one",
+            hint=f"use {CHOOSE_SOLVER.words} or an iterative solver (ccd, jacobian, pinv, "
+                 "transpose, dls)", remedies=(CHOOSE_SOLVER,))
+    method = "analytic" if closed is not None else (AUTO_ITERATIVE if solver == "auto"
+                                                     else solver)
+    if method == "analytic":
+        found = closed.solve(goal, start)
+        if found.converged or solver == "analytic":
+            run = found
+        else:
+            # The closed form covers pitch goals; anything else (or a miss) goes on to dls.
+            method = AUTO_ITERATIVE
+    budget_given = max_iter is not None
+    if method != "analytic":
+        gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
+        # Pose goals take every method more steps than positions: one budget for all.
+        max_iter = AUTO_MAX_ITER if max_iter is None else check_count(max_iter, "max_iter")
+        run = pose_goals.run(chain, goal, method, start, max_iter, gain, keep_path)
+    note = "start pose clamped into the joint limits; " if clamped else ""
+    if not run.converged and solver not in ("auto", "analytic") and not budget_given:
+        # The method gave up on its own budget: does auto meet the goal? Then it is reachable
+        # and the method's own answer comes back, saying so; else the same refusal as auto's.
+        try:
+            solve(arm, target, tip=tip_name, start_rad=start, tol=tol, approach=approach,
+                  pitch_deg=pitch_deg, roll_deg=roll_deg, approach_tol_deg=approach_tol_deg)
+        except UnreachableError:
+            if not best_effort:
+                raise
+            note += "best effort: out of reach; "
+        else:
+            note += "the goal is reachable (auto meets it) but "
+    elif not run.converged and (solver == "auto" or method == "analytic"):
+        # Out of reach: the position itself (the same answer as without a pose goal), or the
+        # approach at that point (the nearest found is named).
+        try:
+            solve(arm, target, tip=tip_name, start_rad=start, tol=tol)
+        except UnreachableError:
+            if not best_effort:
+                raise
+            note += "best effort: target out of reach; "
+        else:
+            if not best_effort:
+                error = UnreachableError(
+                    f"approach {_fmt(goal.approach or ())} cannot be taken at "
+                    f"{_fmt(target)}" + (f" with roll {roll_deg:g}°" if roll_deg is not None
+                                          else "") +
+                    f": the nearest found is {_fmt(run.axis or ())}, "
+                    f"{math.degrees(run.approach_error):.3g}° off, with the tip "
+                    f"{run.error:.3g} {arm.units} from the target",
+                    target=target, nearest=run.tip, distance=run.error)
+                error.nearest_approach = run.axis
+                raise error
+            note += "best effort: approach out of reach at the target; "
+    path = run.path
+    if path is not None and path[-1] != run.q:
+        path.append(run.q)
+    result = _result(arm, chain, tip_name, run.q, run.tip, target, iterations=run.iterations,
+                     error=run.error, converged=run.converged, solver=method, tol=tol,
+                     restarts=max(run.searches - 1, 0), path=path)
+    result = replace(
+        result, approach=tuple(pose_goals.tool_axis(chain, run.q)),
+        approach_goal=None if goal.approach is None else tuple(goal.approach),
+        approach_error_deg=(None if goal.approach is None
+                            else math.degrees(run.approach_error)),
+        roll_deg=None if goal.roll_index is None else math.degrees(run.q[goal.roll_index]))
+    return replace(result, note=note + result.message) if note else result
