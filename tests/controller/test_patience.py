@@ -33,7 +33,7 @@ def _fresh_registry():
     BUSES.reset()
 
 
-def rig(thesis, clock, protocol: str, faults: FaultConfig, **options):
+def rig(thesis, clock, protocol: str, faults: FaultConfig, *, retries: int = 2, **options):
     """(controller, simulated bus) for the thesis arm on ``protocol``."""
     calibration = load_calibration(CALIBRATIONS[protocol], thesis)
     servos = [SimServo(tables.model(j.model), j.servo_id, clock=clock, baud=calibration.baud,
@@ -41,7 +41,7 @@ def rig(thesis, clock, protocol: str, faults: FaultConfig, **options):
     sim = SimBus(protocol, servos, faults=faults, host_baud=calibration.baud)
     name = f"patience{next(_names)}"
     BUSES.add(name, sim)
-    bus = open_bus(f"sim://{name}", protocol, baud=calibration.baud, latency_ms=1,
+    bus = open_bus(f"sim://{name}", protocol, baud=calibration.baud, latency_ms=1, retries=retries,
                    models={j.servo_id: j.model for j in calibration.joints})
     controller = ArmController(thesis, calibration, bus, clock=clock, sleep=clock.advance,
                                speed_deg_s=240.0, **options)
@@ -71,7 +71,9 @@ def random_moves(controller, sim, moves: int, seed: int) -> tuple[int, list[str]
 @pytest.mark.parametrize("protocol", ["dxl2", "feetech"])
 def test_lost_and_garbled_replies_do_not_abort_moves(thesis, clock, protocol):
     faults = FaultConfig(drop=0.25, corrupt=0.05, seed=3)
-    controller, sim = rig(thesis, clock, protocol, faults)
+    # One retry per transaction, so that many of the faults outlive the bus's own retries and
+    # reach the controller (a Fast Sync Read is one reply a cycle: at two retries they rarely do)
+    controller, sim = rig(thesis, clock, protocol, faults, retries=1)
     controller.connect()
     done, errors = random_moves(controller, sim, 25, seed=1)
     assert errors == [] and done == 25
@@ -82,7 +84,7 @@ def test_lost_and_garbled_replies_do_not_abort_moves(thesis, clock, protocol):
 
 def test_without_patience_the_same_faults_abort_moves(thesis, clock):
     faults = FaultConfig(drop=0.25, corrupt=0.05, seed=3)
-    controller, sim = rig(thesis, clock, "dxl2", faults, fault_patience_s=0.0)
+    controller, sim = rig(thesis, clock, "dxl2", faults, retries=1, fault_patience_s=0.0)
     try:
         controller.connect()
     except CommunicationError:
