@@ -38,7 +38,6 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 from servokin.controller import ArmController, Sample  # noqa: E402
 from servokin.calibration import load_calibration  # noqa: E402
-from servokin.cli.session import mock_options  # noqa: E402
 from servokin.kinematics import load_arm  # noqa: E402
 from servokin.plot import LivePlot, run_walk  # noqa: E402
 
@@ -129,8 +128,8 @@ def walk_view(seconds: float, stats: list, done: dict | None = None) -> dict:
 
 def controller_loop_rate(arm, calibration, observers, moves: int = 6) -> tuple[float, int]:
     """Goals per second of unpaced move_joints on mock:// (the loop runs as fast as it can)."""
+    # mock:// starts its simulated servos at the arm's rest pose by itself
     controller = ArmController.open("mock://", arm, calibration,
-                                    bus_options=mock_options(arm, calibration),
                                     sleep=lambda s: None, rate_hz=1000.0, speed_deg_s=30.0)
     controller.observers.extend(observers)
     goals = 0

@@ -31,7 +31,8 @@ from . import add_command
 from .argtypes import timeout as _seconds
 from .hints import error_text, render
 from .output import QUOTE_LIMIT, emit_json, progress, shown
-from .session import is_mock, load_arm_and_calibration, mock_options
+from ..controller import rest_ticks
+from .session import is_mock, load_arm_and_calibration
 
 PORTS_EXAMPLE = """\
 servokin ports
@@ -408,7 +409,7 @@ def arm_sim_bus(arm, calibration):
     from ..sim.bus import SimBus
     from ..sim.servo import offset_servo
 
-    positions = mock_options(arm, calibration)["positions"]
+    positions = rest_ticks(arm, calibration)
     servos = [offset_servo(j.spec, j.servo_id, baud=calibration.baud,
                            position=positions[j.servo_id], homing_offset=j.homing_offset)
               for j in calibration.joints]

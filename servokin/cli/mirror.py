@@ -9,7 +9,8 @@ import sys
 from . import add_command
 from .argtypes import positive_type
 from .output import emit_json
-from .session import is_mock, load_arm_and_calibration, mock_options, open_controller
+from ..controller import mock_bus_options
+from .session import is_mock, load_arm_and_calibration, open_controller
 
 _rate = positive_type("the rate must be a positive number of cycles per second")
 _duration = positive_type("the duration must be a positive number of seconds")
@@ -63,7 +64,7 @@ def open_leader(args):
 
     given = leader_args(args)
     arm, calibration = load_arm_and_calibration(given)
-    options = mock_options(arm, calibration, given.port) if is_mock(given.port) else {}
+    options = mock_bus_options(arm, calibration, given.port) if is_mock(given.port) else {}
     bus = open_bus(given.port, calibration.protocol, baud=calibration.baud,
                    models={j.servo_id: j.model for j in calibration.joints}, **options)
     return calibration, bus

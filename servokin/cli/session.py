@@ -14,8 +14,7 @@ from __future__ import annotations
 import argparse
 
 from .. import api
-from ..calibration import Calibration
-from ..controller import mock_bus_options, start_simulated_at_rest
+from ..controller import start_simulated_at_rest
 
 
 def load_arm_and_calibration(args: argparse.Namespace):
@@ -26,13 +25,6 @@ def load_arm_and_calibration(args: argparse.Namespace):
 
 def is_mock(port: str) -> bool:
     return str(port).startswith("mock://")
-
-
-def mock_options(arm, calibration: Calibration, port: str = "mock://") -> dict:
-    """The mock bus's options for the arm (see :func:`servokin.controller.mock_bus_options`):
-    its servos at the arm's rest pose, with the calibration's Homing_Offset and the URL's
-    objects."""
-    return mock_bus_options(arm, calibration, port)
 
 
 def open_controller(args: argparse.Namespace, **options):

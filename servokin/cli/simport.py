@@ -122,7 +122,8 @@ def _from_arm(args) -> None:
     wherever servokin knows the arm)."""
     if args.calibration is None and args.arm == DEFAULT_ARM:
         return
-    from .session import load_arm_and_calibration, mock_options
+    from ..controller import rest_ticks
+    from .session import load_arm_and_calibration
 
     arm, calibration = load_arm_and_calibration(args)
     if calibration.protocol != args.protocol:
@@ -135,7 +136,7 @@ def _from_arm(args) -> None:
         args.model = ",".join(j.model for j in calibration.joints)
     if args.baud is None:
         args.baud = str(calibration.baud)
-    ticks = mock_options(arm, calibration)["positions"]
+    ticks = rest_ticks(arm, calibration)
     args.position = ",".join(str(ticks[i]) for i in calibration.ids)
 
 
