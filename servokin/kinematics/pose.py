@@ -505,6 +505,11 @@ def _rotate2(x, angle: float):
 ROLL_SLACK = 0.05
 #: Below this sine of its angle to the yaw axis an approach leaves the yaw to the position.
 NEAR_VERTICAL = 0.05
+#: Where the direction leaves the roll free and the start's roll has no pose within the
+#: limits, the roll range is scanned outward from it every ROLL_SCAN_RAD, and the edge of the
+#: rolls that have one is bisected ROLL_BISECTIONS times (to about 1e-7 rad).
+ROLL_SCAN_RAD = math.radians(2.0)
+ROLL_BISECTIONS = 18
 #: A decomposed pose within this many tolerances of the goal is polished; worse ones dropped.
 CANDIDATE_SCORE = 100.0
 #: The yaw (fixed by the direction) and a free roll (fixed by the position) are coupled only
@@ -818,7 +823,44 @@ class YawPlanarRoll:
                     d = ((fitted[0] - s0) ** 2 + (fitted[1] - s1) ** 2 + (fitted[2] - s2) ** 2
                          + (fitted[3] - s3) ** 2 + (fitted[4] - s4) ** 2)
                     out.append((d, fitted))
+        if across < NEAR_VERTICAL and goal.roll_index is None:
+            # The roll is free here: where the start's roll leaves no pose within the limits,
+            # the roll nearest it that does keeps the yaw/roll pair continuous.
+            if not any(abs(q[4] - start_roll) <= 1e-9 for _, q in out):
+                out += self._nearest_roll(goal, start)
         out.sort(key=_first)
+        return out
+
+    def _nearest_roll(self, goal: PoseGoal, start) -> list[tuple[float, list[float]]]:
+        """The candidates at the roll values nearest the start's roll, one on each side, at
+        which the decomposition has a pose within the limits (for a direction that leaves
+        the roll free): the roll range is scanned outward from the start's roll every
+        ROLL_SCAN_RAD, and the first step that has a pose is bisected back to the edge."""
+        roll_lo, roll_hi = self.chain.lower[self.roll_index], self.chain.upper[self.roll_index]
+        start_roll = min(max(start[self.roll_index], roll_lo), roll_hi)
+        target, approach, tol, atol = goal.target, goal.approach, goal.tol, goal.approach_tol_rad
+
+        def at(roll: float):
+            return self._ranked(PoseGoal(target, approach, self.roll_index, roll, tol, atol),
+                                start)
+
+        out = []
+        for side, end in ((1.0, roll_hi), (-1.0, roll_lo)):
+            inside = start_roll             # the last roll that had no pose
+            while side * (end - inside) > 0.0:
+                trial = inside + side * min(ROLL_SCAN_RAD, side * (end - inside))
+                found = at(trial)
+                if found:
+                    for _ in range(ROLL_BISECTIONS):
+                        middle = (inside + trial) / 2.0
+                        nearer = at(middle)
+                        if nearer:
+                            trial, found = middle, nearer
+                        else:
+                            inside = middle
+                    out += found
+                    break
+                inside = trial
         return out
 
     def solve(self, goal: PoseGoal, start) -> PoseSearch:

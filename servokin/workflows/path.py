@@ -129,6 +129,16 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
             new[names.index(name)] = value
         return point, new
 
+    def _end_words(old) -> str:
+        """Why a jump cannot be avoided, where the end itself is the reason: the end cannot
+        be reached with its pose goal from any pose (else nothing is added)."""
+        try:
+            result = solve(arm, b, tip=tip, start_rad=old, solver="auto", limits=limits,
+                           **blend(1.0))
+        except UnreachableError as error:
+            return f", and its end cannot be reached: {error}"
+        return "" if result.converged else f", and its end cannot be reached: {result.message}"
+
     def biggest_change(old, new):
         return max(((abs(math.degrees(v - u)), name) for name, u, v, r
                     in zip(names, old, new, arm.revolute) if r), default=(0.0, ""))
@@ -145,7 +155,7 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
                 f"the line from {_fmt(a)} to {_fmt(b)} needs {name} to jump {change:.1f}° "
                 f"near {_fmt(point)} ({100 * f1:.0f} % of the way; at most "
                 f"{JUMP_LIMIT_DEG:g}° between waypoints {(f1 - f0) * length:.3g} "
-                f"{arm.units} apart); nothing moved", target=b)
+                f"{arm.units} apart){_end_words(old)}; nothing moved", target=b)
         middle = (f0 + f1) / 2.0
         first = step(f0, middle, old, depth + 1)
         return first + step(middle, f1, first[-1][1], depth + 1)

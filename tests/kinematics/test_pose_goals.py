@@ -244,3 +244,33 @@ def test_the_closed_form_and_its_nearest_keep_narrower_limits(so101):
     assert abs(best.angles_rad[chain.joint_names.index("wrist_flex")]) <= math.radians(60) + 1e-12
     assert math.dist(chain.tip_position(best.angles_rad), (0.22, 0.0, 0.05)) <= so101.tolerance
     assert best.approach_error_deg == pytest.approx(caught.value.approach_error_deg, abs=1e-9)
+
+
+def test_straight_down_where_the_start_roll_has_no_pose_takes_the_nearest_roll_that_has(so101):
+    # At (0.29, 0, 0.05) straight down, wrist_flex would pass its 95° limit with wrist_roll at
+    # the start's 0. The tip sits 7.9 mm off the roll axis, so with the tool axis vertical the
+    # roll moves the wrist in the plane of the arm (the base yaw following), and some rolls fit.
+    target, down = (0.29, 0.0, 0.05), (0.0, 0.0, -1.0)
+    result = solve(so101, target, approach=down, tol=TOL_M)
+    assert result.converged and result.solver == "analytic" and result.iterations == 1
+    _check(so101, result, target, down)
+    roll = result.angles_rad[4]
+    assert abs(math.degrees(roll)) > 30.0
+    chain = so101.chain()
+    wrist = chain.joint_names.index("wrist_flex")
+    assert result.angles_rad[wrist] == pytest.approx(chain.upper[wrist], abs=1e-6)
+    # no roll nearer the start has a pose there (each one asked as a roll goal, any solver)
+    for fraction in (0.95, 0.9, 0.5, 0.0):
+        with pytest.raises(UnreachableError):
+            solve(so101, target, approach=down, roll_deg=math.degrees(fraction * roll),
+                  tol=TOL_M, approach_tol_deg=0.01)
+
+
+def test_straight_down_from_a_start_roll_that_fits_keeps_it(so101):
+    chain = so101.chain()
+    start = [0.0, 0.0, 0.0, 0.0, math.radians(40.0)]
+    result = solve(so101, (0.24, 0.03, 0.06), approach=(0, 0, -1), start_rad=start, tol=TOL_M)
+    assert result.converged and result.solver == "analytic"
+    assert result.angles_rad[4] == pytest.approx(start[4], abs=1e-12)
+    _check(so101, result, (0.24, 0.03, 0.06), (0.0, 0.0, -1.0))
+    assert chain.joint_names[4] == "wrist_roll"

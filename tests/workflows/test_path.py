@@ -7,7 +7,7 @@ import math
 import pytest
 
 from servokin.errors import ConfigError, UnreachableError
-from servokin.kinematics import load_arm
+from servokin.kinematics import load_arm, solve
 from servokin.workflows import path as paths
 from servokin.workflows.path import Waypoint, distance_to_segment, plan_path, plan_segment, read_path
 
@@ -103,3 +103,45 @@ def test_bad_path_files_say_which_line(tmp_path, text, message):
     file.write_text(text)
     with pytest.raises(ConfigError, match=message):
         read_path(file)
+
+
+def test_a_straight_down_line_turns_the_free_roll_where_the_wrist_meets_its_limit():
+    # Straight down from (0.2, 0, 0.03) out to (0.285, 0, 0.05): near the end wrist_flex reaches
+    # its 95° limit with wrist_roll where it started; the roll is free (no roll goal), and
+    # turning it moves the wrist (the tip sits off the roll axis), so the line goes on with
+    # the roll turning from where it was rather than jumping to another branch.
+    arm = load_arm("calibration/so101-arm.toml")
+    begin = solve(arm, (0.2, 0.0, 0.03), pitch_deg=-90)
+    start = [math.degrees(v) for v in begin.angles_rad] + [0.0]
+    line = plan_segment(arm, start, _fk_tip(arm, start),
+                        Waypoint((0.285, 0.0, 0.05), pitch_deg=-90), tip=None,
+                        spacing=paths.spacing_for(arm, None, 0.1 * arm.chain().reach, 50.0))
+    previous = start
+    for point, pose in zip(line.points, line.poses_deg):
+        assert math.dist(_fk_tip(arm, pose), point) <= arm.tolerance
+        axis = arm.tool_axis([math.radians(v) for v in pose])
+        assert math.degrees(math.acos(max(-1.0, -axis[2]))) <= 0.5
+        for value, (lo, hi) in zip(pose, arm.limits_deg):
+            assert lo - 1e-9 <= value <= hi + 1e-9
+        assert max(abs(a - b) for a, b in zip(pose, previous)) <= paths.JUMP_LIMIT_DEG
+        previous = pose
+    roll = arm.joint_names.index("wrist_roll")
+    assert start[roll] == pytest.approx(0.0, abs=1e-6)
+    assert abs(line.poses_deg[-1][roll]) > 20.0
+
+
+@pytest.mark.parametrize("side", [0.05, -0.05])
+def test_a_line_whose_end_cannot_take_its_approach_says_so_beside_the_jump(side):
+    # Straight down at (0.2, ±0.05, 0.1) needs wrist_flex at 99° or more whatever the roll
+    # (its limit is 95°): the line from the rest pose follows its branch until the wrist
+    # reaches the limit, where only another branch goes on; the refusal names both facts.
+    arm = load_arm("calibration/so101-arm.toml")
+    start, tip = _rest(arm)
+    with pytest.raises(UnreachableError) as caught:
+        plan_segment(arm, start, tip, Waypoint((0.2, side, 0.1), pitch_deg=-90), tip=None,
+                     spacing=paths.spacing_for(arm, None, 0.1 * arm.chain().reach, 50.0))
+    message = str(caught.value)
+    assert "to jump" in message and "its end cannot be reached" in message
+    assert "cannot be taken at (0.2, " in message and "pitch -85.8°" in message
+    with pytest.raises(UnreachableError):
+        solve(arm, (0.2, side, 0.1), pitch_deg=-90)
