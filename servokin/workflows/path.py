@@ -35,6 +35,12 @@ JUMP_LIMIT_DEG = 10.0
 #: ... checked by halving the step up to this many times: a change that shrinks with the
 #: step is fast motion (near a singular pose) and is followed; one that does not is a jump.
 JUMP_SPLITS = 8
+#: Damped least-squares steps that may carry a waypoint on from the previous one where the
+#: closed form's answer would jump (see plan_segment).
+CONTINUE_ITER = 30
+#: ... to within this fraction of the arm's tolerance first (a search stops as soon as it is
+#: within: at the whole tolerance the tip could trail the line by that much), then to it.
+CONTINUE_TOLERANCE_FRACTION = 0.1
 #: Waypoints are at most this fraction of the arm's reach apart, whatever the speed.
 MAX_SPACING_REACH_FRACTION = 0.01
 #: A start whose pitch is this close to the goal's holds the goal's pitch all along.
@@ -124,12 +130,37 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
                 f"the line from {_fmt(a)} to {_fmt(b)} cannot be followed at {_fmt(point)} "
                 f"({100 * f:.0f} % of the way): {result.message}; nothing moved",
                 target=b, nearest=result.tip_position, distance=result.error)
+        return point, pose_of(result, start_pose)
+
+    def pose_of(result, start_pose) -> list:
         new = list(start_pose)
         for name, value in zip(result.joint_names, result.angles_rad):
             new[names.index(name)] = value
-        return point, new
+        return new
 
-    def _end_words(old) -> str:
+    def continued(f: float, old):
+        """The waypoint at fraction f met by a few damped least-squares steps from ``old``,
+        or None. Where ``old`` meets its goal within the tolerances but lies on no branch of
+        the closed form (at the edge of what the arm can take, a joint at its limit), the
+        closed form's answer is on another branch and would jump; the goal a waypoint on
+        may still be met next to ``old``."""
+        if solver != "auto":
+            return None
+        point = tuple(u + (v - u) * f for u, v in zip(a, b))
+        for fraction in (CONTINUE_TOLERANCE_FRACTION, 1.0):
+            try:
+                result = solve(arm, point, tip=tip, start_rad=old, solver="dls",
+                               max_iter=CONTINUE_ITER, limits=limits,
+                               tol=fraction * arm.tolerance, **blend(f))
+            except UnreachableError:
+                continue
+            if result.converged:
+                new = pose_of(result, old)
+                if biggest_change(old, new)[0] <= JUMP_LIMIT_DEG:
+                    return point, new
+        return None
+
+    def end_words(old) -> str:
         """Why a jump cannot be avoided, where the end itself is the reason: the end cannot
         be reached with its pose goal from any pose (else nothing is added)."""
         try:
@@ -143,25 +174,49 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         return max(((abs(math.degrees(v - u)), name) for name, u, v, r
                     in zip(names, old, new, arm.revolute) if r), default=(0.0, ""))
 
-    def step(f0: float, f1: float, old, depth: int = 0) -> list:
-        """[(point, pose)] from fraction f0 (pose ``old``) to f1: a step whose joints move
-        more than the limit is halved; a jump that halving does not shrink is a flip."""
+    def step(f0: float, f1: float, old, depth: int = 0) -> tuple[list, bool]:
+        """([(point, pose)], carried) from fraction f0 (pose ``old``) to f1: a step whose
+        joints move more than the limit is halved; a jump that halving does not shrink is a
+        flip, unless the goal can be met next to ``old`` (``carried``: then the rest of the
+        step tries that first)."""
         point, new = solved(f1, old)
         change, name = biggest_change(old, new)
         if change <= JUMP_LIMIT_DEG:
-            return [(point, new)]
+            return [(point, new)], False
         if depth >= JUMP_SPLITS:
+            near = continued(f1, old)
+            if near is not None:
+                return [near], True
             raise UnreachableError(
                 f"the line from {_fmt(a)} to {_fmt(b)} needs {name} to jump {change:.1f}° "
                 f"near {_fmt(point)} ({100 * f1:.0f} % of the way; at most "
                 f"{JUMP_LIMIT_DEG:g}° between waypoints {(f1 - f0) * length:.3g} "
-                f"{arm.units} apart){_end_words(old)}; nothing moved", target=b)
+                f"{arm.units} apart){end_words(old)}; nothing moved", target=b)
         middle = (f0 + f1) / 2.0
-        first = step(f0, middle, old, depth + 1)
-        return first + step(middle, f1, first[-1][1], depth + 1)
+        first, carried = step(f0, middle, old, depth + 1)
+        if carried:
+            near = continued(f1, first[-1][1])
+            if near is not None:
+                return first + [near], True
+        second, carried = step(middle, f1, first[-1][1], depth + 1)
+        return first + second, carried
 
+    carried = False
     for k in range(1, count + 1):
-        for point, new in step((k - 1) / count, k / count, pose):
+        f0, f1 = (k - 1) / count, k / count
+        planned = None
+        if carried:
+            # off the closed form's branches: carry on next to the pose while the closed
+            # form's answer is still a jump away
+            point, new = solved(f1, pose)
+            if biggest_change(pose, new)[0] <= JUMP_LIMIT_DEG:
+                planned, carried = [(point, new)], False
+            else:
+                near = continued(f1, pose)
+                planned = [near] if near is not None else None
+        if planned is None:
+            planned, carried = step(f0, f1, pose)
+        for point, new in planned:
             pose = new
             points.append(point)
             poses.append(tuple(math.degrees(v) if r else v for v, r in zip(pose, arm.revolute)))

@@ -8,6 +8,7 @@ import pytest
 
 from servokin.errors import ConfigError, UnreachableError
 from servokin.kinematics import load_arm, solve
+from servokin.kinematics.pose import angle_between, approach_from_pitch
 from servokin.workflows import path as paths
 from servokin.workflows.path import Waypoint, distance_to_segment, plan_path, plan_segment, read_path
 
@@ -145,3 +146,30 @@ def test_a_line_whose_end_cannot_take_its_approach_says_so_beside_the_jump(side)
     assert "cannot be taken at (0.2, " in message and "pitch -85.8°" in message
     with pytest.raises(UnreachableError):
         solve(arm, (0.2, side, 0.1), pitch_deg=-90)
+
+
+def test_a_line_from_a_pose_off_the_closed_forms_branches_carries_on_next_to_it():
+    # At (0.3, -0.05, 0.05) with pitch -85 no closed-form pose is within the limits: the one
+    # found (dls) meets the goal within the tolerances with wrist_roll near 98°, where every
+    # closed-form pose a waypoint on is a roll jump away. The line carries on next to it.
+    arm = load_arm("calibration/so101-arm.toml")
+    begin = solve(arm, (0.3, -0.05, 0.05), pitch_deg=-85)
+    assert begin.solver == "dls"
+    start = [math.degrees(v) for v in begin.angles_rad] + [0.0]
+    end = (0.2, -0.05, 0.1)
+    spacing = paths.spacing_for(arm, None, 0.1 * arm.chain().reach, 50.0)
+    line = plan_segment(arm, start, _fk_tip(arm, start), Waypoint(end, pitch_deg=-85),
+                        tip=None, spacing=spacing)
+    chain = arm.chain()
+    previous = start
+    for point, pose in zip(line.points, line.poses_deg):
+        assert math.dist(_fk_tip(arm, pose), point) <= arm.tolerance
+        wanted = approach_from_pitch(chain, point, math.radians(-85))
+        axis = arm.tool_axis([math.radians(v) for v in pose])
+        assert math.degrees(angle_between(axis, wanted)) <= 0.5
+        for value, (lo, hi) in zip(pose, arm.limits_deg):
+            assert lo - 1e-9 <= value <= hi + 1e-9
+        assert max(abs(a - b) for a, b in zip(pose, previous)) <= paths.JUMP_LIMIT_DEG
+        previous = pose
+    # the waypoints stay about one spacing apart (the line keeps its pace)
+    assert len(line.points) <= math.ceil(math.dist(line.start, end) / spacing) + 2 * paths.JUMP_SPLITS
