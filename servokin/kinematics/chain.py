@@ -18,11 +18,14 @@ frame is ``parent · Trans(origin) · R_fixed · Motion(axis, q)``.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .codegen import compile_chain, compile_dls_step, compile_jacobian_step, compile_tip_and_tool
+from .codegen import (compile_ccd_sweep, compile_chain, compile_dls_step,
+                      compile_jacobian_step, compile_newton_step, compile_pose_system, compile_spd_solve,
+                      compile_tip_and_tool)
 from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, NEAREST_PROBES, RESTART_SEEDS
 from .description import IDENTITY, PRISMATIC, Joint, Tip
 
@@ -158,6 +161,25 @@ def point_in_frame(frame: tuple, offset: tuple[float, float, float]) -> tuple[fl
             pz + r20 * ox + r21 * oy + r22 * oz)
 
 
+@dataclass(frozen=True)
+class PoseCode:
+    """A chain's compiled pose-goal functions (see codegen.compile_pose_system,
+    compile_spd_solve, compile_newton_step and compile_ccd_sweep) and, as (probes, 3) arrays, the tip and the tool axis of every
+    probe pose, by which pose-goal restarts are ranked."""
+
+    pose_system: Callable
+    pose_gradient: Callable
+    tip_axes_and_tool: Callable
+    spd_solve: Callable
+    # a whole Newton-type step with the chain's own limits (codegen.compile_newton_step)
+    newton_step: Callable
+    # a CCD sweep likewise (codegen.compile_ccd_sweep)
+    ccd_sweep: Callable
+    probe_tips: object
+    probe_axes: object
+    source: str
+
+
 @dataclass(frozen=True, eq=False)
 class Chain:
     """The joints from the root to one tip, compiled.
@@ -244,6 +266,25 @@ class Chain:
     @property
     def size(self) -> int:
         return len(self.records)
+
+    @functools.cached_property
+    def pose_code(self) -> PoseCode | None:
+        """The pose-goal fast paths, compiled on the first pose solve (most chains never
+        take one); None for a tip without a tool axis."""
+        if self.tool_axis is None:
+            return None
+        functions, source = compile_pose_system(self.joints, self.tip_offset, self.tool_axis)
+        import numpy as np                  # only here: the FK paths stay numpy-free
+
+        tools = [self.tip_and_tool(pose) for pose in self.probes]
+        newton_step, newton_source = compile_newton_step(self.lower, self.upper, self.revolute,
+                                                         MAX_STEP_RAD)
+        ccd_sweep, ccd_source = compile_ccd_sweep(self.lower, self.upper, self.revolute)
+        return PoseCode(functions["pose_system"], functions["pose_gradient"],
+                        functions["tip_axes_and_tool"], compile_spd_solve(self.size),
+                        newton_step, ccd_sweep, np.array([t[:3] for t in tools]),
+                        np.array([t[3:] for t in tools]),
+                        "\n".join((source, newton_source, ccd_source)))
 
     def __len__(self) -> int:
         return len(self.records)

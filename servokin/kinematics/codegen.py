@@ -21,6 +21,7 @@ same numbers in the same order as its reference in :mod:`~servokin.kinematics.it
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 
@@ -568,3 +569,270 @@ def compile_jacobian_step(lower, upper, caps) -> tuple:
                  "pinv_times": pinv_times, "rank2": rank2_gram_pinv_times}
     exec(compile(source, "<servokin jacobian step>", "exec"), namespace)  # noqa: S102 - our own text
     return namespace["jacobian_step"], source
+
+
+def compile_pose_system(joints, tip_offset, tool_axis) -> tuple:
+    """Generated pose-goal functions for one chain with a tool axis: ``pose_system``,
+    ``pose_gradient`` and ``tip_axes_and_tool``. Returns (functions by name, source).
+
+    ``pose_system(q, gx, gy, gz, bx, by, bz, w)`` is the stacked least-squares system of a
+    position + direction goal (see :mod:`~servokin.kinematics.pose`) at pose ``q``: the target
+    ``g``, the unit goal direction ``b``, the direction's weight ``w`` (a length). It returns
+    ``(tip, axis, distance, angle, ee, gram, gradient)``: the tip and unit tool axis, the
+    tip's distance from the target, the angle from the tool axis to ``b``, the squared norm of
+    the residual e = (g − tip, w·angle·unit(axis × b)), the Gram matrix JᵀJ of the stacked
+    Jacobian J (the position Jacobian over w times each joint's axis projected off the tool
+    axis) as n rows, and Jᵀe. When the tool axis points exactly away from ``b`` (no unique
+    turn carries one onto the other) it returns None and the caller takes the reference path.
+
+    The rotation residual and every joint's projected axis lie across the tool axis, so both
+    are written in two components over a basis (u, v) of that plane, u along axis × b: five
+    rows instead of six, the same JᵀJ and Jᵀe.
+
+    ``pose_gradient`` takes the same arguments and returns the same without ``gram`` (what a
+    gradient step needs, at two thirds of the work). ``tip_axes_and_tool(q)`` is
+    ``tip_and_axes(q)`` with the unit tool axis added: ``(tip, axes, axis)``, what a CCD sweep
+    needs in one pass.
+
+    The code is straight-line arithmetic like the other generated functions; the tests hold
+    all three to the references in :mod:`~servokin.kinematics.pose`.
+    """
+    n = len(joints)
+    kx, ky, kz = tool_axis
+    w = _Writer()
+    axes, tip, r = _forward(w, joints, tip_offset)
+    axis = [w.combo([(kx, r[3 * k], 1.0), (ky, r[3 * k + 1], 1.0), (kz, r[3 * k + 2], 1.0)])
+            for k in range(3)]
+    body = [f"    {var} = {expression}" for var, expression in w.lines]
+    unpack = ", ".join(f"q{i}" for i in range(n)) + ("," if n == 1 else "")
+    t = [_literal(v) for v in tip]
+    a = [_literal(v) for v in axis]
+
+    entries = []
+    for joint_axis, point, revolute in axes:
+        entries.append("(" + ", ".join(_literal(v) for v in (*joint_axis, *point))
+                       + f", {revolute})")
+    source = "\n".join([
+        "def tip_axes_and_tool(q):", f"    {unpack} = q", *body,
+        f"    return ({t[0]}, {t[1]}, {t[2]}), [{', '.join(entries)}], "
+        f"({a[0]}, {a[1]}, {a[2]})", ""])
+
+    head = [f"    {unpack} = q", *body,
+            f"    tx = {t[0]}", f"    ty = {t[1]}", f"    tz = {t[2]}",
+            f"    ax = {a[0]}", f"    ay = {a[1]}", f"    az = {a[2]}",
+            "    ex = gx - tx", "    ey = gy - ty", "    ez = gz - tz",
+            "    cx = ay * bz - az * by", "    cy = az * bx - ax * bz",
+            "    cz = ax * by - ay * bx",
+            "    s = sqrt(cx * cx + cy * cy + cz * cz)",
+            "    angle = atan2(s, ax * bx + ay * by + az * bz)",
+            "    if s > 1e-15:",
+            "        ux = cx / s", "        uy = cy / s", "        uz = cz / s",
+            "    elif angle > 1.0:",
+            "        return None",
+            "    else:",
+            "        # aligned: no rotation residual, and any basis across the axis will do",
+            "        if -0.9 < ax < 0.9:",
+            "            h = sqrt(ay * ay + az * az)",
+            "            ux, uy, uz = 0.0, -az / h, ay / h",
+            "        else:",
+            "            h = sqrt(ax * ax + ay * ay)",
+            "            ux, uy, uz = -ay / h, ax / h, 0.0",
+            "    vx = ay * uz - az * uy", "    vy = az * ux - ax * uz",
+            "    vz = ax * uy - ay * ux",
+            "    ru = w * angle"]
+    columns = []
+    for i, (joint_axis, point, revolute) in enumerate(axes):
+        wx, wy, wz = (_literal(v) for v in joint_axis)
+        px, py, pz = (_literal(v) for v in point)
+        if revolute:
+            head += [f"    dx = tx - {px}", f"    dy = ty - {py}", f"    dz = tz - {pz}",
+                     f"    j0_{i} = {wy} * dz - {wz} * dy",
+                     f"    j1_{i} = {wz} * dx - {wx} * dz",
+                     f"    j2_{i} = {wx} * dy - {wy} * dx",
+                     f"    j3_{i} = w * ({wx} * ux + {wy} * uy + {wz} * uz)",
+                     f"    j4_{i} = w * ({wx} * vx + {wy} * vy + {wz} * vz)"]
+            columns.append(tuple(f"j{k}_{i}" for k in range(5)))
+        else:
+            head += [f"    j0_{i} = {wx}", f"    j1_{i} = {wy}", f"    j2_{i} = {wz}"]
+            columns.append((f"j0_{i}", f"j1_{i}", f"j2_{i}"))
+    residual = ("ex", "ey", "ez", "ru")
+
+    def dot(x, y) -> str:
+        return " + ".join(f"{p} * {q}" for p, q in zip(x, y))   # zip stops at the shorter
+
+    gradient = [f"    g{i} = {dot(columns[i], residual)}" for i in range(n)]
+    gram = [f"    G{i}_{j} = {dot(columns[i], columns[j])}"
+            for i in range(n) for j in range(i, n)]
+    rows = ", ".join("(" + ", ".join(f"G{min(i, j)}_{max(i, j)}" for j in range(n))
+                     + ("," if n == 1 else "") + ")" for i in range(n))
+    grad = "(" + ", ".join(f"g{i}" for i in range(n)) + ("," if n == 1 else "") + ")"
+    tail = ["    pp = ex * ex + ey * ey + ez * ez",
+            "    return ((tx, ty, tz), (ax, ay, az), sqrt(pp), angle, pp + ru * ru,"]
+    source += "\n" + "\n".join(
+        ["def pose_system(q, gx, gy, gz, bx, by, bz, w):", *head, *gradient, *gram, *tail,
+         f"            ({rows}{',' if n == 1 else ''}), {grad})", ""])
+    source += "\n" + "\n".join(
+        ["def pose_gradient(q, gx, gy, gz, bx, by, bz, w):", *head, *gradient, *tail,
+         f"            {grad})", ""])
+    namespace = {"cos": math.cos, "sin": math.sin, "sqrt": math.sqrt, "atan2": math.atan2}
+    exec(compile(source, "<servokin pose>", "exec"), namespace)  # noqa: S102 - our own text
+    return {name: namespace[name] for name in
+            ("pose_system", "pose_gradient", "tip_axes_and_tool")}, source
+
+
+@functools.lru_cache(maxsize=None)
+def compile_spd_solve(n: int):
+    """Generated ``spd_solve(G, b, lam)``: x with (G + lam·I) x = b for a symmetric n x n
+    ``G`` (n rows), by a Cholesky factorisation written out for this n; None where a pivot
+    falls to PINV_GRAM_CONDITION of its diagonal entry or below (G + lam·I is then singular or
+    too near it for the normal equations, and the caller takes an SVD)."""
+    lines = ["def spd_solve(G, b, lam):"]
+    add = lines.append
+    for i in range(n):
+        add(f"    G{i}_ = G[{i}]")
+    for i in range(n):
+        for j in range(i):
+            terms = "".join(f" - L{i}_{k} * L{j}_{k}" for k in range(j))
+            add(f"    L{i}_{j} = (G{i}_[{j}]{terms}) * r{j}")
+        squares = "".join(f" - L{i}_{k} * L{i}_{k}" for k in range(i))
+        add(f"    diag = G{i}_[{i}] + lam")
+        add(f"    s = diag{squares}")
+        add(f"    if not s > {PINV_GRAM_CONDITION!r} * diag:")
+        add("        return None")
+        add(f"    L{i}_{i} = sqrt(s)")
+        add(f"    r{i} = 1.0 / L{i}_{i}")
+    for i in range(n):
+        terms = "".join(f" - L{i}_{k} * y{k}" for k in range(i))
+        add(f"    y{i} = (b[{i}]{terms}) * r{i}")
+    for i in range(n - 1, -1, -1):
+        terms = "".join(f" - L{k}_{i} * x{k}" for k in range(i + 1, n))
+        add(f"    x{i} = (y{i}{terms}) * r{i}")
+    add(f"    return [{', '.join(f'x{i}' for i in range(n))}]")
+    source = "\n".join(lines) + "\n"
+    namespace = {"sqrt": math.sqrt}
+    exec(compile(source, "<servokin spd solve>", "exec"), namespace)  # noqa: S102 - our own text
+    return namespace["spd_solve"]
+
+
+def compile_newton_step(lower, upper, revolute, max_step: float) -> tuple:
+    """Generated ``newton_step(q, G, b, lam, gain)`` for one chain: q + step, the step
+    gain·(G + lam·I)⁻¹ b with its revolute part scaled down to ``max_step`` at most, clamped
+    into the limits (written in as numbers), as :class:`~servokin.kinematics.pose` does it
+    with its own parts (``held``, ``solve``, ``take``). None where those take another path:
+    a joint held (fixed, or on a limit that b pushes further out) or a pivot of the
+    Cholesky factorisation near zero (see :func:`compile_spd_solve`). Returns (function,
+    source)."""
+    n = len(lower)
+    lines = ["def newton_step(q, G, b, lam, gain):"]
+    add = lines.append
+    comma = "," if n == 1 else ""
+    add(f"    {', '.join(f'v{i}' for i in range(n))}{comma} = q")
+    add(f"    {', '.join(f'b{i}' for i in range(n))}{comma} = b")
+    for i in range(n):
+        lo, hi = float(lower[i]), float(upper[i])
+        if lo == hi:
+            add("    return None")
+            break
+        add(f"    if (b{i} < 0.0 and v{i} <= {lo!r}) or (b{i} > 0.0 and v{i} >= {hi!r}):")
+        add("        return None")
+    for i in range(n):
+        add(f"    G{i}_ = G[{i}]")
+    for i in range(n):
+        for j in range(i):
+            terms = "".join(f" - L{i}_{k} * L{j}_{k}" for k in range(j))
+            add(f"    L{i}_{j} = (G{i}_[{j}]{terms}) * r{j}")
+        squares = "".join(f" - L{i}_{k} * L{i}_{k}" for k in range(i))
+        add(f"    diag = G{i}_[{i}] + lam")
+        add(f"    s = diag{squares}")
+        add(f"    if not s > {PINV_GRAM_CONDITION!r} * diag:")
+        add("        return None")
+        add(f"    r{i} = 1.0 / sqrt(s)")
+        add(f"    L{i}_{i} = s * r{i}")
+    for i in range(n):
+        terms = "".join(f" - L{i}_{k} * y{k}" for k in range(i))
+        add(f"    y{i} = (b{i}{terms}) * r{i}")
+    for i in range(n - 1, -1, -1):
+        terms = "".join(f" - L{k}_{i} * x{k}" for k in range(i + 1, n))
+        add(f"    x{i} = (y{i}{terms}) * r{i}")
+    add("    biggest = 0.0")
+    for i in range(n):
+        if revolute[i]:
+            add(f"    d = x{i} if x{i} > 0.0 else -x{i}")
+            add("    if d > biggest:")
+            add("        biggest = d")
+    add("    biggest *= gain")
+    add(f"    scale = gain * {max_step!r} / biggest if biggest > {max_step!r} else gain")
+    outs = []
+    for i in range(n):
+        lo, hi = float(lower[i]), float(upper[i])
+        add(f"    v{i} += x{i} * scale")
+        outs.append(f"({lo!r} if v{i} < {lo!r} else {hi!r} if v{i} > {hi!r} else v{i})")
+    add(f"    return [{', '.join(outs)}]")
+    source = "\n".join(lines) + "\n"
+    namespace = {"sqrt": math.sqrt}
+    exec(compile(source, "<servokin newton step>", "exec"), namespace)  # noqa: S102 - our own text
+    return namespace["newton_step"], source
+
+
+def compile_ccd_sweep(lower, upper, revolute) -> tuple:
+    """Generated ``ccd_sweep(q, tip, axes, axis, goal, direction, w2, gain)`` for one chain:
+    the CCD sweep of :func:`servokin.kinematics.pose._ccd_sweep` (its reference, the same
+    arithmetic in the same order) unrolled over the joints, tip inward, with the chain's
+    limits written in. Returns (function, source)."""
+    n = len(lower)
+    comma = "," if n == 1 else ""
+    lines = ["def ccd_sweep(q, tip, axes, axis, goal, direction, w2, gain):",
+             f"    {', '.join(f'v{i}' for i in range(n))}{comma} = q",
+             "    tx, ty, tz = tip", "    ax, ay, az = axis", "    gx, gy, gz = goal",
+             "    dx, dy, dz = direction"]
+    add = lines.append
+    for i in range(n - 1, -1, -1):
+        lo, hi = float(lower[i]), float(upper[i])
+        if lo == hi:
+            continue
+        add(f"    kx, ky, kz, px, py, pz, _ = axes[{i}]")
+        if not revolute[i]:
+            add(f"    new = v{i} + gain * (kx * (gx - tx) + ky * (gy - ty) + kz * (gz - tz))")
+            add(f"    new = {lo!r} if new < {lo!r} else {hi!r} if new > {hi!r} else new")
+            add(f"    delta = new - v{i}")
+            add(f"    v{i} = new")
+            add("    tx += kx * delta")
+            add("    ty += ky * delta")
+            add("    tz += kz * delta")
+            continue
+        add("    rx = tx - px")
+        add("    ry = ty - py")
+        add("    rz = tz - pz")
+        add("    bx = gx - px")
+        add("    by = gy - py")
+        add("    bz = gz - pz")
+        add("    kr = kx * rx + ky * ry + kz * rz")
+        add("    kb = kx * bx + ky * by + kz * bz")
+        add("    ka = kx * ax + ky * ay + kz * az")
+        add("    kd = kx * dx + ky * dy + kz * dz")
+        add("    big_a = (bx * rx + by * ry + bz * rz - kb * kr) + w2 * ("
+            "dx * ax + dy * ay + dz * az - kd * ka)")
+        add("    big_b = (bx * (ky * rz - kz * ry) + by * (kz * rx - kx * rz) + bz * (kx * ry - "
+            "ky * rx) + w2 * (dx * (ky * az - kz * ay) + dy * (kz * ax - kx * az) + dz * (kx * "
+            "ay - ky * ax)))")
+        add("    if big_a != 0.0 or big_b != 0.0:")
+        add(f"        new = v{i} + gain * atan2(big_b, big_a)")
+        add(f"        new = {lo!r} if new < {lo!r} else {hi!r} if new > {hi!r} else new")
+        add(f"        delta = new - v{i}")
+        add("        if delta != 0.0:")
+        add(f"            v{i} = new")
+        add("            c = cos(delta)")
+        add("            s = sin(delta)")
+        add("            k = kr * (1.0 - c)")
+        add("            tx = px + rx * c + (ky * rz - kz * ry) * s + kx * k")
+        add("            ty = py + ry * c + (kz * rx - kx * rz) * s + ky * k")
+        add("            tz = pz + rz * c + (kx * ry - ky * rx) * s + kz * k")
+        add("            k = ka * (1.0 - c)")
+        add("            ax, ay, az = (ax * c + (ky * az - kz * ay) * s + kx * k, "
+            "ay * c + (kz * ax - kx * az) * s + ky * k, "
+            "az * c + (kx * ay - ky * ax) * s + kz * k)")
+    add(f"    return [{', '.join(f'v{i}' for i in range(n))}], (tx, ty, tz), (ax, ay, az)")
+    source = "\n".join(lines) + "\n"
+    namespace = {"cos": math.cos, "sin": math.sin, "atan2": math.atan2}
+    exec(compile(source, "<servokin ccd sweep>", "exec"), namespace)  # noqa: S102 - our own text
+    return namespace["ccd_sweep"], source

@@ -17,6 +17,9 @@ only), each from the start pose and then from the chain's restart seeds after a 
 from __future__ import annotations
 
 import math
+from operator import add as _plus
+from operator import mul as _times
+from operator import sub as _minus
 
 import numpy as np
 
@@ -24,8 +27,8 @@ from ..errors import InvalidTargetError, KinematicsError
 from . import iterative
 from .chain import Chain
 from .checks import check_point
-from .constants import (APPROACH_TOLERANCE_RAD, MAX_STEP_RAD, PINV_RCOND, STALL_IMPROVEMENT,
-                        STALL_WINDOW)
+from .constants import (APPROACH_TOLERANCE_RAD, MAX_STEP_RAD, PINV_RCOND, RESTART_SEEDS,
+                        STALL_IMPROVEMENT, STALL_WINDOW)
 
 #: A joint is the roll joint of a tip when its axis is this close to parallel to the tool axis
 #: (|cos| of the angle between them) at the rest pose.
@@ -160,7 +163,13 @@ class PoseSearch:
 
 
 class _Problem:
-    """The stacked residual and Jacobian of one goal on one chain."""
+    """The stacked residual and Jacobian of one goal on one chain.
+
+    The methods work on the normal equations: the Gram matrix G = JᵀJ and the gradient
+    g = Jᵀe, which the chain's generated ``pose_system`` gives in one pass (``system``);
+    :meth:`evaluate` is the interpreted reference (numpy rows), also the path for goals
+    without a direction and for the rare cases the generated code hands back.
+    """
 
     def __init__(self, chain: Chain, goal: PoseGoal, weight: float = 1.0) -> None:
         self.chain = chain
@@ -171,6 +180,13 @@ class _Problem:
             lower[goal.roll_index] = upper[goal.roll_index] = goal.roll_rad
         self.lower, self.upper = lower, upper
         self.revolute = chain.revolute
+        code = chain.pose_code if goal.approach is not None else None
+        self.code = code
+        self.spd_solve = code.spd_solve if code is not None else None
+        # the generated step has the chain's limits written in: not for a roll goal's
+        self.newton_step = (code.newton_step if code is not None and goal.roll_index is None
+                            else None)
+        self._args = (*goal.target, *goal.approach, self.weight) if code is not None else ()
 
     def clamp(self, q) -> list[float]:
         return [lo if v < lo else hi if v > hi else v
@@ -230,6 +246,50 @@ class _Problem:
         rows = np.array((r0, r1, r2, r3, r4, r5))
         return tip, axis, math.sqrt(ex * ex + ey * ey + ez * ez), angle, e, rows
 
+    def system(self, q):
+        """(tip, tool axis, position error, approach error, eᵀe, G as rows, g) at ``q``."""
+        if self.code is not None:
+            out = self.code.pose_system(q, *self._args)
+            if out is not None:
+                return out
+        tip, axis, distance, angle, e, rows = self.evaluate(q)
+        return (tip, axis, distance, angle, float(e @ e), (rows.T @ rows).tolist(),
+                (rows.T @ e).tolist())
+
+    def gradient(self, q):
+        """:meth:`system` without G (None in its place), for gradient steps."""
+        if self.code is not None:
+            out = self.code.pose_gradient(q, *self._args)
+            if out is not None:
+                return out[:5] + (None,) + out[5:]
+        return self.system(q)
+
+    def tip_axes_and_tool(self, q):
+        """(tip, joint axes, tool axis or None) at ``q``, in one pass where compiled."""
+        if self.code is not None:
+            return self.code.tip_axes_and_tool(q)
+        tip, axes = self.chain.tip_and_axes(q)
+        return tip, axes, (tool_axis(self.chain, q) if self.goal.approach is not None
+                           else None)
+
+    def errors(self, tip, axis) -> tuple[float, float]:
+        """(distance from the target, angle from the goal direction) of a tip and tool axis."""
+        gx, gy, gz = self.goal.target
+        distance = math.sqrt((tip[0] - gx) ** 2 + (tip[1] - gy) ** 2 + (tip[2] - gz) ** 2)
+        if self.goal.approach is None:
+            return distance, 0.0
+        return distance, angle_between(axis, self.goal.approach)
+
+    def cost(self, tip, axis) -> float:
+        """|target − tip|² + w²|goal direction − tool axis|²: what a CCD sweep lowers."""
+        gx, gy, gz = self.goal.target
+        total = (tip[0] - gx) ** 2 + (tip[1] - gy) ** 2 + (tip[2] - gz) ** 2
+        if self.goal.approach is not None:
+            bx, by, bz = self.goal.approach
+            total += self.weight * self.weight * (
+                (axis[0] - bx) ** 2 + (axis[1] - by) ** 2 + (axis[2] - bz) ** 2)
+        return total
+
     def score(self, distance: float, angle: float) -> float:
         """Both errors against their tolerances; at most 1 is converged."""
         return max(distance / self.goal.tol, angle / self.goal.approach_tol_rad)
@@ -246,29 +306,77 @@ class _Problem:
                 out[:, i] = 0.0
         return out
 
+    def held(self, q, gradient, gram):
+        """G and g with the rows and columns of the joints held (fixed, or on a limit that
+        the descent direction g pushes further out) replaced by identity rows and a zero
+        gradient, so that every solve leaves them where they are: the normal equations of
+        :meth:`free_columns`."""
+        for v, lo, hi, gi in zip(q, self.lower, self.upper, gradient):
+            if lo == hi or (gi < 0.0 and v <= lo) or (gi > 0.0 and v >= hi):
+                break
+        else:
+            return gram, gradient
+        held = [lo == hi or (gi < 0.0 and v <= lo) or (gi > 0.0 and v >= hi)
+                for v, lo, hi, gi in zip(q, self.lower, self.upper, gradient)]
+        if gram is not None:
+            n = len(gradient)
+            gram = [[(1.0 if i == j else 0.0) if held[i] or held[j] else gram[i][j]
+                     for j in range(n)] for i in range(n)]
+        return gram, [0.0 if h else gi for h, gi in zip(held, gradient)]
+
+    def solve(self, gram, gradient, lam: float) -> list[float] | None:
+        """(G + lam·I)⁻¹ g by the generated Cholesky; numpy's solve where that declines (a
+        pivot near zero), None where numpy finds the matrix singular."""
+        if self.spd_solve is not None:
+            x = self.spd_solve(gram, gradient, lam)
+            if x is not None:
+                return x
+        try:
+            return np.linalg.solve(np.array(gram) + lam * np.eye(len(gradient)),
+                                   np.array(gradient)).tolist()
+        except np.linalg.LinAlgError:
+            return None
+
+    def pinv_direction(self, q, gram, gradient) -> list[float]:
+        """J⁺e over the free joints: the normal equations while they are well conditioned,
+        else numpy's truncated SVD of the reference Jacobian (as before the fast path)."""
+        if self.spd_solve is not None:
+            x = self.spd_solve(gram, gradient, 0.0)
+            if x is not None:
+                return x
+        _, _, _, _, e, rows = self.evaluate(q)
+        return (np.linalg.pinv(self.free_columns(q, rows, e), rcond=PINV_RCOND) @ e).tolist()
+
     def take(self, q, step) -> list[float]:
         """q + step with revolute steps capped at MAX_STEP_RAD, clamped into the limits."""
-        biggest = max((abs(d) for d, r in zip(step, self.revolute) if r), default=0.0)
-        scale = MAX_STEP_RAD / biggest if biggest > MAX_STEP_RAD else 1.0
-        return self.clamp([v + d * scale for v, d in zip(q, step)])
+        biggest = 0.0
+        for d, revolute in zip(step, self.revolute):
+            if revolute and (d > biggest or -d > biggest):
+                biggest = d if d > 0.0 else -d
+        if biggest > MAX_STEP_RAD:
+            scale = MAX_STEP_RAD / biggest
+            step = [d * scale for d in step]
+        return [lo if v < lo else hi if v > hi else v
+                for v, lo, hi in zip(map(_plus, q, step), self.lower, self.upper)]
 
 
-def _ccd_sweep(problem: _Problem, q, gain: float) -> list[float]:
-    """One CCD sweep on a pose goal, from the tip inward: each joint turned to where the
-    weighted sum |target − tip|² + w²|goal − tool axis|² is least, in closed form.
+def _ccd_sweep(problem: _Problem, q, tip, axes, axis, gain: float):
+    """One CCD sweep on a pose goal from pose ``q`` (whose tip, joint axes and tool axis are
+    given), from the tip inward: each joint turned to where the weighted sum
+    |target − tip|² + w²|goal − tool axis|² is least, in closed form. Returns the new pose
+    and the tip and tool axis the sweep carried along (equal to its forward kinematics but
+    for rounding).
 
     A turn θ about the unit axis k through p takes x·(p + R(θ) r) for fixed x, r to
     (x·r − (k·x)(k·r)) cos θ + x·(k × r) sin θ + const, so the sum to minimise is
     −(A cos θ + B sin θ) + const and θ = atan2(B, A). The tip and the tool axis are turned
     with each joint (Rodrigues) instead of recomputed; one forward pass gives every axis.
     """
-    chain, goal = problem.chain, problem.goal
-    tip, axes = chain.tip_and_axes(q)
+    goal = problem.goal
     tx, ty, tz = tip
     gx, gy, gz = goal.target
     if goal.approach is not None:
-        ux, uy, uz = chain.axis_point(q)
-        ax, ay, az = ux - tx, uy - ty, uz - tz
+        ax, ay, az = axis
         dx, dy, dz = goal.approach
         w2 = problem.weight * problem.weight
     else:
@@ -317,22 +425,24 @@ def _ccd_sweep(problem: _Problem, q, gain: float) -> list[float]:
         ax, ay, az = (ax * c + (ky * az - kz * ay) * s + kx * k,
                       ay * c + (kz * ax - kx * az) * s + ky * k,
                       az * c + (kx * ay - ky * ax) * s + kz * k)
-    return q
+    return q, (tx, ty, tz), (ax, ay, az)
 
 
-def _step_direction(method: str, rows, e, gain: float) -> np.ndarray:
-    if method == "transpose":
-        g = rows.T @ e
-        f = rows @ g
-        den = float(f @ f)
-        return g * (gain * float(e @ f) / den) if den > 0.0 else g * 0.0
-    if method == "jacobian" and rows.shape[1] == 6:
-        try:
-            if abs(np.linalg.det(rows)) > 1e-9 * np.prod(np.linalg.norm(rows, axis=0)):
-                return np.linalg.solve(rows, gain * e)
-        except np.linalg.LinAlgError:
-            pass
-    return np.linalg.pinv(rows, rcond=PINV_RCOND) @ (gain * e)
+def ranked_seeds(chain: Chain, goal: PoseGoal, count: int = RESTART_SEEDS):
+    """The chain's probe poses nearest the goal first, ``count`` of them: ranked by
+    |target − tip|² + reach²·|goal direction − tool axis|² over the tips and tool axes
+    worked out once per chain (the chain's own seeds, in order, for a goal without a
+    direction). A restart from a pose already near the goal, and pointing the right way, is
+    the one most likely to end in the goal's basin."""
+    code = chain.pose_code
+    if code is None or goal.approach is None:
+        return iter(chain.seeds[:count])
+    gap = code.probe_tips - np.array(goal.target)
+    turn = code.probe_axes - np.array(goal.approach)
+    cost = (gap * gap).sum(axis=1) + (RANK_WEIGHT * chain.reach) ** 2 * (turn * turn).sum(axis=1)
+    nearest = np.argpartition(cost, count)[:count] if count < len(cost) else np.arange(len(cost))
+    probes = chain.probes
+    return iter([probes[k] for k in nearest[np.argsort(cost[nearest])]])
 
 
 def run(chain: Chain, goal: PoseGoal, method: str, start, max_iter: int, gain: float,
@@ -341,16 +451,16 @@ def run(chain: Chain, goal: PoseGoal, method: str, start, max_iter: int, gain: f
     or ``max_iter`` iterations are spent.
 
     ``method``: one of ``ccd``, ``jacobian``, ``pinv``, ``transpose``, ``dls``. The restarts
-    are the next of ``seeds`` (default: the chain's restart seeds); for the first-order
-    methods (ccd, transpose), which end their searches near the goal but short of it, they
-    are those of the position methods (:func:`~servokin.kinematics.iterative.run`): hops
-    around the best pose so far, and after every few of them the next seed. (Measured on the
-    SO-101: hops take ccd and transpose to every goal, and cost the Jacobian method some.)
+    are the next of ``seeds`` (default: the chain's probe poses nearest the goal, see
+    :func:`ranked_seeds`, worked out only when the first search falls short); for the
+    first-order methods (ccd, transpose), which end their searches near the goal but short of
+    it, they are those of the position methods (:func:`~servokin.kinematics.iterative.run`):
+    hops around the best pose so far, and after every few of them the next seed.
     """
     first_order = method in ("ccd", "transpose")
-    problem = _Problem(chain, goal, FIRST_ORDER_WEIGHT if first_order else 1.0)
+    problem = _Problem(chain, goal, DIRECTION_WEIGHT[method])
     result = PoseSearch(keep_path)
-    order = iter(chain.seeds if seeds is None else seeds)
+    order = None if seeds is None else iter(seeds)
     spans = [iterative.HOP_FRACTION * (hi - lo) for lo, hi in zip(problem.lower, problem.upper)]
     seed = start
     hops = turn = 0
@@ -363,22 +473,46 @@ def run(chain: Chain, goal: PoseGoal, method: str, start, max_iter: int, gain: f
         if result.converged:
             break
         if (first_order and result.q is not None
-                and turn % iterative.HOP_CYCLE != iterative.HOP_CYCLE - 1):
+                and turn % POSE_HOP_CYCLE != 0):
             hops += 1
             seed = [v + d * span for v, d, span in
                     zip(result.q, iterative.hop_offsets(hops, len(spans)), spans)]
         else:
+            if order is None:
+                order = ranked_seeds(chain, goal)
             seed = next(order, None)
         turn += 1
     return result
 
 
-#: The direction part of the stacked residual is scaled by the chain's reach times this for
-#: the first-order methods (ccd, transpose). Their progress on each part follows its share of
-#: the gradient: at the full reach the direction takes it all and the tip crawls the last
-#: millimetres (measured on the SO-101: 0.03, 0.1, 0.3, 1 and 3 tried; 0.1 met the most
-#: goals for both).
-FIRST_ORDER_WEIGHT = 0.1
+#: The direction part of the stacked residual is scaled by the chain's reach times this, per
+#: method: the share of each part in a step, which decides the path a search takes (whether
+#: it is met is judged on both tolerances alone). Measured on the SO-101, 100 reachable
+#: position + pitch goals from the zero pose (``tools/bench_ik.py --only pose`` gives the
+#: figures for the defaults):
+#:
+#: - ccd, transpose: their progress on each part follows its share of the gradient; at the
+#:   full reach the direction takes it all and the tip crawls the last millimetres (0.03, 0.1,
+#:   0.3, 1 and 3 tried; 0.1 met the most goals for both, and fastest).
+#: - pinv, jacobian: a direction weighted as heavily as the position lets the step turn the
+#:   tool with the base yaw while the tip's sideways error, which the yaw's linear model
+#:   underestimates far from the goal, goes to the roll joint's short lever, and the roll runs
+#:   onto its limit; weighted lightly the yaw follows the tip (0.03 to 3 tried; at 0.1 the
+#:   first search met 62 % of goals, at 1 only 42 %).
+#: - dls: its damping grows with the weight (see ``_search``), and heavy damping of the first
+#:   steps keeps the roll off its limit (at 10 the first search met 73 %, at 1 47 %; 3 to 30
+#:   were alike).
+POSE_HOP_CYCLE = 6
+RANK_WEIGHT = 0.3
+DIRECTION_WEIGHT = {"ccd": 0.1, "transpose": 0.1, "pinv": 0.1, "jacobian": 0.1, "dls": 10.0}
+
+#: After each CCD sweep on a pose goal, the sweep's whole change is tried again at 2, 4, 8 ...
+#: up to this many times its length while that lowers the sum the sweep lowers (a pattern
+#: move, as in Hooke and Jeeves' search). Coordinate descent on a narrow curved valley takes
+#: short zig-zag sweeps that all point along it; measured on the SO-101 from the zero pose,
+#: the first search's median went from 256 sweeps to 22 and reached 48 % of goals, not 38 %.
+PATTERN_LIMIT = 256.0
+PATTERN_EVERY = 2
 
 
 def _keep(problem: _Problem, result: PoseSearch, q, tip, axis, distance, angle) -> float:
@@ -391,66 +525,157 @@ def _keep(problem: _Problem, result: PoseSearch, q, tip, axis, distance, angle) 
     return score
 
 
+class _Stall:
+    """A search's scores: it has stalled when the best of the last STALL_WINDOW is not
+    STALL_IMPROVEMENT (relative) better than the best before them."""
+
+    __slots__ = ("window", "before")
+
+    def __init__(self, score: float) -> None:
+        self.window = [score]
+        self.before = math.inf
+
+    def add(self, score: float) -> bool:
+        """Record one more score; whether the search has stalled."""
+        window = self.window
+        window.append(score)
+        if len(window) <= STALL_WINDOW:
+            return False
+        oldest = window.pop(0)
+        if oldest < self.before:
+            self.before = oldest
+        return min(window) > (1.0 - STALL_IMPROVEMENT) * self.before
+
+
+def _ccd_search(problem: _Problem, q, budget: int, gain: float, result: PoseSearch) -> None:
+    """CCD sweeps, each followed by a pattern move (see PATTERN_LIMIT)."""
+    tip_axes_and_tool = problem.tip_axes_and_tool
+    tip, axes, axis = tip_axes_and_tool(q)
+    distance, angle = problem.errors(tip, axis)
+    score = _keep(problem, result, q, tip, axis, distance, angle)
+    stall = _Stall(score)
+    used = 0
+    directed = problem.goal.approach is not None
+    start_factor = 2.0
+    # the generated sweep has the chain's limits written in: not for a roll goal's
+    sweep = problem.code.ccd_sweep if problem.newton_step is not None else None
+    target, direction = problem.goal.target, problem.goal.approach
+    w2 = problem.weight * problem.weight
+    while used < budget and score > 1.0:
+        used += 1
+        result.iterations += 1
+        if sweep is None:
+            swept, carried_tip, carried_axis = _ccd_sweep(problem, q, tip, axes, axis, gain)
+        else:
+            swept, carried_tip, carried_axis = sweep(q, tip, axes, axis, target, direction,
+                                                     w2, gain)
+        leap = None
+        if directed and used % PATTERN_EVERY == 0:
+            # the factor that served last time first, then doubling while it pays, or
+            # halving (to 2) until one does
+            best = problem.cost(carried_tip, carried_axis)
+            delta = [b - a for a, b in zip(q, swept)]
+            factor, growing = start_factor, None
+            while 2.0 <= factor <= PATTERN_LIMIT:
+                trial = problem.clamp([v + factor * d for v, d in zip(swept, delta)])
+                out = tip_axes_and_tool(trial)
+                trial_cost = problem.cost(out[0], out[2])
+                if trial_cost < best:
+                    best, leap, start_factor = trial_cost, (trial, out), factor
+                    if growing is False:
+                        break
+                    growing = True
+                    factor *= 2.0
+                elif growing:
+                    break
+                else:
+                    growing = False
+                    factor /= 2.0
+        if leap is None:
+            q = swept
+            tip, axes, axis = tip_axes_and_tool(q)
+        else:
+            q, (tip, axes, axis) = leap
+        distance, angle = problem.errors(tip, axis)
+        if result.path is not None:
+            result.path.append(tuple(q))
+        score = _keep(problem, result, q, tip, axis, distance, angle)
+        if stall.add(score):
+            break
+
+
 def _search(problem: _Problem, method: str, q, budget: int, gain: float,
             result: PoseSearch) -> None:
-    tip, axis, distance, angle, e, rows = problem.evaluate(q)
+    if method == "ccd":
+        _ccd_search(problem, q, budget, gain, result)
+        return
+    system = problem.system
+    newton_step = problem.newton_step
+    tip, axis, distance, angle, ee, gram, gradient = system(q)
     score = _keep(problem, result, q, tip, axis, distance, angle)
-    history = [score]
+    stall = _Stall(score)
     lam = 1e-3 * problem.weight ** 2
     used = 0
     previous = None                      # transpose: (q, Jᵀe) of the last step
     while used < budget and score > 1.0:
         used += 1
         result.iterations += 1
-        if method == "ccd":
-            q = _ccd_sweep(problem, q, gain)
-            tip, axis, distance, angle, e, rows = problem.evaluate(q)
-        elif method == "transpose":
+        if method == "transpose":
+            free_gram, free = problem.held(q, gradient, gram)
             # Jᵀe on the stacked system; Buss's length on a search's first step, then the
             # Barzilai-Borwein lengths in turn (as the position method does)
-            free = problem.free_columns(q, rows, e)
-            g = free.T @ e
             alpha = None
             if previous is not None:
-                s_step = np.asarray(q) - previous[0]
-                y_step = previous[1] - g
-                sy = float(s_step @ y_step)
+                s_step = list(map(_minus, q, previous[0]))
+                y_step = list(map(_minus, previous[1], free))
+                sy = sum(map(_times, s_step, y_step))
                 if sy > 0.0:
-                    alpha = gain * (float(s_step @ s_step) / sy if used % 2
-                                    else sy / float(y_step @ y_step))
-            previous = (np.asarray(q, dtype=float), g)
-            step = _step_direction(method, free, e, gain) if alpha is None else alpha * g
-            q = problem.take(q, step)
-            tip, axis, distance, angle, e, rows = problem.evaluate(q)
+                    alpha = gain * (sum(map(_times, s_step, s_step)) / sy if used % 2
+                                    else sy / sum(map(_times, y_step, y_step)))
+            previous = (q, free)
+            if alpha is None:
+                # Buss: α = <e, J Jᵀe> / |J Jᵀe|², with J Jᵀe = J g: <e, Jg> = g·g and
+                # |Jg|² = gᵀ G g
+                if gram is None:
+                    gram = system(q)[5]
+                den = sum(gi * sum(map(_times, row, free)) for gi, row in zip(free, gram))
+                alpha = gain * sum(map(_times, free, free)) / den if den > 0.0 else 0.0
+            q = problem.take(q, [alpha * g for g in free])
+            # Barzilai-Borwein steps need no G
+            tip, axis, distance, angle, ee, gram, gradient = problem.gradient(q)
         elif method == "dls":
-            free = problem.free_columns(q, rows, e)
-            gram = free.T @ free
-            rhs = free.T @ e
             accepted = False
+            free_gram = None
             while lam < 1e12 * problem.weight ** 2:
-                step = np.linalg.solve(gram + lam * np.eye(len(q)), rhs)
-                trial = problem.take(q, gain * step)
-                t_tip, t_axis, t_dist, t_angle, t_e, t_rows = problem.evaluate(trial)
-                if float(t_e @ t_e) < float(e @ e):
-                    q, tip, axis, distance, angle, e, rows = (trial, t_tip, t_axis, t_dist,
-                                                              t_angle, t_e, t_rows)
-                    lam = max(lam / 3.0, 1e-12 * problem.weight ** 2)
-                    accepted = True
-                    break
+                trial = newton_step(q, gram, gradient, lam, gain) if newton_step else None
+                if trial is None:
+                    if free_gram is None:
+                        free_gram, free = problem.held(q, gradient, gram)
+                    step = problem.solve(free_gram, free, lam)
+                    trial = None if step is None else problem.take(q, [gain * d for d in step])
+                if trial is not None:
+                    out = system(trial)
+                    if out[4] < ee:
+                        q = trial
+                        tip, axis, distance, angle, ee, gram, gradient = out
+                        lam = max(lam / 3.0, 1e-12 * problem.weight ** 2)
+                        accepted = True
+                        break
                 lam *= 4.0
             if not accepted:
                 break                    # a minimum inside the limits: stalled
         else:
-            free = problem.free_columns(q, rows, e)
-            q = problem.take(q, _step_direction(method, free, e, gain))
-            tip, axis, distance, angle, e, rows = problem.evaluate(q)
+            new = newton_step(q, gram, gradient, 0.0, gain) if newton_step else None
+            if new is None:
+                free_gram, free = problem.held(q, gradient, gram)
+                step = problem.pinv_direction(q, free_gram, free)
+                new = problem.take(q, [gain * d for d in step])
+            q = new
+            tip, axis, distance, angle, ee, gram, gradient = system(q)
         if result.path is not None:
             result.path.append(tuple(q))
         score = _keep(problem, result, q, tip, axis, distance, angle)
-        history.append(score)
-        if len(history) > STALL_WINDOW and \
-                min(history[-STALL_WINDOW:]) > (1.0 - STALL_IMPROVEMENT) * min(
-                    history[:-STALL_WINDOW]):
+        if stall.add(score):
             break
 
 
