@@ -173,6 +173,8 @@ class PoseCode:
     spd_solve: Callable
     # a whole Newton-type step with the chain's own limits (codegen.compile_newton_step)
     newton_step: Callable
+    # q + alpha·b with the same checks, cap and clamp (a gradient step)
+    gradient_step: Callable
     # a CCD sweep likewise (codegen.compile_ccd_sweep)
     ccd_sweep: Callable
     probe_tips: object
@@ -277,12 +279,12 @@ class Chain:
         import numpy as np                  # only here: the FK paths stay numpy-free
 
         tools = [self.tip_and_tool(pose) for pose in self.probes]
-        newton_step, newton_source = compile_newton_step(self.lower, self.upper, self.revolute,
-                                                         MAX_STEP_RAD)
+        newton_step, gradient_step, newton_source = compile_newton_step(
+            self.lower, self.upper, self.revolute, MAX_STEP_RAD)
         ccd_sweep, ccd_source = compile_ccd_sweep(self.lower, self.upper, self.revolute)
         return PoseCode(functions["pose_system"], functions["pose_gradient"],
                         functions["tip_axes_and_tool"], compile_spd_solve(self.size),
-                        newton_step, ccd_sweep, np.array([t[:3] for t in tools]),
+                        newton_step, gradient_step, ccd_sweep, np.array([t[:3] for t in tools]),
                         np.array([t[3:] for t in tools]),
                         "\n".join((source, newton_source, ccd_source)))
 

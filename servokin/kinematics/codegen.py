@@ -715,26 +715,18 @@ def compile_spd_solve(n: int):
 
 
 def compile_newton_step(lower, upper, revolute, max_step: float) -> tuple:
-    """Generated ``newton_step(q, G, b, lam, gain)`` for one chain: q + step, the step
+    """Generated ``newton_step(q, G, b, lam, gain)`` and ``gradient_step(q, b, alpha)`` for
+    one chain. ``newton_step``: q + step, the step
     gain·(G + lam·I)⁻¹ b with its revolute part scaled down to ``max_step`` at most, clamped
     into the limits (written in as numbers), as :class:`~servokin.kinematics.pose` does it
     with its own parts (``held``, ``solve``, ``take``). None where those take another path:
     a joint held (fixed, or on a limit that b pushes further out) or a pivot of the
-    Cholesky factorisation near zero (see :func:`compile_spd_solve`). Returns (function,
+    Cholesky factorisation near zero (see :func:`compile_spd_solve`). ``gradient_step``: q +
+    alpha·b with the same checks, cap and clamp. Returns (newton_step, gradient_step,
     source)."""
     n = len(lower)
-    lines = ["def newton_step(q, G, b, lam, gain):"]
+    lines = ["def newton_step(q, G, b, lam, gain):", *_held_lines(lower, upper)]
     add = lines.append
-    comma = "," if n == 1 else ""
-    add(f"    {', '.join(f'v{i}' for i in range(n))}{comma} = q")
-    add(f"    {', '.join(f'b{i}' for i in range(n))}{comma} = b")
-    for i in range(n):
-        lo, hi = float(lower[i]), float(upper[i])
-        if lo == hi:
-            add("    return None")
-            break
-        add(f"    if (b{i} < 0.0 and v{i} <= {lo!r}) or (b{i} > 0.0 and v{i} >= {hi!r}):")
-        add("        return None")
     for i in range(n):
         add(f"    G{i}_ = G[{i}]")
     for i in range(n):
@@ -754,24 +746,53 @@ def compile_newton_step(lower, upper, revolute, max_step: float) -> tuple:
     for i in range(n - 1, -1, -1):
         terms = "".join(f" - L{k}_{i} * x{k}" for k in range(i + 1, n))
         add(f"    x{i} = (y{i}{terms}) * r{i}")
-    add("    biggest = 0.0")
+    lines += _take_lines(lower, upper, revolute, max_step, "x", "gain")
+    source = "\n".join(lines) + "\n"
+
+    # the gradient step: q + alpha·b, the same checks, cap and clamp
+    gradient = ["def gradient_step(q, b, alpha):", *_held_lines(lower, upper),
+                *_take_lines(lower, upper, revolute, max_step, "b", "alpha")]
+    source += "\n" + "\n".join(gradient) + "\n"
+    namespace = {"sqrt": math.sqrt}
+    exec(compile(source, "<servokin newton step>", "exec"), namespace)  # noqa: S102 - our own text
+    return namespace["newton_step"], namespace["gradient_step"], source
+
+
+def _held_lines(lower, upper) -> list[str]:
+    """Unpack q and b into v{i} and b{i}; return None when a joint is fixed or rests on a
+    limit that b pushes further out."""
+    n = len(lower)
+    comma = "," if n == 1 else ""
+    lines = [f"    {', '.join(f'v{i}' for i in range(n))}{comma} = q",
+             f"    {', '.join(f'b{i}' for i in range(n))}{comma} = b"]
+    for i in range(n):
+        lo, hi = float(lower[i]), float(upper[i])
+        if lo == hi:
+            return lines + ["    return None"]
+        lines += [f"    if (b{i} < 0.0 and v{i} <= {lo!r}) or (b{i} > 0.0 and v{i} >= {hi!r}):",
+                  "        return None"]
+    return lines
+
+
+def _take_lines(lower, upper, revolute, max_step: float, step: str, factor: str) -> list[str]:
+    """Return v + factor·step{i}, its revolute part scaled down to max_step at most, clamped
+    into the limits (pose._Problem.take)."""
+    n = len(lower)
+    lines = ["    biggest = 0.0"]
     for i in range(n):
         if revolute[i]:
-            add(f"    d = x{i} if x{i} > 0.0 else -x{i}")
-            add("    if d > biggest:")
-            add("        biggest = d")
-    add("    biggest *= gain")
-    add(f"    scale = gain * {max_step!r} / biggest if biggest > {max_step!r} else gain")
+            lines += [f"    d = {step}{i} if {step}{i} > 0.0 else -{step}{i}",
+                      "    if d > biggest:",
+                      "        biggest = d"]
+    lines += [f"    biggest *= {factor} if {factor} > 0.0 else -{factor}",
+              f"    scale = {factor} * {max_step!r} / biggest if biggest > {max_step!r} "
+              f"else {factor}"]
     outs = []
     for i in range(n):
         lo, hi = float(lower[i]), float(upper[i])
-        add(f"    v{i} += x{i} * scale")
+        lines.append(f"    v{i} += {step}{i} * scale")
         outs.append(f"({lo!r} if v{i} < {lo!r} else {hi!r} if v{i} > {hi!r} else v{i})")
-    add(f"    return [{', '.join(outs)}]")
-    source = "\n".join(lines) + "\n"
-    namespace = {"sqrt": math.sqrt}
-    exec(compile(source, "<servokin newton step>", "exec"), namespace)  # noqa: S102 - our own text
-    return namespace["newton_step"], source
+    return lines + [f"    return [{', '.join(outs)}]"]
 
 
 def compile_ccd_sweep(lower, upper, revolute) -> tuple:

@@ -513,6 +513,7 @@ DIRECTION_WEIGHT = {"ccd": 0.1, "transpose": 0.1, "pinv": 0.1, "jacobian": 0.1, 
 #: the first search's median went from 256 sweeps to 22 and reached 48 % of goals, not 38 %.
 PATTERN_LIMIT = 256.0
 PATTERN_EVERY = 2
+CCD_STALL_WINDOW = 6
 
 
 def _keep(problem: _Problem, result: PoseSearch, q, tip, axis, distance, angle) -> float:
@@ -529,17 +530,18 @@ class _Stall:
     """A search's scores: it has stalled when the best of the last STALL_WINDOW is not
     STALL_IMPROVEMENT (relative) better than the best before them."""
 
-    __slots__ = ("window", "before")
+    __slots__ = ("window", "before", "size")
 
-    def __init__(self, score: float) -> None:
+    def __init__(self, score: float, size: int = STALL_WINDOW) -> None:
         self.window = [score]
         self.before = math.inf
+        self.size = size
 
     def add(self, score: float) -> bool:
         """Record one more score; whether the search has stalled."""
         window = self.window
         window.append(score)
-        if len(window) <= STALL_WINDOW:
+        if len(window) <= self.size:
             return False
         oldest = window.pop(0)
         if oldest < self.before:
@@ -557,6 +559,7 @@ def _ccd_search(problem: _Problem, q, budget: int, gain: float, result: PoseSear
     used = 0
     directed = problem.goal.approach is not None
     start_factor = 2.0
+    stall = _Stall(score, CCD_STALL_WINDOW)
     # the generated sweep has the chain's limits written in: not for a roll goal's
     sweep = problem.code.ccd_sweep if problem.newton_step is not None else None
     target, direction = problem.goal.target, problem.goal.approach
@@ -611,6 +614,7 @@ def _search(problem: _Problem, method: str, q, budget: int, gain: float,
         return
     system = problem.system
     newton_step = problem.newton_step
+    gradient_step = problem.code.gradient_step if newton_step is not None else None
     tip, axis, distance, angle, ee, gram, gradient = system(q)
     score = _keep(problem, result, q, tip, axis, distance, angle)
     stall = _Stall(score)
@@ -621,7 +625,7 @@ def _search(problem: _Problem, method: str, q, budget: int, gain: float,
         used += 1
         result.iterations += 1
         if method == "transpose":
-            free_gram, free = problem.held(q, gradient, gram)
+            _, free = problem.held(q, gradient, None)
             # Jᵀe on the stacked system; Buss's length on a search's first step, then the
             # Barzilai-Borwein lengths in turn (as the position method does)
             alpha = None
@@ -640,7 +644,8 @@ def _search(problem: _Problem, method: str, q, budget: int, gain: float,
                     gram = system(q)[5]
                 den = sum(gi * sum(map(_times, row, free)) for gi, row in zip(free, gram))
                 alpha = gain * sum(map(_times, free, free)) / den if den > 0.0 else 0.0
-            q = problem.take(q, [alpha * g for g in free])
+            new = gradient_step(q, free, alpha) if newton_step is not None else None
+            q = new if new is not None else problem.take(q, [alpha * g for g in free])
             # Barzilai-Borwein steps need no G
             tip, axis, distance, angle, ee, gram, gradient = problem.gradient(q)
         elif method == "dls":

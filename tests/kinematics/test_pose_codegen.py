@@ -127,6 +127,10 @@ def test_the_generated_newton_step_equals_the_parts_it_replaces(chain):
         assert free_gram is gram                   # nothing held where the step is taken
         assert np.allclose(fast, reference, rtol=0, atol=1e-12)
         assert all(lo <= v <= hi for v, lo, hi in zip(fast, chain.lower, chain.upper))
+        # the gradient step: q + alpha·g, the same checks, cap and clamp
+        alpha = rng.choice((-3.0, 0.5, 40.0))
+        assert np.allclose(chain.pose_code.gradient_step(q, free, alpha),
+                           problem.take(q, [alpha * g for g in free]), rtol=0, atol=1e-12)
     assert handed_back > 0 and taken > 0
 
 
