@@ -513,7 +513,15 @@ DIRECTION_WEIGHT = {"ccd": 0.1, "transpose": 0.1, "pinv": 0.1, "jacobian": 0.1, 
 #: the first search's median went from 256 sweeps to 22 and reached 48 % of goals, not 38 %.
 PATTERN_LIMIT = 256.0
 PATTERN_EVERY = 2
-CCD_STALL_WINDOW = 6
+#: How many steps without STALL_IMPROVEMENT end a search, where it is not STALL_WINDOW:
+#: CCD with pattern moves makes its progress in few sweeps or not at all, and the ranked
+#: restarts then cost less than the crawl; Barzilai-Borwein steps do not lower the error at
+#: every step, and a search that looks stalled over 12 of them is often on its way. Measured
+#: on 300 SO-101 pose goals from the zero pose: ccd at 12, 8, 6, 5 took median 1.76, 1.61,
+#: 1.53, 1.50 ms (every goal met); transpose at 8, 12, 20, 30, 45 met 96, 99, 99, 99, 99.7 %
+#: with medians 2.78, 1.48, 1.32, 1.30, 1.28 ms and the first search alone 32, 60, 77, 88,
+#: 90 %.
+STALL_WINDOWS = {"ccd": 6, "transpose": 30}
 
 
 def _keep(problem: _Problem, result: PoseSearch, q, tip, axis, distance, angle) -> float:
@@ -555,11 +563,10 @@ def _ccd_search(problem: _Problem, q, budget: int, gain: float, result: PoseSear
     tip, axes, axis = tip_axes_and_tool(q)
     distance, angle = problem.errors(tip, axis)
     score = _keep(problem, result, q, tip, axis, distance, angle)
-    stall = _Stall(score)
+    stall = _Stall(score, STALL_WINDOWS["ccd"])
     used = 0
     directed = problem.goal.approach is not None
     start_factor = 2.0
-    stall = _Stall(score, CCD_STALL_WINDOW)
     # the generated sweep has the chain's limits written in: not for a roll goal's
     sweep = problem.code.ccd_sweep if problem.newton_step is not None else None
     target, direction = problem.goal.target, problem.goal.approach
@@ -617,7 +624,7 @@ def _search(problem: _Problem, method: str, q, budget: int, gain: float,
     gradient_step = problem.code.gradient_step if newton_step is not None else None
     tip, axis, distance, angle, ee, gram, gradient = system(q)
     score = _keep(problem, result, q, tip, axis, distance, angle)
-    stall = _Stall(score)
+    stall = _Stall(score, STALL_WINDOWS.get(method, STALL_WINDOW))
     lam = 1e-3 * problem.weight ** 2
     used = 0
     previous = None                      # transpose: (q, Jᵀe) of the last step
