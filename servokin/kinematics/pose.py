@@ -10,8 +10,11 @@ holds the roll joint at that value (its limits shrink to the value), so every me
 the limits at every step as it does for positions.
 
 The methods are the position methods' rules on the stacked system (``ccd`` as coordinate
-descent, joint by joint from the tip inward; ``dls`` as Levenberg-Marquardt with accepted steps
-only), each from the start pose and then from the chain's restart seeds after a stall.
+descent, joint by joint from the tip inward, with pattern moves; ``dls`` as
+Levenberg-Marquardt with accepted steps only), each from the start pose and then, after a
+stall, from the chain's probe poses nearest the goal. They work on the normal equations
+(JᵀJ, Jᵀe), which the chain's generated code gives in one pass; the numpy rows of
+:meth:`_Problem.evaluate` are the reference, and the path where the generated code declines.
 """
 
 from __future__ import annotations
@@ -506,11 +509,15 @@ POSE_HOP_CYCLE = 6
 RANK_WEIGHT = 0.3
 DIRECTION_WEIGHT = {"ccd": 0.1, "transpose": 0.1, "pinv": 0.1, "jacobian": 0.1, "dls": 10.0}
 
-#: After each CCD sweep on a pose goal, the sweep's whole change is tried again at 2, 4, 8 ...
-#: up to this many times its length while that lowers the sum the sweep lowers (a pattern
-#: move, as in Hooke and Jeeves' search). Coordinate descent on a narrow curved valley takes
-#: short zig-zag sweeps that all point along it; measured on the SO-101 from the zero pose,
-#: the first search's median went from 256 sweeps to 22 and reached 48 % of goals, not 38 %.
+#: After every PATTERN_EVERY-th CCD sweep on a pose goal, the sweep's whole change is tried
+#: again at 2, 4, 8 ... up to PATTERN_LIMIT times its length while that lowers the sum the
+#: sweep lowers (a pattern move, as in Hooke and Jeeves' search), starting from the factor
+#: that served last. Coordinate descent on a narrow curved valley takes short zig-zag sweeps
+#: that all point along it. Measured on 300 SO-101 goals from the zero pose, the first search
+#: alone: median 266 sweeps without, 26 with, and 51 % of the goals met instead of 38 %.
+#: Every second sweep rather than every one, and 256 rather than 64: each trial is a forward
+#: pass, and on 150 goals the median went from 2.65 ms (every sweep, 64) to 2.12 (every
+#: second) and 1.89 (every second, 256).
 PATTERN_LIMIT = 256.0
 PATTERN_EVERY = 2
 #: How many steps without STALL_IMPROVEMENT end a search, where it is not STALL_WINDOW:
