@@ -59,9 +59,11 @@ def live_plot(args, controller, *, title: str, keep_open: bool = False) -> Itera
 
     arm = controller.arm
     try:
+        # the tip the command moves is the one the plot's tip curves follow
         plot = LivePlot.start(arm_file=arm,
                               joint_names=list(arm.joint_names), title=title,
-                              save_path=None, show=show)   # saved below, once
+                              save_path=None, show=show,   # saved below, once
+                              tip=getattr(args, "tip", None))
     except ServokinError:
         raise
     except Exception as error:  # another process and Qt: turn any failure into one line
