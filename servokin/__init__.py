@@ -21,6 +21,7 @@ _EXPORTS = {
     "ArmController": "servokin.controller",
     "MoveReport": "servokin.controller",
     "Sample": "servokin.controller",
+    "StreamStep": "servokin.controller",
     "Arm": "servokin.kinematics",
     "load_arm": "servokin.kinematics",
     "solve": "servokin.kinematics",
