@@ -123,12 +123,14 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         except UnreachableError as error:
             raise UnreachableError(
                 f"the line from {_fmt(a)} to {_fmt(b)} leaves what the arm can reach at "
-                f"{_fmt(point)} ({100 * f:.0f} % of the way): {error}; nothing moved",
+                f"{_fmt(point)} ({100 * f:.0f} % of the way): {error}"
+                f"{end_words(start_pose) if f < 1.0 else ''}; nothing moved",
                 target=b, nearest=error.nearest, distance=error.distance) from None
         if not result.converged:
             raise UnreachableError(
                 f"the line from {_fmt(a)} to {_fmt(b)} cannot be followed at {_fmt(point)} "
-                f"({100 * f:.0f} % of the way): {result.message}; nothing moved",
+                f"({100 * f:.0f} % of the way): {result.message}"
+                f"{end_words(start_pose) if f < 1.0 else ''}; nothing moved",
                 target=b, nearest=result.tip_position, distance=result.error)
         return point, pose_of(result, start_pose)
 
@@ -161,8 +163,8 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         return None
 
     def end_words(old) -> str:
-        """Why a jump cannot be avoided, where the end itself is the reason: the end cannot
-        be reached with its pose goal from any pose (else nothing is added)."""
+        """Why a line cannot be followed, where the end itself is the reason: the end
+        cannot be reached with its pose goal (else nothing is added)."""
         try:
             result = solve(arm, b, tip=tip, start_rad=old, solver="auto", limits=limits,
                            **blend(1.0))

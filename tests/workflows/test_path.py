@@ -132,17 +132,18 @@ def test_a_straight_down_line_turns_the_free_roll_where_the_wrist_meets_its_limi
 
 
 @pytest.mark.parametrize("side", [0.05, -0.05])
-def test_a_line_whose_end_cannot_take_its_approach_says_so_beside_the_jump(side):
+def test_a_line_whose_end_cannot_take_its_approach_says_so(side):
     # Straight down at (0.2, ±0.05, 0.1) needs wrist_flex at 99° or more whatever the roll
     # (its limit is 95°): the line from the rest pose follows its branch until the wrist
-    # reaches the limit, where only another branch goes on; the refusal names both facts.
+    # reaches the limit, about 90 % of the way; the refusal says where, and that the end
+    # itself cannot take its approach.
     arm = load_arm("calibration/so101-arm.toml")
     start, tip = _rest(arm)
     with pytest.raises(UnreachableError) as caught:
         plan_segment(arm, start, tip, Waypoint((0.2, side, 0.1), pitch_deg=-90), tip=None,
                      spacing=paths.spacing_for(arm, None, 0.1 * arm.chain().reach, 50.0))
     message = str(caught.value)
-    assert "to jump" in message and "its end cannot be reached" in message
+    assert "% of the way" in message and "its end cannot be reached" in message
     assert "cannot be taken at (0.2, " in message and "pitch -85.8°" in message
     with pytest.raises(UnreachableError):
         solve(arm, (0.2, side, 0.1), pitch_deg=-90)
