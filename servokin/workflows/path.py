@@ -41,6 +41,9 @@ CONTINUE_ITER = 30
 #: ... to within this fraction of the arm's tolerance first (a search stops as soon as it is
 #: within: at the whole tolerance the tip could trail the line by that much), then to it.
 CONTINUE_TOLERANCE_FRACTION = 0.1
+#: A waypoint whose closed-form pose moves a joint more than this from the previous one is
+#: first sought next to the previous pose, within the tolerances (see plan_segment).
+SMOOTH_STEP_DEG = 2.0
 #: Waypoints are at most this fraction of the arm's reach apart, whatever the speed.
 MAX_SPACING_REACH_FRACTION = 0.01
 #: A start whose pitch is this close to the goal's holds the goal's pitch all along.
@@ -111,9 +114,13 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
     length = math.dist(a, b)
     count = max(1, math.ceil(length / spacing - 1e-9))
     names = list(arm.joint_names)
-    pose = [math.radians(v) if r else v for v, r in zip(start_deg, arm.revolute)]
-    points, poses = [], []
-    blend = _goal_blend(arm, pose, tip, waypoint)
+    first_pose = [math.radians(v) if r else v for v, r in zip(start_deg, arm.revolute)]
+    blend = _goal_blend(arm, first_pose, tip, waypoint)
+    # First each waypoint nearest the previous one within the tolerances (the closed form's
+    # exact pose where it is near, else a few steps from the previous pose); where that runs
+    # into a jump (it kept to the edge of the tolerances where an exact pose turns away), the
+    # closed form's exact poses all along (``smooth`` False; read by step()).
+    smooth = True
 
     def solved(f: float, start_pose):
         point = tuple(u + (v - u) * f for u, v in zip(a, b))
@@ -149,6 +156,7 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         if solver != "auto":
             return None
         point = tuple(u + (v - u) * f for u, v in zip(a, b))
+        best, least = None, JUMP_LIMIT_DEG
         for fraction in (CONTINUE_TOLERANCE_FRACTION, 1.0):
             try:
                 result = solve(arm, point, tip=tip, start_rad=old, solver="dls",
@@ -158,9 +166,10 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
                 continue
             if result.converged:
                 new = pose_of(result, old)
-                if biggest_change(old, new)[0] <= JUMP_LIMIT_DEG:
-                    return point, new
-        return None
+                change = biggest_change(old, new)[0]
+                if change <= least:
+                    best, least = (point, new), change
+        return best
 
     def end_words(old) -> str:
         """Why a line cannot be followed, where the end itself is the reason: the end
@@ -183,6 +192,11 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         step tries that first)."""
         point, new = solved(f1, old)
         change, name = biggest_change(old, new)
+        if smooth and change > SMOOTH_STEP_DEG:
+            near = continued(f1, old)
+            if near is not None and biggest_change(old, near[1])[0] < change:
+                point, new = near
+                change, name = biggest_change(old, new)
         if change <= JUMP_LIMIT_DEG:
             return [(point, new)], False
         if depth >= JUMP_SPLITS:
@@ -203,25 +217,36 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         second, carried = step(middle, f1, first[-1][1], depth + 1)
         return first + second, carried
 
-    carried = False
-    for k in range(1, count + 1):
-        f0, f1 = (k - 1) / count, k / count
-        planned = None
-        if carried:
-            # off the closed form's branches: carry on next to the pose while the closed
-            # form's answer is still a jump away
-            point, new = solved(f1, pose)
-            if biggest_change(pose, new)[0] <= JUMP_LIMIT_DEG:
-                planned, carried = [(point, new)], False
-            else:
-                near = continued(f1, pose)
-                planned = [near] if near is not None else None
-        if planned is None:
-            planned, carried = step(f0, f1, pose)
-        for point, new in planned:
-            pose = new
-            points.append(point)
-            poses.append(tuple(math.degrees(v) if r else v for v, r in zip(pose, arm.revolute)))
+    def waypoints() -> tuple[list, list]:
+        pose = first_pose
+        points, poses = [], []
+        carried = False
+        for k in range(1, count + 1):
+            f0, f1 = (k - 1) / count, k / count
+            planned = None
+            if carried:
+                # off the closed form's branches: carry on next to the pose while the closed
+                # form's answer is still a jump away
+                point, new = solved(f1, pose)
+                if biggest_change(pose, new)[0] <= JUMP_LIMIT_DEG:
+                    planned, carried = [(point, new)], False
+                else:
+                    near = continued(f1, pose)
+                    planned = [near] if near is not None else None
+            if planned is None:
+                planned, carried = step(f0, f1, pose)
+            for point, new in planned:
+                pose = new
+                points.append(point)
+                poses.append(tuple(math.degrees(v) if r else v
+                                   for v, r in zip(pose, arm.revolute)))
+        return points, poses
+
+    try:
+        points, poses = waypoints()
+    except UnreachableError:
+        smooth = False
+        points, poses = waypoints()
     return Segment(a, b, tuple(points), tuple(poses))
 
 

@@ -174,3 +174,21 @@ def test_a_line_from_a_pose_off_the_closed_forms_branches_carries_on_next_to_it(
         previous = pose
     # the waypoints stay about one spacing apart (the line keeps its pace)
     assert len(line.points) <= math.ceil(math.dist(line.start, end) / spacing) + 2 * paths.JUMP_SPLITS
+
+
+def test_the_shipped_square_meets_its_far_corners_without_turning_the_roll():
+    # Straight down at the square's far corners (x = 0.28) wrist_flex is at its limit: they
+    # are met within the tolerances next to the previous pose rather than by the exact pose
+    # a sudden roll turn away (8.8° within one waypoint).
+    arm = load_arm("calibration/so101-arm.toml")
+    start, tip = _rest(arm)
+    segments = plan_path(arm, start, tip, read_path("calibration/so101-square.csv"), tip=None,
+                         spacing=paths.spacing_for(arm, None, 0.1 * arm.chain().reach, 50.0))
+    previous = segments[0].poses_deg[-1]       # the first segment turns from the rest pose
+    for segment in segments[1:]:
+        for point, pose in zip(segment.points, segment.poses_deg):
+            assert math.dist(_fk_tip(arm, pose), point) <= arm.tolerance
+            axis = arm.tool_axis([math.radians(v) for v in pose])
+            assert math.degrees(math.acos(max(-1.0, -axis[2]))) <= 0.5
+            assert max(abs(a - b) for a, b in zip(pose, previous)) <= 2.0
+            previous = pose
