@@ -119,8 +119,9 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
     # First each waypoint nearest the previous one within the tolerances (the closed form's
     # exact pose where it is near, else a few steps from the previous pose); where that runs
     # into a jump (it kept to the edge of the tolerances where an exact pose turns away), the
-    # closed form's exact poses all along (``smooth`` False; read by step()).
-    smooth = True
+    # closed form's exact poses all along (``smooth`` False; read by step(), which sets
+    # ``smoothed`` when it took such a pose: else the second plan would be the same).
+    smooth, smoothed = True, False
 
     def solved(f: float, start_pose):
         point = tuple(u + (v - u) * f for u, v in zip(a, b))
@@ -190,6 +191,7 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         joints move more than the limit is halved; a jump that halving does not shrink is a
         flip, unless the goal can be met next to ``old`` (``carried``: then the rest of the
         step tries that first)."""
+        nonlocal smoothed
         point, new = solved(f1, old)
         change, name = biggest_change(old, new)
         if smooth and change > SMOOTH_STEP_DEG:
@@ -197,6 +199,7 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
             if near is not None and biggest_change(old, near[1])[0] < change:
                 point, new = near
                 change, name = biggest_change(old, new)
+                smoothed = True
         if change <= JUMP_LIMIT_DEG:
             return [(point, new)], False
         if depth >= JUMP_SPLITS:
@@ -245,6 +248,8 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
     try:
         points, poses = waypoints()
     except UnreachableError:
+        if not smoothed:
+            raise
         smooth = False
         points, poses = waypoints()
     return Segment(a, b, tuple(points), tuple(poses))
