@@ -317,7 +317,7 @@ def pose_row(name, times_ns, ok, extra="") -> tuple:
             pick(0.99), extra)
 
 
-def bench_pose_servokin(arm, goals, solver: str, passes: int):
+def bench_pose_servokin(arm, goals, solver: str, passes: int, gain: float | None = None):
     start = [0.0] * arm.chain().size
     solved = {}
 
@@ -325,7 +325,7 @@ def bench_pose_servokin(arm, goals, solver: str, passes: int):
         tip, pitch, _ = goal
         try:
             result = solve(arm, tip, pitch_deg=pitch, solver=solver, tol=POSE_TOL_M,
-                           start_rad=start)
+                           start_rad=start, gain=gain)
         except Exception:                  # an unreachable verdict is a failure here
             return None
         return result.angles_rad
@@ -335,7 +335,8 @@ def bench_pose_servokin(arm, goals, solver: str, passes: int):
         best, solved[i] = best_of(passes, one, goal)
         times.append(best)
     ok = [q is not None and judge_pose(arm, q, g) for q, g in zip(solved.values(), goals)]
-    return pose_row(solver, times, ok)
+    return pose_row(solver if gain is None else f"{solver} gain {gain:g}", times, ok,
+                    "" if gain is None else "not the default gain")
 
 
 def bench_pose_ikpy(arm, goals, passes: int):
@@ -475,12 +476,14 @@ def reference_us(passes: int) -> float:
     return statistics.median(times) / 1e3
 
 
-def run_pose(count: int, seed: int, peers: bool, passes: int, solvers=SOLVERS) -> None:
+def run_pose(count: int, seed: int, peers: bool, passes: int, solvers=SOLVERS,
+             gains=()) -> None:
     arm = load_arm(SO101)
     goals = pose_goals(arm, count, seed)
     print(f"SO-101 ({SO101}): {count} reachable position + pitch goals, from the zero pose; "
           f"success = tip within {POSE_TOL_M * 1e3:g} mm and tool axis within {POSE_TOL_DEG:g}°")
     rows = [bench_pose_servokin(arm, goals, solver, passes) for solver in solvers]
+    rows += [bench_pose_servokin(arm, goals, solver, passes, gain) for solver, gain in gains]
     if peers:
         for bench, name in ((bench_pose_ikpy, "ikpy"), (bench_pose_pinocchio, "pinocchio")):
             try:
@@ -515,6 +518,9 @@ def main(argv=None) -> int:
                         help="comma-separated servokin solvers to run (default all)")
     parser.add_argument("--only", action="append", choices=("thesis", "so100", "pose"),
                         help="run only this table (repeat for several; default all)")
+    parser.add_argument("--pose-gain", action="append", default=[], metavar="SOLVER=G",
+                        help="also run SOLVER on the pose goals with gain G, a row of its own "
+                             "(repeat for several; e.g. jacobian=0.5)")
     parser.add_argument("--clock", choices=tuple(CLOCK), default="wall",
                         help="time solves by the wall clock (default) or by this thread's CPU "
                              "time, which leaves out what other processes took meanwhile")
@@ -528,8 +534,19 @@ def main(argv=None) -> int:
     if unknown:
         parser.error(f"unknown solver(s) {', '.join(sorted(unknown))}; "
                      f"choose from {', '.join(SOLVERS)}")
+    gains = []
+    for item in args.pose_gain:
+        name, _, value = item.partition("=")
+        try:
+            gain = float(value)
+        except ValueError:
+            gain = math.nan
+        if name not in SOLVERS or not gain > 0.0:
+            parser.error(f"--pose-gain {item!r}: give SOLVER=G, a solver of "
+                         f"{', '.join(SOLVERS)} and a gain above 0")
+        gains.append((name, gain))
     if tables == {"pose"}:
-        run_pose(args.pose_targets, args.seed, not args.no_peers, args.passes, solvers)
+        run_pose(args.pose_targets, args.seed, not args.no_peers, args.passes, solvers, gains)
         return 0
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}; times ({args.clock} "
           f"clock): per target the shortest of {args.passes} pass(es), for every solver and "
@@ -549,7 +566,7 @@ def main(argv=None) -> int:
                 (0.5, 0.005), args.passes)
         print()
     if "pose" in tables:
-        run_pose(args.pose_targets, args.seed, not args.no_peers, args.passes, solvers)
+        run_pose(args.pose_targets, args.seed, not args.no_peers, args.passes, solvers, gains)
     return 0
 
 
