@@ -67,7 +67,8 @@ def _plan(arm, start_deg, end, pitch, spacing):
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--pitches", default="-90,-89,-85,90",
-                        help="pitches in degrees, comma-separated, after an equals sign (default -90,-89,-85,90)")
+                        help="pitches in degrees, comma-separated, after an equals sign "
+                             "(default -90,-89,-85,90)")
     args = parser.parse_args(argv)
     pitches = [float(p) for p in args.pitches.split(",")]
     arm = load_arm(resolve("so101-arm.toml"))
