@@ -286,7 +286,9 @@ class DynamixelBus(SdkBus):
                 raise TransientFault(f"the fast sync read's reply holds no data of servo "
                                      f"{servo_id} at its place", servo_id=servo_id)
             self._status(servo_id, part[0])
-            values[servo_id] = reg.decode(part[2:2 + size], self.spec(servo_id).byteorder)
+            values[servo_id] = self._decode(servo_id, reg, part[2:2 + size],
+                                            self.spec(servo_id).byteorder,
+                                            " in the fast sync read")
         return values
 
     def _action(self, servo_id: int | None) -> None:

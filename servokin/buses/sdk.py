@@ -266,7 +266,8 @@ class SdkBus(Bus):
         if len(data) != reg.size:
             raise TransientFault(f"short reply ({len(data)} of {reg.size} bytes)",
                                  servo_id=servo_id)
-        return self._check_plausible(servo_id, reg, reg.decode(data, spec.byteorder))
+        return self._check_plausible(servo_id, reg,
+                                     self._decode(servo_id, reg, data, spec.byteorder))
 
     def _encode(self, servo_id: int, reg: servos.Register, value: int) -> list[int]:
         try:
@@ -401,8 +402,9 @@ class SdkBus(Bus):
                 raise TransientFault(f"short reply from servo {servo_id} to the sync read "
                                      f"({len(data)} of {size} bytes)", servo_id=servo_id)
             values[servo_id] = self._check_plausible(
-                servo_id, reg, reg.decode(data, self.spec(servo_id).byteorder),
-                " in the sync read")
+                servo_id, reg,
+                self._decode(servo_id, reg, data, self.spec(servo_id).byteorder,
+                             " in the sync read"), " in the sync read")
         return values
 
     def _sync_read_trusting_the_sdk(self, reg: servos.Register, ids: list[int]) -> dict[int, int]:
@@ -418,7 +420,14 @@ class SdkBus(Bus):
             return {i: group.getData(i, reg.address, reg.size) for i in ids}
 
         raw = self._guarded(self._group_guard_id(ids), exchange)
-        return {i: reg.from_raw(value) for i, value in raw.items()}
+        values = {}
+        for i, value in raw.items():
+            try:
+                values[i] = reg.from_raw(value)
+            except ValueError as error:
+                raise TransientFault(f"an undecodable {reg.name} in the sync read ({error}): "
+                                     "a garbled or stray reply", servo_id=i) from None
+        return values
 
     # -- every reply checked against its request ---------------------------------------------
 
@@ -444,6 +453,18 @@ class SdkBus(Bus):
                 f"a reply that does not answer the request{what} (from id {got_id} with {got} "
                 f"parameter bytes; servo {servo_id} was asked for {params}): a late or stray "
                 "reply", servo_id=servo_id)
+
+    @staticmethod
+    def _decode(servo_id: int, reg: servos.Register, data, byteorder: str,
+                what: str = "") -> int:
+        """The value of ``data`` read from ``reg``. Raw bits the register's encoding cannot
+        hold (a sign-magnitude item with bits above its sign bit) are no reading a servo
+        sends: a garbled or stray reply, a transient fault like an implausible value."""
+        try:
+            return reg.decode(data, byteorder)
+        except ValueError as error:
+            raise TransientFault(f"an undecodable {reg.name}{what} ({error}): a garbled or "
+                                 "stray reply", servo_id=servo_id) from None
 
     def _check_plausible(self, servo_id: int, reg: servos.Register, value: int,
                          what: str = "") -> int:

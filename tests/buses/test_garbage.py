@@ -121,3 +121,32 @@ def test_the_simulator_takes_any_frame(protocol, frames):
                      else p1_packet(servo_id, instruction, params))
         for delay, chunk in sim.transact(frame):
             assert delay >= 0 and isinstance(chunk, bytes)
+
+
+def test_a_raw_value_its_register_cannot_encode_is_a_fault_not_a_crash():
+    # A well-formed Feetech reply (checksum right) whose Present_Load bytes are 0x80 0x80:
+    # bits above the sign-magnitude sign bit (10), which no STS3215 sends. Found by the
+    # bit-flip case above once in four runs: it raised ValueError.
+    spec = tables.model(tables.DEFAULT_MODELS["feetech"])
+    sim = SimBus("feetech", [SimServo(spec, 1, baud=1_000_000)])
+    garbler = Garbler()
+    sim.faults = garbler
+    name = f"garbage{next(_names)}"
+    BUSES.add(name, sim)
+    bus = open_bus(f"sim://{name}", "feetech", retries=0, latency_ms=0, quiet_margin_ms=0.2,
+                   models={1: spec.name})
+    try:
+        def forge(reply: bytes) -> bytes:
+            if len(reply) != 8:                # FF FF id length error P1 P2 checksum
+                return reply
+            body = reply[2:5] + b"\x80\x80"
+            return reply[:2] + body + bytes([~sum(body) & 0xFF])
+
+        garbler.garble = forge
+        with pytest.raises(ServokinError, match="Present_Load"):
+            bus.read(1, "Present_Load")
+        garbler.garble = None
+        assert bus.read(1, "Present_Position") == sim.servo(1).position
+    finally:
+        bus.close()
+        BUSES.remove(name)
