@@ -167,3 +167,38 @@ def test_restarts_are_ranked_nearest_the_goal_first():
     assert costs == sorted(costs)
     # and no probe left out is nearer than the last one kept
     assert min(cost(p) for p in chain.probes if p not in seeds) >= costs[-1]
+
+
+@pytest.mark.parametrize("solver", ["dls", "pinv", "jacobian", "ccd", "transpose", "auto"])
+def test_every_solver_meets_pose_goals_on_an_odd_chain(solver):
+    # tilted axis, fixed rotations, a prismatic joint, a roll joint and a tool axis off the
+    # principal ones: the generated paths and the reference fallbacks alike
+    from servokin.kinematics import solve
+
+    arm = Arm(parse_arm(copy.deepcopy(ODD_TOOL_ARM), "odd.toml"))
+    chain = arm.chain()
+    rng = random.Random(21)
+    for _ in range(6):
+        q = [lo + (hi - lo) * rng.uniform(0.2, 0.8) for lo, hi in zip(chain.lower, chain.upper)]
+        tx, ty, tz, ax, ay, az = chain.tip_and_tool(q)
+        result = solve(arm, (tx, ty, tz), approach=(ax, ay, az), solver=solver, tol=1e-3)
+        assert result.converged, result.message
+        got = result.angles_rad
+        assert all(lo <= v <= hi for v, lo, hi in zip(got, chain.lower, chain.upper))
+        assert math.dist(chain.tip_position(got), (tx, ty, tz)) <= 1e-3
+        assert math.degrees(P.angle_between(P.tool_axis(chain, got), (ax, ay, az))) <= 0.5
+
+
+@pytest.mark.parametrize("solver", ["dls", "pinv", "ccd", "transpose"])
+def test_a_roll_goal_takes_the_reference_paths_and_holds_the_roll(solver):
+    from servokin.kinematics import solve
+
+    arm = load_arm("calibration/so101-arm.toml")
+    chain = arm.chain()
+    q = [0.2, -0.3, 0.5, 0.4, 0.6]
+    tx, ty, tz, ax, ay, az = chain.tip_and_tool(q)
+    result = solve(arm, (tx, ty, tz), approach=(ax, ay, az), roll_deg=math.degrees(0.6),
+                   solver=solver, tol=1e-4)
+    assert result.converged, result.message
+    assert result.angles_rad[4] == pytest.approx(0.6, abs=1e-12)
+    assert math.dist(chain.tip_position(result.angles_rad), (tx, ty, tz)) <= 1e-4
