@@ -686,28 +686,8 @@ def compile_spd_solve(n: int):
     ``G`` (n rows), by a Cholesky factorisation written out for this n; None where a pivot
     falls to PINV_GRAM_CONDITION of its diagonal entry or below (G + lam·I is then singular or
     too near it for the normal equations, and the caller takes an SVD)."""
-    lines = ["def spd_solve(G, b, lam):"]
-    add = lines.append
-    for i in range(n):
-        add(f"    G{i}_ = G[{i}]")
-    for i in range(n):
-        for j in range(i):
-            terms = "".join(f" - L{i}_{k} * L{j}_{k}" for k in range(j))
-            add(f"    L{i}_{j} = (G{i}_[{j}]{terms}) * r{j}")
-        squares = "".join(f" - L{i}_{k} * L{i}_{k}" for k in range(i))
-        add(f"    diag = G{i}_[{i}] + lam")
-        add(f"    s = diag{squares}")
-        add(f"    if not s > {PINV_GRAM_CONDITION!r} * diag:")
-        add("        return None")
-        add(f"    L{i}_{i} = sqrt(s)")
-        add(f"    r{i} = 1.0 / L{i}_{i}")
-    for i in range(n):
-        terms = "".join(f" - L{i}_{k} * y{k}" for k in range(i))
-        add(f"    y{i} = (b[{i}]{terms}) * r{i}")
-    for i in range(n - 1, -1, -1):
-        terms = "".join(f" - L{k}_{i} * x{k}" for k in range(i + 1, n))
-        add(f"    x{i} = (y{i}{terms}) * r{i}")
-    add(f"    return [{', '.join(f'x{i}' for i in range(n))}]")
+    lines = ["def spd_solve(G, b, lam):", *_cholesky_lines(n, [f"b[{i}]" for i in range(n)]),
+             f"    return [{', '.join(f'x{i}' for i in range(n))}]"]
     source = "\n".join(lines) + "\n"
     namespace = {"sqrt": math.sqrt}
     exec(compile(source, "<servokin spd solve>", "exec"), namespace)  # noqa: S102 - our own text
@@ -725,28 +705,9 @@ def compile_newton_step(lower, upper, revolute, max_step: float) -> tuple:
     alpha·b with the same checks, cap and clamp. Returns (newton_step, gradient_step,
     source)."""
     n = len(lower)
-    lines = ["def newton_step(q, G, b, lam, gain):", *_held_lines(lower, upper)]
-    add = lines.append
-    for i in range(n):
-        add(f"    G{i}_ = G[{i}]")
-    for i in range(n):
-        for j in range(i):
-            terms = "".join(f" - L{i}_{k} * L{j}_{k}" for k in range(j))
-            add(f"    L{i}_{j} = (G{i}_[{j}]{terms}) * r{j}")
-        squares = "".join(f" - L{i}_{k} * L{i}_{k}" for k in range(i))
-        add(f"    diag = G{i}_[{i}] + lam")
-        add(f"    s = diag{squares}")
-        add(f"    if not s > {PINV_GRAM_CONDITION!r} * diag:")
-        add("        return None")
-        add(f"    r{i} = 1.0 / sqrt(s)")
-        add(f"    L{i}_{i} = s * r{i}")
-    for i in range(n):
-        terms = "".join(f" - L{i}_{k} * y{k}" for k in range(i))
-        add(f"    y{i} = (b{i}{terms}) * r{i}")
-    for i in range(n - 1, -1, -1):
-        terms = "".join(f" - L{k}_{i} * x{k}" for k in range(i + 1, n))
-        add(f"    x{i} = (y{i}{terms}) * r{i}")
-    lines += _take_lines(lower, upper, revolute, max_step, "x", "gain")
+    lines = ["def newton_step(q, G, b, lam, gain):", *_held_lines(lower, upper),
+             *_cholesky_lines(n, [f"b{i}" for i in range(n)]),
+             *_take_lines(lower, upper, revolute, max_step, "x", "gain")]
     source = "\n".join(lines) + "\n"
 
     # the gradient step: q + alpha·b, the same checks, cap and clamp
@@ -756,6 +717,28 @@ def compile_newton_step(lower, upper, revolute, max_step: float) -> tuple:
     namespace = {"sqrt": math.sqrt}
     exec(compile(source, "<servokin newton step>", "exec"), namespace)  # noqa: S102 - our own text
     return namespace["newton_step"], namespace["gradient_step"], source
+
+
+def _cholesky_lines(n: int, rhs: list[str]) -> list[str]:
+    """Lines setting x0 .. x{n-1} to (G + lam·I)⁻¹ rhs for the n rows of G (a Cholesky
+    factorisation, then the two triangular solves), returning None from the function where a
+    pivot falls to PINV_GRAM_CONDITION of its diagonal entry or below."""
+    lines = [f"    G{i}_ = G[{i}]" for i in range(n)]
+    for i in range(n):
+        for j in range(i):
+            terms = "".join(f" - L{i}_{k} * L{j}_{k}" for k in range(j))
+            lines.append(f"    L{i}_{j} = (G{i}_[{j}]{terms}) * r{j}")
+        squares = "".join(f" - L{i}_{k} * L{i}_{k}" for k in range(i))
+        lines += [f"    diag = G{i}_[{i}] + lam", f"    s = diag{squares}",
+                  f"    if not s > {PINV_GRAM_CONDITION!r} * diag:", "        return None",
+                  f"    r{i} = 1.0 / sqrt(s)", f"    L{i}_{i} = s * r{i}"]
+    for i in range(n):
+        terms = "".join(f" - L{i}_{k} * y{k}" for k in range(i))
+        lines.append(f"    y{i} = ({rhs[i]}{terms}) * r{i}")
+    for i in range(n - 1, -1, -1):
+        terms = "".join(f" - L{k}_{i} * x{k}" for k in range(i + 1, n))
+        lines.append(f"    x{i} = (y{i}{terms}) * r{i}")
+    return lines
 
 
 def _held_lines(lower, upper) -> list[str]:

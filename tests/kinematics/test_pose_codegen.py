@@ -15,24 +15,15 @@ from servokin.kinematics import pose as P
 from servokin.kinematics.chain import Chain
 
 from .conftest import random_pose
+from .test_fk import ODD_ARM
 
-# A tilted axis, fixed rotations, a prismatic joint and a tool axis off the principal ones.
-ODD_TOOL_ARM = {
-    "units": "cm", "tolerance": 0.01,
-    "joints": [
-        {"name": "yaw", "axis": [0, 0, 1], "origin": [1, 2, 3], "limits_deg": [-170, 170]},
-        {"name": "tilted", "parent": "yaw", "axis": [1, 2, 2], "origin": [0, 1, 4],
-         "rpy_deg": [10, -20, 30], "limits_deg": [-120, 120]},
-        {"name": "slide", "parent": "tilted", "kind": "prismatic", "axis": [0, 0, -1],
-         "origin": [2, 0, 0], "limits": [0, 5]},
-        {"name": "wrist", "parent": "slide", "axis": [0, -1, 0], "origin": [0, 0, 3],
-         "rpy_deg": [0, 90, 0], "limits_deg": [-90, 90]},
-        {"name": "roll", "parent": "wrist", "axis": [1, 0, 0], "origin": [1, 0, 0],
-         "limits_deg": [-150, 150]},
-    ],
-    "tips": [{"name": "tool", "parent": "roll", "origin": [2, 0.5, 0.2],
-              "tool_axis": [1, 0.1, 0]}],
-}
+# test_fk's odd arm (a tilted axis, fixed rotations, a prismatic joint) with a roll joint and
+# a tool axis off the principal ones.
+ODD_TOOL_ARM = copy.deepcopy(ODD_ARM)
+ODD_TOOL_ARM["joints"].append({"name": "roll", "parent": "wrist", "axis": [1, 0, 0],
+                               "origin": [1, 0, 0], "limits_deg": [-150, 150]})
+ODD_TOOL_ARM["tips"] = [{"name": "tool", "parent": "roll", "origin": [2, 0.5, 0.2],
+                         "tool_axis": [1, 0.1, 0]}]
 
 
 @pytest.fixture(scope="module", params=["so101-toml", "so101-urdf", "odd"])
