@@ -24,8 +24,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from .codegen import (compile_ccd_sweep, compile_chain, compile_dls_step,
-                      compile_jacobian_step, compile_newton_step, compile_pose_system, compile_spd_solve,
-                      compile_tip_and_tool)
+                      compile_jacobian_step, compile_newton_step, compile_pose_system,
+                      compile_spd_solve, compile_tip_and_tool)
 from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, NEAREST_PROBES, RESTART_SEEDS
 from .description import IDENTITY, PRISMATIC, Joint, Tip
 
@@ -164,8 +164,8 @@ def point_in_frame(frame: tuple, offset: tuple[float, float, float]) -> tuple[fl
 @dataclass(frozen=True)
 class PoseCode:
     """A chain's compiled pose-goal functions (see codegen.compile_pose_system,
-    compile_spd_solve, compile_newton_step and compile_ccd_sweep) and, as (probes, 3) arrays, the tip and the tool axis of every
-    probe pose, by which pose-goal restarts are ranked."""
+    compile_spd_solve, compile_newton_step and compile_ccd_sweep) and, as (probes, 3) arrays,
+    the tip and the tool axis of every probe pose, by which pose-goal restarts are ranked."""
 
     pose_system: Callable
     pose_gradient: Callable
