@@ -433,9 +433,9 @@ def _ccd_sweep(problem: _Problem, q, tip, axes, axis, gain: float):
 
 def ranked_seeds(chain: Chain, goal: PoseGoal, count: int = RESTART_SEEDS):
     """The chain's probe poses nearest the goal first, ``count`` of them: ranked by
-    |target − tip|² + reach²·|goal direction − tool axis|² over the tips and tool axes
-    worked out once per chain (the chain's own seeds, in order, for a goal without a
-    direction). A restart from a pose already near the goal, and pointing the right way, is
+    |target − tip|² + (RANK_WEIGHT·reach)²·|goal direction − tool axis|² over the tips and
+    tool axes worked out once per chain (the chain's own seeds, in order, for a goal without
+    a direction). A restart from a pose already near the goal, and pointing the right way, is
     the one most likely to end in the goal's basin."""
     code = chain.pose_code
     if code is None or goal.approach is None:
@@ -457,8 +457,8 @@ def run(chain: Chain, goal: PoseGoal, method: str, start, max_iter: int, gain: f
     are the next of ``seeds`` (default: the chain's probe poses nearest the goal, see
     :func:`ranked_seeds`, worked out only when the first search falls short); for the
     first-order methods (ccd, transpose), which end their searches near the goal but short of
-    it, they are those of the position methods (:func:`~servokin.kinematics.iterative.run`):
-    hops around the best pose so far, and after every few of them the next seed.
+    it, each seed is followed by hops around the best pose so far, as the position methods'
+    (:func:`~servokin.kinematics.iterative.run`), POSE_HOP_CYCLE - 1 of them.
     """
     first_order = method in ("ccd", "transpose")
     problem = _Problem(chain, goal, DIRECTION_WEIGHT[method])
@@ -505,7 +505,14 @@ def run(chain: Chain, goal: PoseGoal, method: str, start, max_iter: int, gain: f
 #: - dls: its damping grows with the weight (see ``_search``), and heavy damping of the first
 #:   steps keeps the roll off its limit (at 10 the first search met 73 %, at 1 47 %; 3 to 30
 #:   were alike).
+#: First-order restarts: a ranked seed, then POSE_HOP_CYCLE - 1 hops, then the next seed...
+#: The seed comes first: near the goal and pointing its way, it beats a hop around a search
+#: that has just stalled (100 SO-101 goals: ccd median 55 iterations with hops first, 44.5
+#: with the seed first; transpose alike, 75 and 74.5).
 POSE_HOP_CYCLE = 6
+#: Restart seeds are ranked by |target - tip|² + (RANK_WEIGHT · reach)² |direction - axis|²
+#: (150 goals: 0.3, 1 and 3 alike at the median; 0.3 the shortest tails for ccd, transpose
+#: and jacobian).
 RANK_WEIGHT = 0.3
 DIRECTION_WEIGHT = {"ccd": 0.1, "transpose": 0.1, "pinv": 0.1, "jacobian": 0.1, "dls": 10.0}
 
