@@ -420,14 +420,7 @@ class SdkBus(Bus):
             return {i: group.getData(i, reg.address, reg.size) for i in ids}
 
         raw = self._guarded(self._group_guard_id(ids), exchange)
-        values = {}
-        for i, value in raw.items():
-            try:
-                values[i] = reg.from_raw(value)
-            except ValueError as error:
-                raise TransientFault(f"an undecodable {reg.name} in the sync read ({error}): "
-                                     "a garbled or stray reply", servo_id=i) from None
-        return values
+        return {i: self._value(i, reg, value, " in the sync read") for i, value in raw.items()}
 
     # -- every reply checked against its request ---------------------------------------------
 
@@ -454,14 +447,20 @@ class SdkBus(Bus):
                 f"parameter bytes; servo {servo_id} was asked for {params}): a late or stray "
                 "reply", servo_id=servo_id)
 
-    @staticmethod
-    def _decode(servo_id: int, reg: servos.Register, data, byteorder: str,
+    @classmethod
+    def _decode(cls, servo_id: int, reg: servos.Register, data, byteorder: str,
                 what: str = "") -> int:
-        """The value of ``data`` read from ``reg``. Raw bits the register's encoding cannot
-        hold (a sign-magnitude item with bits above its sign bit) are no reading a servo
-        sends: a garbled or stray reply, a transient fault like an implausible value."""
+        """The value of the bytes ``data`` read from ``reg`` (see :meth:`_value`); the
+        callers have checked that there are ``reg.size`` of them."""
+        return cls._value(servo_id, reg, int.from_bytes(bytes(data), byteorder), what)
+
+    @staticmethod
+    def _value(servo_id: int, reg: servos.Register, raw: int, what: str = "") -> int:
+        """The value of the raw ``raw`` read from ``reg``. Raw bits the register's encoding
+        cannot hold (a sign-magnitude item with bits above its sign bit) are no reading a
+        servo sends: a garbled or stray reply, a transient fault like an implausible value."""
         try:
-            return reg.decode(data, byteorder)
+            return reg.from_raw(raw)
         except ValueError as error:
             raise TransientFault(f"an undecodable {reg.name}{what} ({error}): a garbled or "
                                  "stray reply", servo_id=servo_id) from None

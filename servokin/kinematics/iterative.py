@@ -172,14 +172,7 @@ def dls_step(chain: Chain, q: list[float], jx, jy, jz, ex, ey, ez, err, gain):
 
     The reference for ``Chain.dls_step``, the same arithmetic unrolled per chain, which the
     solver runs (the tests hold the two equal)."""
-    a00 = a01 = a02 = a11 = a12 = a22 = 0.0
-    for x, y, z in zip(jx, jy, jz):
-        a00 += x * x
-        a01 += x * y
-        a02 += x * z
-        a11 += y * y
-        a12 += y * z
-        a22 += z * z
+    a00, a01, a02, a11, a12, a22 = _gram(jx, jy, jz)
     reach = chain.reach
     c00 = a11 * a22 - a12 * a12
     det = a00 * c00 + a01 * (a02 * a12 - a01 * a22) + a02 * (a01 * a12 - a02 * a11)

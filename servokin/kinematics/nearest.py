@@ -22,6 +22,7 @@ import heapq
 import math
 
 from .chain import Chain
+from .linalg3 import gram
 
 #: Probe poses (ranked by tip distance to the target) a nearest-point search starts from ...
 NEAREST_SEEDS = 48
@@ -67,15 +68,8 @@ def closest_pose(chain: Chain, point, start, max_iter: int = NEAREST_MAX_ITER,
                 biggest = g
         if biggest <= 1e-15 * scale:
             break                           # a KKT point: no free joint can lower f
-        a00 = a01 = a02 = a11 = a12 = a22 = 0.0
-        for i in free:
-            x, y, z = jx[i], jy[i], jz[i]
-            a00 += x * x
-            a01 += x * y
-            a02 += x * z
-            a11 += y * y
-            a12 += y * z
-            a22 += z * z
+        a00, a01, a02, a11, a12, a22 = gram([jx[i] for i in free], [jy[i] for i in free],
+                                            [jz[i] for i in free])
         moved = False
         while mu < 1e12 * scale:
             b00, b11, b22 = a00 + mu, a11 + mu, a22 + mu

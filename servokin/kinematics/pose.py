@@ -28,6 +28,7 @@ import numpy as np
 
 from ..errors import InvalidTargetError, KinematicsError
 from . import iterative
+from .analytic import _cross, _dot, _sub
 from .chain import Chain
 from .checks import check_point
 from .constants import (APPROACH_TOLERANCE_RAD, MAX_STEP_RAD, PINV_RCOND, RESTART_SEEDS,
@@ -297,30 +298,29 @@ class _Problem:
         """Both errors against their tolerances; at most 1 is converged."""
         return max(distance / self.goal.tol, angle / self.goal.approach_tol_rad)
 
+    def held_joints(self, q, gradient) -> list[bool] | None:
+        """Per joint, whether it is held: fixed, or on a limit that the descent direction
+        (the gradient Jᵀe) pushes further out; None when none is."""
+        held = [lo == hi or (gi < 0.0 and v <= lo) or (gi > 0.0 and v >= hi)
+                for v, lo, hi, gi in zip(q, self.lower, self.upper, gradient)]
+        return held if any(held) else None
+
     def free_columns(self, q, rows, e) -> np.ndarray:
-        """The Jacobian with the columns of joints held on a limit (or fixed) zeroed: a joint
-        on a limit that the descent direction pushes further out does not move."""
-        gradient = rows.T @ e
-        out = rows
-        for i, (v, lo, hi) in enumerate(zip(q, self.lower, self.upper)):
-            if lo == hi or (gradient[i] < 0.0 and v <= lo) or (gradient[i] > 0.0 and v >= hi):
-                if out is rows:
-                    out = rows.copy()
-                out[:, i] = 0.0
+        """The Jacobian with the columns of the held joints zeroed: they do not move."""
+        held = self.held_joints(q, rows.T @ e)
+        if held is None:
+            return rows
+        out = rows.copy()
+        out[:, held] = 0.0
         return out
 
     def held(self, q, gradient, gram):
-        """G and g with the rows and columns of the joints held (fixed, or on a limit that
-        the descent direction g pushes further out) replaced by identity rows and a zero
-        gradient, so that every solve leaves them where they are: the normal equations of
-        :meth:`free_columns`."""
-        for v, lo, hi, gi in zip(q, self.lower, self.upper, gradient):
-            if lo == hi or (gi < 0.0 and v <= lo) or (gi > 0.0 and v >= hi):
-                break
-        else:
+        """G and g with the rows and columns of the held joints replaced by identity rows
+        and a zero gradient, so that every solve leaves them where they are: the normal
+        equations of :meth:`free_columns`. ``gram`` may be None (a gradient step)."""
+        held = self.held_joints(q, gradient)
+        if held is None:
             return gram, gradient
-        held = [lo == hi or (gi < 0.0 and v <= lo) or (gi > 0.0 and v >= hi)
-                for v, lo, hi, gi in zip(q, self.lower, self.upper, gradient)]
         if gram is not None:
             n = len(gradient)
             gram = [[(1.0 if i == j else 0.0) if held[i] or held[j] else gram[i][j]
@@ -359,8 +359,7 @@ class _Problem:
         if biggest > MAX_STEP_RAD:
             scale = MAX_STEP_RAD / biggest
             step = [d * scale for d in step]
-        return [lo if v < lo else hi if v > hi else v
-                for v, lo, hi in zip(map(_plus, q, step), self.lower, self.upper)]
+        return self.clamp(map(_plus, q, step))
 
 
 def _ccd_sweep(problem: _Problem, q, tip, axes, axis, gain: float):
@@ -706,18 +705,6 @@ def _search(problem: _Problem, method: str, q, budget: int, gain: float,
 
 
 # -- the closed form: a base yaw, three parallel pitch joints, a roll joint ---------------------
-
-def _dot(a, b) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
 
 def _turn(axis, angle: float, v):
     """v turned by ``angle`` about the unit ``axis`` (Rodrigues)."""
