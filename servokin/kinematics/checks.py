@@ -35,31 +35,29 @@ def check_point(point, what: str = "target") -> tuple[float, float, float]:
 def check_vector(values, what: str = "joint angles") -> tuple[float, ...]:
     """A finite vector of floats (any length), or :class:`InvalidTargetError`."""
     try:
-        out = tuple(float(v) for v in values)
+        out = tuple(map(float, values))
     except (TypeError, ValueError):
         raise InvalidTargetError(f"{what} must be numbers, not {values!r}",
                                  hint=_POSE_HINT) from None
-    for v in out:
-        if not math.isfinite(v):
-            raise InvalidTargetError(
-                f"{what} {_fmt(out)}: not every value is finite (NaN or inf)", hint=_POSE_HINT)
+    if not all(map(_isfinite, out)):
+        raise InvalidTargetError(
+            f"{what} {_fmt(out)}: not every value is finite (NaN or inf)", hint=_POSE_HINT)
     return out
 
 
 def check_angles(values, size: int, what: str = "joint angles") -> tuple[float, ...]:
     """A finite vector of ``size`` floats, or :class:`InvalidTargetError`."""
     try:
-        out = tuple(float(v) for v in values)
+        out = tuple(map(float, values))
     except (TypeError, ValueError):
         raise InvalidTargetError(f"{what} must be {size} numbers, not {values!r}",
                                  hint=_POSE_HINT) from None
     if len(out) != size:
         raise InvalidTargetError(f"{what} must be {size} numbers, got {len(out)}",
                                  hint=_POSE_HINT)
-    for v in out:
-        if not math.isfinite(v):
-            raise InvalidTargetError(
-                f"{what} {_fmt(out)}: not every value is finite (NaN or inf)", hint=_POSE_HINT)
+    if not all(map(_isfinite, out)):
+        raise InvalidTargetError(
+            f"{what} {_fmt(out)}: not every value is finite (NaN or inf)", hint=_POSE_HINT)
     return out
 
 

@@ -158,7 +158,9 @@ def _function(name: str, size: int, w: _Writer, result: str) -> str:
 
 
 def compile_chain(joints, tip_offset) -> tuple[dict, str]:
-    """Generated ``tip_position``, ``tip_and_axes`` and ``tip_and_jacobian`` for a chain.
+    """Generated ``tip_position``, ``tip_and_axes`` and ``tip_and_jacobian`` for a chain
+    (``tip_position`` from the tip inward, :func:`_backward`; the others need every joint's
+    axis in the base frame, so they compose the frames from the root out).
 
     Same contracts as the interpreted methods of :class:`~servokin.kinematics.chain.Chain`.
     Returns the functions by name and their source.
@@ -167,7 +169,7 @@ def compile_chain(joints, tip_offset) -> tuple[dict, str]:
     sources = []
 
     w = _Writer()
-    _, tip, _ = _forward(w, joints, tip_offset)
+    tip, _ = _backward(w, joints, tip_offset, (0.0, 0.0, 0.0))
     tip_text = "(" + ", ".join(_literal(v) for v in tip) + ")"
     sources.append(_function("tip_position", size, w, tip_text))
 
@@ -203,18 +205,51 @@ def compile_chain(joints, tip_offset) -> tuple[dict, str]:
             ("tip_position", "tip_and_axes", "tip_and_jacobian")}, source
 
 
+def _backward(w: _Writer, joints, point, direction):
+    """Unroll the chain from the tip inward: ``point`` and ``direction`` (in the last joint's
+    frame) carried into the base frame, joint by joint, as Values. Each joint's frame is
+    its origin, its fixed rotation, then its own turn (or slide) about its axis, so a vector
+    takes the turn first; a 3-vector through a 3x3 is 9 products where :func:`_forward`
+    composes 3x3 rotations (27), which a tip and one direction do not need."""
+    p: list[Value] = [float(v) for v in point]
+    d: list[Value] = [float(v) for v in direction]
+
+    def turned(m, v, shift=(0.0, 0.0, 0.0)):
+        return [w.combo([(1.0, m[3 * a + b], v[b]) for b in range(3)], shift[a])
+                for a in range(3)]
+
+    for i in range(len(joints) - 1, -1, -1):
+        joint = joints[i]
+        k = tuple(float(v) for v in joint.axis)
+        origin = tuple(float(v) for v in joint.origin)
+        fixed = joint.rotation != IDENTITY
+        # the origin joins the last sum that p goes through at this joint
+        last = (0.0, 0.0, 0.0) if fixed else origin
+        if joint.kind == PRISMATIC:
+            p = [w.combo([(1.0, p[a], 1.0), (k[a], f"q{i}", 1.0)], last[a]) for a in range(3)]
+        else:
+            c = w.var(f"cos(q{i})", "c")
+            s = w.var(f"sin(q{i})", "s")
+            cross = ((0.0, -k[2], k[1]), (k[2], 0.0, -k[0]), (-k[1], k[0], 0.0))
+            m = [w.combo([((1.0 if a == b else 0.0) - k[a] * k[b], c, 1.0),
+                          (cross[a][b], s, 1.0)], k[a] * k[b])
+                 for a in range(3) for b in range(3)]
+            p, d = turned(m, p, last), turned(m, d)
+        if fixed:
+            rotation = [float(v) for v in joint.rotation]
+            p, d = turned(rotation, p, origin), turned(rotation, d)
+    return p, d
+
+
 def compile_tip_and_tool(joints, tip_offset, tool_axis) -> tuple:
     """Generated ``tip_and_tool(q)``: the tip and the unit tool axis in the base frame,
     ``(tx, ty, tz, ax, ay, az)``, in one pass (``tool_axis`` is in the last joint's frame).
 
-    What every pose-goal check needs; one pass instead of two forward passes and a
-    difference. Returns (function, source).
+    What every pose-goal check needs; one pass from the tip inward (:func:`_backward`),
+    about half the products of the forward pass on the SO-101. Returns (function, source).
     """
     w = _Writer()
-    _, tip, r = _forward(w, joints, tip_offset)
-    kx, ky, kz = tool_axis
-    axis = [w.combo([(kx, r[3 * k], 1.0), (ky, r[3 * k + 1], 1.0), (kz, r[3 * k + 2], 1.0)])
-            for k in range(3)]
+    tip, axis = _backward(w, joints, tip_offset, tool_axis)
     source = _function("tip_and_tool", len(joints), w,
                        "(" + ", ".join(_literal(v) for v in (*tip, *axis)) + ")")
     namespace = {"cos": math.cos, "sin": math.sin}

@@ -67,6 +67,20 @@ def test_the_generated_system_and_gradient_equal_the_reference(chain):
         assert gradient[:5] == out[:5] and gradient[5] == out[6]
 
 
+def test_the_tip_inward_tip_and_tool_equals_the_forward_pass(chain):
+    # tip_and_tool carries the tip and the tool axis from the tip inward; pose_system composes
+    # the frames from the root out (and is held to the interpreted reference above)
+    rng = random.Random(8)
+    for _ in range(300):
+        goal = _goal(chain, rng)
+        q = random_pose(chain, rng)
+        forward = chain.pose_code.pose_system(q, *goal.target, *goal.approach, 1.0)
+        tx, ty, tz, ax, ay, az = chain.tip_and_tool(q)
+        assert np.allclose((tx, ty, tz), forward[0], rtol=0, atol=1e-12)
+        assert np.allclose((ax, ay, az), forward[1], rtol=0, atol=1e-12)
+        assert chain.tip_position(q) == pytest.approx(forward[0], abs=1e-12)
+
+
 def test_an_axis_pointing_exactly_away_is_handed_back_to_the_reference():
     chain = load_arm("calibration/so101-arm.toml").chain()
     q = list(chain.rest)
