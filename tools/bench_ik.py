@@ -281,6 +281,9 @@ POSE_TOL_DEG = 0.5
 SO101 = "calibration/so101-arm.toml"
 SO101_URDF = "calibration/so101.urdf"
 TIP_LINK = "gripper_frame_link"
+#: the study's convergence coefficient, the position goals' default for ``jacobian``: the pose
+#: table runs it as a row of its own (pose goals default to 0.5, see servokin.kinematics.pose)
+STUDY_GAIN = 0.1
 
 
 def pose_goals(arm, count: int, seed: int):
@@ -335,8 +338,13 @@ def bench_pose_servokin(arm, goals, solver: str, passes: int, gain: float | None
         best, solved[i] = best_of(passes, one, goal)
         times.append(best)
     ok = [q is not None and judge_pose(arm, q, g) for q, g in zip(solved.values(), goals)]
-    return pose_row(solver if gain is None else f"{solver} gain {gain:g}", times, ok,
-                    "" if gain is None else "not the default gain")
+    if gain is None:
+        extra = ""
+    elif solver == "jacobian" and gain == STUDY_GAIN:
+        extra = "the study's step (pose goals default to 0.5)"
+    else:
+        extra = "not the default gain"
+    return pose_row(solver if gain is None else f"{solver} gain {gain:g}", times, ok, extra)
 
 
 def bench_pose_ikpy(arm, goals, passes: int):
@@ -520,7 +528,8 @@ def main(argv=None) -> int:
                         help="run only this table (repeat for several; default all)")
     parser.add_argument("--pose-gain", action="append", default=[], metavar="SOLVER=G",
                         help="also run SOLVER on the pose goals with gain G, a row of its own "
-                             "(repeat for several; e.g. jacobian=0.5)")
+                             "(repeat for several; default jacobian=0.1, the study's step, "
+                             "when jacobian runs)")
     parser.add_argument("--clock", choices=tuple(CLOCK), default="wall",
                         help="time solves by the wall clock (default) or by this thread's CPU "
                              "time, which leaves out what other processes took meanwhile")
@@ -545,6 +554,8 @@ def main(argv=None) -> int:
             parser.error(f"--pose-gain {item!r}: give SOLVER=G, a solver of "
                          f"{', '.join(SOLVERS)} and a gain above 0")
         gains.append((name, gain))
+    if not args.pose_gain and "jacobian" in solvers:
+        gains.append(("jacobian", STUDY_GAIN))
     if tables == {"pose"}:
         run_pose(args.pose_targets, args.seed, not args.no_peers, args.passes, solvers, gains)
         return 0

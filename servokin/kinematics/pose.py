@@ -515,6 +515,18 @@ POSE_HOP_CYCLE = 6
 RANK_WEIGHT = 0.3
 DIRECTION_WEIGHT = {"ccd": 0.1, "transpose": 0.1, "pinv": 0.1, "jacobian": 0.1, "dls": 10.0}
 
+#: Default gain per method on a pose goal: the position goals' (iterative.DEFAULT_GAIN), but
+#: 0.5 for ``jacobian``. The study defines its 10 % step on position goals, and they keep it
+#: (its Table 1 rests on it); pose goals are servokin's own. At gain g the scheme takes
+#: n ≈ ln(e₀/tol) / −ln(1 − g) steps, and a pose step costs about 28 µs here: at 0.1 the
+#: median SO-101 goal takes 95 of them. Measured on 300 SO-101 position + pitch goals from
+#: the zero pose (0.1 mm, 0.5°), median per goal: gain 0.1 2.73 ms (95 steps), 0.2 1.53,
+#: 0.3 1.07, 0.5 0.82 (33.5 steps), 1 0.64 (pinv's full step); every goal met but one at 0.1
+#: to 0.3, all at 0.4 and up, the first search alone 64-66 % at every gain. 0.5 keeps the
+#: scheme a damped one, half of each step's linear prediction, and is 20 times faster than
+#: placo in ``tools/bench_ik.py``; ``--gain 0.1`` gives the study's step on a pose goal too.
+DEFAULT_GAIN = {**iterative.DEFAULT_GAIN, "jacobian": 0.5}
+
 #: After every PATTERN_EVERY-th CCD sweep on a pose goal, the sweep's whole change is tried
 #: again at 2, 4, 8 ... up to PATTERN_LIMIT times its length while that lowers the sum the
 #: sweep lowers (a pattern move, as in Hooke and Jeeves' search), starting from the factor

@@ -165,7 +165,8 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None, solver: s
     max_iter : int, optional
         Iteration budget over all searches; ``max_iter=1`` is exactly one step from the start.
     gain : float, optional
-        Step gain (the study's convergence coefficient for ``jacobian``; default 0.1 there).
+        Step gain (the study's convergence coefficient for ``jacobian``: default 0.1 there
+        on a position goal, the study's, and 0.5 on a pose goal; 1 for the others).
     best_effort : bool
         For an unreachable target return the closest pose (``converged=False``) instead of
         raising UnreachableError.
@@ -489,7 +490,8 @@ def _solve_pose(arm: Arm, target, tip, start_rad, solver, tol, max_iter, gain, b
             method = AUTO_ITERATIVE
     budget_given = max_iter is not None
     if method != "analytic":
-        gain = iterative.DEFAULT_GAIN[method] if gain is None else check_positive(gain, "gain")
+        gain = (pose_goals.DEFAULT_GAIN[method] if gain is None
+                else check_positive(gain, "gain", MAX_GAIN))
         # Pose goals take every method more steps than positions: one budget for all.
         max_iter = AUTO_MAX_ITER if max_iter is None else check_count(max_iter, "max_iter")
         run = pose_goals.run(chain, goal, method, start, max_iter, gain, keep_path)

@@ -63,6 +63,22 @@ def test_random_reachable_approach_goals_are_met(so101, solver):
         _check(so101, result, target, direction)
 
 
+def test_jacobian_takes_half_steps_on_a_pose_goal_and_the_studys_tenth_on_a_position(so101):
+    q, target, direction = _random_goals(so101, 1, seed=11)[0]
+    pose = {g: solve(so101, target, approach=direction, solver="jacobian", tol=TOL_M, gain=g)
+            for g in (None, 0.5, 0.1)}
+    assert all(r.converged for r in pose.values())
+    assert pose[None].angles_rad == pose[0.5].angles_rad
+    assert pose[None].iterations == pose[0.5].iterations
+    # the study's step is still there when asked for, and takes n ≈ ln(e0/tol)/-ln(1-g)
+    # steps: about 4.6 times as many at 0.1 as at 0.5 on a goal met by the first search
+    assert pose[0.1].iterations > 2 * pose[0.5].iterations
+    position = {g: solve(so101, target, solver="jacobian", tol=TOL_M, gain=g)
+                for g in (None, 0.1)}
+    assert position[None].iterations == position[0.1].iterations
+    assert position[None].angles_rad == position[0.1].angles_rad
+
+
 def test_ccd_meets_goals_near_the_start(so101):
     for q, target, direction in _random_goals(so101, 6, seed=3, spread=0.4):
         result = solve(so101, target, approach=direction, solver="ccd", tol=TOL_M)
