@@ -3,8 +3,8 @@
 A segment from A to B is cut into waypoints about one controller period apart at the asked
 tip speed; each is solved from the previous one's solution (so the joints follow one branch
 and never flip), with the same pose goal (approach, pitch, roll) at every waypoint when one is
-given (where the segment starts with another tool axis, the goal is blended in evenly along
-the segment, reached at its end). The whole plan is made before anything moves: a waypoint that cannot be reached (the
+given (where the segment starts with another tool axis, the goal is blended in along the
+segment, reached at its end: evenly, else as TURN_SCHEDULES say). The whole plan is made before anything moves: a waypoint that cannot be reached (the
 segment leaves the workspace, or the approach cannot be held there) or a joint that would
 jump between neighbouring waypoints refuses the move, naming where.
 
@@ -50,6 +50,18 @@ MAX_SPACING_REACH_FRACTION = 0.01
 HELD_DEG = 0.5
 #: Default tip speed along lines and paths: this fraction of the reach per second.
 DEFAULT_SPEED_REACH_FRACTION = 0.1
+#: How a pose goal the start does not meet turns along a segment (the share of the turn done
+#: at fraction f of the way), tried in turn until one plans: evenly, then over the second half
+#: with the start's pose goal held first. The second serves where the end can take its goal
+#: but the points just before it cannot take the goal due there when turning evenly: from the
+#: SO-101's rest pose straight down to (0.29, 0, 0.05), -87° is due at 97 % of the way and
+#: -86.5° is the most there. Of the lines tools/line_survey.py plans from the rest pose (pitch
+#: -90, -89, -85, +90), the 7 that neither plans were tried at more schedules too (over the
+#: first half, the last quarter, the last tenth, f⁴): none planned.
+TURN_SCHEDULES = (
+    ("evenly", lambda f: f),
+    ("over the second half", lambda f: max(0.0, 2.0 * f - 1.0)),
+)
 
 
 @dataclass(frozen=True)
@@ -107,6 +119,34 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         A waypoint cannot be reached (with its pose goal), or a joint would jump more than
         JUMP_LIMIT_DEG between neighbours; nothing has moved.
     """
+    first_pose = [math.radians(v) if r else v for v, r in zip(start_deg, arm.revolute)]
+    turns = _turns(arm, first_pose, tip, waypoint)
+    refused = None
+    for _, schedule in TURN_SCHEDULES if turns else TURN_SCHEDULES[:1]:
+        try:
+            return _plan_segment(arm, first_pose, start, waypoint, tip=tip, spacing=spacing,
+                                 solver=solver, limits=limits, schedule=schedule)
+        except UnreachableError as error:
+            refused = refused or error
+    if not turns:
+        raise refused
+    # the first refusal (the even turn) says where; the others were tried too
+    tried = " or ".join(name for name, _ in TURN_SCHEDULES[1:])
+    raise UnreachableError(
+        f"{refused.message.removesuffix('; nothing moved')}; turning the pose goal {tried} "
+        "does not plan either; nothing moved", target=refused.target,
+        nearest=refused.nearest, distance=refused.distance, hint=refused.hint) from None
+
+
+def _turns(arm, start_rad, tip, waypoint: Waypoint) -> bool:
+    """Whether the pose goal turns along the segment (the start does not meet it)."""
+    blend = _goal_blend(arm, start_rad, tip, waypoint)
+    return blend(0.0) != blend(1.0)
+
+
+def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, solver,
+                  limits, schedule) -> Segment:
+    """:func:`plan_segment` with the pose goal turning by ``schedule`` (TURN_SCHEDULES)."""
     from ..kinematics import solve
 
     a = tuple(float(v) for v in start)
@@ -114,8 +154,10 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
     length = math.dist(a, b)
     count = max(1, math.ceil(length / spacing - 1e-9))
     names = list(arm.joint_names)
-    first_pose = [math.radians(v) if r else v for v, r in zip(start_deg, arm.revolute)]
-    blend = _goal_blend(arm, first_pose, tip, waypoint)
+    turning = _goal_blend(arm, first_pose, tip, waypoint)
+
+    def blend(f: float) -> dict:
+        return turning(schedule(f))
     # First each waypoint nearest the previous one within the tolerances (the closed form's
     # exact pose where it is near, else a few steps from the previous pose); where that runs
     # into a jump (it kept to the edge of the tolerances where an exact pose turns away), the
@@ -256,9 +298,10 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
 
 
 def _goal_blend(arm, start_rad, tip, waypoint: Waypoint) -> Callable[[float], dict]:
-    """The pose goal at fraction f of a segment: the waypoint's goal where the start already
-    meets it (held all along), else turning evenly from the start's tool axis (pitch, roll)
-    to the waypoint's, so that a segment may begin from any pose."""
+    """The pose goal at turn fraction f (the segment's fraction through a TURN_SCHEDULES
+    entry): the waypoint's goal where the start already meets it (held all along), else
+    turning evenly in f from the start's tool axis (pitch, roll) to the waypoint's, so that a
+    segment may begin from any pose."""
     from ..kinematics.pose import roll_joint
 
     goal = waypoint.goal()

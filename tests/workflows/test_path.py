@@ -149,6 +149,46 @@ def test_a_line_whose_end_cannot_take_its_approach_says_so(side):
         solve(arm, (0.2, side, 0.1), pitch_deg=-90)
 
 
+def test_a_pitch_that_turning_evenly_cannot_follow_turns_over_the_second_half():
+    # From the rest pose (pointing level) straight down to (0.29, 0, 0.05): turning evenly, the
+    # pitch due at 97 % of the way (-87°) cannot be taken there (-86.5° can), though the end
+    # takes -90°. Held level over the first half and turned over the second, the line plans.
+    arm = load_arm("calibration/so101-arm.toml")
+    start, tip = _rest(arm)
+    end = Waypoint((0.29, 0.0, 0.05), pitch_deg=-90)
+    spacing = paths.spacing_for(arm, None, 0.1 * arm.chain().reach, 50.0)
+    first = [math.radians(v) for v in start]
+    with pytest.raises(UnreachableError, match="97 % of the way"):
+        paths._plan_segment(arm, first, tip, end, tip=None, spacing=spacing, solver="auto",
+                            limits=None, schedule=paths.TURN_SCHEDULES[0][1])
+    line = plan_segment(arm, start, tip, end, tip=None, spacing=spacing)
+    chain = arm.chain()
+    previous = start
+    for point, pose in zip(line.points, line.poses_deg):
+        f = math.dist(tip, point) / math.dist(tip, end.point)
+        pitch = -90.0 * max(0.0, 2.0 * f - 1.0)
+        wanted = approach_from_pitch(chain, point, math.radians(pitch))
+        axis = arm.tool_axis([math.radians(v) for v in pose])
+        assert math.degrees(angle_between(axis, wanted)) <= 0.5
+        assert math.dist(_fk_tip(arm, pose), point) <= arm.tolerance
+        for value, (lo, hi) in zip(pose, arm.limits_deg):
+            assert lo - 1e-9 <= value <= hi + 1e-9
+        assert max(abs(a - b) for a, b in zip(pose, previous)) <= paths.JUMP_LIMIT_DEG
+        previous = pose
+    assert line.points[-1] == pytest.approx(end.point)
+
+
+def test_a_line_no_turn_can_follow_says_every_turn_was_tried():
+    arm = load_arm("calibration/so101-arm.toml")
+    start, tip = _rest(arm)
+    with pytest.raises(UnreachableError) as caught:
+        plan_segment(arm, start, tip, Waypoint((0.2, 0.05, 0.1), pitch_deg=-90), tip=None,
+                     spacing=paths.spacing_for(arm, None, 0.1 * arm.chain().reach, 50.0))
+    message = str(caught.value)
+    assert "turning the pose goal over the second half does not plan either" in message
+    assert message.endswith("nothing moved") and message.count("nothing moved") == 1
+
+
 def test_a_line_from_a_pose_off_the_closed_forms_branches_carries_on_next_to_it():
     # At (0.3, -0.05, 0.05) with pitch -85 no closed-form pose is within the limits: the one
     # found (dls) meets the goal within the tolerances with wrist_roll near 98°, where every
