@@ -596,6 +596,7 @@ def _ccd_search(problem: _Problem, q, budget: int, gain: float, result: PoseSear
     sweep = problem.code.ccd_sweep if problem.newton_step is not None else None
     target, direction = problem.goal.target, problem.goal.approach
     w2 = problem.weight * problem.weight
+    tip_and_tool = problem.chain.tip_and_tool
     while used < budget and score > 1.0:
         used += 1
         result.iterations += 1
@@ -612,11 +613,13 @@ def _ccd_search(problem: _Problem, q, budget: int, gain: float, result: PoseSear
             delta = [b - a for a, b in zip(q, swept)]
             factor, growing = start_factor, None
             while 2.0 <= factor <= PATTERN_LIMIT:
+                # a trial needs the tip and the tool axis only: the chain's tip-inward pass
+                # (the joint axes are worked out for the one taken)
                 trial = problem.clamp([v + factor * d for v, d in zip(swept, delta)])
-                out = tip_axes_and_tool(trial)
-                trial_cost = problem.cost(out[0], out[2])
+                out = tip_and_tool(trial)
+                trial_cost = problem.cost(out, out[3:])
                 if trial_cost < best:
-                    best, leap, start_factor = trial_cost, (trial, out), factor
+                    best, leap, start_factor = trial_cost, trial, factor
                     if growing is False:
                         break
                     growing = True
@@ -626,11 +629,8 @@ def _ccd_search(problem: _Problem, q, budget: int, gain: float, result: PoseSear
                 else:
                     growing = False
                     factor /= 2.0
-        if leap is None:
-            q = swept
-            tip, axes, axis = tip_axes_and_tool(q)
-        else:
-            q, (tip, axes, axis) = leap
+        q = swept if leap is None else leap
+        tip, axes, axis = tip_axes_and_tool(q)
         distance, angle = problem.errors(tip, axis)
         if result.path is not None:
             result.path.append(tuple(q))
