@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import sys
 from dataclasses import replace
 
@@ -425,19 +426,7 @@ def run_move(args) -> int:
             except UnreachableError as error:
                 if not args.json:
                     raise
-                present = controller.present_deg()
-                out = {"target": list(target), "angles_deg": None, "ticks": None,
-                       "achieved": list(controller.tip_at(present, args.tip)),
-                       "error": error.distance, "converged": False,
-                       "nearest": list(error.nearest or ()) or None,
-                       "message": error_text(error)}
-                if error.nearest_approach is not None:
-                    # the pose goal's nearest: the tool axis the arm can take at the point
-                    # (as ik's JSON gives it: "approach" is the nearest pose's tool axis)
-                    out["approach"] = list(error.nearest_approach)
-                    out["nearest_approach"] = list(error.nearest_approach)
-                    out["approach_error_deg"] = error.approach_error_deg
-                emit_json(out)
+                emit_json(_refusal_json(args, controller, target, error))
                 return error.exit_code
             except AdapterTimeout as gone:
                 state = controller.close()
@@ -445,6 +434,35 @@ def run_move(args) -> int:
         state = controller.close()
     _print_report(args, controller, report, state)
     return 0 if report.reached else EXIT_NOT_REACHED
+
+
+def _refusal_json(args, controller, target, error: UnreachableError) -> dict:
+    """``move --json`` when the move is refused before anything moves. ``achieved``,
+    ``error`` and (with a pose goal) ``approach`` and ``approach_error_deg`` are where the
+    arm is, as after a move; ``nearest``, ``nearest_distance``, ``nearest_approach`` and
+    ``nearest_approach_error_deg`` are the nearest pose the arm can take."""
+    from ..kinematics.pose import angle_between, make_goal
+
+    present = controller.present_deg()
+    achieved = controller.tip_at(present, args.tip)
+    out = {"target": list(target), "angles_deg": None, "ticks": None,
+           "achieved": list(achieved), "error": math.dist(achieved, target),
+           "converged": False, "nearest": list(error.nearest or ()) or None,
+           "nearest_distance": error.distance, "message": error_text(error)}
+    goal = pose_options(args)
+    if goal:
+        arm = controller.arm
+        chain = arm.chain(args.tip)
+        axis = arm.tool_axis([math.radians(v) if r else v
+                              for v, r in zip(present, arm.revolute)], args.tip)
+        out["approach"] = list(axis)
+        wanted = make_goal(chain, target, tol=arm.tolerance, **goal).approach
+        if wanted is not None:
+            out["approach_error_deg"] = math.degrees(angle_between(axis, wanted))
+    if error.nearest_approach is not None:
+        out["nearest_approach"] = list(error.nearest_approach)
+        out["nearest_approach_error_deg"] = error.approach_error_deg
+    return out
 
 
 def _timed_out_waiting(args, target, gone, state: str) -> int:

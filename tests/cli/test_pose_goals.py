@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import math
 
+import pytest
+
 from helpers import run_cli
 
 from servokin.kinematics import load_arm
@@ -75,6 +77,28 @@ def test_move_refusing_a_pitch_names_the_nearest_in_its_json(capsys):
     assert code == 1
     out = json.loads(stdout.splitlines()[-1])
     assert "cannot be taken" in out["message"] and "nearest it can take" in out["message"]
-    assert len(out["nearest_approach"]) == 3 and out["approach"] == out["nearest_approach"]
-    assert 1.0 < out["approach_error_deg"] < 90.0
     assert out["angles_deg"] is None              # nothing moved
+    # where the arm is (the rest pose, pointing level): its tip, its distance from the
+    # target, its tool axis and that axis's angle from straight down
+    assert out["error"] == pytest.approx(math.dist(out["achieved"], (0.25, 0.0, 0.15)))
+    assert out["error"] > 0.1
+    assert math.degrees(angle_between(out["approach"], (0, 0, -1))) == \
+        pytest.approx(out["approach_error_deg"], abs=1e-9)
+    assert out["approach_error_deg"] == pytest.approx(90.0, abs=1.0)
+    # the nearest pose the arm can take there: the tip on the target, the axis some way off
+    assert out["nearest_distance"] <= 1e-4
+    assert math.dist(out["nearest"], (0.25, 0.0, 0.15)) <= 1e-4
+    assert len(out["nearest_approach"]) == 3
+    assert math.degrees(angle_between(out["nearest_approach"], (0, 0, -1))) == \
+        pytest.approx(out["nearest_approach_error_deg"], abs=1e-6)
+    assert 1.0 < out["nearest_approach_error_deg"] < 90.0
+
+
+def test_move_refusing_a_position_out_of_reach_says_where_the_arm_is(capsys):
+    code, stdout, err = run_cli(capsys, [*SO101, "move", "0.25", "0", "0.95", "--json"])
+    assert code == 1
+    out = json.loads(stdout.splitlines()[-1])
+    assert out["error"] == pytest.approx(math.dist(out["achieved"], (0.25, 0.0, 0.95)))
+    assert out["nearest_distance"] == pytest.approx(math.dist(out["nearest"], (0.25, 0.0, 0.95)),
+                                                    abs=1e-6)
+    assert out["nearest_distance"] < out["error"]
