@@ -5,15 +5,16 @@ from __future__ import annotations
 from ..errors import EXIT_NOT_REACHED
 from . import add_command
 from .argtypes import positive_type
+from .argtypes import timeout as _timeout
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_point
-from .replug import ride_out
-from .servos import _controller
+from .replug import AdapterTimeout, ride_out
+from .servos import _controller, _timed_out_waiting
 
 EXAMPLE = """\
 servokin --arm so101-arm.toml path so101-square.csv
 servokin --arm so101-arm.toml path so101-circle.csv --speed-units-s 0.05 --loop --plot
-servokin path thesis-rectangle.csv --json"""
+servokin path thesis-rectangle.csv --json --timeout 30"""
 
 
 def register(subparsers, common) -> None:
@@ -42,6 +43,11 @@ def register(subparsers, common) -> None:
                                                "file's tip)")
     p.add_argument("--solver", default="auto",
                    help="IK method for the waypoints (default auto)")
+    p.add_argument("--timeout", type=_timeout, metavar="S", default=None,
+                   help=f"seconds each pass through the path may take, driving it and waiting "
+                        f"for an adapter pulled out, {_timeout.range_text}; a pass cut short "
+                        "by it did not arrive (exit 1; --loop stops after a pass that did not "
+                        "reach its end). Default: no bound (Ctrl-C stops)")
     p.add_argument("--torque-off", action="store_true",
                    help="turn torque off when done (the arm goes limp); default: hold")
     add_plot_options(p)
@@ -78,7 +84,7 @@ def run_path(args) -> int:
                               f"{fmt_point(segment.end)} ({len(segment.points)} waypoints)",
                               flush=True)
 
-                def attempt(_left_s):
+                def attempt(left_s):
                     # from where the tip is: after a replug, the rest of the path is planned
                     # again from there (the first segment back to the waypoint it was
                     # heading for), never resumed where it would have been
@@ -90,22 +96,33 @@ def run_path(args) -> int:
                     if plot is not None:
                         plot.show_path(planned_points(segments))
                     return follow(controller, segments, speed_units_s=speed, spacing=spacing,
-                                  tip=args.tip, meter=meter, on_segment=progress)
+                                  tip=args.tip, meter=meter, on_segment=progress,
+                                  timeout_s=left_s)
 
-                report, _ = ride_out(args, controller, attempt)
+                try:
+                    report, _ = ride_out(args, controller, attempt, timeout_s=args.timeout)
+                except AdapterTimeout as gone:
+                    controller.observers.remove(meter)
+                    return _timed_out_waiting(args, todo[0].point if todo else waypoints[-1].point,
+                                              gone, controller.close())
                 meter.add(report.achieved_deg)
                 if args.json:
                     emit_json({"loop": loop, "segments": len(waypoints),
                                "waypoints": sum(len(s.points) for s in driven),
                                "achieved": list(report.achieved_tip), "error": report.error,
-                               "reached": report.reached,
+                               "reached": report.reached, "arrived": report.arrived,
                                "max_path_deviation": meter.worst,
                                "duration_s": round(report.duration_s, 4)})
                 else:
+                    if not report.arrived:
+                        by = ("" if args.timeout is None
+                              else f" before the timeout ({args.timeout:g} s)")
+                        print(f"did NOT arrive{by}: {len(todo)} of {len(waypoints)} "
+                              "segment(s) not driven to their end", flush=True)
                     print(f"loop {loop}: tip at {fmt_point(report.achieved_tip)}, at most "
                           f"{meter.worst:.4g} {units} off the path (present positions)",
                           flush=True)
-                if not args.loop:
+                if not args.loop or not report.reached:
                     break
         controller.observers.remove(meter)
         state = controller.close()

@@ -335,6 +335,30 @@ def test_path_is_planned_again_from_where_the_tip_is_after_a_replug(rig, capsys)
     assert_no_jump(rig)
 
 
+def test_path_gives_up_when_the_adapter_stays_away_past_its_timeout(rig, capsys):
+    thread = rig.in_thread(lambda: pull_mid_move(rig, 60))     # never plugged back
+    code, out, err = run_cli(capsys, rig.argv("path", "thesis-rectangle.csv",
+                                              "--speed-units-s", "1.5", "--timeout", "2",
+                                              "--loop"))
+    rig.close(thread)
+    assert code == 1, err
+    assert "giving up after the 2 s of --timeout" in out
+    assert "did NOT arrive before the timeout" in out and "did not come back" in out
+    assert "loop 2" not in out
+    for servo in rig.sim.servos:                # what the words say: torque on, last goal
+        assert servo.torque and servo.goal == servo.goals_received[-1]
+
+
+def test_path_cut_short_by_its_timeout_did_not_arrive_and_stops_looping(capsys):
+    code, out, err = run_cli(capsys, ["--port", "mock://", "path", "thesis-rectangle.csv",
+                                      "--timeout", "0.4", "--loop", "--json"])
+    assert code == 1, err
+    reports = json_lines(out)
+    assert len(reports) == 1
+    assert reports[0]["reached"] is False and reports[0]["arrived"] is False
+    assert reports[0]["duration_s"] < 2.0
+
+
 # -- mirror --------------------------------------------------------------------------------------
 
 def test_mirror_waits_for_the_follower_and_goes_on(rig, capsys):
