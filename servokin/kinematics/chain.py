@@ -297,6 +297,11 @@ class Chain:
 
     def root_position(self) -> tuple[float, float, float]:
         """Where the first joint sits (it does not move with any joint of the chain)."""
+        return self._root_position
+
+    @functools.cached_property
+    def _root_position(self) -> tuple[float, float, float]:
+        # every pitch goal asks for it (approach_from_pitch): worked out once
         return point_in_frame(BASE_FRAME, self.records[0][2:5])
 
     def clamp(self, q) -> list[float]:
