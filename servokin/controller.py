@@ -299,6 +299,8 @@ class ArmController:
         self.faults_absorbed = 0
         #: final goals sent again because a servo did not hold them when read back
         self.goals_resent = 0
+        #: goal packets the moves have sent so far (each MoveReport counts its own)
+        self.goals_driven = 0
         #: times a servo's own watchdog was found expired (the host went silent too long)
         self.watchdog_expiries = 0
         self._watchdog_ids: tuple[int, ...] = ()
@@ -1105,6 +1107,7 @@ class ArmController:
                 self._send_goals(goals)
                 self._goal_deg = pose
                 sent += 1
+                self.goals_driven += 1
                 self._notify(pose, None, target)         # the goal, as soon as it is sent
                 present = self._observed_present()
                 if present is not None:

@@ -414,13 +414,15 @@ def run_move(args) -> int:
                                           stream=args.stream, timeout_s=timeout_s,
                                           **pose_options(args))
 
-            started = controller.clock()
+            started, sent_before = controller.clock(), controller.goals_driven
             try:
                 if args.stream or args.line:
                     report, replugs = ride_out(args, controller, attempt,
                                                timeout_s=args.timeout)
                     if replugs:
-                        report = replace(report, duration_s=controller.clock() - started)
+                        # the whole move: every attempt's goals, and the waits between
+                        report = replace(report, duration_s=controller.clock() - started,
+                                         goals_sent=controller.goals_driven - sent_before)
                 else:
                     report = attempt(args.timeout)
             except UnreachableError as error:

@@ -260,6 +260,11 @@ def test_move_line_rides_out_a_replug_json(rig, capsys):
     report = events[-1]
     assert report["reached"] and report["max_line_deviation"] < 0.05
     assert_no_jump(rig)
+    # the goals of the whole move, before the replug too (not the last attempt's alone);
+    # servo 1 also got the holding goals that torque-on and the replug set
+    received = len(rig.sim.servo(1).goals_received)
+    assert rig.goals_at_replug >= 20
+    assert received - 3 <= report["goals_sent"] <= received, (received, report["goals_sent"])
 
 
 def test_a_servo_that_lost_torque_stops_the_stream_with_exit_3(rig, capsys):
