@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 from .codegen import (compile_ccd_sweep, compile_chain, compile_dls_step,
                       compile_jacobian_step, compile_newton_step, compile_pose_system,
-                      compile_spd_solve, compile_tip_and_tool)
+                      compile_pattern_trial, compile_spd_solve, compile_tip_and_tool)
 from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, NEAREST_PROBES, RESTART_SEEDS
 from .description import IDENTITY, PRISMATIC, Joint, Tip
 
@@ -164,7 +164,8 @@ def point_in_frame(frame: tuple, offset: tuple[float, float, float]) -> tuple[fl
 @dataclass(frozen=True)
 class PoseCode:
     """A chain's compiled pose-goal functions (see codegen.compile_pose_system,
-    compile_spd_solve, compile_newton_step and compile_ccd_sweep) and, as (probes, 3) arrays,
+    compile_spd_solve, compile_newton_step, compile_ccd_sweep and compile_pattern_trial) and,
+    as (probes, 3) arrays,
     the tip and the tool axis of every probe pose, by which pose-goal restarts are ranked."""
 
     pose_system: Callable
@@ -177,6 +178,8 @@ class PoseCode:
     gradient_step: Callable
     # a CCD sweep likewise (codegen.compile_ccd_sweep)
     ccd_sweep: Callable
+    # one trial of a CCD pattern move: clamp, tip-inward pass, cost (compile_pattern_trial)
+    pattern_trial: Callable
     probe_tips: object
     probe_axes: object
     source: str
@@ -282,11 +285,13 @@ class Chain:
         newton_step, gradient_step, newton_source = compile_newton_step(
             self.lower, self.upper, self.revolute, MAX_STEP_RAD)
         ccd_sweep, ccd_source = compile_ccd_sweep(self.lower, self.upper, self.revolute)
+        pattern_trial, trial_source = compile_pattern_trial(
+            self.joints, self.tip_offset, self.tool_axis, self.lower, self.upper)
         return PoseCode(functions["pose_system"], functions["pose_gradient"],
                         functions["tip_axes_and_tool"], compile_spd_solve(self.size),
-                        newton_step, gradient_step, ccd_sweep, np.array([t[:3] for t in tools]),
-                        np.array([t[3:] for t in tools]),
-                        "\n".join((source, newton_source, ccd_source)))
+                        newton_step, gradient_step, ccd_sweep, pattern_trial,
+                        np.array([t[:3] for t in tools]), np.array([t[3:] for t in tools]),
+                        "\n".join((source, newton_source, ccd_source, trial_source)))
 
     def __len__(self) -> int:
         return len(self.records)

@@ -143,18 +143,22 @@ def _forward(w: _Writer, joints, tip_offset):
     return axes, tip, r
 
 
-def _function(name: str, size: int, w: _Writer, result: str) -> str:
-    """Source of ``def name(q)``, keeping only the lines the result needs."""
+def _body(w: _Writer, result: str) -> list[str]:
+    """The writer's lines that ``result`` needs, in order, indented for a function body."""
     needed = set(re.findall(r"[A-Za-z_]\w*", result))
     kept = []
     for var, expression in reversed(w.lines):
         if var in needed:
             kept.append((var, expression))
             needed.update(re.findall(r"[A-Za-z_]\w*", expression))
-    body = [f"    {var} = {expression}" for var, expression in reversed(kept)]
+    return [f"    {var} = {expression}" for var, expression in reversed(kept)]
+
+
+def _function(name: str, size: int, w: _Writer, result: str) -> str:
+    """Source of ``def name(q)``, keeping only the lines the result needs."""
     unpack = ", ".join(f"q{i}" for i in range(size))
     return "\n".join([f"def {name}(q):", f"    {unpack}{',' if size == 1 else ''} = q",
-                      *body, f"    return {result}", ""])
+                      *_body(w, result), f"    return {result}", ""])
 
 
 def compile_chain(joints, tip_offset) -> tuple[dict, str]:
@@ -255,6 +259,36 @@ def compile_tip_and_tool(joints, tip_offset, tool_axis) -> tuple:
     namespace = {"cos": math.cos, "sin": math.sin}
     exec(compile(source, "<servokin tool>", "exec"), namespace)  # noqa: S102 - our own text
     return namespace["tip_and_tool"], source
+
+
+def compile_pattern_trial(joints, tip_offset, tool_axis, lower, upper) -> tuple:
+    """Generated ``pattern_trial(s, d, factor, goal, direction, w2)`` for one chain: the pose
+    s + factor·d clamped into the limits (written in as numbers) and its cost |goal − tip|²
+    + w2·|direction − tool axis|², as ``(cost, pose)``: one trial of a CCD pattern move
+    (:func:`servokin.kinematics.pose._ccd_search`), the clamp, :func:`compile_tip_and_tool`'s
+    pass and ``pose._Problem.cost`` in one function, their arithmetic in the same order.
+    Returns (function, source)."""
+    n = len(joints)
+    comma = "," if n == 1 else ""
+    w = _Writer()
+    tip, axis = _backward(w, joints, tip_offset, tool_axis)
+    tx, ty, tz, ax, ay, az = (_literal(v) for v in (*tip, *axis))
+    cost = (f"(({tx}) - gx) ** 2 + (({ty}) - gy) ** 2 + (({tz}) - gz) ** 2 + w2 * ("
+            f"(({ax}) - bx) ** 2 + (({ay}) - by) ** 2 + (({az}) - bz) ** 2)")
+    lines = ["def pattern_trial(s, d, factor, goal, direction, w2):",
+             f"    {', '.join(f's{i}' for i in range(n))}{comma} = s",
+             f"    {', '.join(f'd{i}' for i in range(n))}{comma} = d",
+             "    gx, gy, gz = goal", "    bx, by, bz = direction"]
+    for i in range(n):
+        lo, hi = float(lower[i]), float(upper[i])
+        lines += [f"    q{i} = s{i} + factor * d{i}",
+                  f"    q{i} = {lo!r} if q{i} < {lo!r} else {hi!r} if q{i} > {hi!r} else q{i}"]
+    lines += [*_body(w, cost), f"    return {cost}, [{', '.join(f'q{i}' for i in range(n))}]",
+              ""]
+    source = "\n".join(lines)
+    namespace = {"cos": math.cos, "sin": math.sin}
+    exec(compile(source, "<servokin pattern trial>", "exec"), namespace)  # noqa: S102 - our own text
+    return namespace["pattern_trial"], source
 
 
 def compile_dls_step(lower, upper, caps, reach: float) -> tuple:

@@ -592,8 +592,9 @@ def _ccd_search(problem: _Problem, q, budget: int, gain: float, result: PoseSear
     used = 0
     directed = problem.goal.approach is not None
     start_factor = 2.0
-    # the generated sweep has the chain's limits written in: not for a roll goal's
+    # the generated sweep and trial have the chain's limits written in: not for a roll goal's
     sweep = problem.code.ccd_sweep if problem.newton_step is not None else None
+    pattern_trial = problem.code.pattern_trial if problem.newton_step is not None else None
     target, direction = problem.goal.target, problem.goal.approach
     w2 = problem.weight * problem.weight
     tip_and_tool = problem.chain.tip_and_tool
@@ -615,9 +616,13 @@ def _ccd_search(problem: _Problem, q, budget: int, gain: float, result: PoseSear
             while 2.0 <= factor <= PATTERN_LIMIT:
                 # a trial needs the tip and the tool axis only: the chain's tip-inward pass
                 # (the joint axes are worked out for the one taken)
-                trial = problem.clamp([v + factor * d for v, d in zip(swept, delta)])
-                out = tip_and_tool(trial)
-                trial_cost = problem.cost(out, out[3:])
+                if pattern_trial is None:
+                    trial = problem.clamp([v + factor * d for v, d in zip(swept, delta)])
+                    out = tip_and_tool(trial)
+                    trial_cost = problem.cost(out, out[3:])
+                else:
+                    trial_cost, trial = pattern_trial(swept, delta, factor, target, direction,
+                                                      w2)
                 if trial_cost < best:
                     best, leap, start_factor = trial_cost, trial, factor
                     if growing is False:

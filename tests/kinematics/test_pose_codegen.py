@@ -108,6 +108,25 @@ def test_the_generated_sweep_equals_the_reference_bit_for_bit(chain):
             (fast[0], fast[1], fast[2])
 
 
+def test_the_generated_pattern_trial_equals_clamp_tip_and_tool_and_cost_bit_for_bit(chain):
+    rng = random.Random(10)
+    trial = chain.pose_code.pattern_trial
+    clamped = 0
+    for _ in range(300):
+        goal = _goal(chain, rng)
+        problem = P._Problem(chain, goal, 0.1)
+        swept = random_pose(chain, rng)
+        delta = [rng.uniform(-0.3, 0.3) for _ in swept]
+        factor = rng.choice((2.0, 8.0, 64.0))
+        pose = problem.clamp([v + factor * d for v, d in zip(swept, delta)])
+        clamped += pose != [v + factor * d for v, d in zip(swept, delta)]
+        out = chain.tip_and_tool(pose)
+        cost, fast_pose = trial(swept, delta, factor, goal.target, goal.approach,
+                                problem.weight * problem.weight)
+        assert fast_pose == pose and cost == problem.cost(out, out[3:])
+    assert clamped > 50                      # the limits were written in, and met
+
+
 def test_the_generated_newton_step_equals_the_parts_it_replaces(chain):
     rng = random.Random(11)
     step = chain.pose_code.newton_step
