@@ -109,8 +109,8 @@ def register(subparsers, common) -> None:
                     help="IK method (default auto)")
     ik.add_argument("--gain", type=argtypes.gain, metavar="G",
                     help=f"step gain, {argtypes.gain.range_text}; for 'jacobian' the study's "
-                         "convergence coefficient (default 0.1 there, the study's, and 0.5 with "
-                         "--approach/--pitch; 1 elsewhere)")
+                         "convergence coefficient (default 0.1 there, the study's, and 0.5 with a "
+                         "pose goal: --approach, --pitch or --roll; 1 elsewhere)")
     ik.add_argument("--tol", type=argtypes.tolerance, metavar="T",
                     help=f"distance that counts as reached, {argtypes.tolerance.range_text} "
                          "(default: the arm file's tolerance)")

@@ -287,7 +287,7 @@ def compile_pattern_trial(joints, tip_offset, tool_axis, lower, upper) -> tuple:
               ""]
     source = "\n".join(lines)
     namespace = {"cos": math.cos, "sin": math.sin}
-    exec(compile(source, "<servokin pattern trial>", "exec"), namespace)  # noqa: S102 - our own text
+    exec(compile(source, "<servokin trial>", "exec"), namespace)  # noqa: S102 - our own text
     return namespace["pattern_trial"], source
 
 
