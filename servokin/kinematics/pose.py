@@ -749,6 +749,18 @@ def _fits(angle: float, lo: float, hi: float) -> bool:
     return shifted <= hi + 1e-9 or shifted >= lo + 2.0 * math.pi - 1e-9
 
 
+def _nearest_turn(v: float, s: float, lo: float, hi: float) -> float | None:
+    """The turn of angle ``v`` (v + k·2π) nearest ``s`` where it lies within [lo, hi] (up to
+    rounding, then put onto the limit), else the other neighbouring turn if that does; None
+    when neither does."""
+    v = s + _remainder(v - s, _TAU)
+    if not lo - 1e-9 <= v <= hi + 1e-9:
+        v += _TAU if v < lo else -_TAU
+        if not lo - 1e-9 <= v <= hi + 1e-9:
+            return None
+    return lo if v < lo else hi if v > hi else v
+
+
 def _rotate2(x, angle: float):
     c, s = math.cos(angle), math.sin(angle)
     return (c * x[0] - s * x[1], s * x[0] + c * x[1])
@@ -1022,9 +1034,17 @@ class YawPlanarRoll:
                             pairs.append((_atan2(sy, cy), _atan2(sr, cr), cy, sy, cr, sr))
         out = []
         s0, s1, s2, s3, s4 = start
-        remainder = _remainder
+        (lo0, hi0), (lo1, hi1), (lo2, hi2), (lo3, hi3), (lo4, hi4) = limits
+        fit = _nearest_turn
         atan2 = _atan2
         for yaw, r, cy, sy, cr, sr in pairs:
+            # each joint: the turn of it nearest the start that lies within its limits (the
+            # yaw and the roll first: they are the same for both bends)
+            f0 = fit(yaw, s0, lo0, hi0)
+            f4 = None if f0 is None else fit(r, s4, lo4, hi4)
+            if f4 is None:
+                continue
+            ends = (f0 - s0) ** 2 + (f4 - s4) ** 2
             # the target and the direction in the plane (e1 turned by the yaw, u)
             px = t_e * cy + t_v * sy - bx
             py = t_u - by
@@ -1064,20 +1084,12 @@ class YawPlanarRoll:
                 rx = d1x + c2 * d2x - s2_ * d2y
                 ry = d1y + s2_ * d2x + c2 * d2y
                 t1 = wrist_angle - atan2(ry, rx)
-                q = (yaw, m1 * t1, m2 * t2, m3 * (psi - t1 - t2), r)
-                # each joint: the turn of it nearest the start that lies within its limits
-                fitted = []
-                for v, s, (lo, hi) in zip(q, start, limits):
-                    v = s + remainder(v - s, _TAU)
-                    if not lo - 1e-9 <= v <= hi + 1e-9:
-                        v += _TAU if v < lo else -_TAU
-                        if not lo - 1e-9 <= v <= hi + 1e-9:
-                            break
-                    fitted.append(lo if v < lo else hi if v > hi else v)
-                else:
-                    d = ((fitted[0] - s0) ** 2 + (fitted[1] - s1) ** 2 + (fitted[2] - s2) ** 2
-                         + (fitted[3] - s3) ** 2 + (fitted[4] - s4) ** 2)
-                    out.append((d, fitted))
+                f1 = fit(m1 * t1, s1, lo1, hi1)
+                f2 = None if f1 is None else fit(m2 * t2, s2, lo2, hi2)
+                f3 = None if f2 is None else fit(m3 * (psi - t1 - t2), s3, lo3, hi3)
+                if f3 is not None:
+                    out.append((ends + (f1 - s1) ** 2 + (f2 - s2) ** 2 + (f3 - s3) ** 2,
+                                [f0, f1, f2, f3, f4]))
         if across < NEAR_VERTICAL and goal.roll_index is None:
             # The roll is free here: where the start's roll leaves no pose within the limits,
             # the roll nearest it that does keeps the yaw/roll pair continuous.
