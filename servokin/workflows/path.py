@@ -4,9 +4,10 @@ A segment from A to B is cut into waypoints about one controller period apart at
 tip speed; each is solved from the previous one's solution (so the joints follow one branch
 and never flip), with the same pose goal (approach, pitch, roll) at every waypoint when one is
 given (where the segment starts with another tool axis, the goal is blended in along the
-segment, reached at its end: evenly, else as TURN_SCHEDULES say). The whole plan is made before anything moves: a waypoint that cannot be reached (the
-segment leaves the workspace, or the approach cannot be held there) or a joint that would
-jump between neighbouring waypoints refuses the move, naming where.
+segment, reached at its end: evenly, else as TURN_SCHEDULES say). The whole plan is made
+before anything moves: a waypoint that cannot be reached (the segment leaves the workspace,
+or the approach cannot be held there) or a joint that would jump between neighbouring
+waypoints refuses the move, naming where.
 
 Path files (:func:`read_path`), in the arm's units and base frame, one waypoint per line:
 
