@@ -490,6 +490,7 @@ def run_pose(count: int, seed: int, peers: bool, passes: int, solvers=SOLVERS,
     goals = pose_goals(arm, count, seed)
     print(f"SO-101 ({SO101}): {count} reachable position + pitch goals, from the zero pose; "
           f"success = tip within {POSE_TOL_M * 1e3:g} mm and tool axis within {POSE_TOL_DEG:g}°")
+    pace_before = reference_us(passes)
     rows = [bench_pose_servokin(arm, goals, solver, passes) for solver in solvers]
     rows += [bench_pose_servokin(arm, goals, solver, passes, gain) for solver, gain in gains]
     if peers:
@@ -503,7 +504,9 @@ def run_pose(count: int, seed: int, peers: bool, passes: int, solvers=SOLVERS,
         except ImportError:
             print("  (placo not installed: skipped)")
     print(f"  machine pace: the thesis arm's position closed form takes "
-          f"{reference_us(passes):.1f} µs median in this run")
+          f"{pace_before:.1f} µs median before the table and {reference_us(passes):.1f} µs "
+          "after it (apart by more than a few per cent, the machine's speed changed meanwhile "
+          "and the ratios are less sure)")
     print(f"  {'solver':<18} {'success %':>9} {'median µs':>10} {'p95 µs':>10} {'p99 µs':>10}")
     for name, success, median, p95, p99, extra in rows:
         print(f"  {name:<18} {success:9.1f} {median:10.1f} {p95:10.1f} {p99:10.1f}  {extra}")
