@@ -320,9 +320,18 @@ def pose_row(name, times_ns, ok, extra="") -> tuple:
             pick(0.99), extra)
 
 
-def bench_pose_servokin(arm, goals, solver: str, passes: int, gain: float | None = None):
+@dataclass
+class Contestant:
+    """One row of the pose table: ``one(goal)`` solves a goal from the zero pose and returns
+    the chain's joint values (None: no answer), which the same judge checks for every row."""
+
+    name: str
+    one: object
+    extra: str = ""
+
+
+def pose_servokin(arm, solver: str, gain: float | None = None) -> Contestant:
     start = [0.0] * arm.chain().size
-    solved = {}
 
     def one(goal):
         tip, pitch, _ = goal
@@ -333,21 +342,16 @@ def bench_pose_servokin(arm, goals, solver: str, passes: int, gain: float | None
             return None
         return result.angles_rad
 
-    times = []
-    for i, goal in enumerate(goals):
-        best, solved[i] = best_of(passes, one, goal)
-        times.append(best)
-    ok = [q is not None and judge_pose(arm, q, g) for q, g in zip(solved.values(), goals)]
     if gain is None:
         extra = ""
     elif solver == "jacobian" and gain == STUDY_GAIN:
         extra = "the study's step (pose goals default to 0.5)"
     else:
         extra = "not the default gain"
-    return pose_row(solver if gain is None else f"{solver} gain {gain:g}", times, ok, extra)
+    return Contestant(solver if gain is None else f"{solver} gain {gain:g}", one, extra)
 
 
-def bench_pose_ikpy(arm, goals, passes: int):
+def pose_ikpy(arm) -> Contestant:
     import ikpy
     from ikpy.chain import Chain
 
@@ -361,20 +365,18 @@ def bench_pose_ikpy(arm, goals, passes: int):
     active = [n in chain.joint_names for n in names]
     ik.active_links_mask = np.array(active)
     index = [names.index(n) for n in chain.joint_names]
-    times, ok = [], []
-    def one(tip, direction):
+
+    def one(goal):
+        tip, _, direction = goal
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return ik.inverse_kinematics(target_position=list(tip),
-                                         target_orientation=list(direction),
-                                         orientation_mode="Z",
-                                         initial_position=[0.0] * len(names))
+            out = ik.inverse_kinematics(target_position=list(tip),
+                                        target_orientation=list(direction),
+                                        orientation_mode="Z",
+                                        initial_position=[0.0] * len(names))
+        return [out[i] for i in index]
 
-    for tip, _, direction in goals:
-        best, out = best_of(passes, one, tip, direction)
-        times.append(best)
-        ok.append(judge_pose(arm, [out[i] for i in index], (tip, None, direction)))
-    return pose_row(f"ikpy {ikpy.__version__}", times, ok, "SLSQP, tool z axis")
+    return Contestant(f"ikpy {ikpy.__version__}", one, "SLSQP, tool z axis")
 
 
 def best_of(passes: int, solve_one, *args):
@@ -388,7 +390,7 @@ def best_of(passes: int, solve_one, *args):
     return best, answer
 
 
-def bench_pose_pinocchio(arm, goals, passes: int):
+def pose_pinocchio(arm) -> Contestant:
     """pinocchio loading the same URDF, with the damped least-squares loop of its own
     inverse-kinematics example (position + the tool z axis, 5 rows), clamped to the limits."""
     import pinocchio as pin
@@ -401,7 +403,8 @@ def bench_pose_pinocchio(arm, goals, passes: int):
     index = [names.index(n) for n in chain.joint_names]
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
 
-    def one(tip, direction):
+    def one(goal):
+        tip, _, direction = goal
         q = pin.neutral(model)
         target = np.array(tip)
         axis_goal = np.array(direction)
@@ -418,17 +421,12 @@ def bench_pose_pinocchio(arm, goals, passes: int):
             rows = np.vstack([jac[:3], jac[3:] - np.outer(z, z @ jac[3:])])
             dq = rows.T @ np.linalg.solve(rows @ rows.T + 1e-6 * np.eye(6), err)
             q = np.clip(q + dq, lower, upper)
-        return q
+        return [q[i] for i in index]
 
-    times, ok = [], []
-    for tip, _, direction in goals:
-        best, q = best_of(passes, one, tip, direction)
-        times.append(best)
-        ok.append(judge_pose(arm, [q[i] for i in index], (tip, None, direction)))
-    return pose_row(f"pinocchio {pin.__version__}", times, ok, "DLS loop, 1000 it")
+    return Contestant(f"pinocchio {pin.__version__}", one, "DLS loop, 1000 it")
 
 
-def bench_pose_placo(arm, goals, passes: int):
+def pose_placo(arm) -> Contestant:
     """placo (what LeRobot uses for end-effector control) loading the same URDF: a soft
     position task and a soft axis-align task on the tip's z axis, joint limits on, one
     ``solve(True)`` a step until both are within tolerance or 1000 steps."""
@@ -446,7 +444,8 @@ def bench_pose_placo(arm, goals, passes: int):
     chain = arm.chain()
     names = list(robot.joint_names())
 
-    def one(tip, direction):
+    def one(goal):
+        tip, _, direction = goal
         for name in names:
             robot.set_joint(name, 0.0)
         robot.update_kinematics()
@@ -462,17 +461,45 @@ def bench_pose_placo(arm, goals, passes: int):
                 break
         return [robot.get_joint(name) for name in chain.joint_names]
 
-    times, ok = [], []
-    for tip, _, direction in goals:
-        best, q = best_of(passes, one, tip, direction)
-        times.append(best)
-        ok.append(judge_pose(arm, q, (tip, None, direction)))
     version = getattr(placo, "__version__", None)
     if version is None:
         from importlib.metadata import version as package_version
 
         version = package_version("placo")
-    return pose_row(f"placo {version}", times, ok, "position + axis tasks, 1000 steps")
+    return Contestant(f"placo {version}", one, "position + axis tasks, 1000 steps")
+
+
+#: The pose table takes the goals this many at a time, every contestant in turn on each batch.
+POSE_BATCH = 20
+
+
+def bench_pose(arm, goals, contestants, passes: int) -> list[tuple]:
+    """Every contestant on every goal, POSE_BATCH goals at a time: each batch is solved by
+    all of them in turn (the shortest of ``passes`` calls each), so that a machine whose
+    speed changes during the run slows every row alike and the ratios between rows hold,
+    while each contestant still runs warm over a batch (goal by goal, the peers' numpy loops
+    between two servokin solves put tens of microseconds on a closed-form solve). The
+    garbage collector is off while timing and run between contestants."""
+    times = {c.name: [] for c in contestants}
+    answers = {c.name: [] for c in contestants}
+    # the collector off while timing, as in timed() and timeit: a full collection walks every
+    # object of the process (the peers' too) and lands on whichever solve was running
+    gc.disable()
+    try:
+        for first in range(0, len(goals), POSE_BATCH):
+            batch = goals[first:first + POSE_BATCH]
+            for c in contestants:
+                for goal in batch:
+                    best, q = best_of(passes, c.one, goal)
+                    times[c.name].append(best)
+                    answers[c.name].append(q)
+                gc.collect()
+    finally:
+        gc.enable()
+    return [pose_row(c.name, times[c.name],
+                     [q is not None and judge_pose(arm, q, g)
+                      for q, g in zip(answers[c.name], goals)], c.extra)
+            for c in contestants]
 
 
 def reference_us(passes: int) -> float:
@@ -491,22 +518,20 @@ def run_pose(count: int, seed: int, peers: bool, passes: int, solvers=SOLVERS,
     print(f"SO-101 ({SO101}): {count} reachable position + pitch goals, from the zero pose; "
           f"success = tip within {POSE_TOL_M * 1e3:g} mm and tool axis within {POSE_TOL_DEG:g}°")
     pace_before = reference_us(passes)
-    rows = [bench_pose_servokin(arm, goals, solver, passes) for solver in solvers]
-    rows += [bench_pose_servokin(arm, goals, solver, passes, gain) for solver, gain in gains]
+    contestants = [pose_servokin(arm, solver) for solver in solvers]
+    contestants += [pose_servokin(arm, solver, gain) for solver, gain in gains]
     if peers:
-        for bench, name in ((bench_pose_ikpy, "ikpy"), (bench_pose_pinocchio, "pinocchio")):
+        for make, name in ((pose_ikpy, "ikpy"), (pose_pinocchio, "pinocchio"),
+                           (pose_placo, "placo")):
             try:
-                rows.append(bench(arm, goals, passes))
+                contestants.append(make(arm))
             except ImportError:
                 print(f"  ({name} not installed: skipped)")
-        try:
-            rows.append(bench_pose_placo(arm, goals, passes))
-        except ImportError:
-            print("  (placo not installed: skipped)")
+    rows = bench_pose(arm, goals, contestants, passes)
     print(f"  machine pace: the thesis arm's position closed form takes "
           f"{pace_before:.1f} µs median before the table and {reference_us(passes):.1f} µs "
-          "after it (apart by more than a few per cent, the machine's speed changed meanwhile "
-          "and the ratios are less sure)")
+          "after it (the rows take the goals in batches in turn, so a change of pace between "
+          "the two slows them alike)")
     print(f"  {'solver':<18} {'success %':>9} {'median µs':>10} {'p95 µs':>10} {'p99 µs':>10}")
     for name, success, median, p95, p99, extra in rows:
         print(f"  {name:<18} {success:9.1f} {median:10.1f} {p95:10.1f} {p99:10.1f}  {extra}")
