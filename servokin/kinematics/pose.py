@@ -523,8 +523,8 @@ DIRECTION_WEIGHT = {"ccd": 0.1, "transpose": 0.1, "pinv": 0.1, "jacobian": 0.1, 
 #: the zero pose (0.1 mm, 0.5°), median per goal: gain 0.1 2.73 ms (95 steps), 0.2 1.53,
 #: 0.3 1.07, 0.5 0.82 (33.5 steps), 1 0.64 (pinv's full step); every goal met but one at 0.1
 #: to 0.3, all at 0.4 and up, the first search alone 64-66 % at every gain. 0.5 keeps the
-#: scheme a damped one, half of each step's linear prediction, and is 20 times faster than
-#: placo in ``tools/bench_ik.py``; ``--gain 0.1`` gives the study's step on a pose goal too.
+#: scheme a damped one, half of each step's linear prediction, and is 16 to 19 times faster
+#: than placo in ``tools/bench_ik.py``; ``--gain 0.1`` gives the study's step on a pose goal.
 DEFAULT_GAIN = {**iterative.DEFAULT_GAIN, "jacobian": 0.5}
 
 #: After every PATTERN_EVERY-th CCD sweep on a pose goal, the sweep's whole change is tried
