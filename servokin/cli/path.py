@@ -73,6 +73,7 @@ def run_path(args) -> int:
                        keep_open=True) as plot:
             while True:
                 loop += 1
+                began = controller.clock()
                 todo = list(waypoints)      # the waypoints of this loop not reached yet
                 driven = []                 # the segments driven to their end
 
@@ -112,7 +113,8 @@ def run_path(args) -> int:
                                "achieved": list(report.achieved_tip), "error": report.error,
                                "reached": report.reached, "arrived": report.arrived,
                                "max_path_deviation": meter.worst,
-                               "duration_s": round(report.duration_s, 4)})
+                               # the whole round (the report is its last segment's)
+                               "duration_s": round(controller.clock() - began, 4)})
                 else:
                     if not report.arrived:
                         by = ("" if args.timeout is None

@@ -60,6 +60,8 @@ def test_path_follows_the_thesis_rectangle(capsys):
     assert report["segments"] == 5 and report["reached"]
     assert math.dist(report["achieved"], (0.6, 5.0, 1.6)) < 0.02
     assert report["max_path_deviation"] < 0.05
+    # the whole round: the rectangle's four sides alone are 3.6 units at 2 units/s
+    assert report["duration_s"] >= 3.6 / 2
 
 
 def test_path_with_a_missing_file_is_bad_input(capsys):
