@@ -165,8 +165,8 @@ def point_in_frame(frame: tuple, offset: tuple[float, float, float]) -> tuple[fl
 class PoseCode:
     """A chain's compiled pose-goal functions (see codegen.compile_pose_system,
     compile_spd_solve, compile_newton_step, compile_ccd_sweep and compile_pattern_trial) and,
-    as (probes, 3) arrays,
-    the tip and the tool axis of every probe pose, by which pose-goal restarts are ranked."""
+    as (probes, 3) arrays, the tip and the tool axis of every probe pose, by which pose-goal
+    restarts are ranked."""
 
     pose_system: Callable
     pose_gradient: Callable
