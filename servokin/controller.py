@@ -687,6 +687,24 @@ class ArmController:
         fk = self.arm.fk([math.radians(a) for a in angles_deg])
         return tuple(fk.tip if tip is None else fk.tips[tip])
 
+    def tool_axis_at(self, angles_deg: Sequence[float],
+                     tip: str | None = None) -> tuple[float, float, float]:
+        """Where a tip's tool axis points (unit, base frame) for a pose over every joint,
+        degrees, as :meth:`tip_at`."""
+        return self.arm.tool_axis([math.radians(a) for a in angles_deg], tip)
+
+    def approach_at(self, angles_deg: Sequence[float], tip: str | None, target,
+                    goal: Mapping) -> tuple[tuple[float, float, float], float | None]:
+        """(tool axis, its angle in degrees from the direction of the pose ``goal`` at
+        ``target``) for a pose over every joint, degrees; the angle is None for a goal
+        without a direction (a roll alone). ``goal``: ``approach``, ``pitch_deg``,
+        ``roll_deg``, as :func:`~servokin.kinematics.solve` takes them."""
+        from .kinematics.pose import angle_between, make_goal
+
+        axis = self.tool_axis_at(angles_deg, tip)
+        wanted = make_goal(self.arm.chain(tip), target, tol=self.arm.tolerance, **goal).approach
+        return axis, None if wanted is None else math.degrees(angle_between(axis, wanted))
+
     # -- torque ------------------------------------------------------------------------------
 
     def enable(self) -> tuple[float, ...]:
@@ -981,8 +999,7 @@ class ArmController:
         if result.approach_goal is not None or result.roll_deg is not None:
             from .kinematics.pose import angle_between
 
-            axis = self.arm.tool_axis([math.radians(a) for a in report.achieved_deg],
-                                      result.tip_name)
+            axis = self.tool_axis_at(report.achieved_deg, result.tip_name)
             error = (None if result.approach_goal is None
                      else math.degrees(angle_between(axis, result.approach_goal)))
             report = replace(report, approach=axis, approach_error_deg=error)

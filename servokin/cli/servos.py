@@ -443,8 +443,6 @@ def _refusal_json(args, controller, target, error: UnreachableError) -> dict:
     ``error`` and (with a pose goal) ``approach`` and ``approach_error_deg`` are where the
     arm is, as after a move; ``nearest``, ``nearest_distance``, ``nearest_approach`` and
     ``nearest_approach_error_deg`` are the nearest pose the arm can take."""
-    from ..kinematics.pose import angle_between, make_goal
-
     present = controller.present_deg()
     achieved = controller.tip_at(present, args.tip)
     out = {"target": list(target), "angles_deg": None, "ticks": None,
@@ -453,14 +451,10 @@ def _refusal_json(args, controller, target, error: UnreachableError) -> dict:
            "nearest_distance": error.distance, "message": error_text(error)}
     goal = pose_options(args)
     if goal:
-        arm = controller.arm
-        chain = arm.chain(args.tip)
-        axis = arm.tool_axis([math.radians(v) if r else v
-                              for v, r in zip(present, arm.revolute)], args.tip)
+        axis, off = controller.approach_at(present, args.tip, target, goal)
         out["approach"] = list(axis)
-        wanted = make_goal(chain, target, tol=arm.tolerance, **goal).approach
-        if wanted is not None:
-            out["approach_error_deg"] = math.degrees(angle_between(axis, wanted))
+        if off is not None:
+            out["approach_error_deg"] = off
     if error.nearest_approach is not None:
         out["nearest_approach"] = list(error.nearest_approach)
         out["nearest_approach_error_deg"] = error.approach_error_deg

@@ -109,6 +109,24 @@ def _literal(value: Value) -> str:
     return repr(value) if isinstance(value, float) else value
 
 
+def _unpack(prefix: str, n: int, source: str) -> str:
+    """The line unpacking the n-sequence ``source`` into prefix0 .. prefix{n-1}."""
+    return f"    {', '.join(f'{prefix}{i}' for i in range(n))}{',' if n == 1 else ''} = {source}"
+
+
+def _clamped(name: str, lo, hi) -> str:
+    """The expression for ``name`` clamped into [lo, hi] (numbers, or their text)."""
+    lo, hi = _literal(lo), _literal(hi)
+    return f"{lo} if {name} < {lo} else {hi} if {name} > {hi} else {name}"
+
+
+def _compiled(source: str, label: str, namespace: dict) -> dict:
+    """``namespace`` after running the generated ``source`` in it (``label`` names it in
+    tracebacks): the functions it defines."""
+    exec(compile(source, f"<servokin {label}>", "exec"), namespace)  # noqa: S102 - our own text
+    return namespace
+
+
 def _forward(w: _Writer, joints, tip_offset):
     """Unroll the chain: per joint (axis, point) Values, the tip, and the last frame's
     rotation (row-major 3x3 Values)."""
@@ -203,8 +221,7 @@ def compile_chain(joints, tip_offset) -> tuple[dict, str]:
     sources.append(_function("tip_and_jacobian", size, w, result))
 
     source = "\n".join(sources)
-    namespace = {"cos": math.cos, "sin": math.sin}
-    exec(compile(source, "<servokin chain>", "exec"), namespace)  # noqa: S102 - our own text
+    namespace = _compiled(source, "chain", {"cos": math.cos, "sin": math.sin})
     return {name: namespace[name] for name in
             ("tip_position", "tip_and_axes", "tip_and_jacobian")}, source
 
@@ -256,8 +273,7 @@ def compile_tip_and_tool(joints, tip_offset, tool_axis) -> tuple:
     tip, axis = _backward(w, joints, tip_offset, tool_axis)
     source = _function("tip_and_tool", len(joints), w,
                        "(" + ", ".join(_literal(v) for v in (*tip, *axis)) + ")")
-    namespace = {"cos": math.cos, "sin": math.sin}
-    exec(compile(source, "<servokin tool>", "exec"), namespace)  # noqa: S102 - our own text
+    namespace = _compiled(source, "tool", {"cos": math.cos, "sin": math.sin})
     return namespace["tip_and_tool"], source
 
 
@@ -269,25 +285,22 @@ def compile_pattern_trial(joints, tip_offset, tool_axis, lower, upper) -> tuple:
     pass and ``pose._Problem.cost`` in one function, their arithmetic in the same order.
     Returns (function, source)."""
     n = len(joints)
-    comma = "," if n == 1 else ""
     w = _Writer()
     tip, axis = _backward(w, joints, tip_offset, tool_axis)
     tx, ty, tz, ax, ay, az = (_literal(v) for v in (*tip, *axis))
     cost = (f"(({tx}) - gx) ** 2 + (({ty}) - gy) ** 2 + (({tz}) - gz) ** 2 + w2 * ("
             f"(({ax}) - bx) ** 2 + (({ay}) - by) ** 2 + (({az}) - bz) ** 2)")
     lines = ["def pattern_trial(s, d, factor, goal, direction, w2):",
-             f"    {', '.join(f's{i}' for i in range(n))}{comma} = s",
-             f"    {', '.join(f'd{i}' for i in range(n))}{comma} = d",
+             _unpack("s", n, "s"), _unpack("d", n, "d"),
              "    gx, gy, gz = goal", "    bx, by, bz = direction"]
     for i in range(n):
         lo, hi = float(lower[i]), float(upper[i])
         lines += [f"    q{i} = s{i} + factor * d{i}",
-                  f"    q{i} = {lo!r} if q{i} < {lo!r} else {hi!r} if q{i} > {hi!r} else q{i}"]
+                  f"    q{i} = {_clamped(f'q{i}', lo, hi)}"]
     lines += [*_body(w, cost), f"    return {cost}, [{', '.join(f'q{i}' for i in range(n))}]",
               ""]
     source = "\n".join(lines)
-    namespace = {"cos": math.cos, "sin": math.sin}
-    exec(compile(source, "<servokin trial>", "exec"), namespace)  # noqa: S102 - our own text
+    namespace = _compiled(source, "trial", {"cos": math.cos, "sin": math.sin})
     return namespace["pattern_trial"], source
 
 
@@ -305,12 +318,8 @@ def compile_dls_step(lower, upper, caps, reach: float) -> tuple:
     w0 = DLS_MANIPULABILITY_FRACTION * reach * reach * reach
     lines = ["def dls_step(q, jx, jy, jz, ex, ey, ez, err, gain):"]
     add = lines.append
-    names = ", ".join(f"v{i}" for i in range(n))
-    comma = "," if n == 1 else ""
-    add(f"    {names}{comma} = q")
-    add(f"    {', '.join(f'x{i}' for i in range(n))}{comma} = jx")
-    add(f"    {', '.join(f'y{i}' for i in range(n))}{comma} = jy")
-    add(f"    {', '.join(f'z{i}' for i in range(n))}{comma} = jz")
+    lines += [_unpack("v", n, "q"), _unpack("x", n, "jx"), _unpack("y", n, "jy"),
+              _unpack("z", n, "jz")]
 
     def total(term: str) -> str:
         # Left to right from 0.0, as the reference's running sums.
@@ -368,11 +377,10 @@ def compile_dls_step(lower, upper, caps, reach: float) -> tuple:
     for i in range(n):
         lo, hi = repr(float(lower[i])), repr(float(upper[i]))
         add(f"    v{i} += d{i} * scale")
-        outs.append(f"({lo} if v{i} < {lo} else {hi} if v{i} > {hi} else v{i})")
+        outs.append(f"({_clamped(f'v{i}', lo, hi)})")
     add(f"    return [{', '.join(outs)}]")
     source = "\n".join(lines) + "\n"
-    namespace = {"sqrt": math.sqrt}
-    exec(compile(source, "<servokin dls step>", "exec"), namespace)  # noqa: S102 - our own text
+    namespace = _compiled(source, "dls step", {"sqrt": math.sqrt})
     return namespace["dls_step"], source
 
 
@@ -537,11 +545,9 @@ def compile_jacobian_step(lower, upper, caps) -> tuple:
     n = len(lower)
     lines = ["def jacobian_step(q, jx, jy, jz, ex, ey, ez, err, gain):"]
     add = lines.append
+    lines += [_unpack("v", n, "q"), _unpack("x", n, "jx"), _unpack("y", n, "jy"),
+              _unpack("z", n, "jz")]
     comma = "," if n == 1 else ""
-    add(f"    {', '.join(f'v{i}' for i in range(n))}{comma} = q")
-    add(f"    {', '.join(f'x{i}' for i in range(n))}{comma} = jx")
-    add(f"    {', '.join(f'y{i}' for i in range(n))}{comma} = jy")
-    add(f"    {', '.join(f'z{i}' for i in range(n))}{comma} = jz")
     add("    gx = gain * ex")
     add("    gy = gain * ey")
     add("    gz = gain * ez")
@@ -631,12 +637,12 @@ def compile_jacobian_step(lower, upper, caps) -> tuple:
     for i in range(n):
         lo, hi = repr(float(lower[i])), repr(float(upper[i]))
         add(f"    v{i} += d{i} * scale")
-        outs.append(f"({lo} if v{i} < {lo} else {hi} if v{i} > {hi} else v{i})")
+        outs.append(f"({_clamped(f'v{i}', lo, hi)})")
     add(f"    return [{', '.join(outs)}]")
     source = "\n".join(lines) + "\n"
-    namespace = {"sqrt": math.sqrt, "acos": math.acos, "cos": math.cos,
-                 "pinv_times": pinv_times, "rank2": rank2_gram_pinv_times}
-    exec(compile(source, "<servokin jacobian step>", "exec"), namespace)  # noqa: S102 - our own text
+    namespace = _compiled(source, "jacobian step",
+                          {"sqrt": math.sqrt, "acos": math.acos, "cos": math.cos,
+                           "pinv_times": pinv_times, "rank2": rank2_gram_pinv_times})
     return namespace["jacobian_step"], source
 
 
@@ -743,8 +749,8 @@ def compile_pose_system(joints, tip_offset, tool_axis) -> tuple:
     source += "\n" + "\n".join(
         ["def pose_gradient(q, gx, gy, gz, bx, by, bz, w):", *head, *gradient, *tail,
          f"            {grad})", ""])
-    namespace = {"cos": math.cos, "sin": math.sin, "sqrt": math.sqrt, "atan2": math.atan2}
-    exec(compile(source, "<servokin pose>", "exec"), namespace)  # noqa: S102 - our own text
+    namespace = _compiled(source, "pose", {"cos": math.cos, "sin": math.sin,
+                                           "sqrt": math.sqrt, "atan2": math.atan2})
     return {name: namespace[name] for name in
             ("pose_system", "pose_gradient", "tip_axes_and_tool")}, source
 
@@ -758,8 +764,7 @@ def compile_spd_solve(n: int):
     lines = ["def spd_solve(G, b, lam):", *_cholesky_lines(n, [f"b[{i}]" for i in range(n)]),
              f"    return [{', '.join(f'x{i}' for i in range(n))}]"]
     source = "\n".join(lines) + "\n"
-    namespace = {"sqrt": math.sqrt}
-    exec(compile(source, "<servokin spd solve>", "exec"), namespace)  # noqa: S102 - our own text
+    namespace = _compiled(source, "spd solve", {"sqrt": math.sqrt})
     return namespace["spd_solve"]
 
 
@@ -783,8 +788,7 @@ def compile_newton_step(lower, upper, revolute, max_step: float) -> tuple:
     gradient = ["def gradient_step(q, b, alpha):", *_held_lines(lower, upper),
                 *_take_lines(lower, upper, revolute, max_step, "b", "alpha")]
     source += "\n" + "\n".join(gradient) + "\n"
-    namespace = {"sqrt": math.sqrt}
-    exec(compile(source, "<servokin newton step>", "exec"), namespace)  # noqa: S102 - our own text
+    namespace = _compiled(source, "newton step", {"sqrt": math.sqrt})
     return namespace["newton_step"], namespace["gradient_step"], source
 
 
@@ -814,9 +818,7 @@ def _held_lines(lower, upper) -> list[str]:
     """Unpack q and b into v{i} and b{i}; return None when a joint is fixed or rests on a
     limit that b pushes further out."""
     n = len(lower)
-    comma = "," if n == 1 else ""
-    lines = [f"    {', '.join(f'v{i}' for i in range(n))}{comma} = q",
-             f"    {', '.join(f'b{i}' for i in range(n))}{comma} = b"]
+    lines = [_unpack("v", n, "q"), _unpack("b", n, "b")]
     for i in range(n):
         lo, hi = float(lower[i]), float(upper[i])
         if lo == hi:
@@ -843,7 +845,7 @@ def _take_lines(lower, upper, revolute, max_step: float, step: str, factor: str)
     for i in range(n):
         lo, hi = float(lower[i]), float(upper[i])
         lines.append(f"    v{i} += {step}{i} * scale")
-        outs.append(f"({lo!r} if v{i} < {lo!r} else {hi!r} if v{i} > {hi!r} else v{i})")
+        outs.append(f"({_clamped(f'v{i}', lo, hi)})")
     return lines + [f"    return [{', '.join(outs)}]"]
 
 
@@ -853,9 +855,8 @@ def compile_ccd_sweep(lower, upper, revolute) -> tuple:
     arithmetic in the same order) unrolled over the joints, tip inward, with the chain's
     limits written in. Returns (function, source)."""
     n = len(lower)
-    comma = "," if n == 1 else ""
     lines = ["def ccd_sweep(q, tip, axes, axis, goal, direction, w2, gain):",
-             f"    {', '.join(f'v{i}' for i in range(n))}{comma} = q",
+             _unpack("v", n, "q"),
              "    tx, ty, tz = tip", "    ax, ay, az = axis", "    gx, gy, gz = goal",
              "    dx, dy, dz = direction"]
     add = lines.append
@@ -866,7 +867,7 @@ def compile_ccd_sweep(lower, upper, revolute) -> tuple:
         add(f"    kx, ky, kz, px, py, pz, _ = axes[{i}]")
         if not revolute[i]:
             add(f"    new = v{i} + gain * (kx * (gx - tx) + ky * (gy - ty) + kz * (gz - tz))")
-            add(f"    new = {lo!r} if new < {lo!r} else {hi!r} if new > {hi!r} else new")
+            add(f"    new = {_clamped('new', lo, hi)}")
             add(f"    delta = new - v{i}")
             add(f"    v{i} = new")
             add("    tx += kx * delta")
@@ -890,7 +891,7 @@ def compile_ccd_sweep(lower, upper, revolute) -> tuple:
             "ay - ky * ax)))")
         add("    if big_a != 0.0 or big_b != 0.0:")
         add(f"        new = v{i} + gain * atan2(big_b, big_a)")
-        add(f"        new = {lo!r} if new < {lo!r} else {hi!r} if new > {hi!r} else new")
+        add(f"        new = {_clamped('new', lo, hi)}")
         add(f"        delta = new - v{i}")
         add("        if delta != 0.0:")
         add(f"            v{i} = new")
@@ -906,6 +907,6 @@ def compile_ccd_sweep(lower, upper, revolute) -> tuple:
             "az * c + (kx * ay - ky * ax) * s + kz * k)")
     add(f"    return [{', '.join(f'v{i}' for i in range(n))}], (tx, ty, tz), (ax, ay, az)")
     source = "\n".join(lines) + "\n"
-    namespace = {"cos": math.cos, "sin": math.sin, "atan2": math.atan2}
-    exec(compile(source, "<servokin ccd sweep>", "exec"), namespace)  # noqa: S102 - our own text
+    namespace = _compiled(source, "ccd sweep",
+                          {"cos": math.cos, "sin": math.sin, "atan2": math.atan2})
     return namespace["ccd_sweep"], source

@@ -761,6 +761,20 @@ def _nearest_turn(v: float, s: float, lo: float, hi: float) -> float | None:
     return lo if v < lo else hi if v > hi else v
 
 
+def _bisect_edge(good: float, result, bad: float, probe, times: int):
+    """``times`` bisections of [good, bad], where ``probe`` gives ``result`` at ``good`` and
+    nothing (None, empty) at ``bad``: the point nearest ``bad`` where it gives something,
+    and what it gives there."""
+    for _ in range(times):
+        middle = (good + bad) / 2.0
+        found = probe(middle)
+        if found:
+            good, result = middle, found
+        else:
+            bad = middle
+    return good, result
+
+
 def _rotate2(x, angle: float):
     c, s = math.cos(angle), math.sin(angle)
     return (c * x[0] - s * x[1], s * x[0] + c * x[1])
@@ -1118,14 +1132,7 @@ class YawPlanarRoll:
                 trial = inside + side * min(ROLL_SCAN_RAD, side * (end - inside))
                 found = at(trial)
                 if found:
-                    for _ in range(ROLL_BISECTIONS):
-                        middle = (inside + trial) / 2.0
-                        nearer = at(middle)
-                        if nearer:
-                            trial, found = middle, nearer
-                        else:
-                            inside = middle
-                    out += found
+                    out += _bisect_edge(trial, found, inside, at, ROLL_BISECTIONS)[1]
                     break
                 inside = trial
         return out
@@ -1214,14 +1221,8 @@ class YawPlanarRoll:
         for step in (1, -1):
             k = (best + step) % count
             if not feasible[k] and off[k] < off[best]:
-                inside, outside = pitches[best], pitches[best] + step * 2.0 * math.pi / count
-                for _ in range(NEAREST_BISECTIONS):
-                    middle = (inside + outside) / 2.0
-                    if attempt(middle) is not None:
-                        inside = middle
-                    else:
-                        outside = middle
-                pitch = inside
+                beyond = pitches[best] + step * 2.0 * math.pi / count
+                pitch, _ = _bisect_edge(pitches[best], True, beyond, attempt, NEAREST_BISECTIONS)
                 break
         found = attempt(pitch)
         found.approach_error = angle_between(found.axis, wanted)

@@ -121,12 +121,14 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         JUMP_LIMIT_DEG between neighbours; nothing has moved.
     """
     first_pose = [math.radians(v) if r else v for v, r in zip(start_deg, arm.revolute)]
-    turns = _turns(arm, first_pose, tip, waypoint)
+    turning = _goal_blend(arm, first_pose, tip, waypoint)
+    turns = turning(0.0) != turning(1.0)         # the start does not meet the pose goal
     refused = None
     for _, schedule in TURN_SCHEDULES if turns else TURN_SCHEDULES[:1]:
         try:
             return _plan_segment(arm, first_pose, start, waypoint, tip=tip, spacing=spacing,
-                                 solver=solver, limits=limits, schedule=schedule)
+                                 solver=solver, limits=limits, turning=turning,
+                                 schedule=schedule)
         except UnreachableError as error:
             refused = refused or error
     if not turns:
@@ -139,15 +141,10 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         nearest=refused.nearest, distance=refused.distance, hint=refused.hint) from None
 
 
-def _turns(arm, start_rad, tip, waypoint: Waypoint) -> bool:
-    """Whether the pose goal turns along the segment (the start does not meet it)."""
-    blend = _goal_blend(arm, start_rad, tip, waypoint)
-    return blend(0.0) != blend(1.0)
-
-
 def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, solver,
-                  limits, schedule) -> Segment:
-    """:func:`plan_segment` with the pose goal turning by ``schedule`` (TURN_SCHEDULES)."""
+                  limits, turning, schedule) -> Segment:
+    """:func:`plan_segment` with the pose goal ``turning`` (:func:`_goal_blend`) by
+    ``schedule`` (TURN_SCHEDULES)."""
     from ..kinematics import solve
 
     a = tuple(float(v) for v in start)
@@ -155,10 +152,14 @@ def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, s
     length = math.dist(a, b)
     count = max(1, math.ceil(length / spacing - 1e-9))
     names = list(arm.joint_names)
-    turning = _goal_blend(arm, first_pose, tip, waypoint)
 
     def blend(f: float) -> dict:
         return turning(schedule(f))
+
+    def along(f: float) -> tuple:
+        """The point a fraction f of the way from a to b."""
+        return tuple(u + (v - u) * f for u, v in zip(a, b))
+
     # First each waypoint nearest the previous one within the tolerances (the closed form's
     # exact pose where it is near, else a few steps from the previous pose); where that runs
     # into a jump (it kept to the edge of the tolerances where an exact pose turns away), the
@@ -167,7 +168,7 @@ def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, s
     smooth, smoothed = True, False
 
     def solved(f: float, start_pose):
-        point = tuple(u + (v - u) * f for u, v in zip(a, b))
+        point = along(f)
         try:
             result = solve(arm, point, tip=tip, start_rad=start_pose, solver=solver,
                            limits=limits, **blend(f))
@@ -199,7 +200,7 @@ def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, s
         may still be met next to ``old``."""
         if solver != "auto":
             return None
-        point = tuple(u + (v - u) * f for u, v in zip(a, b))
+        point = along(f)
         best, least = None, JUMP_LIMIT_DEG
         for fraction in (CONTINUE_TOLERANCE_FRACTION, 1.0):
             try:
@@ -474,16 +475,9 @@ def move_line(controller, target, *, tip: str | None = None, speed_units_s=None,
     finally:
         controller.observers.remove(meter)
     if waypoint.goal():
-        from ..kinematics.pose import angle_between, approach_from_pitch
-
-        axis = report.approach or arm.tool_axis([math.radians(v) for v in report.achieved_deg],
-                                                tip)
-        wanted = (waypoint.approach if waypoint.approach is not None
-                  else None if waypoint.pitch_deg is None
-                  else approach_from_pitch(arm.chain(tip), waypoint.point,
-                                           math.radians(waypoint.pitch_deg)))
-        report = replace(report, approach=axis, approach_error_deg=(
-            None if wanted is None else math.degrees(angle_between(axis, wanted))))
+        axis, error = controller.approach_at(report.achieved_deg, tip, waypoint.point,
+                                             waypoint.goal())
+        report = replace(report, approach=axis, approach_error_deg=error)
     # The settled end counts too (the last reading of the move).
     meter.add(report.achieved_deg)
     return replace(report, solver=solver, iterations=len(segment.points),

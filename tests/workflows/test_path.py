@@ -160,7 +160,8 @@ def test_a_pitch_that_turning_evenly_cannot_follow_turns_over_the_second_half():
     first = [math.radians(v) for v in start]
     with pytest.raises(UnreachableError, match="97 % of the way"):
         paths._plan_segment(arm, first, tip, end, tip=None, spacing=spacing, solver="auto",
-                            limits=None, schedule=paths.TURN_SCHEDULES[0][1])
+                            limits=None, turning=paths._goal_blend(arm, first, None, end),
+                            schedule=paths.TURN_SCHEDULES[0][1])
     line = plan_segment(arm, start, tip, end, tip=None, spacing=spacing)
     chain = arm.chain()
     previous = start
