@@ -156,14 +156,17 @@ class UnreachableError(KinematicsError):
     ``nearest`` is the closest point the arm can reach, ``distance`` how far the target is
     from it, in the arm's units. For a pose goal whose direction cannot be taken there,
     ``nearest_approach`` is the nearest tool axis found and ``approach_error_deg`` its angle
-    from the goal (both None otherwise).
+    from the goal (both None otherwise); for a full orientation that cannot be taken there,
+    ``nearest_orientation`` is the nearest found (a quaternion w, x, y, z) and
+    ``orientation_error_deg`` its angle from the goal.
     """
 
     exit_code = EXIT_NOT_REACHED
 
     def __init__(self, message: str, *, target=None, nearest=None, distance: float | None = None,
                  hint: str | None = None, nearest_approach=None,
-                 approach_error_deg: float | None = None) -> None:
+                 approach_error_deg: float | None = None, nearest_orientation=None,
+                 orientation_error_deg: float | None = None) -> None:
         super().__init__(message, hint=hint)
         self.target = None if target is None else tuple(float(v) for v in target)
         self.nearest = None if nearest is None else tuple(float(v) for v in nearest)
@@ -171,6 +174,9 @@ class UnreachableError(KinematicsError):
         self.nearest_approach = (None if nearest_approach is None
                                  else tuple(float(v) for v in nearest_approach))
         self.approach_error_deg = approach_error_deg
+        self.nearest_orientation = (None if nearest_orientation is None
+                                    else tuple(float(v) for v in nearest_orientation))
+        self.orientation_error_deg = orientation_error_deg
 
 
 class BusError(ServokinError):

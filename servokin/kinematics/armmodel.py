@@ -17,7 +17,7 @@ from . import nearest
 from .armfile import read_arm_spec
 from .chain import BASE_FRAME, Chain, joint_frame, point_in_frame
 from .checks import check_angles, check_point, check_vector
-from .closed import ClosedForm, YawPlanarRoll
+from .closed import ClosedForm, SphericalWrist, YawPlanarRoll
 from .constants import FAR_PROXY_REACH
 from .description import BASE, ArmSpec
 from .goals.pose import tool_axis as _tool_axis
@@ -110,6 +110,7 @@ class Arm:
         self._workspaces: dict[str, Workspace] = {}
         self._parts: dict[str, tuple[Chain, ClosedForm | None]] = {}
         self._pose_closed: dict[str, YawPlanarRoll | None] = {}    # when first asked
+        self._frame_closed: dict[str, SphericalWrist | None] = {}   # likewise
         # Tips without a chain of their own: why not (fixed to the base, behind a mimic joint).
         self._no_chain: dict[str, str] = {}
         for tip in spec.tips:
@@ -211,6 +212,15 @@ class Arm:
         if name not in self._pose_closed:
             self._pose_closed[name] = YawPlanarRoll.for_chain(self._chains[name])
         return self._pose_closed[name]
+
+    def frame_closed_form(self, tip: str) -> SphericalWrist | None:
+        """The closed form for full-orientation goals of a tip's chain (a spherical wrist:
+        see :class:`~servokin.kinematics.closed.SphericalWrist`), or None when its geometry
+        has none."""
+        name = self._tip_name(tip)
+        if name not in self._frame_closed:
+            self._frame_closed[name] = SphericalWrist.for_chain(self._chains[name])
+        return self._frame_closed[name]
 
     def workspace(self, tip: str | None = None) -> Workspace:
         return self._workspaces[self._tip_name(tip)]

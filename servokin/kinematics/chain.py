@@ -24,7 +24,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from .codegen import (compile_ccd_sweep, compile_chain, compile_dls_locked_step,
-                      compile_dls_search, compile_dls_step, compile_jacobian_step,
+                      compile_dls_search, compile_dls_step, compile_frame_system,
+                      compile_jacobian_step,
                       compile_jacobian_stepper, compile_newton_step, compile_pattern_trial,
                       compile_pose_system, compile_position_reader, compile_spd_solve,
                       compile_tip_and_tool)
@@ -187,6 +188,24 @@ class PoseCode:
     source: str
 
 
+@dataclass(frozen=True)
+class FrameCode:
+    """A chain's compiled full-orientation functions (see codegen.compile_frame_system) and,
+    as (probes, 3) and (probes, 9) arrays, the tip and the rotation of every probe pose, by
+    which orientation-goal restarts are ranked."""
+
+    tip_frame: Callable
+    tip_axes_and_frame: Callable
+    frame_system: Callable
+    frame_gradient: Callable
+    spd_solve: Callable
+    newton_step: Callable
+    gradient_step: Callable
+    probe_tips: object
+    probe_rotations: object
+    source: str
+
+
 @dataclass(frozen=True, eq=False)
 class Chain:
     """The joints from the root to one tip, compiled.
@@ -236,6 +255,8 @@ class Chain:
     axis_point: Callable | None = field(default=None, repr=False)
     # (tx, ty, tz, ax, ay, az): the tip and the unit tool axis in one compiled pass.
     tip_and_tool: Callable | None = field(default=None, repr=False)
+    # The tip frame's fixed rotation in the last joint's frame (row-major): its orientation.
+    tip_rotation: tuple[float, ...] = field(default=IDENTITY, repr=False)
 
     @classmethod
     def build(cls, joints: tuple[Joint, ...], indices: tuple[int, ...], tip: Tip) -> Chain:
@@ -262,13 +283,15 @@ class Chain:
         probe_tips = tuple(tip_of(pose) for pose in probes)
         dls_step, dls_source = compile_dls_step(lower, upper, step_caps, reach)
         jacobian_step, jacobian_source = compile_jacobian_step(lower, upper, step_caps)
+        tool_axis, axis_point, tip_and_tool = _axis_point(joints, tip)
         return cls(tip.name, tuple(j.name for j in joints), indices, joints, tip.origin, records,
                    lower, upper, tuple(j.rest for j in joints),
                    tuple(j.revolute for j in joints), reach, seeds, probes, probe_tips, step_caps,
                    compiled["tip_position"], compiled["tip_and_axes"],
                    compiled["tip_and_jacobian"], dls_step, jacobian_step,
                    "\n".join((source, dls_source, jacobian_source)),
-                   *_axis_point(joints, tip))
+                   tool_axis=tool_axis, axis_point=axis_point, tip_and_tool=tip_and_tool,
+                   tip_rotation=tuple(tip.rotation))
 
     @property
     def size(self) -> int:
@@ -336,6 +359,30 @@ class Chain:
                         newton_step, gradient_step, ccd_sweep, pattern_trial,
                         np.array([t[:3] for t in tools]), np.array([t[3:] for t in tools]),
                         "\n".join((source, newton_source, ccd_source, trial_source)))
+
+    @functools.cached_property
+    def frame_code(self) -> FrameCode:
+        """The full-orientation fast paths, compiled on the first solve with an orientation
+        goal (every tip has a frame, so every chain can take one)."""
+        functions, source = compile_frame_system(self.joints, self.tip_offset,
+                                                 self.tip_rotation)
+        import numpy as np                  # only here: the FK paths stay numpy-free
+
+        frames = [functions["tip_frame"](pose) for pose in self.probes]
+        newton_step, gradient_step, newton_source = compile_newton_step(
+            self.lower, self.upper, self.revolute, MAX_STEP_RAD)
+        return FrameCode(functions["tip_frame"], functions["tip_axes_and_frame"],
+                         functions["frame_system"], functions["frame_gradient"],
+                         compile_spd_solve(self.size), newton_step, gradient_step,
+                         np.array([f[:3] for f in frames]), np.array([f[3:] for f in frames]),
+                         "\n".join((source, newton_source)))
+
+    def reference_tip_frame(self, q) -> tuple[float, ...]:
+        """(tx, ty, tz, r00, ..., r22): the tip and its orientation in the base frame (the
+        slow frame pass). The reference for ``frame_code.tip_frame``."""
+        frame = self.frames(q)[-1]
+        rotation = _times_matrix(frame[:9], self.tip_rotation)
+        return (*point_in_frame(frame, self.tip_offset), *rotation)
 
     def __len__(self) -> int:
         return len(self.records)

@@ -80,3 +80,7 @@ MAX_ITERATIONS = 1_000_000
 
 #: A tool axis within this angle of the goal direction counts as reached (pose goals).
 APPROACH_TOLERANCE_RAD = math.radians(0.5)
+
+#: A tip frame within this angle of the goal orientation counts as reached (full-orientation
+#: goals: ``orientation=``, ``--quat``, ``--rpy``).
+ORIENTATION_TOLERANCE_RAD = math.radians(0.1)

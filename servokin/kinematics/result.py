@@ -56,6 +56,21 @@ class SolveResult(NamedTuple):
         Pose goals: the angle between ``approach`` and ``approach_goal``, degrees.
     roll_deg : float, optional
         Pose goals with a roll: the roll joint's value, degrees.
+    orientation : tuple of 4 floats, optional
+        Full-orientation goals: the tip frame's achieved orientation, a unit quaternion
+        (w, x, y, z) in the base frame (``w >= 0``).
+    orientation_goal : tuple of 4 floats, optional
+        Full-orientation goals: the goal orientation, likewise.
+    orientation_error_deg : float, optional
+        Full-orientation goals: the angle of the turn between the two, degrees.
+    orientation_tolerance_deg : float, optional
+        Full-orientation goals: the angle that counts as reached, degrees.
+    met : tuple of str, optional
+        Full-orientation goals: the parts met within their tolerances (``"position"``,
+        ``"orientation"``), position first; both when converged.
+    priority : str, optional
+        Full-orientation goals: which part was met first where both could not be
+        (``"position"``, ``"orientation"``), or ``"weighted"`` (a compromise by weights).
     """
 
     angles_rad: tuple[float, ...]
@@ -77,6 +92,12 @@ class SolveResult(NamedTuple):
     approach_goal: tuple[float, float, float] | None = None
     approach_error_deg: float | None = None
     roll_deg: float | None = None
+    orientation: tuple[float, float, float, float] | None = None
+    orientation_goal: tuple[float, float, float, float] | None = None
+    orientation_error_deg: float | None = None
+    orientation_tolerance_deg: float | None = None
+    met: tuple[str, ...] | None = None
+    priority: str | None = None
 
     @property
     def angles_deg(self) -> tuple[float, ...]:
@@ -107,10 +128,16 @@ class SolveResult(NamedTuple):
                 text += f" ({self.searches} searches: {self.restarts} seeded restart" + (
                     "s" if self.restarts != 1 else "") + " after stalls)"
             return text
-        return (f"{what} did not converge: {self.iterations} iteration"
+        text = (f"{what} did not converge: {self.iterations} iteration"
                 f"{'s' if self.iterations != 1 else ''} in {self.searches} "
                 f"search{'es' if self.searches != 1 else ''}, error {self.error:.3g} "
-                f"{self.units} > tolerance {self.tolerance:g}")
+                f"{self.units} {'>' if self.error > self.tolerance else '<='} tolerance "
+                f"{self.tolerance:g}")
+        if self.orientation_error_deg is not None and self.orientation_tolerance_deg:
+            off = self.orientation_error_deg > self.orientation_tolerance_deg
+            text += (f", orientation {self.orientation_error_deg:.3g}° "
+                     f"{'>' if off else '<='} tolerance {self.orientation_tolerance_deg:g}°")
+        return text
 
     def as_dict(self, *, path: bool = False) -> dict:
         """The JSON form the command line prints (``servokin ik --json``).
@@ -125,7 +152,10 @@ class SolveResult(NamedTuple):
         dict
             ``target``, ``angles_deg``, ``tip``, ``error``, ``iterations``, ``converged``,
             ``solver``, ``joint_names``, ``tip_name``, ``restarts``, ``searches``,
-            ``tolerance``, ``units``, ``message``; the pose-goal fields where set.
+            ``tolerance``, ``units``, ``message``; the pose-goal and full-orientation
+            fields where set (``orientation``, ``orientation_goal`` as quaternions w, x, y,
+            z; ``orientation_error_deg``, ``orientation_tolerance_deg``, ``met``,
+            ``priority``).
         """
         out = {"target": list(self.target), "angles_deg": list(self.angles_deg),
                "tip": list(self.tip_position), "error": self.error,
@@ -141,6 +171,12 @@ class SolveResult(NamedTuple):
             out["approach_error_deg"] = self.approach_error_deg
         if self.roll_deg is not None:
             out["roll_deg"] = self.roll_deg
+        if self.orientation_goal is not None:
+            out.update(orientation=list(self.orientation or ()),
+                       orientation_goal=list(self.orientation_goal),
+                       orientation_error_deg=self.orientation_error_deg,
+                       orientation_tolerance_deg=self.orientation_tolerance_deg,
+                       met=list(self.met or ()), priority=self.priority)
         if path and self.path is not None:
             out["path_deg"] = [[math.degrees(v) if r else v for v, r in zip(q, self.revolute)]
                                for q in self.path]

@@ -33,7 +33,7 @@ from collections.abc import Sequence
 
 class Search:
     """What one or more searches found: the best pose (``q``), its tip, tool axis (pose
-    goals), errors and measure, the last pose of the last search (position goals), and the
+    goals) or rotation (full orientations), errors and measure, the last pose of the last search (position goals), and the
     bookkeeping (``iterations`` over all searches, ``searches``, ``stalls``, ``path``)."""
 
     __slots__ = ("q", "tip", "axis", "error", "approach_error", "measure", "last_q",
@@ -43,7 +43,8 @@ class Search:
     def __init__(self, keep_path: bool = False) -> None:
         self.q: Sequence[float] | None = None
         self.tip: tuple[float, float, float] | None = None
-        self.axis: tuple[float, float, float] | None = None
+        # the tool axis (pose goals) or the tip's rotation, row-major (full orientations)
+        self.axis: tuple[float, ...] | None = None
         self.error = math.inf
         self.approach_error = math.inf
         self.measure = math.inf

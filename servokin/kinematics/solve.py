@@ -27,7 +27,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import KinematicsError, Remedy, UnreachableError, UsageError
+from ..errors import InvalidTargetError, KinematicsError, Remedy, UnreachableError, UsageError
 from .armmodel import Arm
 from .checks import check_count, check_point, check_positive
 from .constants import MAX_GAIN, MAX_ITERATIONS
@@ -69,7 +69,9 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None,
           best_effort: bool = False, keep_path: bool = False,
           path: bool | None = None, limits=None, approach=None,
           pitch_deg: float | None = None, roll_deg: float | None = None,
-          approach_tol_deg: float | None = None) -> SolveResult:
+          approach_tol_deg: float | None = None, orientation=None,
+          orientation_tol_deg: float | None = None, priority: str = "position",
+          weights=None) -> SolveResult:
     """Joint angles that put a tip at ``target``.
 
     Parameters
@@ -118,6 +120,22 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None,
         wrist_roll), held there during the solve.
     approach_tol_deg : float, optional
         Angle between tool axis and goal that counts as reached (default 0.5 degrees).
+    orientation : array_like, shape (3, 3) or (4,), optional
+        Full-orientation goal: the tip frame's orientation in the base frame, a rotation
+        matrix (its columns the tip frame's axes) or a quaternion (w, x, y, z, scalar first,
+        any non-zero length); not with ``approach``, ``pitch_deg`` or ``roll_deg``. See
+        :mod:`~servokin.kinematics.solve_frame` for which answer comes back.
+    orientation_tol_deg : float, optional
+        Angle of the turn between the tip's orientation and the goal's that counts as
+        reached (default 0.1 degrees).
+    priority : str
+        Where a full-orientation goal cannot be met in full: ``"position"`` (default) meets
+        the position and comes as near the orientation as the arm allows there;
+        ``"orientation"`` the other way round. The result's ``met`` names what was met.
+    weights : (float, float), optional
+        Instead of a priority, trade the two off: the pose of least wp²|error|² + wo²θ²
+        (per arm unit and per radian) comes back, refused never, converged only when both
+        are within tolerance.
 
     Returns
     -------
@@ -141,6 +159,20 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None,
         arm = arm.with_limits(limits)
     if path:
         keep_path = True
+    if orientation is not None or weights is not None:
+        if approach is not None or pitch_deg is not None or roll_deg is not None:
+            raise InvalidTargetError("give a full orientation or an approach, pitch or roll, "
+                                     "not both (an orientation holds the tool axis too)")
+        if orientation is None:
+            raise UsageError("weights trade a position against an orientation: give the "
+                             "orientation too")
+        from .solve_frame import solve_frame
+
+        return solve_frame(arm, target, tip=tip, start_rad=start_rad, solver=solver, tol=tol,
+                           max_iter=max_iter, gain=gain, best_effort=best_effort,
+                           keep_path=keep_path, orientation=orientation,
+                           orientation_tol_deg=orientation_tol_deg, priority=priority,
+                           weights=weights)
     if approach is not None or pitch_deg is not None or roll_deg is not None:
         return _solve_pose(arm, target, tip, start_rad, solver, tol, max_iter, gain,
                            best_effort, keep_path, approach, pitch_deg, roll_deg,
@@ -184,7 +216,8 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None,
         return _new(SolveResult, (exact, chain.joint_names, tip_name, at, target, 1, error,
                                   error <= tol, "analytic", tol, arm.units, chain.revolute, 0,
                                   [tuple(start), exact] if keep_path else None,
-                                  _CLAMPED if clamped else None, None, None, None, None))
+                                  _CLAMPED if clamped else None, None, None, None, None, None,
+                                  None, None, None, None, None))
     if named is None:
         if solver != "auto":
             _no_closed_form(chain, tip_name)
@@ -345,7 +378,7 @@ def _iterative_result(arm: Arm, chain, tip_name, target, start, method: Method, 
     result = _new(SolveResult, (q, chain.joint_names, tip_name, at, target,
                                 found_run.iterations, error, error <= tol, method.name, tol,
                                 arm.units, chain.revolute, found_run.searches - 1, path, None,
-                                None, None, None, None))
+                                None, None, None, None, None, None, None, None, None, None))
     return result._replace(note=note + result.message) if note else result
 
 

@@ -23,6 +23,7 @@ equal) and hands the rare branches back to it. ``writer`` is what they are writt
 
 from __future__ import annotations
 
+from .frame_steps import compile_frame_system
 from .forward import compile_chain, compile_position_reader, compile_tip_and_tool
 from .pose_steps import (compile_ccd_sweep, compile_newton_step, compile_pattern_trial,
                          compile_pose_system, compile_spd_solve)
@@ -31,7 +32,7 @@ from .position_steps import (compile_dls_locked_step, compile_dls_step, compile_
 from .searches import compile_dls_search
 
 __all__ = ["compile_ccd_sweep", "compile_chain", "compile_dls_locked_step", "compile_dls_search",
-           "compile_dls_step", "compile_jacobian_step", "compile_jacobian_stepper",
+           "compile_dls_step", "compile_frame_system", "compile_jacobian_step", "compile_jacobian_stepper",
            "compile_newton_step",
            "compile_pattern_trial", "compile_pose_system", "compile_position_reader",
            "compile_spd_solve", "compile_tip_and_tool"]

@@ -14,32 +14,24 @@ as it does for positions.
 :mod:`~servokin.kinematics.search`); the methods work on its normal equations (JᵀJ, Jᵀe),
 which the chain's generated code gives in one pass; the numpy rows of
 :meth:`PoseProblem.evaluate` are the reference, and the path where the generated code
-declines. Its state at a pose is ``(score, stalled, tip, tool axis, distance, angle, eᵀe, G,
-g, joint axes)``: the score is both errors against their tolerances (at most 1: met);
-``stalled`` whether the search has stalled, judged on its scores so far; ``G`` (rows) and
-``g`` the normal equations, or None where the method does not read them; the joint axes for
-CCD (else None).
-
-A goal with more rows (a full orientation: three rotation rows in place of the tool axis's)
-fits the same shape: its problem gives the same state from its own residual and Jacobian,
-and the methods' pose steps, which see only the normal equations, take it as they are.
+declines. Its state is a stacked goal's (see :mod:`~servokin.kinematics.goals.stacked`),
+the tool axis in its orientation slot. A full orientation is the same shape with three
+rotation rows in place of the tool axis's (:mod:`~servokin.kinematics.goals.frame`).
 """
 
 from __future__ import annotations
 
 import math
-from operator import add as _plus
 
 import numpy as np
 
 from ...errors import InvalidTargetError, KinematicsError
 from ..chain import Chain
 from ..checks import check_point
-from ..constants import (APPROACH_TOLERANCE_RAD, MAX_STEP_RAD, PINV_RCOND, RESTART_SEEDS,
-                         STALL_IMPROVEMENT, STALL_WINDOW)
+from ..constants import APPROACH_TOLERANCE_RAD, RESTART_SEEDS
 from ..restarts import SeedsThenHops
 from ..vec3 import angle_between
-from .position import AXES
+from .stacked import StackedProblem
 
 #: A joint is the roll joint of a tip when its axis is this close to parallel to the tool axis
 #: (|cos| of the angle between them) at the rest pose.
@@ -164,19 +156,22 @@ def make_goal(chain: Chain, target, *, approach=None, pitch_deg=None, roll_deg=N
     return PoseGoal(target, direction, roll_index, roll_rad, tol, atol)
 
 
-class PoseProblem:
-    """The stacked residual and Jacobian of one goal on one chain.
+class PoseProblem(StackedProblem):
+    """The stacked residual and Jacobian of one pose goal on one chain.
 
     The methods work on the normal equations: the Gram matrix G = JᵀJ and the gradient
     g = Jᵀe, which the chain's generated ``pose_system`` gives in one pass (``system``);
     :meth:`evaluate` is the interpreted reference (numpy rows), also the path for goals
-    without a direction and for the rare cases the generated code hands back.
+    without a direction and for the rare cases the generated code hands back. The rest (held
+    joints, the solves, the step, the driver's questions) is
+    :class:`~servokin.kinematics.goals.stacked.StackedProblem`'s.
     """
 
     def __init__(self, chain: Chain, goal: PoseGoal, weight: float = 1.0) -> None:
         self.chain = chain
         self.goal = goal
         self.weight = weight * max(chain.reach, 1e-12)
+        self.tol, self.angle_tol = goal.tol, goal.approach_tol_rad
         lower, upper = list(chain.lower), list(chain.upper)
         if goal.roll_index is not None:
             lower[goal.roll_index] = upper[goal.roll_index] = goal.roll_rad
@@ -190,9 +185,8 @@ class PoseProblem:
                             else None)
         self._args = (*goal.target, *goal.approach, self.weight) if code is not None else ()
 
-    def clamp(self, q) -> list[float]:
-        return [lo if v < lo else hi if v > hi else v
-                for v, lo, hi in zip(q, self.lower, self.upper)]
+    def stepper(self, method, gain: float):
+        return method.pose_stepper(self, gain)
 
     def evaluate(self, q):
         """(tip, tool axis, position error, approach error, residual e (6,), Jacobian J (6, n))."""
@@ -292,161 +286,10 @@ class PoseProblem:
                 (axis[0] - bx) ** 2 + (axis[1] - by) ** 2 + (axis[2] - bz) ** 2)
         return total
 
-    def score(self, distance: float, angle: float) -> float:
-        """Both errors against their tolerances; at most 1 is converged."""
-        return max(distance / self.goal.tol, angle / self.goal.approach_tol_rad)
-
-    def held_joints(self, q, gradient) -> list[bool] | None:
-        """Per joint, whether it is held: fixed, or on a limit that the descent direction
-        (the gradient Jᵀe) pushes further out; None when none is."""
-        held = [lo == hi or (gi < 0.0 and v <= lo) or (gi > 0.0 and v >= hi)
-                for v, lo, hi, gi in zip(q, self.lower, self.upper, gradient)]
-        return held if any(held) else None
-
-    def free_columns(self, q, rows, e) -> np.ndarray:
-        """The Jacobian with the columns of the held joints zeroed: they do not move."""
-        held = self.held_joints(q, rows.T @ e)
-        if held is None:
-            return rows
-        out = rows.copy()
-        out[:, held] = 0.0
-        return out
-
-    def held(self, q, gradient, gram):
-        """G and g with the rows and columns of the held joints replaced by identity rows
-        and a zero gradient, so that every solve leaves them where they are: the normal
-        equations of :meth:`free_columns`. ``gram`` may be None (a gradient step)."""
-        held = self.held_joints(q, gradient)
-        if held is None:
-            return gram, gradient
-        if gram is not None:
-            n = len(gradient)
-            gram = [[(1.0 if i == j else 0.0) if held[i] or held[j] else gram[i][j]
-                     for j in range(n)] for i in range(n)]
-        return gram, [0.0 if h else gi for h, gi in zip(held, gradient)]
-
-    def solve(self, gram, gradient, lam: float) -> list[float] | None:
-        """(G + lam·I)⁻¹ g by the generated Cholesky; numpy's solve where that declines (a
-        pivot near zero), None where numpy finds the matrix singular."""
-        if self.spd_solve is not None:
-            x = self.spd_solve(gram, gradient, lam)
-            if x is not None:
-                return x
-        try:
-            return np.linalg.solve(np.array(gram) + lam * np.eye(len(gradient)),
-                                   np.array(gradient)).tolist()
-        except np.linalg.LinAlgError:
-            return None
-
-    def pinv_direction(self, q, gram, gradient) -> list[float]:
-        """J⁺e over the free joints: the normal equations while they are well conditioned,
-        else numpy's truncated SVD of the reference Jacobian (as before the fast path)."""
-        if self.spd_solve is not None:
-            x = self.spd_solve(gram, gradient, 0.0)
-            if x is not None:
-                return x
-        _, _, _, _, e, rows = self.evaluate(q)
-        return (np.linalg.pinv(self.free_columns(q, rows, e), rcond=PINV_RCOND) @ e).tolist()
-
-    def take(self, q, step) -> list[float]:
-        """q + step with revolute steps capped at MAX_STEP_RAD, clamped into the limits."""
-        biggest = 0.0
-        for d, revolute in zip(step, self.revolute):
-            if revolute and (d > biggest or -d > biggest):
-                biggest = d if d > 0.0 else -d
-        if biggest > MAX_STEP_RAD:
-            scale = MAX_STEP_RAD / biggest
-            step = [d * scale for d in step]
-        return self.clamp(map(_plus, q, step))
-
-
-
-    # -- what the search driver asks (see servokin.kinematics.search) -----------------------
-
-    stops_when_unmoved = False
-    met_at = 1.0
-
-    def begin(self, method, gain: float):
-        """(evaluate, step) for one search by ``method``: the states of this search, made by
-        ``evaluate`` or by the step (:meth:`state_of`), are judged by one stall window."""
-        self._stalled = PoseStall(method.pose_stall_window).stalled
-        tol, atol = self.goal.tol, self.goal.approach_tol_rad
-        if method.reads == AXES:
-            tip_axes_and_tool, errors = self.tip_axes_and_tool, self.errors
-
-            def sweep_state(q, steps, last):
-                tip, axes, axis = tip_axes_and_tool(q)
-                distance, angle = errors(tip, axis)
-                score = max(distance / tol, angle / atol)
-                return (score, self._stalled(score), tip, axis, distance, angle, None, None,
-                        None, axes)
-
-            return sweep_state, method.pose_stepper(self, gain)
-        system = self.system
-
-        def state(q, steps, last):
-            return self.state_of(system(q))
-
-        return state, method.pose_stepper(self, gain)
-
-    def state_of(self, out) -> tuple:
-        """The state from :meth:`system` or :meth:`gradient`'s tuple ``out``, judged by this
-        search's stall window."""
-        tip, axis, distance, angle, ee, gram, gradient = out
-        score = max(distance / self.goal.tol, angle / self.goal.approach_tol_rad)
-        return (score, self._stalled(score), tip, axis, distance, angle, ee, gram, gradient,
-                None)
-
-    def run_unrolled(self, method, q, budget: int, gain: float, result) -> bool:
-        """False: no pose search is unrolled (the driver runs its loop)."""
-        return False
-
-    def start(self, seed) -> list[float]:
-        return self.clamp(seed)
-
     def restarts(self, method) -> SeedsThenHops:
         chain, goal = self.chain, self.goal
         return SeedsThenHops(lambda: ranked_seeds(chain, goal), self.lower, self.upper,
                              method.pose_hops)
-
-    def finish(self, result, q, state, best_q, best_state) -> None:
-        """The best pose into the record (a pose search reports no last pose)."""
-        if best_q is not None:
-            result.q, result.tip, result.axis = tuple(best_q), best_state[2], best_state[3]
-            result.error, result.approach_error = best_state[4], best_state[5]
-
-    def offer(self, result, q, tip, axis, distance: float, angle: float) -> None:
-        """Keep pose ``q`` (its tip, tool axis and errors given) in ``result`` if it scores
-        better than the best so far."""
-        score = self.score(distance, angle)
-        if score < result.measure:
-            result.measure = score
-            result.q, result.tip, result.axis = tuple(q), tip, axis
-            result.error, result.approach_error = distance, angle
-            result.converged = score <= 1.0
-
-
-class PoseStall:
-    """A pose search's scores: it has stalled when the best of the last ``size`` is not
-    STALL_IMPROVEMENT (relative) better than the best before them."""
-
-    __slots__ = ("window", "before", "size")
-
-    def __init__(self, size: int = STALL_WINDOW) -> None:
-        self.window: list[float] = []
-        self.before = math.inf
-        self.size = size
-
-    def stalled(self, score: float) -> bool:
-        """Record one more score; whether the search has stalled."""
-        window = self.window
-        window.append(score)
-        if len(window) <= self.size:
-            return False
-        oldest = window.pop(0)
-        if oldest < self.before:
-            self.before = oldest
-        return min(window) > (1.0 - STALL_IMPROVEMENT) * self.before
 
 
 def ranked_seeds(chain: Chain, goal: PoseGoal, count: int = RESTART_SEEDS):

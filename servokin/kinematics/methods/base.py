@@ -57,6 +57,9 @@ class Method:
     pose_stall_window: int = STALL_WINDOW
     #: Whether restarts on a pose goal hop around the best pose between ranked seeds.
     pose_hops: bool = False
+    #: The orientation rows of a full-orientation goal are scaled by the chain's reach times
+    #: this (radians to a length: the share of the turn in each step).
+    orientation_weight: float = 1.0
     #: What the steps read from the state: the Jacobian, or the joint axes ("axes").
     reads: str = JACOBIAN
 
@@ -73,6 +76,11 @@ class Method:
         """The step for one search on a pose goal (see the module docstring)."""
         raise KinematicsError(f"the IK method {self.name!r} takes no pose goal (no approach, "
                               "pitch or roll)")
+
+    def orientation_stepper(self, problem, gain: float) -> Stepper:
+        """The step for one search on a full-orientation goal: the pose step, which sees only
+        the normal equations (a method whose pose step reads the tool axis overrides it)."""
+        return self.pose_stepper(problem, gain)
 
     def position_search(self, problem, q, budget: int, gain: float, result) -> bool:
         """Run one search on a position goal (``problem``) with the driver's loop unrolled

@@ -6,6 +6,8 @@ tip at the target (:func:`position_sweep`); one iteration is one sweep over the 
 Pose goals: each joint turned to where the weighted sum |target − tip|² + w²|goal − tool
 axis|² is least, in closed form (:func:`pose_sweep`, the reference of the chain's generated
 ``ccd_sweep``), and after every PATTERN_EVERY-th sweep a pattern move (see PATTERN_LIMIT).
+Full-orientation goals: the same with the tool axis's term summed over the three axes of the
+tip frame (:func:`frame_sweep`), and the same pattern moves.
 """
 
 from __future__ import annotations
@@ -43,6 +45,9 @@ class CCD(Method):
     #: the full reach the tool axis takes it all and the tip crawls the last millimetres (0.03,
     #: 0.1, 0.3, 1 and 3 tried on 100 SO-101 goals; 0.1 met the most, and fastest).
     pose_weight = 0.1
+    #: Full orientations: 0.1, 0.3 and 1 tried on 30 random reachable goals of the UR10 and of
+    #: Unitree's Z1 each (from rest, 0.1 mm and 0.1°); 0.3 met all 60, 0.1 and 1 missed some.
+    orientation_weight = 0.3
     #: With pattern moves it makes its progress in few sweeps or not at all, and the ranked
     #: restarts then cost less than the crawl: on 300 SO-101 pose goals from the zero pose, at
     #: 12, 8, 6, 5 steps the median took 1.76, 1.61, 1.53, 1.50 ms (every goal met).
@@ -105,6 +110,100 @@ class CCD(Method):
             return (swept if leap is None else leap), None
 
         return step
+
+
+    def orientation_stepper(self, problem, gain):
+        w2 = 0.5 * problem.weight * problem.weight
+        cost, clamp, tip_frame = problem.cost, problem.clamp, problem.code.tip_frame
+        start_factor = 2.0                # the pattern move's factor that served last
+
+        def step(q, state, steps):
+            nonlocal start_factor
+            swept, tip, rotation = frame_sweep(problem, q, state[2], state[9], state[3], w2,
+                                               gain)
+            if (steps + 1) % PATTERN_EVERY:
+                return swept, None
+            best, leap = cost(tip, rotation), None
+            delta = [b - a for a, b in zip(q, swept)]
+            factor, growing = start_factor, None
+            while 2.0 <= factor <= PATTERN_LIMIT:
+                trial = clamp([v + factor * d for v, d in zip(swept, delta)])
+                frame = tip_frame(trial)
+                trial_cost = cost(frame[:3], frame[3:])
+                if trial_cost < best:
+                    best, leap, start_factor = trial_cost, trial, factor
+                    if growing is False:
+                        break
+                    growing = True
+                    factor *= 2.0
+                elif growing:
+                    break
+                else:
+                    growing = False
+                    factor /= 2.0
+            return (swept if leap is None else leap), None
+
+        return step
+
+
+def frame_sweep(problem, q, tip, axes, rotation, w2: float, gain: float):
+    """One CCD sweep on a full-orientation goal from pose ``q`` (whose tip, joint axes and
+    rotation are given), from the tip inward: each joint turned to where |target − tip|² +
+    w2·Σ|g_j − c_j|² is least (c_j the tip frame's axes, g_j the goal's), in closed form as in
+    :func:`pose_sweep`, the rotation's three axes turned with each joint. Returns the new pose,
+    its tip and its rotation (row-major)."""
+    goal = problem.goal
+    tx, ty, tz = tip
+    gx, gy, gz = goal.target
+    # the frame's axes (the columns of R) and the goal's, as vectors
+    c = [[rotation[j], rotation[3 + j], rotation[6 + j]] for j in range(3)]
+    g = [(goal.rotation[j], goal.rotation[3 + j], goal.rotation[6 + j]) for j in range(3)]
+    q = list(q)
+    lower, upper = problem.lower, problem.upper
+    for i in range(len(q) - 1, -1, -1):
+        lo, hi = lower[i], upper[i]
+        if lo == hi:
+            continue
+        kx, ky, kz, px, py, pz, revolute = axes[i]
+        if not revolute:
+            new = min(max(q[i] + gain * (kx * (gx - tx) + ky * (gy - ty) + kz * (gz - tz)),
+                          lo), hi)
+            delta = new - q[i]
+            q[i] = new
+            tx, ty, tz = tx + kx * delta, ty + ky * delta, tz + kz * delta
+            continue
+        rx, ry, rz = tx - px, ty - py, tz - pz
+        bx, by, bz = gx - px, gy - py, gz - pz
+        kr = kx * rx + ky * ry + kz * rz
+        kb = kx * bx + ky * by + kz * bz
+        big_a = bx * rx + by * ry + bz * rz - kb * kr
+        big_b = bx * (ky * rz - kz * ry) + by * (kz * rx - kx * rz) + bz * (kx * ry - ky * rx)
+        for (ax, ay, az), (dx, dy, dz) in zip(c, g):
+            ka = kx * ax + ky * ay + kz * az
+            kd = kx * dx + ky * dy + kz * dz
+            big_a += w2 * (dx * ax + dy * ay + dz * az - kd * ka)
+            big_b += w2 * (dx * (ky * az - kz * ay) + dy * (kz * ax - kx * az)
+                           + dz * (kx * ay - ky * ax))
+        if big_a == 0.0 and big_b == 0.0:
+            continue
+        new = min(max(q[i] + gain * math.atan2(big_b, big_a), lo), hi)
+        delta = new - q[i]
+        if delta == 0.0:
+            continue
+        q[i] = new
+        cs, sn = math.cos(delta), math.sin(delta)
+        k = kr * (1.0 - cs)
+        tx = px + rx * cs + (ky * rz - kz * ry) * sn + kx * k
+        ty = py + ry * cs + (kz * rx - kx * rz) * sn + ky * k
+        tz = pz + rz * cs + (kx * ry - ky * rx) * sn + kz * k
+        for axis in c:
+            ax, ay, az = axis
+            k = (kx * ax + ky * ay + kz * az) * (1.0 - cs)
+            axis[0] = ax * cs + (ky * az - kz * ay) * sn + kx * k
+            axis[1] = ay * cs + (kz * ax - kx * az) * sn + ky * k
+            axis[2] = az * cs + (kx * ay - ky * ax) * sn + kz * k
+    return q, (tx, ty, tz), (c[0][0], c[1][0], c[2][0], c[0][1], c[1][1], c[2][1],
+                             c[0][2], c[1][2], c[2][2])
 
 
 def position_sweep(chain, target, gain: float):

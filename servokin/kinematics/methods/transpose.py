@@ -52,6 +52,9 @@ class Transpose(Method):
     #: the full reach the tool axis takes it all and the tip crawls the last millimetres (0.03,
     #: 0.1, 0.3, 1 and 3 tried on 100 SO-101 goals; 0.1 met the most, and fastest).
     pose_weight = 0.1
+    #: Full orientations: 0.1, 0.3 and 1 tried on 30 random reachable goals of the UR10 and of
+    #: Unitree's Z1 each (from rest, 0.1 mm and 0.1°); 0.3 met all 60, 0.1 and 1 missed some.
+    orientation_weight = 0.3
     #: Barzilai-Borwein steps do not lower the error at every step, and a search that looks
     #: stalled over 12 of them is often on its way. On 300 SO-101 pose goals from the zero
     #: pose, at 8, 12, 20, 30, 45: 96, 99, 99, 99, 99.7 % met, medians 2.78, 1.48, 1.32, 1.30,
