@@ -61,8 +61,9 @@ def register(subparsers, common) -> None:
         description=_wrap("Write an arm file (a URDF, or a TOML file pointing at one) in "
                           "servokin's own TOML format, to read and edit by hand: fixed joints "
                           "folded into the next joint's origin and rotation, every link a "
-                          "tip. What is written is read back and every tip checked against "
-                          "the original at 50 poses (refused above 1e-12). Without -o, the "
+                          "tip with its tool axis. What is written is read back and every "
+                          "tip's position, frame and tool axis checked against the original "
+                          "at 50 poses (refused above 1e-12). Without -o, the "
                           "TOML goes to standard output."),
         example=CONVERT_EXAMPLE)
     convert.add_argument("file", metavar="FILE", help="the URDF (or arm file) to convert")
@@ -172,7 +173,7 @@ def run_convert(args) -> int:
                "Fixed joints are folded into the next joint's origin and rotation; every "
                "link a joint moves\nis a tip. Lengths in the URDF's metres; angles in degrees.")
     text = arm_to_toml(spec, comment=comment)
-    worst_m = _round_trip_error(spec, text)
+    worst_m, worst_turn = _round_trip_error(spec, text)
     if args.output is None:
         print(text, end="")
         return 0
@@ -183,11 +184,13 @@ def run_convert(args) -> int:
     atomic_write_text(out, text)
     if args.json:
         emit_json({"written": str(out), "joints": len(spec.joints), "tips": len(spec.tips),
-                   "fk_difference": worst_m, "fk_poses": ROUND_TRIP_POSES})
+                   "fk_difference": worst_m, "fk_poses": ROUND_TRIP_POSES,
+                   "frame_difference": worst_turn})
     else:
         print(f"wrote {out}: {len(spec.joints)} joints, {len(spec.tips)} tips; forward "
               f"kinematics as the original's to {worst_m:.1e} {spec.units} at "
-              f"{ROUND_TRIP_POSES} poses (servokin --arm {out} arm show)")
+              f"{ROUND_TRIP_POSES} poses, tip frames and tool axes to {worst_turn:.1e} "
+              f"(servokin --arm {out} arm show)")
     return 0
 
 
@@ -197,10 +200,12 @@ ROUND_TRIP_POSES = 50
 ROUND_TRIP_TOLERANCE = 1e-12
 
 
-def _round_trip_error(spec, text: str) -> float:
+def _round_trip_error(spec, text: str) -> tuple[float, float]:
     """Read the converted text back and compare every tip with the original's at seeded poses
-    within the limits; the worst distance. Refuses a conversion that does not read back or
-    that moves a tip by more than ROUND_TRIP_TOLERANCE."""
+    within the limits: its position, its frame's orientation and its tool axis. The worst
+    distance (arm units) and the worst difference of a rotation's or tool axis's component.
+    Refuses a conversion that does not read back, that moves a tip by more than
+    ROUND_TRIP_TOLERANCE or turns its frame or tool axis by more, or that drops a tool axis."""
     import random
     import tomllib
 
@@ -212,13 +217,36 @@ def _round_trip_error(spec, text: str) -> float:
     except ConfigError as error:
         raise ConfigError(f"cannot be written in servokin's TOML format: {error}") from None
     original = Arm(spec)
+    axes = {t.name: t.tool_axis for t in spec.tips}
+    again = {t.name: t.tool_axis for t in converted.spec.tips}
+    dropped = [name for name, axis in axes.items() if (axis is None) != (again[name] is None)]
+    if dropped:
+        raise ConfigError(f"the conversion loses the tool axis of {dropped[0]!r}",
+                          path=spec.path)
     rng = random.Random(0)
-    worst = 0.0
+    worst = worst_turn = 0.0
     for _ in range(ROUND_TRIP_POSES):
         q = [rng.uniform(lo, hi) for lo, hi in original.limits_rad]
-        a, b = original.fk(q), converted.fk(q)
-        worst = max(worst, *(math.dist(a.tips[t], b.tips[t]) for t in original.tips))
+        a, b = original.tip_frames(q), converted.tip_frames(q)
+        for name in original.tips:
+            (pa, ra), (pb, rb) = a[name], b[name]
+            worst = max(worst, math.dist(pa, pb))
+            worst_turn = max(worst_turn, *(abs(x - y) for x, y in zip(ra, rb)))
+            if axes[name] is not None:
+                ua, ub = (_turned(r, axis) for r, axis in ((ra, axes[name]), (rb, again[name])))
+                worst_turn = max(worst_turn, *(abs(x - y) for x, y in zip(ua, ub)))
     if worst > ROUND_TRIP_TOLERANCE:
         raise ConfigError(f"the conversion moves a tip by {worst:.3g} {spec.units}",
                           path=spec.path)
-    return worst
+    if worst_turn > ROUND_TRIP_TOLERANCE:
+        raise ConfigError(f"the conversion turns a tip's frame or tool axis by {worst_turn:.3g}",
+                          path=spec.path)
+    return worst, worst_turn
+
+
+def _turned(rotation, axis) -> tuple[float, float, float]:
+    """A direction in a tip's frame, in the base frame."""
+    x, y, z = axis
+    return (rotation[0] * x + rotation[1] * y + rotation[2] * z,
+            rotation[3] * x + rotation[4] * y + rotation[5] * z,
+            rotation[6] * x + rotation[7] * y + rotation[8] * z)

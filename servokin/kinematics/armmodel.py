@@ -123,6 +123,11 @@ class Arm:
             if not names:
                 self._no_chain[tip.name] = "no joint moves it"
                 continue
+            empty = [n for n in names if every[n].empty_range is not None]
+            if empty:
+                self._no_chain[tip.name] = (f"its chain passes through {empty[-1]!r}, which "
+                                            f"cannot move ({every[empty[-1]].empty_range})")
+                continue
             if followers:
                 follower, mimic = followers[-1]
                 self._no_chain[tip.name] = (
@@ -266,7 +271,8 @@ class Arm:
                                   f"{len(self.joints)} joints ({', '.join(self.joint_names)})")
         narrowed = []
         for joint, bounds in zip(self.joints, limits):
-            if bounds is None:
+            if bounds is None or joint.empty_range is not None:
+                # a joint that cannot move keeps its one value
                 narrowed.append((joint.lower, joint.upper))
                 continue
             lower, upper = (float(v) for v in bounds)
@@ -283,8 +289,16 @@ class Arm:
             return self
         arm = self._narrowed.get(key)
         if arm is None:
-            joints = tuple(replace(j, lower=lo, upper=hi, rest=min(max(j.rest, lo), hi))
-                           for j, (lo, hi) in zip(self.joints, key))
+            narrowed_by_name = {j.name: (lo, hi) for j, (lo, hi) in zip(self.joints, key)}
+            # every joint of the file, in its order: the driven ones narrowed, the mimic
+            # joints (which follow a driven one and have no limits of their own to solve
+            # within) kept as they are
+            joints = tuple(j if j.name not in narrowed_by_name else
+                           replace(j, lower=narrowed_by_name[j.name][0],
+                                   upper=narrowed_by_name[j.name][1],
+                                   rest=min(max(j.rest, narrowed_by_name[j.name][0]),
+                                            narrowed_by_name[j.name][1]))
+                           for j in self.spec.joints)
             arm = Arm(replace(self.spec, joints=joints))
             if len(self._narrowed) >= 8:        # a handful of calibrations per arm at most
                 self._narrowed.clear()
@@ -296,6 +310,37 @@ class Arm:
     def fk(self, q_rad) -> ForwardKinematics:
         """Every joint's and every tip's position for joint values over all ``joint_names``
         (mimic joints follow theirs, and are in ``joints`` too)."""
+        frames = self._joint_frames(q_rad)
+        joints = {name: (frame[9], frame[10], frame[11]) for name, frame in frames.items()
+                  if name != BASE}
+        tips = {name: point_in_frame(frames[parent], origin)
+                for name, (parent, origin) in self._tip_offsets.items()}
+        return ForwardKinematics(joints, tips, tips[self.tips[0]])
+
+    def tip_frames(self, q_rad) -> dict[str, tuple[Point, tuple[float, ...]]]:
+        """Every tip's frame for joint values over all ``joint_names``: its position and its
+        orientation (a row-major rotation, the tip frame's axes as columns), base frame.
+
+        Parameters
+        ----------
+        q_rad : sequence of float, shape (len(joint_names),)
+
+        Returns
+        -------
+        dict
+            tip name: ((x, y, z), (r00, ..., r22)).
+        """
+        frames = self._joint_frames(q_rad)
+        out = {}
+        for tip in self.spec.tips:
+            frame = frames[tip.parent]
+            rotation = tuple(sum(frame[3 * i + k] * tip.rotation[3 * k + j] for k in range(3))
+                             for i in range(3) for j in range(3))
+            out[tip.name] = (point_in_frame(frame, tip.origin), rotation)
+        return out
+
+    def _joint_frames(self, q_rad) -> dict[str, tuple]:
+        """Every joint's frame (r00..r22, px, py, pz) by name, and the base's."""
         values = check_angles(q_rad, len(self.joint_names))
         if self._followers:
             given = dict(zip(self.joint_names, values))
@@ -303,14 +348,9 @@ class Arm:
                 given[name] = mimic.multiplier * values[master] + mimic.offset
             values = tuple(given[j.name] for j in self.spec.joints)
         frames = {BASE: BASE_FRAME}
-        joints = {}
         for joint, value in zip(self.spec.joints, values):
-            frame = joint_frame(frames[joint.parent], joint, value)
-            frames[joint.name] = frame
-            joints[joint.name] = (frame[9], frame[10], frame[11])
-        tips = {name: point_in_frame(frames[parent], origin)
-                for name, (parent, origin) in self._tip_offsets.items()}
-        return ForwardKinematics(joints, tips, tips[self.tips[0]])
+            frames[joint.name] = joint_frame(frames[joint.parent], joint, value)
+        return frames
 
     def jacobian(self, q_rad, tip: str | None = None) -> np.ndarray:
         """The analytic geometric position Jacobian of a tip's chain.

@@ -114,6 +114,9 @@ class Joint:
     upper: float
     rest: float
     mimic: Mimic | None = None
+    #: Why the joint cannot move (its range is empty, as a URDF may give it: lower = upper),
+    #: or None: a chain through it is refused with this reason.
+    empty_range: str | None = None
 
     @property
     def revolute(self) -> bool:
@@ -535,8 +538,8 @@ def _toml_value(value) -> str:
 
 def arm_to_toml(spec: ArmSpec, *, comment: str = "") -> str:
     """``spec`` in servokin's own TOML format: reading the text back gives the same forward
-    kinematics (to rounding: rotations are written as roll-pitch-yaw in degrees where that
-    reproduces them to 1e-15, else as matrix rows).
+    kinematics, tip frames and tool axes (to rounding: rotations are written as roll-pitch-yaw
+    in degrees where that reproduces them to 1e-15, else as matrix rows).
 
     Raises
     ------
@@ -582,6 +585,8 @@ def arm_to_toml(spec: ArmSpec, *, comment: str = "") -> str:
         lines += ["", "[[tips]]", f"name = {_toml_value(tip.name)}",
                   f"parent = {_toml_value(tip.parent)}", f"origin = {_toml_value(tip.origin)}"]
         lines += _rotation_lines(tip.rotation)
+        if tip.tool_axis is not None:
+            lines.append(f"tool_axis = {_toml_value(tip.tool_axis)}")
     return "\n".join(lines) + "\n"
 
 

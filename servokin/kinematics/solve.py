@@ -354,12 +354,41 @@ def _iterative_result(arm: Arm, chain, tip_name, target, start, method: Method, 
     path = found_run.path
     if path is not None and path[-1] != q:
         path.append(q)
+    if not found_run.converged and solver == "auto":
+        # auto never refuses a target another method meets: each of them, as it runs alone
+        other = _other_methods(method, lambda m: run_problem(
+            PositionProblem(chain, target, tol), m, start, m.max_iter, m.gain))
+        if other is not None:
+            name, found_other, spent = other
+            q = tuple(found_other.q)
+            result = _new(SolveResult, (q, chain.joint_names, tip_name, found_other.tip, target,
+                                        found_run.iterations + spent, found_other.error, True,
+                                        name, tol, arm.units, chain.revolute,
+                                        found_other.searches - 1, path, None, None, None, None,
+                                        None, None, None, None, None, None, None))
+            return result._replace(note=note + f"{method.name} did not converge; "
+                                   + result.message)
     if not found_run.converged and (solver == "auto" or not budget_given):
         # The method gave up on its own budget: is the target out of reach? The nearest-point
         # search decides (a bounded least-squares minimisation from many seeds), so an
         # unreachable target gets the same answer from every solver, as on closed-form arms.
-        found = _unreachable(arm, target, (tip_name,), q, best_effort, _name(solver), tol,
-                             False)
+        try:
+            found = _unreachable(arm, target, (tip_name,), q, best_effort, _name(solver), tol,
+                                 False)
+        except UnreachableError:
+            if solver == "auto" or not _auto_meets(arm, target, tip_name, start, tol):
+                raise
+            found = None               # another method meets it: reachable after all
+        if found is None or (isinstance(found, SolveResult) and solver != "auto"
+                             and _auto_meets(arm, target, tip_name, start, tol)):
+            # Reachable (auto meets it), and the named method did not get there: say so.
+            result = _new(SolveResult, (q, chain.joint_names, tip_name, at, target,
+                                        found_run.iterations, error, error <= tol, method.name,
+                                        tol, arm.units, chain.revolute, found_run.searches - 1,
+                                        path, None, None, None, None, None, None, None, None,
+                                        None, None, None))
+            return result._replace(note=note + "the target is reachable (auto meets it) but "
+                                   + result.message)
         if isinstance(found, SolveResult):
             # Best effort: the closest pose, after the method's own path and iterations.
             return found._replace(iterations=found_run.iterations,
@@ -380,6 +409,28 @@ def _iterative_result(arm: Arm, chain, tip_name, target, start, method: Method, 
                                 arm.units, chain.revolute, found_run.searches - 1, path, None,
                                 None, None, None, None, None, None, None, None, None, None))
     return result._replace(note=note + result.message) if note else result
+
+
+def _other_methods(ran: Method, attempt):
+    """``(name, search, iterations spent)`` of the first registered method other than ``ran``
+    whose run (``attempt(method)``, as the method runs alone) meets the goal, or None."""
+    spent = 0
+    for other in METHODS.values():
+        if other is ran:
+            continue
+        found = attempt(other)
+        spent += found.iterations
+        if found.converged:
+            return other.name, found, spent
+    return None
+
+
+def _auto_meets(arm: Arm, target, tip_name: str, start, tol: float) -> bool:
+    """Whether ``auto`` meets a position goal (it never refuses what another method meets)."""
+    try:
+        return solve(arm, target, tip=tip_name, start_rad=start, tol=tol).converged
+    except UnreachableError:
+        return False
 
 
 def _result(arm: Arm, chain, tip_name, angles_rad, at, target, *, iterations, error,
@@ -484,6 +535,15 @@ def _solve_pose(arm: Arm, target, tip, start_rad, solver, tol, max_iter, gain, b
         max_iter = AUTO_MAX_ITER if max_iter is None else check_count(max_iter, "max_iter")
         outcome = run(chain, goal, method, start, max_iter, gain, keep_path=keep_path)
     note = _CLAMPED if clamped else ""
+    if not outcome.converged and named is None:
+        # auto never refuses a goal another method meets: each of them, as it runs alone
+        other = _other_methods(_AUTO, lambda m: run(chain, goal, m, start, AUTO_MAX_ITER,
+                                                    m.pose_gain))
+        if other is not None:
+            name, met, spent = other
+            met.iterations = outcome.iterations + spent      # over every method tried
+            outcome, method = met, METHODS[name]
+            note += f"{_AUTO.name} did not meet the goal; "
     if not outcome.converged and named is not None and not budget_given:
         # The method gave up on its own budget: does auto meet the goal? Then it is reachable
         # and the method's own answer comes back, saying so; else the same refusal as auto's.

@@ -11,8 +11,13 @@ How URDF maps onto servokin's arm model (ROS wiki, "urdf/XML/joint"):
 * a joint's frame is its parent link's frame moved by ``origin`` xyz, turned by ``origin`` rpy
   (fixed-axis roll about x, then pitch about y, then yaw about z) and then by the joint itself,
   about or along ``axis``; the child link's frame is that frame;
-* ``revolute`` and ``prismatic`` joints need ``<limit lower upper>`` (radians, metres);
-  ``continuous`` ones turn without limits and get [-pi, pi], the range a servo allows;
+* a moving joint without ``<axis>`` turns (or slides) about x, (1, 0, 0), as the
+  specification says;
+* ``revolute`` and ``prismatic`` joints need ``<limit>`` with ``lower`` and ``upper``
+  (radians, metres; each 0 where the file leaves it out, as the specification says): a joint
+  whose range is then empty is kept (forward kinematics moves it to that value), and only a
+  chain that passes through it is refused, naming what the file gives; ``continuous`` ones
+  turn without limits and get [-pi, pi], the range a servo allows;
 * ``fixed`` joints are folded into the next joint's origin and rotation (and into the frames
   of the links behind them), so the solvers never see them;
 * ``mimic`` joints follow their joint (value = multiplier · value + offset): forward kinematics
@@ -40,6 +45,9 @@ from .description import (BASE, CONTINUOUS, IDENTITY, PRISMATIC, REVOLUTE, ArmSp
 
 #: The default IK tolerance of a URDF arm, in metres (half a millimetre).
 URDF_TOLERANCE_M = 0.0005
+#: A moving joint without ``<axis>`` turns (or slides) about its frame's x axis: the
+#: specification's default (ROS wiki, "urdf/XML/joint": axis, "defaults to (1,0,0)").
+URDF_DEFAULT_AXIS = (1.0, 0.0, 0.0)
 #: The tool axis of every URDF link, in the link's own frame: its z axis (the convention of
 #: ROS end-effector frames, and of the SO-101's gripper_frame_link).
 URDF_TOOL_AXIS = (0.0, 0.0, 1.0)
@@ -125,7 +133,7 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
     ------
     ConfigError
         Not XML, not a ``<robot>``, a joint whose parent or child link does not exist, two
-        roots, a cycle, a missing axis or limit, lower > upper, a non-finite number, a
+        roots, a cycle, a zero axis, a missing limit, lower > upper, a non-finite number, a
         floating or planar joint, a mimic of an unknown joint; the message names the file and
         the element.
     """
@@ -149,6 +157,7 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
     link_set = set(links)
 
     raw = []            # (name, type, parent, child, origin frame, axis, lower, upper, mimic)
+    empties: dict[str, str] = {}        # joint: why its range is empty
     child_of: dict[str, str] = {}
     names: set[str] = set()
     for node in root.findall("joint"):
@@ -190,10 +199,10 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
         axis = lower = upper = mimic = None
         if kind in _MOVING:
             axis_node = node.find("axis")
-            if axis_node is None or axis_node.get("xyz") is None:
-                reader.fail(f"{element} <axis>", f"missing: a {kind} joint needs its axis",
-                            hint='e.g. <axis xyz="0 0 1"/>')
-            axis = reader.numbers(axis_node.get("xyz"), f"{element} <axis>", "xyz", 3, ())
+            # the specification's default: a joint without <axis> (or without its xyz) turns
+            # or slides along its frame's x axis
+            axis = reader.numbers(None if axis_node is None else axis_node.get("xyz"),
+                                  f"{element} <axis>", "xyz", 3, URDF_DEFAULT_AXIS)
             norm = math.sqrt(sum(v * v for v in axis))
             if norm < 1e-12:
                 reader.fail(f"{element} <axis>", "must not be the zero vector")
@@ -206,11 +215,22 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
                             hint='e.g. <limit lower="-1.57" upper="1.57" effort="1" '
                                  'velocity="1"/>')
             else:
+                # lower and upper default to 0 (the specification): a joint that gives
+                # neither, or the same value twice, cannot move; that is refused only where a
+                # chain asked for passes through it (see Arm)
                 lower = reader.number(limit, f"{element} <limit>", "lower", 0.0)
                 upper = reader.number(limit, f"{element} <limit>", "upper", 0.0)
-                if not lower < upper:
+                if lower > upper:
                     reader.fail(f"{element} <limit>",
                                 f"lower {lower:g} must be below upper {upper:g}")
+                if lower == upper:
+                    given = [a for a in ("lower", "upper") if limit.get(a) is not None]
+                    empty = (f"the file gives lower = upper = {lower:g}" if len(given) == 2
+                             else "the file gives " + (f"only {given[0]} = {lower:g}" if given
+                                                       else "neither lower nor upper")
+                             + " and the other defaults to 0" * bool(given)
+                             + " (both default to 0)" * (not given))
+                    empties[name] = f"its range is empty: {empty}"
             mimic_node = node.find("mimic")
             if mimic_node is not None:
                 master = mimic_node.get("joint")
@@ -253,7 +273,7 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
             rotation, position = _compose(frame, origin)
             rest = 0.0 if lower <= 0.0 <= upper else (lower + upper) / 2.0
             joints.append(Joint(name, above, _MOVING[kind], axis, position, rotation,
-                                lower, upper, rest, mimic))
+                                lower, upper, rest, mimic, empties.get(name)))
             below.append((child, name, (IDENTITY, (0.0, 0.0, 0.0)),
                           depth + (0 if mimic else 1)))
         stack.extend(reversed(below))
@@ -304,7 +324,8 @@ def _resolve_mimic(reader: _Urdf, joint: Joint, movable: dict[str, Joint]) -> Jo
         multiplier *= follows.multiplier
         master = follows.joint
     return Joint(joint.name, joint.parent, joint.kind, joint.axis, joint.origin, joint.rotation,
-                 joint.lower, joint.upper, joint.rest, Mimic(master, multiplier, offset))
+                 joint.lower, joint.upper, joint.rest, Mimic(master, multiplier, offset),
+                 joint.empty_range)
 
 
 def read_urdf_spec(path: str | Path) -> ArmSpec:

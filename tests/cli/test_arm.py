@@ -103,13 +103,14 @@ def test_arm_without_an_action_is_bad_input(capsys):
 
 def test_a_malformed_urdf_is_one_line_and_exit_2_on_any_command(tmp_path, capsys):
     bad = tmp_path / "bad.urdf"
-    bad.write_text(TILTED.replace('<axis xyz="1 2 2"/>', ""))
+    # (a joint without <axis> is not malformed: it turns about x, the specification's default)
+    bad.write_text(TILTED.replace('<axis xyz="1 2 2"/>', '<axis xyz="0 0 0"/>'))
     for argv in (["fk", "0", "0", "0", "0"], ["ik", "0.1", "0", "0.1"], ["arm", "show"],
                  ["move", "0.1", "0", "0.1"]):
         code, _, err = run_cli(capsys, ["--arm", str(bad), *argv])
         assert code == 2, argv
         assert err.strip().count("\n") == 0
-        assert f"{bad}: joint \"j2\" <axis>: missing" in err
+        assert f"{bad}: joint \"j2\" <axis>: must not be the zero vector" in err
 
 
 def test_fk_and_ik_take_a_link_as_tip(capsys):

@@ -216,9 +216,21 @@ def test_a_pitch_the_arm_cannot_take_there_names_the_nearest_one_it_can(so101):
     # it can be taken, within the 0.5° tolerance nearer the goal too, and beyond that not
     assert solve(so101, target, pitch_deg=nearest_pitch, approach_tol_deg=0.01).converged
     assert solve(so101, target, pitch_deg=nearest_pitch - 0.45).converged
-    for pitch in (nearest_pitch - 0.55, nearest_pitch - 1.0, -90.0 + 1e-3):
-        with pytest.raises(UnreachableError):
-            solve(so101, target, pitch_deg=pitch)
+    # Beyond it the plane's directions cannot be taken, but one a little out of the plane may
+    # come within the tolerance of the goal (CCD finds some): auto's verdict is then every
+    # solver's (it never refuses a goal another meets), and far beyond it all refuse.
+    for pitch in (nearest_pitch - 0.55, nearest_pitch - 1.0):
+        verdicts = {}
+        for solver in ("auto", "dls", "pinv", "jacobian", "ccd", "transpose"):
+            try:
+                verdicts[solver] = solve(so101, target, pitch_deg=pitch,
+                                         solver=solver).converged
+            except UnreachableError:
+                verdicts[solver] = None
+        assert verdicts["auto"] == any(verdicts.values()), verdicts
+        assert (None in verdicts.values()) == (verdicts["auto"] is None), verdicts
+    with pytest.raises(UnreachableError):
+        solve(so101, target, pitch_deg=-90.0 + 1e-3)
     # best effort comes back with that pose
     best = solve(so101, target, pitch_deg=-90, best_effort=True)
     assert not best.converged

@@ -389,7 +389,6 @@ MALFORMED = [
     ("two parents", _swap("</robot>", '<joint name="j3" type="fixed"><parent link="base"/>'
                           '<child link="b"/></joint></robot>'),
      'joint "j3"', "already the child of joint 'j2'"),
-    ("missing axis", _swap('<axis xyz="0 1 0"/>', ""), 'joint "j2" <axis>', "missing"),
     ("zero axis", _swap('<axis xyz="0 1 0"/>', '<axis xyz="0 0 0"/>'), 'joint "j2" <axis>',
      "zero vector"),
     ("lower above upper", _swap('<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>\n'
