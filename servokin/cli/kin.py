@@ -8,7 +8,9 @@ JSON contract (scripts rely on these keys; more may be added, none renamed):
          "converged": true|false, "solver": "...", "joint_names": [...], "tip_name": "...",
          "restarts": n, "searches": n, "tolerance": t, "units": "...", "message": "..."}
         an unreachable target (with --json) prints the closest pose with "converged": false,
-        "reachable": false and "nearest": [x, y, z], and the error line on stderr.
+        "reachable": false and "nearest": [x, y, z], and the error line on stderr; a full
+        orientation (--quat, --rpy) adds "orientation", "orientation_goal" (quaternions w, x,
+        y, z), "orientation_error_deg", "orientation_tolerance_deg", "met", "priority".
 
 Exit codes: 0 converged, 1 not converged or out of reach, 2 bad input.
 """
@@ -40,7 +42,9 @@ servokin ik 150 40 120 --arm calibration/so100-arm.toml
 servokin ik --from-file targets.csv --json       # one x,y,z per line
 servokin ik --json -- -1e3 5 2                   # -- before a target like -1e3
 servokin ik 0.25 0 0.05 --arm so101-arm.toml --pitch -90   # gripper straight down
-servokin ik 0.3 0.05 0.15 --arm so101-arm.toml --approach 1 0 0 --roll 30 --json"""
+servokin ik 0.3 0.05 0.15 --arm so101-arm.toml --approach 1 0 0 --roll 30 --json
+servokin ik 0.4 0.1 0.5 --arm ur5.urdf --quat 0 1 0 0          # tool flange pointing down
+servokin ik 0.4 0.1 0.5 --arm ur5.urdf --rpy 180 0 0 --orientation-tol 0.5"""
 
 
 def add_pose_options(parser) -> None:
@@ -57,19 +61,77 @@ def add_pose_options(parser) -> None:
     parser.add_argument("--roll", type=float, metavar="DEG",
                         help="the angle of the joint that turns the tool about its axis "
                              "(the SO-101's wrist_roll)")
+    parser.add_argument("--quat", nargs=4, type=float, metavar=("W", "X", "Y", "Z"),
+                        help="the tip frame's full orientation in the base frame, a quaternion "
+                             "scalar first (any length but zero); JSON adds 'orientation', "
+                             "'orientation_goal' (quaternions w, x, y, z) and "
+                             "'orientation_error_deg'. An orientation the arm cannot take at "
+                             "the target exits 1 naming the nearest found there")
+    parser.add_argument("--rpy", nargs=3, type=float, metavar=("R", "P", "Y"),
+                        help="instead of --quat: the orientation as the URDF's fixed-axis "
+                             "roll, pitch and yaw in degrees, R = Rz(yaw) Ry(pitch) Rx(roll)")
+    parser.add_argument("--orientation-tol", type=ORIENTATION_TOL, metavar="DEG",
+                        help="the angle from the goal orientation that counts as reached, "
+                             f"{ORIENTATION_TOL.range_text} (default 0.1)")
+    parser.add_argument("--priority", choices=("position", "orientation"), default=None,
+                        help="with --quat or --rpy, where both cannot be met: meet the "
+                             "position and come as near the orientation as the arm can "
+                             "there (default), or the other way round; --best-effort or "
+                             "--json then show that pose, 'met' naming what was met")
+    parser.add_argument("--weights", nargs=2, type=float, metavar=("WP", "WO"),
+                        help="with --quat or --rpy, instead of a priority: the pose of least "
+                             "WP²·error² + WO²·angle² (per arm unit, per radian), a "
+                             "compromise that is never refused")
+
+
+#: The orientation tolerance's range (degrees).
+ORIENTATION_TOL = argtypes.within(argtypes.Range(0.0, 180.0, "degrees"),
+                                  "the orientation tolerance")
 
 
 def pose_options(args) -> dict:
     """The pose-goal keywords of solve() and move_to() from the parsed options."""
     if args.approach is not None and args.pitch is not None:
         raise UsageError("give --approach or --pitch, not both")
-    out = {}
+    out = orientation_options(args)
+    if out and (args.approach is not None or args.pitch is not None
+                or args.roll is not None):
+        raise UsageError("give --quat or --rpy, or --approach, --pitch and --roll, not both "
+                         "(a full orientation holds the tool axis and its roll too)")
     if args.approach is not None:
         out["approach"] = tuple(args.approach)
     if args.pitch is not None:
         out["pitch_deg"] = args.pitch
     if args.roll is not None:
         out["roll_deg"] = args.roll
+    return out
+
+
+def orientation_options(args) -> dict:
+    """``orientation`` (a quaternion, or the rotation of --rpy), ``orientation_tol_deg``,
+    ``priority`` and ``weights`` from the parsed options (empty without --quat or --rpy)."""
+    from ..kinematics.rotations import orientation_from_rpy_deg
+
+    if args.quat is not None and args.rpy is not None:
+        raise UsageError("give --quat or --rpy, not both")
+    if args.quat is None and args.rpy is None:
+        given = [name for name, value in (("--orientation-tol", args.orientation_tol),
+                                          ("--priority", args.priority),
+                                          ("--weights", args.weights)) if value is not None]
+        if given:
+            raise UsageError(f"{given[0]} goes with a full orientation: give --quat or --rpy "
+                             "too")
+        return {}
+    if args.priority is not None and args.weights is not None:
+        raise UsageError("give --priority or --weights, not both")
+    out: dict = {"orientation": (tuple(args.quat) if args.quat is not None
+                                 else orientation_from_rpy_deg(*args.rpy))}
+    if args.orientation_tol is not None:
+        out["orientation_tol_deg"] = args.orientation_tol
+    if args.priority is not None:
+        out["priority"] = args.priority
+    if args.weights is not None:
+        out["weights"] = tuple(args.weights)
     return out
 
 
@@ -231,6 +293,8 @@ def _as_json(result, error, args) -> str:
         out["nearest"] = list(error.nearest)
         if getattr(error, "nearest_approach", None) is not None:
             out["nearest_approach"] = list(error.nearest_approach)
+        if getattr(error, "nearest_orientation", None) is not None:
+            out["nearest_orientation"] = list(error.nearest_orientation)
         out["message"] = error_text(error)
     return json_text(out)
 
@@ -251,6 +315,11 @@ def _print_text(arm, result) -> None:
               f"from the goal {fmt_point(result.approach_goal, 4)}")
     if result.roll_deg is not None:
         print(f"roll {result.roll_deg:.3g}°")
+    if result.orientation_goal is not None:
+        print(f"orientation {fmt_point(result.orientation, 4)}: "
+              f"{result.orientation_error_deg:.3g}° from the goal "
+              f"{fmt_point(result.orientation_goal, 4)} (quaternions w, x, y, z; met: "
+              f"{', '.join(result.met or ()) or 'neither'})")
 
 
 def run_ik(args) -> int:
@@ -317,7 +386,8 @@ def _run_file(arm, path: Path, args, options) -> int:
         status = ("out of reach" if error is not None
                   else "converged" if result.converged else "NOT converged")
         print(f"{fmt_point(target)} -> [{angles}]  error {result.error:.3g}  "
-              f"{result.solver}, {result.iterations} it  {status}", flush=True)
+              f"{result.solver}, {result.iterations} it, {result.tip_name}  {status}",
+              flush=True)
     if failures:
         print(f"servokin: {failures} of {len(targets)} targets not reached", file=sys.stderr)
         return EXIT_NOT_REACHED

@@ -362,6 +362,8 @@ def _print_report(args, controller, report, state: str) -> None:
     tip = f"tip       {fmt_point(report.achieved_tip)}"
     if report.error is not None:
         tip += f"  error {report.error:.4f} {controller.arm.units}"
+    if report.tip_name is not None:
+        tip += f"  ({report.tip_name})"
     lines.append(tip)
     if report.max_line_deviation is not None:
         lines.append(f"line      at most {report.max_line_deviation:.4g} "
@@ -371,6 +373,9 @@ def _print_report(args, controller, report, state: str) -> None:
         if report.approach_error_deg is not None:
             line += f"  {report.approach_error_deg:.3g}° from the goal"
         lines.append(line)
+    if report.orientation is not None:
+        lines.append(f"orientation {fmt_point(report.orientation)} (w, x, y, z)  "
+                     f"{report.orientation_error_deg:.3g}° from the goal")
     if report.clamped:
         lines.append("clamped   " + ", ".join(report.clamped) + " (outside the joint's range)")
     if report.reached:
@@ -450,7 +455,10 @@ def _refusal_json(args, controller, target, error: UnreachableError) -> dict:
            "converged": False, "nearest": list(error.nearest or ()) or None,
            "nearest_distance": error.distance, "message": error_text(error)}
     goal = pose_options(args)
-    if goal:
+    if "orientation" in goal:
+        quaternion, off = controller.orientation_at(present, args.tip, goal["orientation"])
+        out["orientation"], out["orientation_error_deg"] = list(quaternion), off
+    elif goal:
         axis, off = controller.approach_at(present, args.tip, target, goal)
         out["approach"] = list(axis)
         if off is not None:
@@ -458,6 +466,9 @@ def _refusal_json(args, controller, target, error: UnreachableError) -> dict:
     if error.nearest_approach is not None:
         out["nearest_approach"] = list(error.nearest_approach)
         out["nearest_approach_error_deg"] = error.approach_error_deg
+    if error.nearest_orientation is not None:
+        out["nearest_orientation"] = list(error.nearest_orientation)
+        out["nearest_orientation_error_deg"] = error.orientation_error_deg
     return out
 
 

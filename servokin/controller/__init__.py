@@ -366,6 +366,7 @@ class ArmController:
     tip_at = _by("planner", Planner.tip_at)
     tool_axis_at = _by("planner", Planner.tool_axis_at)
     approach_at = _by("planner", Planner.approach_at)
+    orientation_at = _by("planner", Planner.orientation_at)
     enable = _by("motion", Motion.enable)
     disable = _by("motion", Motion.disable)
     arm_watchdog = _by("link", Link.arm_watchdog)

@@ -17,7 +17,6 @@ the room for an arrival that counts the load), and what is looked at while drivi
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from typing import Any, Iterable, Mapping, Sequence, cast
 
 from ..buses.interface import PreparedWrite
@@ -152,7 +151,8 @@ class Motion:
         **solve_options
             For :func:`~servokin.kinematics.solve`, among them the pose goals ``approach``
             (a direction), ``pitch_deg`` and ``roll_deg``: the report then carries the tool
-            axis at the achieved pose and its angle to the goal.
+            axis at the achieved pose and its angle to the goal; ``orientation`` (a full
+            orientation) likewise the achieved orientation.
 
         Returns
         -------
@@ -176,10 +176,7 @@ class Motion:
                           # whose arm reaches the target, not the first one in the file
                           tip=result.tip_name)
         report = with_solver(report, result.solver, result.iterations)
-        approach = planner.approach_error(result, report.achieved_deg)
-        if approach is not None:
-            report = replace(report, approach=approach[0], approach_error_deg=approach[1])
-        return report
+        return planner.with_goal(report, result)
 
     def follow(self, poses_deg: Sequence[Sequence[float]], *, rate_hz: float,
                speed_deg_s: float | None = None, target: Sequence[float] | None = None,

@@ -179,6 +179,39 @@ class Planner:
         wanted = make_goal(self.arm.chain(tip), target, tol=self.arm.tolerance, **goal).approach
         return axis, None if wanted is None else math.degrees(angle_between(axis, wanted))
 
+    def orientation_at(self, angles_deg: Sequence[float], tip: str | None,
+                       orientation) -> tuple[tuple[float, float, float, float], float]:
+        """The tip frame's orientation at a pose over every joint (a unit quaternion w, x, y,
+        z, base frame) and its angle to a goal orientation (a 3 x 3 matrix or a quaternion),
+        degrees."""
+        from ..kinematics.goals.frame import rotation_angle
+        from ..kinematics.rotations import check_orientation, quaternion_from_matrix
+
+        name = self.arm.chain(tip).tip_name
+        _, rotation = self.arm.tip_frames([math.radians(a) for a in angles_deg])[name]
+        goal = check_orientation(orientation)
+        return (quaternion_from_matrix(rotation),
+                math.degrees(rotation_angle(goal, rotation)))
+
+    def with_goal(self, report, result):
+        """``report`` of a move to ``result``'s target (a MoveReport), with the tip it placed
+        and, for a pose goal, the tool axis at the achieved pose and its angle to the goal;
+        for a full orientation, the achieved orientation and its angle to the goal."""
+        from dataclasses import replace
+
+        from ..kinematics.rotations import matrix_from_quaternion
+
+        report = replace(report, tip_name=result.tip_name)
+        approach = self.approach_error(result, report.achieved_deg)
+        if approach is not None:
+            report = replace(report, approach=approach[0], approach_error_deg=approach[1])
+        if result.orientation_goal is not None:
+            quaternion, off = self.orientation_at(
+                report.achieved_deg, result.tip_name,
+                matrix_from_quaternion(result.orientation_goal))
+            report = replace(report, orientation=quaternion, orientation_error_deg=off)
+        return report
+
     def approach_error(self, result, achieved_deg: Sequence[float]
                        ) -> tuple[Vector3, float | None] | None:
         """For a solve with a pose goal: (the tool axis at ``achieved_deg``, its angle to the

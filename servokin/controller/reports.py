@@ -100,6 +100,13 @@ class MoveReport:
         Pose goals: its angle to the goal direction, degrees.
     max_line_deviation : float or None
         A straight-line move: the farthest the tip was seen from the line (arm units).
+    tip_name : str or None
+        The end effector the move placed (a move to a target).
+    orientation : (float, float, float, float) or None
+        Full-orientation goals: the tip frame's orientation at the achieved pose, a unit
+        quaternion (w, x, y, z), base frame.
+    orientation_error_deg : float or None
+        Full-orientation goals: its angle from the goal orientation, degrees.
     """
 
     target: Vector3 | None
@@ -122,6 +129,9 @@ class MoveReport:
     approach: Vector3 | None = None
     approach_error_deg: float | None = None
     max_line_deviation: float | None = None
+    tip_name: str | None = None
+    orientation: tuple[float, float, float, float] | None = None
+    orientation_error_deg: float | None = None
 
     @property
     def achieved(self) -> Vector3:
@@ -137,7 +147,9 @@ class MoveReport:
             ``target``, ``angles_deg``, ``ticks``, ``achieved``, ``error``, ``converged``,
             ``reached``, ``achieved_deg``, ``requested_deg``, ``clamped``, ``solver``,
             ``iterations``, ``duration_s``, ``goals_sent``, ``arrived``, ``tolerance``; and
-            ``approach``, ``approach_error_deg`` for pose goals, ``max_line_deviation`` and
+            ``approach``, ``approach_error_deg`` for pose goals, ``tip_name`` for a move
+            to a target, ``orientation`` (a quaternion w, x, y, z) and
+            ``orientation_error_deg`` for full-orientation goals, ``max_line_deviation`` and
             ``waypoints`` for a line.
         """
         data: dict[str, Any] = {
@@ -156,6 +168,11 @@ class MoveReport:
         if self.approach is not None:
             data.update(approach=list(self.approach),
                         approach_error_deg=self.approach_error_deg)
+        if self.tip_name is not None:
+            data.update(tip_name=self.tip_name)
+        if self.orientation is not None:
+            data.update(orientation=list(self.orientation),
+                        orientation_error_deg=self.orientation_error_deg)
         if self.max_line_deviation is not None:
             # a line: iterations counts its waypoints
             data.update(max_line_deviation=self.max_line_deviation, waypoints=self.iterations)

@@ -345,7 +345,8 @@ def _iterative_result(arm: Arm, chain, tip_name, target, start, method: Method, 
                       max_iter, gain, budget_given, keep_path, best_effort, note):
     found_run = run_problem(PositionProblem(chain, target, tol), method, start, max_iter, gain,
                             keep_path)
-    if found_run.converged or found_run.searches > 1:
+    if found_run.converged or found_run.searches > 1 or best_effort:
+        # (best effort asks for the closest pose: never one worse than the search reached)
         best, at, error = found_run.q, found_run.tip, found_run.error
     else:
         best, at, error = found_run.last_q, found_run.last_tip, found_run.last_error
@@ -354,43 +355,50 @@ def _iterative_result(arm: Arm, chain, tip_name, target, start, method: Method, 
     path = found_run.path
     if path is not None and path[-1] != q:
         path.append(q)
-    if not found_run.converged and solver == "auto":
-        # auto never refuses a target another method meets: each of them, as it runs alone
-        other = _other_methods(method, lambda m: run_problem(
-            PositionProblem(chain, target, tol), m, start, m.max_iter, m.gain))
-        if other is not None:
-            name, found_other, spent = other
-            q = tuple(found_other.q)
-            result = _new(SolveResult, (q, chain.joint_names, tip_name, found_other.tip, target,
-                                        found_run.iterations + spent, found_other.error, True,
-                                        name, tol, arm.units, chain.revolute,
-                                        found_other.searches - 1, path, None, None, None, None,
-                                        None, None, None, None, None, None, None))
-            return result._replace(note=note + f"{method.name} did not converge; "
-                                   + result.message)
     if not found_run.converged and (solver == "auto" or not budget_given):
         # The method gave up on its own budget: is the target out of reach? The nearest-point
         # search decides (a bounded least-squares minimisation from many seeds), so an
-        # unreachable target gets the same answer from every solver, as on closed-form arms.
+        # unreachable target gets the same answer from every solver, as on closed-form arms;
+        # and where it finds no pose, a target that another method meets is still reachable.
+        refusal = None
         try:
             found = _unreachable(arm, target, (tip_name,), q, best_effort, _name(solver), tol,
                                  False)
-        except UnreachableError:
-            if solver == "auto" or not _auto_meets(arm, target, tip_name, start, tol):
-                raise
-            found = None               # another method meets it: reachable after all
-        if found is None or (isinstance(found, SolveResult) and solver != "auto"
-                             and _auto_meets(arm, target, tip_name, start, tol)):
-            # Reachable (auto meets it), and the named method did not get there: say so.
-            result = _new(SolveResult, (q, chain.joint_names, tip_name, at, target,
-                                        found_run.iterations, error, error <= tol, method.name,
-                                        tol, arm.units, chain.revolute, found_run.searches - 1,
-                                        path, None, None, None, None, None, None, None, None,
-                                        None, None, None))
-            return result._replace(note=note + "the target is reachable (auto meets it) but "
-                                   + result.message)
+        except UnreachableError as out_of_reach:
+            found, refusal = None, out_of_reach
+        if refusal is not None or isinstance(found, SolveResult):
+            if solver == "auto":
+                # auto never refuses a target another method meets: each, as it runs alone
+                other = _other_methods(method, lambda m: run_problem(
+                    PositionProblem(chain, target, tol), m, start, m.max_iter, m.gain))
+                if other is not None:
+                    name, met, spent = other
+                    result = _new(SolveResult, (tuple(met.q), chain.joint_names, tip_name,
+                                                met.tip, target, found_run.iterations + spent,
+                                                met.error, True, name, tol, arm.units,
+                                                chain.revolute, met.searches - 1, path, None,
+                                                None, None, None, None, None, None, None, None,
+                                                None, None))
+                    return result._replace(note=note + f"{method.name} did not converge; "
+                                           + result.message)
+            elif _auto_meets(arm, target, tip_name, start, tol):
+                # Reachable (auto meets it), and the named method did not get there: say so.
+                result = _new(SolveResult, (q, chain.joint_names, tip_name, at, target,
+                                            found_run.iterations, error, error <= tol,
+                                            method.name, tol, arm.units, chain.revolute,
+                                            found_run.searches - 1, path, None, None, None,
+                                            None, None, None, None, None, None, None, None))
+                return result._replace(note=note + "the target is reachable (auto meets it) "
+                                       "but " + result.message)
+            if refusal is not None:
+                raise refusal
         if isinstance(found, SolveResult):
-            # Best effort: the closest pose, after the method's own path and iterations.
+            # Best effort: the closest pose, after the method's own path and iterations; the
+            # method's own best where it came closer than the nearest-point search did.
+            if error < found.error and at is not None:
+                found = found._replace(angles_rad=q, tip_position=at, error=error,
+                                       note=f"best effort: target out of reach; closest pose "
+                                            f"found is {error:.3g} {arm.units} away")
             return found._replace(iterations=found_run.iterations,
                                   restarts=found_run.searches - 1,
                                   path=None if path is None else path + [found.angles_rad])
@@ -408,6 +416,8 @@ def _iterative_result(arm: Arm, chain, tip_name, target, start, method: Method, 
                                 found_run.iterations, error, error <= tol, method.name, tol,
                                 arm.units, chain.revolute, found_run.searches - 1, path, None,
                                 None, None, None, None, None, None, None, None, None, None))
+    if best_effort and not result.converged and "best effort" not in note:
+        note += "best effort: the closest pose the search reached; "
     return result._replace(note=note + result.message) if note else result
 
 
@@ -535,15 +545,6 @@ def _solve_pose(arm: Arm, target, tip, start_rad, solver, tol, max_iter, gain, b
         max_iter = AUTO_MAX_ITER if max_iter is None else check_count(max_iter, "max_iter")
         outcome = run(chain, goal, method, start, max_iter, gain, keep_path=keep_path)
     note = _CLAMPED if clamped else ""
-    if not outcome.converged and named is None:
-        # auto never refuses a goal another method meets: each of them, as it runs alone
-        other = _other_methods(_AUTO, lambda m: run(chain, goal, m, start, AUTO_MAX_ITER,
-                                                    m.pose_gain))
-        if other is not None:
-            name, met, spent = other
-            met.iterations = outcome.iterations + spent      # over every method tried
-            outcome, method = met, METHODS[name]
-            note += f"{_AUTO.name} did not meet the goal; "
     if not outcome.converged and named is not None and not budget_given:
         # The method gave up on its own budget: does auto meet the goal? Then it is reachable
         # and the method's own answer comes back, saying so; else the same refusal as auto's.
@@ -567,9 +568,18 @@ def _solve_pose(arm: Arm, target, tip, start_rad, solver, tol, max_iter, gain, b
             note += "best effort: target out of reach; "
         else:
             nearest = nearest_approach(chain, goal, start, closed, outcome)
+            # auto never refuses a goal another method meets: each of them, as it runs alone
+            other = (None if nearest is not None and nearest.converged else
+                     _other_methods(_AUTO, lambda m: run(chain, goal, m, start, AUTO_MAX_ITER,
+                                                         m.pose_gain)))
             if nearest is not None and nearest.converged:
                 # the edge of what the arm can take there is within the goal's tolerance
                 outcome = nearest
+            elif other is not None:
+                name, met, spent = other
+                met.iterations = outcome.iterations + spent      # over every method tried
+                outcome, method = met, METHODS[name]
+                note += f"{_AUTO.name} did not meet the goal; "
             else:
                 if nearest is not None:
                     outcome = nearest

@@ -27,7 +27,9 @@ How URDF maps onto servokin's arm model (ROS wiki, "urdf/XML/joint"):
 Units are the URDF's: metres. Joint order is from the root down, a parent before its
 children, siblings in file order (depth first). Every link that some joint moves is a tip by
 its name; the default tip is the leaf link with the longest chain (the first such in joint
-order), unless a TOML arm file pointing at the URDF names another.
+order) or, where that leaf is a tool's moving part (a jaw) and a leaf frame is fixed to the
+link the tool hangs from, that frame (the SO-101's gripper_frame_link), unless a TOML arm
+file pointing at the URDF names another.
 """
 
 from __future__ import annotations
@@ -297,9 +299,25 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
     parents = {entry[2] for entry in raw}
     leaves = [t for t in tips if t.name not in parents]
     default = max(leaves or tips, key=lambda t: link_frames[t.name][2])
+    default = _tool_frame(default, leaves, link_frames, raw)
     tips.sort(key=lambda t: t.name != default.name)
     return ArmSpec(robot_name, f"URDF robot {robot_name!r}", "m", URDF_TOLERANCE_M,
                    tuple(joints), tuple(tips), str(path), default.name, (), str(path))
+
+
+def _tool_frame(default: Tip, leaves: list[Tip], link_frames, raw) -> Tip:
+    """The default tip where the longest chain ends in a tool: when the leaf ``default`` is
+    the link a joint moves (a jaw, say) and a leaf frame is fixed to the link that joint hangs
+    from (the SO-101's gripper_frame_link, between the jaws), that frame; else ``default``.
+    The tool's joint then works the tool and is no part of the chain that places it."""
+    above = link_frames[default.name][0]
+    entry = next((e for e in raw if e[0] == above), None)
+    if entry is None or entry[3] != default.name:
+        return default                  # the leaf is a frame, not the moving link itself
+    holder = link_frames[entry[2]][0]   # the joint that moves the link the tool hangs from
+    frames = [t for t in leaves if t.name != default.name and link_frames[t.name][0] == holder
+              and holder != BASE]
+    return frames[0] if frames else default
 
 
 def _resolve_mimic(reader: _Urdf, joint: Joint, movable: dict[str, Joint]) -> Joint:

@@ -4,18 +4,21 @@ A segment from A to B is cut into waypoints about one controller period apart at
 tip speed; each is solved from the previous one's solution (so the joints follow one branch
 and never flip), with the same pose goal (approach, pitch, roll) at every waypoint when one is
 given (where the segment starts with another tool axis, the goal is blended in along the
-segment, reached at its end: evenly, else as TURN_SCHEDULES say). The whole plan is made
+segment, reached at its end: evenly, else as TURN_SCHEDULES say; a full orientation turns
+from the start's about one fixed axis at an even pace, by slerp). The whole plan is made
 before anything moves: a waypoint that cannot be reached (the segment leaves the workspace,
 or the approach cannot be held there) or a joint that would jump between neighbouring
 waypoints refuses the move, naming where.
 
 Path files (:func:`read_path`), in the arm's units and base frame, one waypoint per line:
 
-* CSV: ``x,y,z`` and optionally a pitch (``x,y,z,pitch``) or an approach direction
-  (``x,y,z,ax,ay,az``); or a header line naming the columns (``x,y,z,pitch,roll`` or
-  ``x,y,z,ax,ay,az``);
+* CSV: ``x,y,z`` and optionally a pitch (``x,y,z,pitch``), an approach direction
+  (``x,y,z,ax,ay,az``) or a full orientation as a quaternion (``x,y,z,qw,qx,qy,qz``); or a
+  header line naming the columns (``x,y,z,pitch,roll``, ``x,y,z,ax,ay,az``,
+  ``x,y,z,qw,qx,qy,qz`` or ``x,y,z,rpy_r,rpy_p,rpy_y``: the URDF's fixed-axis roll, pitch and
+  yaw in degrees);
 * JSON lines: ``{"x": .., "y": .., "z": .., "pitch": ..}`` (or ``"approach": [ax, ay, az]``,
-  ``"roll": deg``).
+  ``"roll": deg``, ``"quat": [w, x, y, z]``, ``"rpy": [r, p, y]``).
 
 ``#`` starts a comment; blank lines are skipped.
 """
@@ -79,15 +82,26 @@ class Waypoint:
         The tool's pitch there, degrees.
     roll_deg : float, optional
         The tool's roll there, degrees.
+    orientation : (w, x, y, z), optional
+        Instead of the three above: the tip frame's full orientation there, a unit
+        quaternion in the base frame.
+    orientation_tol_deg : float, optional
+        The angle from it that counts as reached (default 0.1).
     """
 
     point: tuple[float, float, float]
     approach: tuple[float, float, float] | None = None
     pitch_deg: float | None = None
     roll_deg: float | None = None
+    orientation: tuple[float, float, float, float] | None = None
+    orientation_tol_deg: float | None = None
 
     def goal(self) -> dict:
         out: dict = {}
+        if self.orientation is not None:
+            out["orientation"] = self.orientation
+        if self.orientation_tol_deg is not None:
+            out["orientation_tol_deg"] = self.orientation_tol_deg
         if self.approach is not None:
             out["approach"] = self.approach
         if self.pitch_deg is not None:
@@ -323,6 +337,8 @@ def _goal_blend(arm, start_rad, tip, waypoint: Waypoint) -> Callable[[float], di
     goal = waypoint.goal()
     if not goal:
         return lambda f: goal
+    if waypoint.orientation is not None:
+        return _orientation_blend(arm, start_rad, tip, waypoint)
     chain = arm.chain(tip)
     axis = arm.tool_axis(start_rad, tip)
     parts = []
@@ -351,6 +367,25 @@ def _goal_blend(arm, start_rad, tip, waypoint: Waypoint) -> Callable[[float], di
         return out
 
     return at
+
+
+def _orientation_blend(arm, start_rad, tip, waypoint: Waypoint) -> Callable[[float], dict]:
+    """A full orientation along a segment: the start's orientation turned to the waypoint's
+    about one fixed axis at an even pace in f (slerp), held all along where the start's is
+    already within HELD_DEG of it."""
+    from ..kinematics.rotations import angle_between_rotations, matrix_from_quaternion
+    from ..kinematics.rotations import quaternion_from_matrix, slerp
+
+    end = waypoint.orientation
+    assert end is not None
+    name = arm.chain(tip).tip_name
+    _, rotation = arm.tip_frames(start_rad)[name]
+    start = quaternion_from_matrix(rotation)
+    extra = ({} if waypoint.orientation_tol_deg is None
+             else {"orientation_tol_deg": waypoint.orientation_tol_deg})
+    if math.degrees(angle_between_rotations(rotation, matrix_from_quaternion(end))) <= HELD_DEG:
+        return lambda f: {"orientation": end, **extra}
+    return lambda f: {"orientation": end if f >= 1.0 else slerp(start, end, f), **extra}
 
 
 def _slerp(a, b, f: float):
@@ -554,7 +589,10 @@ def move_line(controller, target: Sequence[float], *, tip: str | None = None,
     on_plan : callable, optional
         Called with the planned segment (a list of one) before anything moves.
     **goal
-        The pose goal: ``approach`` (a direction, 3 floats), ``pitch_deg``, ``roll_deg``.
+        The pose goal: ``approach`` (a direction, 3 floats), ``pitch_deg``, ``roll_deg``; or
+        a full ``orientation`` (a quaternion w, x, y, z or a 3 x 3 matrix, turned to from the
+        start's along the line by slerp) and ``orientation_tol_deg``; ``priority`` is taken
+        and ``weights`` refused (a line holds the position).
 
     Returns
     -------
@@ -572,8 +610,17 @@ def move_line(controller, target: Sequence[float], *, tip: str | None = None,
     from dataclasses import replace
 
     x, y, z = target
+    if goal.get("weights") is not None:
+        raise InvalidTargetError("a line holds the position at every waypoint: weights, which "
+                                 "trade it off against the orientation, do not go with it")
+    orientation = goal.get("orientation")
+    if orientation is not None:
+        from ..kinematics.rotations import check_orientation, quaternion_from_matrix
+
+        orientation = quaternion_from_matrix(check_orientation(orientation))
     waypoint = Waypoint((float(x), float(y), float(z)), goal.get("approach"),
-                        goal.get("pitch_deg"), goal.get("roll_deg"))
+                        goal.get("pitch_deg"), goal.get("roll_deg"), orientation,
+                        goal.get("orientation_tol_deg"))
     planned: list[Segment] = []
 
     def plan(segments: list[Segment]) -> None:
@@ -583,16 +630,24 @@ def move_line(controller, target: Sequence[float], *, tip: str | None = None,
 
     report = follow_path(controller, [waypoint], speed_units_s=speed_units_s, tip=tip,
                          solver=solver, timeout_s=timeout_s, on_plan=plan)
-    if waypoint.goal():
+    if waypoint.orientation is not None:
+        quaternion, error = controller.orientation_at(report.achieved_deg, tip,
+                                                      waypoint.orientation)
+        report = replace(report, orientation=quaternion, orientation_error_deg=error)
+    elif waypoint.goal():
         axis, error = controller.approach_at(report.achieved_deg, tip, waypoint.point,
                                              waypoint.goal())
         report = replace(report, approach=axis, approach_error_deg=error)
-    return replace(report, solver=solver, iterations=len(planned[0].points))
+    return replace(report, solver=solver, iterations=len(planned[0].points),
+                   tip_name=controller.arm.chain(tip).tip_name)
 
 
 # -- path files ---------------------------------------------------------------------------------
 
-_COLUMNS = {"x", "y", "z", "pitch", "roll", "ax", "ay", "az"}
+_COLUMNS = {"x", "y", "z", "pitch", "roll", "ax", "ay", "az", "qw", "qx", "qy", "qz",
+            "rpy_r", "rpy_p", "rpy_y"}
+_QUATERNION = ("qw", "qx", "qy", "qz")
+_RPY = ("rpy_r", "rpy_p", "rpy_y")
 
 
 def read_path(path: str | Path) -> list[Waypoint]:
@@ -645,11 +700,12 @@ def read_path(path: str | Path) -> list[Waypoint]:
         if not all(math.isfinite(v) for v in values):
             raise ConfigError(f"not a finite number in {line!r}", path=file, field=where)
         names = header or {3: ["x", "y", "z"], 4: ["x", "y", "z", "pitch"],
-                           6: ["x", "y", "z", "ax", "ay", "az"]}.get(len(values))
+                           6: ["x", "y", "z", "ax", "ay", "az"],
+                           7: ["x", "y", "z", *_QUATERNION]}.get(len(values))
         if names is None or len(names) != len(values):
-            raise ConfigError(f"expected {len(names) if names else '3, 4 or 6'} values "
-                              "(x,y,z[,pitch] or x,y,z,ax,ay,az), got " + str(len(values)),
-                              path=file, field=where)
+            raise ConfigError(f"expected {len(names) if names else '3, 4, 6 or 7'} values "
+                              "(x,y,z[,pitch], x,y,z,ax,ay,az or x,y,z,qw,qx,qy,qz), got "
+                              + str(len(values)), path=file, field=where)
         out.append(_waypoint(file, where, dict(zip(names, values))))
     if not out:
         raise ConfigError("no waypoints in the path file", path=file)
@@ -663,16 +719,18 @@ def _json_waypoint(file, where, line) -> Waypoint:
         raise ConfigError(f"not a JSON object: {error.msg}", path=file, field=where) from None
     if not isinstance(data, dict):
         raise ConfigError("expected a JSON object", path=file, field=where)
-    values = {}
+    values: dict = {}
     for key, value in data.items():
-        if key == "approach":
-            if not (isinstance(value, list) and len(value) == 3):
-                raise ConfigError("approach must be three numbers", path=file, field=where)
-            values["ax"], values["ay"], values["az"] = value
+        if key in ("approach", "quat", "rpy"):
+            size, names = {"approach": (3, ("ax", "ay", "az")), "quat": (4, _QUATERNION),
+                           "rpy": (3, _RPY)}[key]
+            if not (isinstance(value, list) and len(value) == size):
+                raise ConfigError(f"{key} must be {size} numbers", path=file, field=where)
+            values.update(zip(names, value))
         elif key in ("x", "y", "z", "pitch", "roll"):
             values[key] = value
         else:
-            raise ConfigError(f"unknown key {key!r} (x, y, z, pitch, approach, roll)",
+            raise ConfigError(f"unknown key {key!r} (x, y, z, pitch, approach, roll, quat, rpy)",
                               path=file, field=where)
     for key, value in values.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
@@ -693,9 +751,34 @@ def _waypoint(file, where, values: dict) -> Waypoint:
         raise ConfigError("give an approach or a pitch, not both", path=file, field=where)
     approach = ((float(values["ax"]), float(values["ay"]), float(values["az"]))
                 if has_axis else None)
+    orientation = _orientation(file, where, values)
+    if orientation is not None and (has_axis or "pitch" in values or "roll" in values):
+        raise ConfigError("give a full orientation (qw..qz or rpy_r..rpy_y) or an approach, "
+                          "pitch and roll, not both", path=file, field=where)
     return Waypoint((float(values["x"]), float(values["y"]), float(values["z"])), approach,
                     float(values["pitch"]) if "pitch" in values else None,
-                    float(values["roll"]) if "roll" in values else None)
+                    float(values["roll"]) if "roll" in values else None, orientation)
+
+
+def _orientation(file, where, values: dict) -> tuple[float, float, float, float] | None:
+    """A waypoint's full orientation as a unit quaternion (w, x, y, z), from qw..qz or
+    rpy_r..rpy_y (degrees, R = Rz(y)·Ry(p)·Rx(r)), or None."""
+    from ..kinematics.rotations import (check_orientation, orientation_from_rpy_deg,
+                                        quaternion_from_matrix)
+
+    given = [names for names in (_QUATERNION, _RPY) if any(k in values for k in names)]
+    if not given:
+        return None
+    if len(given) == 2 or not all(k in values for k in given[0]):
+        raise ConfigError("an orientation needs qw, qx, qy and qz, or rpy_r, rpy_p and rpy_y "
+                          "(one of the two)", path=file, field=where)
+    numbers = [float(values[k]) for k in given[0]]
+    try:
+        rotation = (check_orientation(numbers) if given[0] is _QUATERNION
+                    else orientation_from_rpy_deg(*numbers))
+    except InvalidTargetError as error:
+        raise ConfigError(error.message, path=file, field=where) from None
+    return quaternion_from_matrix(rotation)
 
 
 def _fmt(point) -> str:

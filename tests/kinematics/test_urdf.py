@@ -269,8 +269,10 @@ def test_so101_arm_file_and_its_urdf_agree(so101):
     for _ in range(10):
         q = _random_values(plain, rng)
         assert so101.fk(q).tips == plain.fk(q).tips
-    # the URDF alone picks the leaf with the longest chain: the moving jaw
-    assert plain.default_tip == "moving_jaw_so101_v1_link"
+    # the URDF alone picks the frame the gripper hangs from (between the jaws), not the moving
+    # jaw at the end of the longest chain: ik and move solve with the five arm joints
+    assert plain.default_tip == "gripper_frame_link"
+    assert "gripper" not in plain.chain(plain.default_tip).joint_names
 
 
 def test_so101_calibration_covers_the_limits_and_no_more(so101):
