@@ -3,9 +3,12 @@
     .venv/bin/python tools/bench_ik.py [--targets 1000] [--seed 1] [--no-peers] [--passes 3]
                                        [--pose-targets 300] [--pose-only]
     .venv/bin/python tools/bench_ik.py --only compare [--against 7a20c00] [--passes 7]
+    .venv/bin/python tools/bench_ik.py --only sixd [--sixd-targets 200] [--erd PATH]
 
 The last table is pose goals on the SO-101 (position + pitch, every solver, with ikpy,
-pinocchio and placo loading the same URDF where installed): see ``run_pose``. ``--only``
+pinocchio and placo loading the same URDF where installed): see ``run_pose``; ``sixd`` is
+position + full-orientation goals on 6-DOF arms beside pinocchio, placo and mink (see
+``tools/bench_ik6d.py``). ``--only``
 picks tables, ``--solvers`` the servokin solvers. ``compare`` times this tree's ``solve()``
 against an earlier commit's, loaded side by side in the same process (see ``run_compare``).
 
@@ -50,6 +53,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from servokin.kinematics import analytic_batch, load_arm, solve  # noqa: E402
 
@@ -663,8 +667,13 @@ def main(argv=None) -> int:
                         help="only the SO-101 pose-goal table (the same as --only pose)")
     parser.add_argument("--solvers", default=",".join(SOLVERS),
                         help="comma-separated servokin solvers to run (default all)")
+    parser.add_argument("--sixd-targets", type=int, default=200,
+                        help="6-D goals per arm in the sixd table (default 200)")
+    parser.add_argument("--erd", type=Path, default=None, metavar="PATH",
+                        help="a checkout of example-robot-data: the sixd table adds its UR5 "
+                             "and Jaco 2")
     parser.add_argument("--only", action="append",
-                        choices=("thesis", "so100", "pose", "compare"),
+                        choices=("thesis", "so100", "pose", "sixd", "compare"),
                         help="run only this table (repeat for several; default all)")
     parser.add_argument("--against", default=AGAINST, metavar="COMMIT",
                         help=f"the earlier commit the compare table times this tree against "
@@ -680,7 +689,7 @@ def main(argv=None) -> int:
     global clock_ns
     clock_ns = CLOCK[args.clock]
     tables = set(args.only or ()) | ({"pose"} if args.pose_only else set())
-    tables = tables or {"thesis", "so100", "pose", "compare"}
+    tables = tables or {"thesis", "so100", "pose", "sixd", "compare"}
     solvers = tuple(name for name in args.solvers.split(",") if name)
     unknown = set(solvers) - set(SOLVERS)
     if unknown:
@@ -703,6 +712,15 @@ def main(argv=None) -> int:
     if "compare" in tables:
         within = run_compare(args.against, args.targets, args.seed, args.passes)
         tables.discard("compare")
+        if not tables:
+            return 0 if within else 1
+        print()
+    if "sixd" in tables:
+        from bench_ik6d import run_sixd
+
+        run_sixd(args.sixd_targets, args.seed, not args.no_peers, args.passes, args.erd,
+                 clock_ns)
+        tables.discard("sixd")
         if not tables:
             return 0 if within else 1
         print()

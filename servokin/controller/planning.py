@@ -185,12 +185,12 @@ class Planner:
         z, base frame) and its angle to a goal orientation (a 3 x 3 matrix or a quaternion),
         degrees."""
         from ..kinematics.goals.frame import rotation_angle
-        from ..kinematics.rotations import check_orientation, quaternion_from_matrix
+        from ..kinematics.rotations import aligned, check_orientation, quaternion_from_matrix
 
         name = self.arm.chain(tip).tip_name
         _, rotation = self.arm.tip_frames([math.radians(a) for a in angles_deg])[name]
         goal = check_orientation(orientation)
-        return (quaternion_from_matrix(rotation),
+        return (aligned(quaternion_from_matrix(rotation), quaternion_from_matrix(goal)),
                 math.degrees(rotation_angle(goal, rotation)))
 
     def with_goal(self, report, result):

@@ -70,7 +70,7 @@ def quaternion_from_matrix(r: Sequence[float]) -> Quaternion:
     Returns
     -------
     tuple of 4 floats
-        Unit length, scalar first, ``w >= 0``.
+        Unit length, scalar first, ``w >= 0`` (see :func:`canonical`).
     """
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
     trace = r00 + r11 + r22
@@ -86,10 +86,29 @@ def quaternion_from_matrix(r: Sequence[float]) -> Quaternion:
     else:
         s = math.sqrt(max(1.0 + r22 - r00 - r11, 0.0)) * 2.0
         w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
     n = math.sqrt(w * w + x * x + y * y + z * z)
-    return (w / n, x / n, y / n, z / n)
+    return canonical((w / n, x / n, y / n, z / n))
+
+
+def canonical(q: Sequence[float]) -> Quaternion:
+    """The one of ``q`` and ``-q`` (the same rotation) with ``w > 0``; for a half turn
+    (``w`` zero to rounding) the one whose first non-zero component of x, y, z is positive."""
+    w, x, y, z = q
+    for value in (w if abs(w) > 1e-12 else 0.0, x, y, z):
+        if abs(value) > 1e-12:
+            if value < 0.0:
+                return (-w, -x, -y, -z)
+            break
+    return (w, x, y, z)
+
+
+def aligned(q: Sequence[float], reference: Sequence[float]) -> Quaternion:
+    """The one of ``q`` and ``-q`` nearest ``reference`` (for showing two orientations side
+    by side)."""
+    w, x, y, z = q
+    if w * reference[0] + x * reference[1] + y * reference[2] + z * reference[3] < 0.0:
+        return (-w, -x, -y, -z)
+    return (w, x, y, z)
 
 
 def times(a: Sequence[float], b: Sequence[float]) -> Rotation:
@@ -168,10 +187,7 @@ def slerp(a: Sequence[float], b: Sequence[float], f: float) -> Quaternion:
         wa, wb = math.sin((1.0 - f) * angle) / s, math.sin(f * angle) / s
     q = [wa * u + wb * v for u, v in zip(a, b)]
     n = math.sqrt(sum(v * v for v in q))
-    q = [v / n for v in q]
-    if q[0] < 0.0:
-        q = [-v for v in q]
-    return (q[0], q[1], q[2], q[3])
+    return canonical([v / n for v in q])
 
 
 def check_orientation(value, what: str = "orientation") -> Rotation:
@@ -256,6 +272,7 @@ def _nested(value) -> bool:
     return not isinstance(first, (str, bytes)) and hasattr(first, "__len__")
 
 
-__all__ = ["IDENTITY", "MATRIX_TOLERANCE", "angle_between_rotations", "check_orientation",
+__all__ = ["IDENTITY", "MATRIX_TOLERANCE", "aligned", "angle_between_rotations", "canonical",
+           "check_orientation",
            "matrix_from_quaternion", "orientation_from_rpy_deg", "quaternion_from_matrix",
            "rotation_vector", "rpy_deg", "slerp", "times", "transposed"]

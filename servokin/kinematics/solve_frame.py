@@ -36,7 +36,7 @@ from .goals.frame import FrameGoal, make_frame_goal
 from .methods import METHODS
 from .priority import POSITION, PRIORITIES, WEIGHTED, met_parts, prioritized, weighted
 from .result import SolveResult
-from .rotations import quaternion_from_matrix
+from .rotations import aligned, quaternion_from_matrix
 from .search import Search, run
 
 
@@ -178,7 +178,8 @@ class _Context:
             error=distance, converged=converged, solver=solver, tolerance=goal.tol,
             units=self.arm.units, revolute=chain.revolute,
             restarts=max(found.searches - 1, 0), path=path,
-            orientation=quaternion_from_matrix(rotation),
+            orientation=aligned(quaternion_from_matrix(rotation),
+                                quaternion_from_matrix(goal.rotation)),
             orientation_goal=quaternion_from_matrix(goal.rotation),
             orientation_error_deg=math.degrees(angle),
             orientation_tolerance_deg=math.degrees(goal.angle_tol_rad), met=met,

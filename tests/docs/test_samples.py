@@ -104,6 +104,7 @@ BAD_URDF = """<robot name="bad">
   <joint name="j" type="revolute">
     <parent link="a"/>
     <child link="b"/>
+    <axis xyz="0 0 0"/>
     <limit lower="-1" upper="1"/>
   </joint>
 </robot>
