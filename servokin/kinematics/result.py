@@ -10,6 +10,17 @@ import math
 from typing import NamedTuple
 
 
+class FrameOutcome(NamedTuple):
+    """What a full-orientation solve adds to its :class:`SolveResult` (see there)."""
+
+    orientation: tuple[float, float, float, float]
+    orientation_goal: tuple[float, float, float, float]
+    orientation_error_deg: float
+    orientation_tolerance_deg: float
+    met: tuple[str, ...]
+    priority: str
+
+
 class SolveResult(NamedTuple):
     """What a solve did (immutable).
 
@@ -71,6 +82,8 @@ class SolveResult(NamedTuple):
     priority : str, optional
         Full-orientation goals: which part was met first where both could not be
         (``"position"``, ``"orientation"``), or ``"weighted"`` (a compromise by weights).
+
+    The six full-orientation attributes are read from ``frame``, a :class:`FrameOutcome`.
     """
 
     angles_rad: tuple[float, ...]
@@ -92,12 +105,39 @@ class SolveResult(NamedTuple):
     approach_goal: tuple[float, float, float] | None = None
     approach_error_deg: float | None = None
     roll_deg: float | None = None
-    orientation: tuple[float, float, float, float] | None = None
-    orientation_goal: tuple[float, float, float, float] | None = None
-    orientation_error_deg: float | None = None
-    orientation_tolerance_deg: float | None = None
-    met: tuple[str, ...] | None = None
-    priority: str | None = None
+    #: Full-orientation goals: what the properties below read (None otherwise: one field
+    #: where six would make every result's tuple longer).
+    frame: FrameOutcome | None = None
+
+    @property
+    def orientation(self) -> tuple[float, float, float, float] | None:
+        """Full-orientation goals: the achieved orientation (see the class docstring)."""
+        return None if self.frame is None else self.frame.orientation
+
+    @property
+    def orientation_goal(self) -> tuple[float, float, float, float] | None:
+        """Full-orientation goals: the goal orientation, a quaternion (w, x, y, z)."""
+        return None if self.frame is None else self.frame.orientation_goal
+
+    @property
+    def orientation_error_deg(self) -> float | None:
+        """Full-orientation goals: the angle between achieved and goal, degrees."""
+        return None if self.frame is None else self.frame.orientation_error_deg
+
+    @property
+    def orientation_tolerance_deg(self) -> float | None:
+        """Full-orientation goals: the angle that counts as reached, degrees."""
+        return None if self.frame is None else self.frame.orientation_tolerance_deg
+
+    @property
+    def met(self) -> tuple[str, ...] | None:
+        """Full-orientation goals: the parts met, position first."""
+        return None if self.frame is None else self.frame.met
+
+    @property
+    def priority(self) -> str | None:
+        """Full-orientation goals: the part met first, or ``"weighted"``."""
+        return None if self.frame is None else self.frame.priority
 
     @property
     def angles_deg(self) -> tuple[float, ...]:

@@ -159,7 +159,12 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None,
         arm = arm.with_limits(limits)
     if path:
         keep_path = True
-    if orientation is not None or weights is not None:
+    if (approach is not None or pitch_deg is not None or roll_deg is not None
+            or orientation is not None or weights is not None):
+        if orientation is None and weights is None:
+            return _solve_pose(arm, target, tip, start_rad, solver, tol, max_iter, gain,
+                               best_effort, keep_path, approach, pitch_deg, roll_deg,
+                               approach_tol_deg)
         if approach is not None or pitch_deg is not None or roll_deg is not None:
             raise InvalidTargetError("give a full orientation or an approach, pitch or roll, "
                                      "not both (an orientation holds the tool axis too)")
@@ -173,10 +178,6 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None,
                            keep_path=keep_path, orientation=orientation,
                            orientation_tol_deg=orientation_tol_deg, priority=priority,
                            weights=weights)
-    if approach is not None or pitch_deg is not None or roll_deg is not None:
-        return _solve_pose(arm, target, tip, start_rad, solver, tol, max_iter, gain,
-                           best_effort, keep_path, approach, pitch_deg, roll_deg,
-                           approach_tol_deg)
     target = check_point(target)
     if solver == "auto" or solver == "analytic":
         named = None
@@ -216,8 +217,7 @@ def solve(arm: Arm, target, *, tip: str | None = None, start_rad=None,
         return _new(SolveResult, (exact, chain.joint_names, tip_name, at, target, 1, error,
                                   error <= tol, "analytic", tol, arm.units, chain.revolute, 0,
                                   [tuple(start), exact] if keep_path else None,
-                                  _CLAMPED if clamped else None, None, None, None, None, None,
-                                  None, None, None, None, None))
+                                  _CLAMPED if clamped else None, None, None, None, None, None))
     if named is None:
         if solver != "auto":
             _no_closed_form(chain, tip_name)
@@ -377,8 +377,7 @@ def _iterative_result(arm: Arm, chain, tip_name, target, start, method: Method, 
                                                 met.tip, target, found_run.iterations + spent,
                                                 met.error, True, name, tol, arm.units,
                                                 chain.revolute, met.searches - 1, path, None,
-                                                None, None, None, None, None, None, None, None,
-                                                None, None))
+                                                None, None, None, None, None))
                     return result._replace(note=note + f"{method.name} did not converge; "
                                            + result.message)
             elif _auto_meets(arm, target, tip_name, start, tol):
@@ -387,7 +386,7 @@ def _iterative_result(arm: Arm, chain, tip_name, target, start, method: Method, 
                                             found_run.iterations, error, error <= tol,
                                             method.name, tol, arm.units, chain.revolute,
                                             found_run.searches - 1, path, None, None, None,
-                                            None, None, None, None, None, None, None, None))
+                                            None, None, None))
                 return result._replace(note=note + "the target is reachable (auto meets it) "
                                        "but " + result.message)
             if refusal is not None:
@@ -415,7 +414,7 @@ def _iterative_result(arm: Arm, chain, tip_name, target, start, method: Method, 
     result = _new(SolveResult, (q, chain.joint_names, tip_name, at, target,
                                 found_run.iterations, error, error <= tol, method.name, tol,
                                 arm.units, chain.revolute, found_run.searches - 1, path, None,
-                                None, None, None, None, None, None, None, None, None, None))
+                                None, None, None, None, None))
     if best_effort and not result.converged and "best effort" not in note:
         note += "best effort: the closest pose the search reached; "
     return result._replace(note=note + result.message) if note else result

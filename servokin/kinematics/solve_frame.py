@@ -35,7 +35,7 @@ from .constants import MAX_GAIN
 from .goals.frame import FrameGoal, make_frame_goal
 from .methods import METHODS
 from .priority import POSITION, PRIORITIES, WEIGHTED, met_parts, prioritized, weighted
-from .result import SolveResult
+from .result import FrameOutcome, SolveResult
 from .rotations import aligned, quaternion_from_matrix
 from .search import Search, run
 
@@ -178,12 +178,11 @@ class _Context:
             error=distance, converged=converged, solver=solver, tolerance=goal.tol,
             units=self.arm.units, revolute=chain.revolute,
             restarts=max(found.searches - 1, 0), path=path,
-            orientation=aligned(quaternion_from_matrix(rotation),
-                                quaternion_from_matrix(goal.rotation)),
-            orientation_goal=quaternion_from_matrix(goal.rotation),
-            orientation_error_deg=math.degrees(angle),
-            orientation_tolerance_deg=math.degrees(goal.angle_tol_rad), met=met,
-            priority=self.priority if priority is None else priority)
+            frame=FrameOutcome(aligned(quaternion_from_matrix(rotation),
+                                       quaternion_from_matrix(goal.rotation)),
+                               quaternion_from_matrix(goal.rotation), math.degrees(angle),
+                               math.degrees(goal.angle_tol_rad), met,
+                               self.priority if priority is None else priority))
         if not note:
             return result
         return result._replace(note=note if final else note + result.message)

@@ -64,12 +64,17 @@ def _off_line(point, line) -> float:
 def _turn_angle(axis, u, v) -> float | None:
     """The angle θ with Rot(axis, θ)·u = v for the parts of u and v across the unit ``axis``
     (Paden-Kahan subproblem 1), or None where u has no such part (any angle will do)."""
-    ua, va = dot(axis, u), dot(axis, v)
-    up = tuple(u[i] - axis[i] * ua for i in range(3))
-    vp = tuple(v[i] - axis[i] * va for i in range(3))
-    if dot(up, up) < 1e-20 or dot(vp, vp) < 1e-20:
+    kx, ky, kz = axis
+    ux, uy, uz = u
+    vx, vy, vz = v
+    ua = kx * ux + ky * uy + kz * uz
+    va = kx * vx + ky * vy + kz * vz
+    ux, uy, uz = ux - kx * ua, uy - ky * ua, uz - kz * ua
+    vx, vy, vz = vx - kx * va, vy - ky * va, vz - kz * va
+    if ux * ux + uy * uy + uz * uz < 1e-20 or vx * vx + vy * vy + vz * vz < 1e-20:
         return None
-    return math.atan2(dot(axis, cross(up, vp)), dot(up, vp))
+    return math.atan2(kx * (uy * vz - uz * vy) + ky * (uz * vx - ux * vz)
+                      + kz * (ux * vy - uy * vx), ux * vx + uy * vy + uz * vz)
 
 
 def _two_turns(w1, w2, p, q) -> list[tuple[float | None, float | None]]:
@@ -147,6 +152,10 @@ class SphericalWrist:
         self.wrist_axes = wrist_axes       # the wrist's axes at the zero pose, base frame
         self.rest_rotation = rest_rotation  # the tip's rotation at the zero pose
         self.arm_rest_rotation = arm_rest_rotation   # the third joint's frame at zero
+        # a direction across the last wrist axis (the third turn's angle is measured on it)
+        w6 = wrist_axes[2]
+        across = cross(w6, (1.0, 0.0, 0.0))
+        self.across = across if dot(across, across) >= 0.1 else cross(w6, (0.0, 1.0, 0.0))
 
     @classmethod
     def for_chain(cls, chain: Chain) -> SphericalWrist | None:
@@ -184,11 +193,13 @@ class SphericalWrist:
         offset = _apply(g, self.offset)
         centre = tuple(goal.target[i] - offset[i] for i in range(3))
         w4, w5, w6 = self.wrist_axes
+        across = self.across
         lower, upper = chain.lower, chain.upper
         wrist_rest = times(g, transposed(self.rest_rotation))      # G·R₀ᵀ
         out = []
+        frames = self.chain.frames
         for arm in self.position.candidates(centre, start[:3]):
-            frame3 = self.chain.frames([*arm, 0.0, 0.0, 0.0])[2][:9]
+            frame3 = frames(arm)[2][:9]             # the first three joints' frames only
             turned = times(frame3, transposed(self.arm_rest_rotation))   # E1·E2·E3
             wrist = times(transposed(turned), wrist_rest)              # E4·E5·E6
             for a4, a5 in _two_turns(w4, w5, w6, _apply(wrist, w6)):
@@ -196,9 +207,6 @@ class SphericalWrist:
                 q5 = start[4] if a5 is None else a5
                 # E6 = E5ᵀ·E4ᵀ·(E4·E5·E6): its angle about w6 from any vector across it
                 rest = times(transposed(times(_rotation(w4, q4), _rotation(w5, q5))), wrist)
-                across = cross(w6, (1.0, 0.0, 0.0))
-                if dot(across, across) < 0.1:
-                    across = cross(w6, (0.0, 1.0, 0.0))
                 a6 = _turn_angle(w6, across, _apply(rest, across))
                 q6 = start[5] if a6 is None else a6
                 pose = [*arm]
