@@ -22,6 +22,9 @@ limits, the same judge for every row. The peers get 1000 steps:
 The peers load the URDF with its meshes left out (they need none for kinematics; placo and
 MuJoCo would look for the mesh files), MuJoCo with the fixed links kept as bodies and a least
 mass and inertia (it refuses massless moving bodies; kinematics does not depend on them).
+Each peer's forward kinematics of the tip is checked against servokin's first (5 poses,
+1e-9), so every row solves the same problem. The peers make one search from the rest pose;
+servokin's solvers restart where a search stalls (what each does as shipped).
 """
 
 from __future__ import annotations
@@ -137,7 +140,11 @@ def pinocchio_row(path: Path, chain):
             q[bounded] = np.clip(q[bounded], lower[bounded], upper[bounded])
         return angles(q)
 
-    return f"pinocchio {pin.__version__}", one
+    def fk(q):
+        pin.framesForwardKinematics(model, data, config(q))
+        return data.oMf[frame].translation, data.oMf[frame].rotation
+
+    return f"pinocchio {pin.__version__}", one, fk
 
 
 def placo_row(path: Path, chain):
@@ -167,9 +174,16 @@ def placo_row(path: Path, chain):
                 break
         return [robot.get_joint(name) for name in chain.joint_names]
 
+    def fk(q):
+        for name, value in zip(chain.joint_names, q):
+            robot.set_joint(name, value)
+        robot.update_kinematics()
+        placement = robot.get_T_world_frame(chain.tip_name)
+        return placement[:3, 3], placement[:3, :3]
+
     from importlib.metadata import version
 
-    return f"placo {version('placo')}", one
+    return f"placo {version('placo')}", one, fk
 
 
 def mink_row(path: Path, chain):
@@ -202,19 +216,28 @@ def mink_row(path: Path, chain):
             configuration.integrate_inplace(velocity, 1.0)
         return [configuration.q[i] for i in index]
 
+    def fk(q):
+        config = configuration.q.copy()
+        config[index] = q
+        configuration.update(config)
+        placement = configuration.get_transform_frame_to_world(chain.tip_name, "body")
+        return placement.translation(), placement.rotation().as_matrix()
+
     from importlib.metadata import version
 
-    return f"mink {version('mink')}", one
+    return f"mink {version('mink')}", one, fk
 
 
-def _check_peer(name, one, chain, rng) -> None:
-    """A peer's model agrees with servokin's: a goal at a pose it is started at is met there
-    (its forward kinematics of the rest pose, judged by servokin's)."""
-    q = [rng.uniform(lo, hi) for lo, hi in zip(chain.lower, chain.upper)]
-    frame = chain.frame_code.tip_frame(q)
-    answer = one((frame[:3], frame[3:]))
-    if answer is None or not Judge(chain)(answer, (frame[:3], frame[3:])):
-        print(f"    ({name}: did not meet a check goal; its model may differ)")
+def _check_peer(name, fk, chain, rng) -> None:
+    """A peer's model agrees with servokin's: its forward kinematics of the tip at seeded poses
+    inside the limits, position and rotation, within 1e-9."""
+    for _ in range(5):
+        q = [rng.uniform(lo, hi) for lo, hi in zip(chain.lower, chain.upper)]
+        frame = chain.frame_code.tip_frame(q)
+        position, rotation = fk(q)
+        if (np.abs(np.asarray(position) - frame[:3]).max() > 1e-9
+                or np.abs(np.asarray(rotation).ravel() - frame[3:]).max() > 1e-9):
+            raise SystemExit(f"{name}'s model of {chain.tip_name} differs from servokin's")
 
 
 def bench_arm(label: str, path: Path, tip: str, count: int, seed: int, peers: bool,
@@ -234,12 +257,12 @@ def bench_arm(label: str, path: Path, tip: str, count: int, seed: int, peers: bo
             for make, name in ((pinocchio_row, "pinocchio"), (placo_row, "placo"),
                                (mink_row, "mink")):
                 try:
-                    row = make(plain, chain)
+                    label_, one, fk = make(plain, chain)
                 except ImportError:
                     print(f"    ({name} not installed: skipped)")
                     continue
-                _check_peer(row[0], row[1], chain, random.Random(seed + 1))
-                rows.append(row)
+                _check_peer(label_, fk, chain, random.Random(seed + 1))
+                rows.append((label_, one))
             return _run(label, chain, goals, rows, passes, clock)
     return _run(label, chain, goals, rows, passes, clock)
 

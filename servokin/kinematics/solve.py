@@ -8,15 +8,21 @@ Which pose comes back:
   as itself;
 * otherwise (several searches, none converged): the best pose of all searches.
 
+With ``best_effort`` the pose that comes back is never worse than one the search reached.
+
 Reachability: a target outside the chain's workspace shell, or (for a shoulder-elbow chain,
 where the closed form decides it exactly) outside what the limits allow, raises
 :class:`~servokin.errors.UnreachableError` with the nearest reachable point, whatever the
 solver, unless ``best_effort`` (then the closest pose comes back with ``converged=False``).
 On other chains an iterative solve that ends without converging on its own budget asks the
-nearest-point search: if no pose lies within tolerance the same UnreachableError (or best
-effort) follows, whatever the solver; if one does, ``auto`` returns it and a named method
-returns its own unconverged answer, saying that the target is reachable. With an explicit
-``max_iter`` (a partial run, such as the jog UI's single steps) a named method's
+nearest-point search: if one pose lies within tolerance, ``auto`` returns it and a named
+method returns its own unconverged answer, saying that the target is reachable; if none
+does, ``auto`` first runs every other registered method as it runs alone and returns the
+first that meets the goal, and a named method asks ``auto`` (reachable if ``auto`` meets
+it), so that ``auto`` never refuses a goal another solver meets and every solver gives the
+same verdict; only then the same UnreachableError (or best effort) follows. Pose goals and
+full orientations (:mod:`~servokin.kinematics.solve_frame`) keep the same rule. With an
+explicit ``max_iter`` (a partial run, such as the jog UI's single steps) a named method's
 unconverged answer comes back as it is.
 """
 

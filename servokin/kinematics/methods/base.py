@@ -13,9 +13,13 @@ It gives
   goals) or the joint axes (``"axes"``: CCD);
 * ``stall_floor(gain)``: the least relative gain over STALL_WINDOW steps that keeps a search
   on a position goal going;
+* ``orientation_weight``: the full-orientation rows' weight, times the chain's reach;
 * ``position_stepper(problem, gain)`` and ``pose_stepper(problem, gain)``: its step for one
   search on a position goal (the state of :mod:`~servokin.kinematics.goals.position`) and on a
   stacked goal given by its normal equations (:mod:`~servokin.kinematics.goals.pose`);
+  ``orientation_stepper(problem, gain)`` on a full orientation
+  (:mod:`~servokin.kinematics.goals.frame`), by default the pose step (a method whose pose
+  step reads the tool axis itself, as CCD's, gives its own);
 * ``position_search(problem, q, budget, gain, result)``: optionally, a whole search on a
   position goal with the driver's loop unrolled for the chain (the default solver's), held
   equal to the driver's loop with its position stepper.
