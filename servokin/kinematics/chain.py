@@ -31,6 +31,7 @@ from .codegen import (compile_ccd_sweep, compile_chain, compile_dls_locked_step,
                       compile_tip_and_tool)
 from .constants import MAX_STEP_RAD, MAX_STEP_REACH_FRACTION, NEAREST_PROBES, RESTART_SEEDS
 from .description import IDENTITY, PRISMATIC, Joint, Tip
+from .rotations import times as _times_matrix
 
 # Per-joint motion codes.
 _ROT_X, _ROT_Y, _ROT_Z, _ROT_GENERAL, _SLIDE = range(5)
@@ -85,18 +86,6 @@ def _step(frame: tuple, record: tuple, q: float) -> tuple:
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_rotation(
             (r00, r01, r02, r10, r11, r12, r20, r21, r22), kx, ky, kz, c, s)
     return (r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz)
-
-
-def _times_matrix(r: tuple, f: tuple) -> tuple:
-    """r · f for row-major 3x3 tuples."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
-    f00, f01, f02, f10, f11, f12, f20, f21, f22 = f
-    return (r00 * f00 + r01 * f10 + r02 * f20, r00 * f01 + r01 * f11 + r02 * f21,
-            r00 * f02 + r01 * f12 + r02 * f22,
-            r10 * f00 + r11 * f10 + r12 * f20, r10 * f01 + r11 * f11 + r12 * f21,
-            r10 * f02 + r11 * f12 + r12 * f22,
-            r20 * f00 + r21 * f10 + r22 * f20, r20 * f01 + r21 * f11 + r22 * f21,
-            r20 * f02 + r21 * f12 + r22 * f22)
 
 
 def _times_rotation(r: tuple, kx: float, ky: float, kz: float, c: float, s: float) -> tuple:

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NoReturn
 
 import numpy as np
 
@@ -292,11 +293,12 @@ def _name(solver) -> str:
     return solver.name if isinstance(solver, Method) else solver
 
 
-def _no_closed_form(chain, tip_name: str) -> None:
-    """``analytic`` asked of a chain without a closed form."""
+def _no_closed_form(chain, tip_name: str,
+                    needs: str = "the closed form needs a two-axis shoulder and an elbow"
+                    ) -> NoReturn:
+    """``analytic`` asked of a chain without the closed form ``needs`` describes."""
     raise KinematicsError(
-        f"the closed form needs a two-axis shoulder and an elbow; the chain to "
-        f"{tip_name!r} ({', '.join(chain.joint_names)}) is not one",
+        f"{needs}; the chain to {tip_name!r} ({', '.join(chain.joint_names)}) is not one",
         hint=f"use {CHOOSE_SOLVER.words} or an iterative solver (ccd, jacobian, pinv, "
              "transpose, dls)", remedies=(CHOOSE_SOLVER,))
 
@@ -524,12 +526,8 @@ def _solve_pose(arm: Arm, target, tip, start_rad, solver, tol, max_iter, gain, b
         start, clamped = _start_pose(arm, chain, start_rad)
     closed = arm.pose_closed_form(tip_name) if named is None else None
     if solver == "analytic" and closed is None:
-        raise KinematicsError(
-            f"pose goals have a closed form only on a chain of a base yaw, three parallel "
-            f"pitch joints and a roll joint; the chain to {tip_name!r} "
-            f"({', '.join(chain.joint_names)}) is not one",
-            hint=f"use {CHOOSE_SOLVER.words} or an iterative solver (ccd, jacobian, pinv, "
-                 "transpose, dls)", remedies=(CHOOSE_SOLVER,))
+        _no_closed_form(chain, tip_name, "pose goals have a closed form only on a chain of a "
+                        "base yaw, three parallel pitch joints and a roll joint")
     if solver == "analytic" and goal.approach is None:
         raise KinematicsError(
             "the pose closed form takes a goal with a direction (an approach or a pitch); a "

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 
-from ..errors import KinematicsError, UnreachableError, UsageError
+from ..errors import UnreachableError, UsageError
 from .armmodel import Arm
 from .checks import check_count, check_positive
 from .constants import MAX_GAIN
@@ -73,8 +73,7 @@ def solve_frame(arm: Arm, target, *, tip, start_rad, solver, tol, max_iter, gain
                 best_effort: bool, keep_path: bool, orientation, orientation_tol_deg,
                 priority: str, weights) -> SolveResult:
     """:func:`~servokin.kinematics.solve` with ``orientation`` (see the module docstring)."""
-    from .solve import (AUTO_MAX_ITER, CHOOSE_SOLVER, _AUTO, _fmt, _named_method,
-                        _start_pose)
+    from .solve import AUTO_MAX_ITER, _AUTO, _fmt, _named_method, _no_closed_form, _start_pose
 
     if priority not in PRIORITIES:
         raise UsageError(f"priority must be one of {', '.join(PRIORITIES)}, not {priority!r}")
@@ -98,12 +97,9 @@ def solve_frame(arm: Arm, target, *, tip, start_rad, solver, tol, max_iter, gain
             f"{math.degrees(found.approach_error):.3g}°"), WEIGHTED, final=True)
     closed = arm.frame_closed_form(tip_name) if named is None else None
     if solver == "analytic" and closed is None:
-        raise KinematicsError(
-            f"full orientations have a closed form only on a chain of six revolute joints "
-            f"whose last three axes meet in one point (a spherical wrist) and whose first two "
-            f"meet too; the chain to {tip_name!r} ({', '.join(chain.joint_names)}) is not one",
-            hint=f"use {CHOOSE_SOLVER.words} or an iterative solver (ccd, jacobian, pinv, "
-                 "transpose, dls)", remedies=(CHOOSE_SOLVER,))
+        _no_closed_form(chain, tip_name, "full orientations have a closed form only on a chain "
+                        "of six revolute joints whose last three axes meet in one point (a "
+                        "spherical wrist) and whose first two meet too")
     method = None if closed is not None else (_AUTO if named is None else named)
     outcome = Search()
     if closed is not None:

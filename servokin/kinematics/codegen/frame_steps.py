@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 
 from ..description import IDENTITY
-from .writer import Writer, _matmul, compiled, forward, literal
+from .writer import Writer, _matmul, compiled, forward, literal, position_column
 
 #: Beyond this angle from the goal the generated system hands back (None): near a half turn
 #: the rotation vector's axis comes from the symmetric part, which the reference works out.
@@ -76,17 +76,12 @@ def compile_frame_system(joints, tip_offset, tip_rotation) -> tuple[dict, str]:
              "    w2 = w * w"]
     columns = []
     for i, (joint_axis, point, revolute) in enumerate(axes):
-        wx, wy, wz = (literal(v) for v in joint_axis)
-        px, py, pz = (literal(v) for v in point)
+        head += position_column(i, joint_axis, point, revolute)
         if revolute:
-            head += [f"    dx = tx - {px}", f"    dy = ty - {py}", f"    dz = tz - {pz}",
-                     f"    j0_{i} = {wy} * dz - {wz} * dy",
-                     f"    j1_{i} = {wz} * dx - {wx} * dz",
-                     f"    j2_{i} = {wx} * dy - {wy} * dx",
-                     f"    j3_{i} = {wx}", f"    j4_{i} = {wy}", f"    j5_{i} = {wz}"]
+            # the orientation rows: the joint's axis itself (weighted in the products below)
+            head += [f"    j{3 + k}_{i} = {literal(v)}" for k, v in enumerate(joint_axis)]
             columns.append(tuple(f"j{k}_{i}" for k in range(6)))
         else:
-            head += [f"    j0_{i} = {wx}", f"    j1_{i} = {wy}", f"    j2_{i} = {wz}"]
             columns.append((f"j0_{i}", f"j1_{i}", f"j2_{i}"))
 
     def dot(x, y) -> str:

@@ -10,7 +10,8 @@ import functools
 import math
 
 from ..constants import PINV_GRAM_CONDITION
-from .writer import Writer, backward, body, clamped, compiled, forward, literal, unpack
+from .writer import (Writer, backward, body, clamped, compiled, forward, literal,
+                     position_column, unpack)
 
 
 def compile_pose_system(joints, tip_offset, tool_axis) -> tuple:
@@ -84,18 +85,13 @@ def compile_pose_system(joints, tip_offset, tool_axis) -> tuple:
             "    ru = w * angle"]
     columns = []
     for i, (joint_axis, point, revolute) in enumerate(axes):
-        wx, wy, wz = (literal(v) for v in joint_axis)
-        px, py, pz = (literal(v) for v in point)
+        head += position_column(i, joint_axis, point, revolute)
         if revolute:
-            head += [f"    dx = tx - {px}", f"    dy = ty - {py}", f"    dz = tz - {pz}",
-                     f"    j0_{i} = {wy} * dz - {wz} * dy",
-                     f"    j1_{i} = {wz} * dx - {wx} * dz",
-                     f"    j2_{i} = {wx} * dy - {wy} * dx",
-                     f"    j3_{i} = w * ({wx} * ux + {wy} * uy + {wz} * uz)",
+            wx, wy, wz = (literal(v) for v in joint_axis)
+            head += [f"    j3_{i} = w * ({wx} * ux + {wy} * uy + {wz} * uz)",
                      f"    j4_{i} = w * ({wx} * vx + {wy} * vy + {wz} * vz)"]
             columns.append(tuple(f"j{k}_{i}" for k in range(5)))
         else:
-            head += [f"    j0_{i} = {wx}", f"    j1_{i} = {wy}", f"    j2_{i} = {wz}"]
             columns.append((f"j0_{i}", f"j1_{i}", f"j2_{i}"))
     residual = ("ex", "ey", "ez", "ru")
 

@@ -190,3 +190,17 @@ def backward(w: Writer, joints, point, direction):
             rotation = [float(v) for v in joint.rotation]
             p, d = turned(rotation, p, origin), turned(rotation, d)
     return p, d
+
+
+def position_column(i: int, joint_axis, point, revolute: bool) -> list[str]:
+    """Lines (indented for a function body) setting ``j0_i``, ``j1_i``, ``j2_i``: column ``i``
+    of the position Jacobian at the tip (tx, ty, tz), w × (tip − p) for a revolute joint and
+    w for a prismatic one, from the joint's axis w and point p (Values)."""
+    wx, wy, wz = (literal(v) for v in joint_axis)
+    if not revolute:
+        return [f"    j0_{i} = {wx}", f"    j1_{i} = {wy}", f"    j2_{i} = {wz}"]
+    px, py, pz = (literal(v) for v in point)
+    return [f"    dx = tx - {px}", f"    dy = ty - {py}", f"    dz = tz - {pz}",
+            f"    j0_{i} = {wy} * dz - {wz} * dy",
+            f"    j1_{i} = {wz} * dx - {wx} * dz",
+            f"    j2_{i} = {wx} * dy - {wy} * dx"]

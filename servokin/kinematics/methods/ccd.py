@@ -81,32 +81,17 @@ class CCD(Method):
                 swept, carried_tip, carried_axis = pose_sweep(problem, q, tip, axes, axis, gain)
             leap = None
             if direction is not None and (steps + 1) % PATTERN_EVERY == 0:
-                # the factor that served last time first, then doubling while it pays, or
-                # halving (to 2) until one does
-                best = cost(carried_tip, carried_axis)
                 delta = [b - a for a, b in zip(q, swept)]
-                factor, growing = start_factor, None
-                while 2.0 <= factor <= PATTERN_LIMIT:
-                    # a trial needs the tip and the tool axis only: the chain's tip-inward
-                    # pass (the joint axes are worked out for the one taken)
-                    if pattern_trial is not None:
-                        trial_cost, trial = pattern_trial(swept, delta, factor, target,
-                                                          direction, w2)
-                    else:
+                if pattern_trial is not None:
+                    def trial_of(factor):
+                        return pattern_trial(swept, delta, factor, target, direction, w2)
+                else:
+                    def trial_of(factor):
                         trial = clamp([v + factor * d for v, d in zip(swept, delta)])
                         out = tip_and_tool(trial)
-                        trial_cost = cost(out, out[3:])
-                    if trial_cost < best:
-                        best, leap, start_factor = trial_cost, trial, factor
-                        if growing is False:
-                            break
-                        growing = True
-                        factor *= 2.0
-                    elif growing:
-                        break
-                    else:
-                        growing = False
-                        factor /= 2.0
+                        return cost(out, out[3:]), trial
+                leap, start_factor = pattern_move(trial_of, cost(carried_tip, carried_axis),
+                                                  start_factor)
             return (swept if leap is None else leap), None
 
         return step
@@ -123,27 +108,42 @@ class CCD(Method):
                                                gain)
             if (steps + 1) % PATTERN_EVERY:
                 return swept, None
-            best, leap = cost(tip, rotation), None
             delta = [b - a for a, b in zip(q, swept)]
-            factor, growing = start_factor, None
-            while 2.0 <= factor <= PATTERN_LIMIT:
+
+            def trial_of(factor):
                 trial = clamp([v + factor * d for v, d in zip(swept, delta)])
                 frame = tip_frame(trial)
-                trial_cost = cost(frame[:3], frame[3:])
-                if trial_cost < best:
-                    best, leap, start_factor = trial_cost, trial, factor
-                    if growing is False:
-                        break
-                    growing = True
-                    factor *= 2.0
-                elif growing:
-                    break
-                else:
-                    growing = False
-                    factor /= 2.0
+                return cost(frame[:3], frame[3:]), trial
+
+            leap, start_factor = pattern_move(trial_of, cost(tip, rotation), start_factor)
             return (swept if leap is None else leap), None
 
         return step
+
+
+def pattern_move(trial_of, best: float, factor: float):
+    """A pattern move after a sweep: ``trial_of(f)`` is ``(cost, pose)`` of the sweep's change
+    taken f times over; the factor that served last time (``factor``) first, then doubling
+    while it pays, or halving (to 2) until one does. Returns (the pose taken or None, the
+    factor to start from next time)."""
+    leap, growing = None, None
+    start = factor
+    while 2.0 <= factor <= PATTERN_LIMIT:
+        # a trial needs the tip and the tool axis (or frame) only: the chain's tip-inward
+        # pass (the joint axes are worked out for the one taken)
+        trial_cost, trial = trial_of(factor)
+        if trial_cost < best:
+            best, leap, start = trial_cost, trial, factor
+            if growing is False:
+                break
+            growing = True
+            factor *= 2.0
+        elif growing:
+            break
+        else:
+            growing = False
+            factor /= 2.0
+    return leap, start
 
 
 def frame_sweep(problem, q, tip, axes, rotation, w2: float, gain: float):
