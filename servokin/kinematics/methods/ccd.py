@@ -153,11 +153,21 @@ def frame_sweep(problem, q, tip, axes, rotation, w2: float, gain: float):
     :func:`pose_sweep`, the rotation's three axes turned with each joint. Returns the new pose,
     its tip and its rotation (row-major)."""
     goal = problem.goal
+    # the frame's axes (the columns of R) and the goal's
+    pairs = [([rotation[j], rotation[3 + j], rotation[6 + j]],
+              (goal.rotation[j], goal.rotation[3 + j], goal.rotation[6 + j])) for j in range(3)]
+    q, tip = _sweep(problem, q, tip, axes, pairs, w2, gain)
+    c = [axis for axis, _ in pairs]
+    return q, tip, (c[0][0], c[1][0], c[2][0], c[0][1], c[1][1], c[2][1],
+                    c[0][2], c[1][2], c[2][2])
+
+
+def _sweep(problem, q, tip, axes, pairs, w2: float, gain: float):
+    """The sweep of :func:`pose_sweep` and :func:`frame_sweep` over the direction ``pairs``
+    ([present direction, turned in place], goal direction), their term weighted by ``w2``:
+    (new pose, its tip)."""
     tx, ty, tz = tip
-    gx, gy, gz = goal.target
-    # the frame's axes (the columns of R) and the goal's, as vectors
-    c = [[rotation[j], rotation[3 + j], rotation[6 + j]] for j in range(3)]
-    g = [(goal.rotation[j], goal.rotation[3 + j], goal.rotation[6 + j]) for j in range(3)]
+    gx, gy, gz = problem.goal.target
     q = list(q)
     lower, upper = problem.lower, problem.upper
     for i in range(len(q) - 1, -1, -1):
@@ -166,11 +176,13 @@ def frame_sweep(problem, q, tip, axes, rotation, w2: float, gain: float):
             continue
         kx, ky, kz, px, py, pz, revolute = axes[i]
         if not revolute:
-            new = min(max(q[i] + gain * (kx * (gx - tx) + ky * (gy - ty) + kz * (gz - tz)),
-                          lo), hi)
+            delta = gain * (kx * (gx - tx) + ky * (gy - ty) + kz * (gz - tz))
+            new = min(max(q[i] + delta, lo), hi)
             delta = new - q[i]
             q[i] = new
-            tx, ty, tz = tx + kx * delta, ty + ky * delta, tz + kz * delta
+            tx += kx * delta
+            ty += ky * delta
+            tz += kz * delta
             continue
         rx, ry, rz = tx - px, ty - py, tz - pz
         bx, by, bz = gx - px, gy - py, gz - pz
@@ -178,7 +190,7 @@ def frame_sweep(problem, q, tip, axes, rotation, w2: float, gain: float):
         kb = kx * bx + ky * by + kz * bz
         big_a = bx * rx + by * ry + bz * rz - kb * kr
         big_b = bx * (ky * rz - kz * ry) + by * (kz * rx - kx * rz) + bz * (kx * ry - ky * rx)
-        for (ax, ay, az), (dx, dy, dz) in zip(c, g):
+        for (ax, ay, az), (dx, dy, dz) in pairs:
             ka = kx * ax + ky * ay + kz * az
             kd = kx * dx + ky * dy + kz * dz
             big_a += w2 * (dx * ax + dy * ay + dz * az - kd * ka)
@@ -191,19 +203,18 @@ def frame_sweep(problem, q, tip, axes, rotation, w2: float, gain: float):
         if delta == 0.0:
             continue
         q[i] = new
-        cs, sn = math.cos(delta), math.sin(delta)
-        k = kr * (1.0 - cs)
-        tx = px + rx * cs + (ky * rz - kz * ry) * sn + kx * k
-        ty = py + ry * cs + (kz * rx - kx * rz) * sn + ky * k
-        tz = pz + rz * cs + (kx * ry - ky * rx) * sn + kz * k
-        for axis in c:
+        c, s = math.cos(delta), math.sin(delta)
+        k = kr * (1.0 - c)
+        tx = px + rx * c + (ky * rz - kz * ry) * s + kx * k
+        ty = py + ry * c + (kz * rx - kx * rz) * s + ky * k
+        tz = pz + rz * c + (kx * ry - ky * rx) * s + kz * k
+        for axis, _ in pairs:
             ax, ay, az = axis
-            k = (kx * ax + ky * ay + kz * az) * (1.0 - cs)
-            axis[0] = ax * cs + (ky * az - kz * ay) * sn + kx * k
-            axis[1] = ay * cs + (kz * ax - kx * az) * sn + ky * k
-            axis[2] = az * cs + (kx * ay - ky * ax) * sn + kz * k
-    return q, (tx, ty, tz), (c[0][0], c[1][0], c[2][0], c[0][1], c[1][1], c[2][1],
-                             c[0][2], c[1][2], c[2][2])
+            k = (kx * ax + ky * ay + kz * az) * (1.0 - c)
+            axis[0] = ax * c + (ky * az - kz * ay) * s + kx * k
+            axis[1] = ay * c + (kz * ax - kx * az) * s + ky * k
+            axis[2] = az * c + (kx * ay - ky * ax) * s + kz * k
+    return q, (tx, ty, tz)
 
 
 def position_sweep(chain, target, gain: float):
@@ -273,56 +284,10 @@ def pose_sweep(problem, q, tip, axes, axis, gain: float):
     with each joint (Rodrigues) instead of recomputed; one forward pass gives every axis.
     """
     goal = problem.goal
-    tx, ty, tz = tip
-    gx, gy, gz = goal.target
-    if goal.approach is not None:
-        ax, ay, az = axis
-        dx, dy, dz = goal.approach
-        w2 = problem.weight * problem.weight
-    else:
-        ax = ay = az = dx = dy = dz = 0.0
-        w2 = 0.0
-    q = list(q)
-    lower, upper = problem.lower, problem.upper
-    for i in range(len(q) - 1, -1, -1):
-        lo, hi = lower[i], upper[i]
-        if lo == hi:
-            continue
-        kx, ky, kz, px, py, pz, revolute = axes[i]
-        if not revolute:
-            delta = gain * (kx * (gx - tx) + ky * (gy - ty) + kz * (gz - tz))
-            new = min(max(q[i] + delta, lo), hi)
-            delta = new - q[i]
-            q[i] = new
-            tx += kx * delta
-            ty += ky * delta
-            tz += kz * delta
-            continue
-        rx, ry, rz = tx - px, ty - py, tz - pz
-        bx, by, bz = gx - px, gy - py, gz - pz
-        kr = kx * rx + ky * ry + kz * rz
-        kb = kx * bx + ky * by + kz * bz
-        ka = kx * ax + ky * ay + kz * az
-        kd = kx * dx + ky * dy + kz * dz
-        big_a = (bx * rx + by * ry + bz * rz - kb * kr) + w2 * (
-            dx * ax + dy * ay + dz * az - kd * ka)
-        big_b = (bx * (ky * rz - kz * ry) + by * (kz * rx - kx * rz) + bz * (kx * ry - ky * rx)
-                 + w2 * (dx * (ky * az - kz * ay) + dy * (kz * ax - kx * az)
-                         + dz * (kx * ay - ky * ax)))
-        if big_a == 0.0 and big_b == 0.0:
-            continue
-        new = min(max(q[i] + gain * math.atan2(big_b, big_a), lo), hi)
-        delta = new - q[i]
-        if delta == 0.0:
-            continue
-        q[i] = new
-        c, s = math.cos(delta), math.sin(delta)
-        k = kr * (1.0 - c)
-        tx = px + rx * c + (ky * rz - kz * ry) * s + kx * k
-        ty = py + ry * c + (kz * rx - kx * rz) * s + ky * k
-        tz = pz + rz * c + (kx * ry - ky * rx) * s + kz * k
-        k = ka * (1.0 - c)
-        ax, ay, az = (ax * c + (ky * az - kz * ay) * s + kx * k,
-                      ay * c + (kz * ax - kx * az) * s + ky * k,
-                      az * c + (kx * ay - ky * ax) * s + kz * k)
-    return q, (tx, ty, tz), (ax, ay, az)
+    if goal.approach is None:
+        q, tip = _sweep(problem, q, tip, axes, (), 0.0, gain)
+        return q, tip, (0.0, 0.0, 0.0)
+    pairs = [(list(axis), goal.approach)]
+    q, tip = _sweep(problem, q, tip, axes, pairs, problem.weight * problem.weight, gain)
+    ax, ay, az = pairs[0][0]
+    return q, tip, (ax, ay, az)
