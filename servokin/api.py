@@ -28,12 +28,12 @@ shipped name (``thesis-arm.toml``) finds the shipped file from any directory.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Union
 
 from .calibration import Calibration, load_calibration
 from .errors import ConfigError, Remedy
+from .fileio import read_toml
 from .portspec import port_spec
 from .resources import resolve, shipped_dir
 
@@ -282,8 +282,8 @@ def _arm_named_by(calibration: Calibration, cal_file: Path | None):
 
 def _says_protocol(path: Path) -> bool:
     try:
-        return "protocol" in tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return "protocol" in read_toml(path)
+    except ConfigError:
         return True             # a broken calibration is still a candidate: loading says why
 
 

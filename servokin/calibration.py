@@ -63,7 +63,7 @@ from typing import Mapping, Sequence
 
 from . import servos
 from .errors import ConfigError, InvalidTargetError
-from .fileio import atomic_write_text, read_toml
+from .fileio import atomic_write_text, read_text, read_toml
 from .fileio import toml_key as _toml_key
 from .fileio import toml_string as _toml_string
 from .resources import resolve
@@ -610,13 +610,22 @@ def read_lerobot(file: Path) -> dict:
     """The parsed JSON of a LeRobot calibration file; errors name the file."""
     import json
 
+    def no_repeats(pairs):
+        # json.loads keeps the last of two equal keys: a motor given twice is a mistake to
+        # name, not one of the two to take silently
+        seen: dict = {}
+        for key, value in pairs:
+            if key in seen:
+                raise ConfigError(f"{key!r} is given twice", path=file, field=key,
+                                  hint="keep one entry per motor")
+            seen[key] = value
+        return seen
+
+    text = read_text(Path(file))         # bounded; a byte-order mark dropped
     try:
-        data = json.loads(Path(file).read_text(encoding="utf-8"))
+        return json.loads(text, object_pairs_hook=no_repeats)
     except json.JSONDecodeError as error:
         raise ConfigError(f"not valid JSON ({error})", path=file) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"cannot be read ({error})", path=file) from None
-    return data
 
 
 def load_lerobot(path: str | Path, template: Calibration, arm=None) -> Calibration:

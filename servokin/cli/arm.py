@@ -19,12 +19,13 @@ upper bound (the sum of the link lengths), before joint limits.
 from __future__ import annotations
 
 import math
+import os
 import textwrap
 from pathlib import Path
 
 from ..errors import UsageError
 from . import add_command
-from .output import emit_json, fmt_point
+from .output import emit_json, fmt_point, shown
 
 SHOW_EXAMPLE = """\
 servokin arm show
@@ -160,7 +161,7 @@ def run_show(args) -> int:
 
 
 def run_convert(args) -> int:
-    from ..fileio import atomic_write_text
+    from ..fileio import atomic_write_text, output_target
     from ..kinematics.armfile import read_arm_spec
     from ..kinematics.description import arm_to_toml
 
@@ -177,18 +178,34 @@ def run_convert(args) -> int:
         print(text, end="")
         return 0
     out = Path(args.output)
-    if out.exists() and not args.force:
-        raise UsageError(f"{out} exists; nothing was written",
+    real = output_target(out)            # a device, FIFO or folder is refused
+    if real.exists() and not args.force:
+        raise UsageError(f"{shown(out)} exists; nothing was written",
                          hint="choose another -o FILE, or add --force to replace it")
+    _refuse_source(real, [Path(p) for p in (spec.path, spec.urdf, args.file) if p])
     atomic_write_text(out, text)
     if args.json:
         emit_json({"written": str(out), "joints": len(spec.joints), "tips": len(spec.tips),
                    "fk_difference": worst_m, "fk_poses": ROUND_TRIP_POSES})
     else:
-        print(f"wrote {out}: {len(spec.joints)} joints, {len(spec.tips)} tips; forward "
-              f"kinematics as the original's to {worst_m:.1e} {spec.units} at "
-              f"{ROUND_TRIP_POSES} poses (servokin --arm {out} arm show)")
+        print(f"wrote {shown(out)}: {len(spec.joints)} joints, {len(spec.tips)} tips; "
+              f"forward kinematics as the original's to {worst_m:.1e} {spec.units} at "
+              f"{ROUND_TRIP_POSES} poses (servokin --arm {shown(out)} arm show)")
     return 0
+
+
+def _refuse_source(out: Path, sources: list[Path]) -> None:
+    """``arm convert X.urdf -o X.urdf`` would replace the file it reads with its conversion
+    (and a TOML pointing at a URDF, that URDF): refused, whatever --force says."""
+    for source in sources:
+        try:
+            same = out.exists() and source.exists() and os.path.samefile(out, source)
+        except OSError:
+            same = False
+        if same:
+            also = "" if str(source) == str(out) else f" ({shown(source)})"
+            raise UsageError(f"{shown(out)} is the file being converted{also}; nothing was "
+                             "written", hint="write the TOML to another -o FILE")
 
 
 #: Seeded poses at which a conversion is checked against the original.

@@ -276,14 +276,17 @@ def run_ik(args) -> int:
     return 0 if result.converged else EXIT_NOT_REACHED
 
 
-def _read_targets(path: Path) -> list[tuple[float, float, float]]:
-    try:
-        text = sys.stdin.read() if str(path) == "-" else path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError("targets file not found", path=path) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"cannot read targets file: {error}", path=path) from None
-    targets = []
+#: The most targets one --from-file may hold (each is solved in turn).
+MAX_TARGETS = 100_000
+
+
+def _read_targets(path: Path) -> list[tuple[float, ...]]:
+    from ..fileio import read_stream_text, read_text
+
+    if str(path) != "-" and not path.exists():
+        raise ConfigError("targets file not found", path=path)
+    text = read_stream_text(sys.stdin) if str(path) == "-" else read_text(path)
+    targets: list[tuple[float, ...]] = []
     for number, line in enumerate(text.splitlines(), start=1):
         line = line.split("#", 1)[0].strip()
         if not line:
@@ -296,6 +299,9 @@ def _read_targets(path: Path) -> list[tuple[float, float, float]]:
         if len(values) != 3 or not all(math.isfinite(v) for v in values):
             raise ConfigError(f"expected 'x,y,z' (three finite numbers), got "
                               f"'{shown(line, QUOTE_LIMIT)}'",
+                              path=path, field=f"line {number}")
+        if len(targets) == MAX_TARGETS:
+            raise ConfigError(f"more than {MAX_TARGETS} targets: give them in several files",
                               path=path, field=f"line {number}")
         targets.append(values)
     if not targets:

@@ -20,6 +20,7 @@ import threading
 from pathlib import Path
 
 from ..errors import UsageError
+from ..fileio import output_target
 from ..resources import shipped_dir
 
 _EOF = object()
@@ -126,10 +127,8 @@ def check_output(path: str | Path, *, force: bool, reader: LineReader | None, wh
 
     Asks on a terminal (``reader`` interactive); without one, an existing file needs
     ``force``, and a shipped file is refused. Raises :class:`UsageError` when not allowed."""
-    target = Path(path).expanduser()
     err = sys.stderr if err is None else err
-    if target.exists() and not target.is_file():
-        raise UsageError(f"{target} exists and is not a file; choose another path")
+    target = output_target(path)        # a device, FIFO or folder is refused
     if not target.parent.exists():
         raise UsageError(f"folder {target.parent} does not exist; create it or choose "
                          "another path")

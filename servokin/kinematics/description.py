@@ -60,7 +60,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..fileio import toml_string
+from ..fileio import read_text, toml_string
 
 REVOLUTE = "revolute"
 CONTINUOUS = "continuous"
@@ -93,6 +93,11 @@ class Mimic:
 MAX_LENGTH = 1e6
 #: The largest angle (limits, rest, rpy) in degrees: ten turns.
 MAX_ANGLE_DEG = 3600.0
+#: The most moving joints an arm may have: no servo bus carries more than a few dozen, and
+#: the solvers' cost grows with the square of the chain's length.
+MAX_JOINTS = 64
+#: The most links (and so tips) a URDF may have, fixed ones included.
+MAX_LINKS = 256
 
 
 @dataclass(frozen=True)
@@ -378,6 +383,8 @@ def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
     raw_joints = data.get("joints")
     if not isinstance(raw_joints, list) or not raw_joints:
         reader.fail("joints", "the arm needs at least one [[joints]] table")
+    if len(raw_joints) > MAX_JOINTS:
+        reader.fail("joints", f"{len(raw_joints)} joints: an arm may have at most {MAX_JOINTS}")
     joints: list[Joint] = []
     names: set[str] = set()
     for index, raw in enumerate(raw_joints):
@@ -394,6 +401,8 @@ def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
     raw_tips = data.get("tips")
     if not isinstance(raw_tips, list) or not raw_tips:
         reader.fail("tips", "the arm needs at least one [[tips]] table (an end effector)")
+    if len(raw_tips) > MAX_LINKS:
+        reader.fail("tips", f"{len(raw_tips)} tips: an arm may have at most {MAX_LINKS}")
     tips: list[Tip] = []
     tip_names: set[str] = set()
     for index, raw in enumerate(raw_tips):
@@ -505,14 +514,11 @@ def parse_urdf_arm(data: dict, path: str | Path, urdf_spec: ArmSpec | None) -> A
 
 def read_toml(file: Path) -> dict:
     """The parsed TOML document of an arm file; unreadable or invalid TOML is a ConfigError."""
+    text = read_text(file)          # bounded: a huge file is refused, not read
     try:
-        data = tomllib.loads(file.read_text(encoding="utf-8"))
-    except UnicodeDecodeError as error:
-        raise ConfigError(f"not UTF-8 text ({error.reason})", path=file) from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"not valid TOML: {error}", path=file) from None
-    except OSError as error:
-        raise ConfigError(f"cannot read: {error.strerror}", path=file) from None
     return data
 
 

@@ -33,8 +33,9 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..resources import resolve
-from .description import (BASE, CONTINUOUS, IDENTITY, PRISMATIC, REVOLUTE, ArmSpec, Joint, Mimic,
-                          Tip, rotation_from_rpy)
+from ..fileio import read_bytes
+from .description import (BASE, CONTINUOUS, IDENTITY, MAX_JOINTS, MAX_LINKS, PRISMATIC,
+                          REVOLUTE, ArmSpec, Joint, Mimic, Tip, rotation_from_rpy)
 
 #: The default IK tolerance of a URDF arm, in metres (half a millimetre).
 URDF_TOLERANCE_M = 0.0005
@@ -136,8 +137,12 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
         reader.fail(f"<{root.tag}>", "the top element must be <robot>")
     robot_name = root.get("name") or Path(path).stem
 
+    nodes = root.findall("link")
+    if len(nodes) > MAX_LINKS:
+        reader.fail("<robot>", f"{len(nodes)} links: servokin reads URDFs of at most "
+                    f"{MAX_LINKS} links")
     links: list[str] = []
-    for node in root.findall("link"):
+    for node in nodes:
         name = node.get("name")
         if not name:
             reader.fail("<link>", "a link without a name")
@@ -221,6 +226,9 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
 
     if not raw:
         reader.fail("<robot>", "no joints: an arm needs at least one movable joint")
+    moving = sum(1 for entry in raw if entry[1] in _MOVING)
+    if moving > MAX_JOINTS:
+        reader.fail("<robot>", f"{moving} moving joints: an arm may have at most {MAX_JOINTS}")
     roots = [link for link in links if link not in child_of]
     if len(roots) > 1:
         reader.fail("<robot>", "more than one root link (" + ", ".join(roots) + "): the links "
@@ -308,8 +316,4 @@ def read_urdf_spec(path: str | Path) -> ArmSpec:
     """Read a URDF file (a user path, or a shipped file of the same name); see
     :func:`parse_urdf`."""
     file = resolve(path, what="URDF file")
-    try:
-        data = file.read_bytes()
-    except OSError as error:
-        raise ConfigError(f"cannot read: {error.strerror}", path=file) from None
-    return parse_urdf(data, file)
+    return parse_urdf(read_bytes(file), file)

@@ -609,6 +609,14 @@ def check_save_path(path) -> Path:
     """The absolute path a plot image will be written to; :class:`PlotError` when it cannot
     be (a folder, a missing folder, not a .png name). The one check for every caller."""
     path = Path(path).expanduser().absolute()
+    if path.exists() and not path.is_dir():
+        from ..errors import UsageError
+        from ..fileio import output_target
+
+        try:            # a device or a FIFO named *.png is refused, never replaced
+            path = output_target(path)
+        except UsageError as error:
+            raise PlotError(f"cannot write the plot: {error.message}", hint=error.hint) from None
     if path.is_dir():
         raise PlotError(f"cannot write the plot to {path}: it is a folder",
                         hint="give a file name, e.g. plot.png")

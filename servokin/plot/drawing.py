@@ -12,7 +12,6 @@ plot process and by the plot's tests).
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 import pyqtgraph as pg
@@ -228,14 +227,23 @@ class ViewWindow(pg.GraphicsLayoutWidget):
         return self.grab().toImage()
 
     def save_png(self, path) -> None:
-        """Write the view to a PNG, atomically (a temporary file beside it, then renamed)."""
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.{id(self):x}.tmp")
-        image = self.image()
-        if not image.save(str(tmp), "PNG"):
-            tmp.unlink(missing_ok=True)
-            raise OSError(f"Qt could not write a PNG to {tmp}")
-        tmp.replace(path)
+        """Write the view to a PNG, atomically, as servokin writes every file
+        (:func:`servokin.fileio.atomic_write_bytes`: an unpredictable temporary name beside
+        it, then renamed; a device or FIFO at ``path`` refused)."""
+        from pathlib import Path
+
+        from ..fileio import atomic_write_bytes
+
+        folder = Path(path).expanduser().absolute().parent
+        if not folder.is_dir():            # a plot makes no folders (check_save_path said so)
+            raise FileNotFoundError(f"the folder {folder} does not exist")
+        data = QtCore.QByteArray()
+        buffer = QtCore.QBuffer(data)
+        buffer.open(QtCore.QIODevice.OpenModeFlag.WriteOnly)
+        if not self.image().save(buffer, "PNG"):
+            raise OSError(f"Qt could not encode the plot as PNG for {path}")
+        buffer.close()
+        atomic_write_bytes(path, bytes(data.data()))
 
     def close_window(self) -> None:
         """Take the window off the screen as a user closing it would, keeping everything for

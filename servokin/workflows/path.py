@@ -593,6 +593,8 @@ def move_line(controller, target: Sequence[float], *, tip: str | None = None,
 # -- path files ---------------------------------------------------------------------------------
 
 _COLUMNS = {"x", "y", "z", "pitch", "roll", "ax", "ay", "az"}
+#: The most waypoints a path file may hold (every one is planned before anything moves).
+MAX_PATH_WAYPOINTS = 10_000
 
 
 def read_path(path: str | Path) -> list[Waypoint]:
@@ -613,13 +615,12 @@ def read_path(path: str | Path) -> list[Waypoint]:
     ConfigError
         The file is missing, empty or malformed (naming the line).
     """
+    from ..fileio import read_text
+
     file = Path(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError("path file not found", path=file) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"cannot read the path file: {error}", path=file) from None
+    if not file.exists():
+        raise ConfigError("path file not found", path=file)
+    text = read_text(file)                   # bounded; a byte-order mark dropped
     header = None
     out = []
     for number, raw in enumerate(text.splitlines(), start=1):
@@ -627,6 +628,9 @@ def read_path(path: str | Path) -> list[Waypoint]:
         if not line:
             continue
         where = f"line {number}"
+        if len(out) == MAX_PATH_WAYPOINTS:
+            raise ConfigError(f"more than {MAX_PATH_WAYPOINTS} waypoints: a path file holds "
+                              "at most that many", path=file, field=where)
         if line.startswith("{"):
             out.append(_json_waypoint(file, where, line))
             continue
