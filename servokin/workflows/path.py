@@ -28,7 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
 
-from ..errors import ConfigError, InvalidTargetError, UnreachableError
+from ..arguments import numbers, optional_number, real_number, shown_value
+from ..errors import ConfigError, InvalidTargetError, UnreachableError, UsageError
 
 #: Largest change of any revolute joint between neighbouring waypoints (degrees): more is a
 #: jump (a flip of branch, or a pass by a singularity) and refuses the line.
@@ -45,8 +46,16 @@ CONTINUE_TOLERANCE_FRACTION = 0.1
 #: A waypoint whose closed-form pose moves a joint more than this from the previous one is
 #: first sought next to the previous pose, within the tolerances (see plan_segment).
 SMOOTH_STEP_DEG = 2.0
-#: Waypoints are at most this fraction of the arm's reach apart, whatever the speed.
+#: Waypoints are at most this fraction of the arm's reach apart, whatever the speed ...
 MAX_SPACING_REACH_FRACTION = 0.01
+#: ... and at least this fraction: a line (at most twice the reach long) is then at most
+#: 20,000 waypoints, however slowly it is followed (a slow tip is sent them less often).
+MIN_SPACING_REACH_FRACTION = 1e-4
+#: The tip speeds a line or path may ask for, as fractions of the reach per second: the
+#: slowest crosses the reach in about 17 minutes, its waypoints sent at 10 Hz or more; the
+#: fastest in a second, beyond which the joint speed limit sets the pace anyway.
+MIN_SPEED_REACH_FRACTION = 1e-3
+MAX_SPEED_REACH_FRACTION = 1.0
 #: A start whose pitch is this close to the goal's holds the goal's pitch all along.
 HELD_DEG = 0.5
 #: Default tip speed along lines and paths: this fraction of the reach per second.
@@ -113,8 +122,11 @@ def reach_of(arm, tip: str | None) -> float:
 
 
 def spacing_for(arm, tip: str | None, speed_units_s: float, rate_hz: float) -> float:
-    """Waypoint spacing (arm units): one controller period at that speed, capped."""
-    return min(speed_units_s / rate_hz, MAX_SPACING_REACH_FRACTION * reach_of(arm, tip))
+    """Waypoint spacing (arm units): one controller period at that speed, within
+    MIN_SPACING_REACH_FRACTION and MAX_SPACING_REACH_FRACTION of the reach."""
+    reach = reach_of(arm, tip)
+    return max(MIN_SPACING_REACH_FRACTION * reach,
+               min(speed_units_s / rate_hz, MAX_SPACING_REACH_FRACTION * reach))
 
 
 def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoint: Waypoint,
@@ -132,7 +144,10 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         A waypoint cannot be reached (with its pose goal), or a joint would jump more than
         JUMP_LIMIT_DEG between neighbours; nothing has moved.
     """
+    check_waypoint(arm, tip, waypoint)
     first_pose = [math.radians(v) if r else v for v, r in zip(start_deg, arm.revolute)]
+    _refuse_far_end(arm, first_pose, start, waypoint.point, tip=tip, solver=solver,
+                    limits=limits)
     turning = _goal_blend(arm, first_pose, tip, waypoint)
     turns = turning(0.0) != turning(1.0)         # the start does not meet the pose goal
     refusals: list[UnreachableError] = []      # one per schedule tried, all of them
@@ -152,6 +167,43 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         f"{refused.message.removesuffix('; nothing moved')}; turning the pose goal {tried} "
         "does not plan either; nothing moved", target=refused.target,
         nearest=refused.nearest, distance=refused.distance, hint=refused.hint) from None
+
+
+def check_waypoint(arm, tip: str | None, waypoint: Waypoint) -> None:
+    """The waypoint's point and pose goal as a move to it checks them: a point that is not
+    three finite numbers, a pose goal for a tip without a tool axis, a zero approach or a
+    pitch out of range is refused here, before any planning.
+
+    Raises
+    ------
+    InvalidTargetError, KinematicsError
+        As :func:`servokin.kinematics.solve` raises them for the same goal.
+    """
+    from ..kinematics.pose import make_goal
+    from ..kinematics.checks import check_point
+
+    point = check_point(waypoint.point)
+    goal = waypoint.goal()
+    if goal:
+        make_goal(arm.chain(tip), point, tol=arm.tolerance, **goal)
+
+
+def _refuse_far_end(arm, first_pose, start, end, *, tip, solver, limits) -> None:
+    """Both ends of a line lie within the reach of the chain's root, so ends farther apart
+    than twice the reach mean an end out of reach: refused with the solver's own words
+    (before a line of 1e308 is cut into more waypoints than there are numbers)."""
+    from ..kinematics import solve
+
+    a = tuple(float(v) for v in start)
+    if math.dist(a, end) <= 2.0 * reach_of(arm, tip):
+        return
+    try:
+        solve(arm, end, tip=tip, start_rad=first_pose, solver=solver, limits=limits)
+    except UnreachableError as error:
+        raise UnreachableError(
+            f"the line from {_fmt(a)} to {_fmt(end)} ends out of reach: {error.message}; "
+            "nothing moved", target=end, nearest=error.nearest, distance=error.distance,
+            hint=error.hint) from None
 
 
 def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, solver,
@@ -451,12 +503,18 @@ def follow(controller, segments: Sequence[Segment], *, speed_units_s: float, spa
 
 
 def check_speed(speed_units_s, arm, tip) -> float:
+    """The tip speed of a line or path (arm units per second; None: the default), or
+    InvalidTargetError outside MIN_SPEED_REACH_FRACTION..MAX_SPEED_REACH_FRACTION of the
+    reach per second."""
+    reach = reach_of(arm, tip)
     if speed_units_s is None:
-        return DEFAULT_SPEED_REACH_FRACTION * reach_of(arm, tip)
-    speed = float(speed_units_s)
-    if not (math.isfinite(speed) and speed > 0.0):
-        raise InvalidTargetError(f"tip speed {speed_units_s!r} must be a positive number "
-                                 f"({arm.units} per second)")
+        return DEFAULT_SPEED_REACH_FRACTION * reach
+    speed = real_number(speed_units_s, "speed_units_s", error=InvalidTargetError)
+    low, high = MIN_SPEED_REACH_FRACTION * reach, MAX_SPEED_REACH_FRACTION * reach
+    if not (math.isfinite(speed) and low * (1 - 1e-9) <= speed <= high * (1 + 1e-9)):
+        raise InvalidTargetError(f"tip speed {speed:g} must be from {low:.3g} to "
+                                 f"{high:.3g} {arm.units} per second (a thousandth of the "
+                                 "arm's reach to all of it per second)")
     return speed
 
 
@@ -507,12 +565,25 @@ def follow_path(controller, waypoints: Sequence[Waypoint], *,
     from dataclasses import replace
 
     arm = controller.arm
+    started = controller.clock()          # the timeout counts the planning too
+    waypoints = [] if isinstance(waypoints, Waypoint) else _sequence(waypoints, "waypoints")
+    if not waypoints or not all(isinstance(w, Waypoint) for w in waypoints):
+        raise InvalidTargetError("waypoints must be a sequence of at least one Waypoint "
+                                 "(read_path gives them from a file)")
+    timeout_s = optional_number(timeout_s, "timeout_s", error=InvalidTargetError)
+    if timeout_s is not None and not (math.isfinite(timeout_s) and timeout_s > 0):
+        raise InvalidTargetError(f"timeout_s must be a positive number of seconds, not "
+                                 f"{timeout_s:g}")
     speed = check_speed(speed_units_s, arm, tip)
     spacing = spacing_for(arm, tip, speed, controller.rate_hz)
     present = controller.present_deg()
     start = controller.tip_at(present, tip)
     segments = plan_path(arm, present, start, waypoints, tip=tip, spacing=spacing,
                          solver=solver, limits=controller.commandable_limits_rad)
+    if timeout_s is not None:
+        # what planning took is gone from the move's time (a plan that took all of it
+        # sends nothing: the report says not arrived)
+        timeout_s = max(1e-6, timeout_s - (controller.clock() - started))
     if on_plan is not None:
         on_plan(segments)
     own = meter is None
@@ -528,6 +599,15 @@ def follow_path(controller, waypoints: Sequence[Waypoint], *,
     # The settled end counts too (the last reading of the move).
     meter.add(report.achieved_deg)
     return replace(report, max_line_deviation=meter.worst)
+
+
+def _sequence(value, name: str) -> list:
+    if isinstance(value, (str, bytes)):
+        raise InvalidTargetError(f"{name} must be a sequence, not {shown_value(value)}")
+    try:
+        return list(value)
+    except TypeError:
+        raise InvalidTargetError(f"{name} must be a sequence, not {shown_value(value)}") from None
 
 
 def move_line(controller, target: Sequence[float], *, tip: str | None = None,
@@ -571,9 +651,17 @@ def move_line(controller, target: Sequence[float], *, tip: str | None = None,
     """
     from dataclasses import replace
 
-    x, y, z = target
-    waypoint = Waypoint((float(x), float(y), float(z)), goal.get("approach"),
-                        goal.get("pitch_deg"), goal.get("roll_deg"))
+    unknown = sorted(set(goal) - {"approach", "pitch_deg", "roll_deg"})
+    if unknown:
+        raise UsageError(f"move_line takes no argument {unknown[0]!r}",
+                         hint="its pose goal is approach, pitch_deg or roll_deg")
+    x, y, z = numbers(target, "target", 3)
+    approach = goal.get("approach")
+    waypoint = Waypoint((x, y, z), None if approach is None else numbers(approach, "approach", 3),
+                        optional_number(goal.get("pitch_deg"), "pitch_deg",
+                                        error=InvalidTargetError),
+                        optional_number(goal.get("roll_deg"), "roll_deg",
+                                        error=InvalidTargetError))
     planned: list[Segment] = []
 
     def plan(segments: list[Segment]) -> None:
