@@ -63,7 +63,7 @@ from typing import Mapping, Sequence
 
 from . import servos
 from .errors import ConfigError, InvalidTargetError
-from .fileio import atomic_write_text, read_text, read_toml
+from .fileio import atomic_write_text, read_text, read_toml, toml_comment
 from .fileio import toml_key as _toml_key
 from .fileio import toml_string as _toml_string
 from .resources import resolve
@@ -472,7 +472,7 @@ def dumps_calibration(calibration: Calibration, *, comment: str | None = None) -
     """The TOML text of a calibration (what :func:`save_calibration` writes)."""
     lines = []
     if comment:
-        lines += [f"# {line}".rstrip() for line in comment.splitlines()] + [""]
+        lines += toml_comment(comment) + [""]
     if calibration.arm:
         lines.append(f"arm = {_toml_string(calibration.arm)}")
     lines += [f"protocol = {_toml_string(calibration.protocol)}", f"baud = {calibration.baud}"]

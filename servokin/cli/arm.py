@@ -127,7 +127,7 @@ def run_show(args) -> int:
         return 0
     units = arm.units
     source = f" from {data['urdf']}" if data["urdf"] and data["urdf"] != data["path"] else ""
-    print(f"{arm.name}: {data['path']}{source}")
+    print(f"{shown(arm.name)}: {shown(data['path'])}{shown(source)}")
     if arm.description:
         print(f"  {arm.description}")
     print(f"units {units}, tolerance {arm.tolerance:g} {units}")

@@ -8,7 +8,6 @@ import argparse
 import datetime
 import os
 import sys
-import tempfile
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
@@ -17,8 +16,8 @@ from ..errors import ServokinError, UsageError
 from ..portspec import port_spec
 from ..resources import DEFAULT_ARM, resolve
 from . import add_command
-from .lineinput import LineReader, check_output
-from .output import emit_json, left_words, table
+from .lineinput import LineReader, check_output, keep_unsaved
+from .output import emit_json, left_words, shown, table
 from .session import load_arm_and_calibration, open_controller
 
 if TYPE_CHECKING:
@@ -307,7 +306,7 @@ def run_calibrate(args) -> int:
             calibration = wizard.run()
         except KeyboardInterrupt:
             controller.close(torque_off=True)
-            print(f"calibration cancelled: {output} was not written; torque is off",
+            print(f"calibration cancelled: {shown(output)} was not written; torque is off",
                   file=sys.stderr)
             raise
         calibration = replace(calibration, arm=_arm_reference(args, arm, template, output))
@@ -344,33 +343,19 @@ def run_calibrate(args) -> int:
         t.add_row(j.joint, str(j.servo_id), str(j.zero_tick), f"{j.direction:+d}",
                   str(j.min_tick), str(j.max_tick), f"{lo:.1f}..{hi:.1f}")
     io.console.print(t)
-    io.say(f"wrote {output} (the arm is left {left_words(state)}); use it with "
-           f"--calibration {output}")
+    io.say(f"wrote {shown(output)} (the arm is left {left_words(state)}); use it with "
+           f"--calibration {shown(output)}")
     return 0
 
 
 def _keep_measurement(calibration, comment: str, output: Path, error: ServokinError):
-    """The save failed (a read-only folder, a full disk): a measurement is never lost. Print
-    it as TOML on standard error and write it to a fallback file (the current folder, else
-    the temporary folder), then raise the failure naming where it went."""
+    """The save failed (a read-only folder, a full disk): a measurement is never lost
+    (:func:`~servokin.cli.lineinput.keep_unsaved`)."""
     from ..calibration import dumps_calibration
-    from ..fileio import atomic_write_text
 
-    text = dumps_calibration(calibration, comment=comment)
-    print(f"--- the measured calibration ({output} could not be written) ---\n{text}"
-          "--- end ---", file=sys.stderr)
-    name = f"{output.stem}.unsaved-{datetime.datetime.now():%Y%m%d-%H%M%S}.toml"
-    kept = None
-    for folder in (Path.cwd(), Path(tempfile.gettempdir())):
-        try:
-            kept = atomic_write_text(folder / name, text)
-            break
-        except ServokinError:
-            continue
-    where = (f"saved to {kept} and printed above" if kept is not None
-             else "printed above (no fallback file could be written either)")
-    raise type(error)(f"{error.message}; the measurement is not lost: {where}",
-                      hint="copy it where you want it, then use it with --calibration FILE")
+    keep_unsaved(dumps_calibration(calibration, comment=comment), output, error,
+                 what="the measured calibration", lost="the measurement",
+                 hint="copy it where you want it, then use it with --calibration FILE")
 
 
 # -- LeRobot files -----------------------------------------------------------------------------------
@@ -435,8 +420,8 @@ def run_from_lerobot(args) -> int:
                   f"{j.min_tick}..{j.max_tick}", f"{j.zero_tick:g}",
                   f"{lo:.1f}..{hi:.1f}{_unit_label(j)}")
     out.print(t)
-    out.print(f"wrote {output}; use it with --calibration {output} (or give the JSON file "
-              f"itself: --calibration {source})")
+    out.print(f"wrote {shown(output)}; use it with --calibration {shown(output)} (or give "
+              f"the JSON file itself: --calibration {shown(source)})", markup=False)
     return 0
 
 
@@ -468,8 +453,9 @@ def run_to_lerobot(args) -> int:
         print(f"servokin: warning: {joint}: LeRobot's angles will differ: {text}",
               file=sys.stderr)
     where = f" (homing offsets read from the servos on {read_from})" if read_from else ""
-    out.print(f"wrote {output}{where}: {len(export.data)} motors"
-              + ("" if export.differences else ", with the same angles in LeRobot"))
+    out.print(f"wrote {shown(output)}{where}: {len(export.data)} motors"
+              + ("" if export.differences else ", with the same angles in LeRobot"),
+              markup=False)
     return 0
 
 

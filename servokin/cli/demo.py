@@ -16,7 +16,7 @@ from .argtypes import speed as _speed
 from .argtypes import tolerance as _tol
 from .argtypes import positive_int as _count
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_point, left_words, table
+from .output import emit_json, fmt_point, left_words, shown, table
 from .session import open_controller
 
 # A real arm moves gently by default; the simulated one (mock://, sim://) faster, so that the
@@ -341,7 +341,7 @@ def run_figure_demo(args, arm) -> int:
         out.width = max(out.width, 90)
         out.print(t)
         if saved:
-            print(f"saved   {saved}")
+            print(f"saved   {shown(saved)}")
         print(f"done in {duration:.1f} s; {walk.frame} frames walked, "
               f"{walk.distance:.2f} {arm.units} along the path")
     if interrupted:

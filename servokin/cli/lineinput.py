@@ -18,9 +18,11 @@ import sys
 import tempfile
 import threading
 from pathlib import Path
+from typing import NoReturn
 
-from ..errors import UsageError
+from ..errors import ServokinError, UsageError
 from ..fileio import output_target
+from .output import shown
 from ..resources import shipped_dir
 
 _EOF = object()
@@ -140,7 +142,7 @@ def check_output(path: str | Path, *, force: bool, reader: LineReader | None, wh
         return target
     if reader is not None and reader.interactive:
         kind = "a file servokin ships as an example" if shipped else "an existing file"
-        print(f"{target} is {kind}. Replace it with the new {what}? [y/N] ", end="",
+        print(f"{shown(target)} is {kind}. Replace it with the new {what}? [y/N] ", end="",
               file=err, flush=True)
         answer = reader.read_line()
         if answer is not None and answer.strip().lower() in ("y", "yes"):
@@ -151,3 +153,32 @@ def check_output(path: str | Path, *, force: bool, reader: LineReader | None, wh
                          "yes on a terminal", hint="write your own copy elsewhere")
     raise UsageError(f"{target} exists; not replacing it", hint="add --force to replace it, "
                      "or choose another file name")
+
+
+def keep_unsaved(text: str, output: Path, error: ServokinError, *, what: str, lost: str,
+                 hint: str) -> NoReturn:
+    """The save of ``text`` to ``output`` failed (a read-only folder, a full disk): what
+    the user made (a measurement, a recording) is never lost. Print it on standard error,
+    write it to a fallback file (``<output's stem>.unsaved-<time><suffix>`` in the current
+    folder, else the temporary folder), then raise the failure naming where it went.
+
+    ``what`` names the text in the printed header ("the measured calibration"), ``lost``
+    in the error ("the measurement is not lost: ..."); ``hint`` is the error's."""
+    import datetime
+
+    from ..fileio import atomic_write_text
+
+    print(f"--- {what} ({shown(output)} could not be written) ---\n{text}--- end ---",
+          file=sys.stderr)
+    suffix = output.suffix or ".toml"
+    name = f"{output.stem}.unsaved-{datetime.datetime.now():%Y%m%d-%H%M%S}{suffix}"
+    kept = None
+    for folder in (Path.cwd(), Path(tempfile.gettempdir())):
+        try:
+            kept = atomic_write_text(folder / shown(name), text)
+            break
+        except ServokinError:
+            continue
+    where = (f"saved to {kept} and printed above" if kept is not None
+             else "printed above (no fallback file could be written either)")
+    raise type(error)(f"{error.message}; {lost} is not lost: {where}", hint=hint)

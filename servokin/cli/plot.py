@@ -22,7 +22,7 @@ from ..errors import CommunicationError, EXIT_INTERRUPTED
 from . import add_command
 from .argtypes import Range, within
 from .argtypes import duration as _duration
-from .output import emit_json, fmt_angles, progress
+from .output import emit_json, fmt_angles, progress, shown
 
 DEFAULT_RATE_HZ = 50.0
 MAX_RATE_HZ = 1000.0
@@ -201,7 +201,7 @@ def run(args) -> int:
             lines.append("pose    " + fmt_angles(controller.calibration.joint_names,
                                                  result.last_present_deg))
         if saved is not None:
-            lines.append(f"saved   {saved}")
+            lines.append(f"saved   {shown(saved)}")
         lines.append(f"the arm is left as it was (torque {torque_words}; nothing was written)")
         print("\n".join(lines))
     if result.stopped_by == "Ctrl-C" and args.duration is not None:

@@ -31,13 +31,13 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import EXIT_NOT_REACHED, PortError, UsageError
+from ..errors import EXIT_NOT_REACHED, PortError, ServokinError, UsageError
 from ..portspec import port_spec
 from . import add_command
 from .argtypes import Range, whole, within
 from .argtypes import duration as _duration
 from .argtypes import speed as _speed
-from .lineinput import LineReader, check_output
+from .lineinput import LineReader, check_output, keep_unsaved
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import emit_json, fmt_angles, left_words, plural, progress, shown
 from .replug import printer, wait_for_adapter
@@ -120,7 +120,7 @@ def _arm_name(arm) -> str | None:
 
 
 def run_record(args) -> int:
-    from ..workflows.keyframes import QUIT_WORDS, record, save_keyframes
+    from ..workflows.keyframes import QUIT_WORDS, dumps_keyframes, record, save_keyframes
     from .calibrate import _done, hand_port, simulated_hand
 
     if args.duration is not None and args.rate is None:
@@ -228,9 +228,18 @@ def run_record(args) -> int:
         how = "a simulated hand" if args.simulate_hand else "hand"
         pace = f"sampled at {args.rate:g} Hz" if args.rate else "one keyframe per Enter"
         stamp = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
-        save_keyframes(recording.recorder.keyframe_file(arm=_arm_name(arm)), target, comment=(
-            f"Recorded with `servokin record` on {shown_port} ({how}, {pace}), {stamp}.\n"
-            "Play it with: servokin play " + str(args.file)))
+        frames = recording.recorder.keyframe_file(arm=_arm_name(arm))
+        comment = (f"Recorded with `servokin record` on {shown_port} ({how}, {pace}), "
+                   f"{stamp}.\nPlay it with: servokin play {args.file}")
+        try:
+            save_keyframes(frames, target, comment=comment)
+        except ServokinError as error:
+            # a full disk, the folder gone: what was captured is kept all the same
+            keep_unsaved(dumps_keyframes(frames, comment=comment), target, error,
+                         what="the recorded keyframes",
+                         lost=f"the recording ({plural(count, 'keyframe')})",
+                         hint="copy it where you want it, then play it with: servokin play "
+                              "FILE")
     if args.json:
         emit_json({"type": "summary", "file": str(target) if count else None,
                    "keyframes": count, "rate_hz": args.rate,
@@ -245,10 +254,10 @@ def run_record(args) -> int:
                   "captured meanwhile" + (", and the next keyframe's time_s spans the gap"
                                           if args.rate else ""), flush=True)
         if count:
-            print(f"wrote {target}: {plural(count, 'keyframe')}; the arm is "
-                  f"left {left_words(state)}. Play it with: servokin play {args.file}")
+            print(f"wrote {shown(target)}: {plural(count, 'keyframe')}; the arm is "
+                  f"left {left_words(state)}. Play it with: servokin play {shown(args.file)}")
         else:
-            print(f"nothing was captured, so {target} was not written; the arm is left "
+            print(f"nothing was captured, so {shown(target)} was not written; the arm is left "
                   f"{left_words(state)}", file=sys.stderr)
     if recording.interrupted:
         raise KeyboardInterrupt

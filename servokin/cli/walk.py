@@ -17,7 +17,7 @@ from pathlib import Path
 from ..errors import ConfigError, UsageError
 from . import add_command
 from .argtypes import Range, number, whole, within
-from .output import emit_json, fmt_point
+from .output import emit_json, fmt_point, shown
 
 HUMAN_ARM = "human.toml"
 MAX_FRAMES = 1_000_000
@@ -184,9 +184,9 @@ def run(args) -> int:
     print(describe(summary, arm.units))
     frames_saved = [p for p in saved if p != args.save_plot]
     if frames_saved:
-        print(f"saved   {len(frames_saved)} frames in {args.save_frames}")
+        print(f"saved   {len(frames_saved)} frames in {shown(args.save_frames)}")
     if args.save_plot is not None and args.save_plot in saved:
-        print(f"saved   {args.save_plot}")
+        print(f"saved   {shown(args.save_plot)}")
     return 0
 
 

@@ -60,7 +60,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..fileio import read_text, toml_string
+from ..fileio import read_text, toml_comment, toml_string
 
 REVOLUTE = "revolute"
 CONTINUOUS = "continuous"
@@ -549,7 +549,7 @@ def arm_to_toml(spec: ArmSpec, *, comment: str = "") -> str:
         if tip.parent == BASE:
             raise ConfigError(f"tip {tip.name!r} is fixed to the base; servokin's TOML format "
                               "hangs tips from joints", path=spec.path, field=tip.name)
-    lines = [f"# {line}".rstrip() for line in comment.splitlines()]
+    lines = toml_comment(comment)
     lines += [f"name = {_toml_value(spec.name)}"]
     if spec.description:
         lines.append(f"description = {_toml_value(spec.description)}")

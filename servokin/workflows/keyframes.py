@@ -39,7 +39,7 @@ from ..controller import MAX_SPEED_DEG_S, MIN_SPEED_DEG_S, AdapterEvent
 from ..controller.replug import wait_for_adapter
 from ..errors import BusError, ConfigError, PortError
 from ..calibration import joints_mismatch
-from ..fileio import atomic_write_text, read_toml
+from ..fileio import atomic_write_text, read_toml, toml_comment
 from ..fileio import toml_string as _toml_string
 from ..resources import resolve
 
@@ -203,7 +203,7 @@ def dumps_keyframes(frames: KeyframeFile, *, comment: str | None = None) -> str:
     """The TOML text :func:`save_keyframes` writes (poses rounded to 0.01°)."""
     lines = []
     if comment:
-        lines += [f"# {line}".rstrip() for line in comment.splitlines()] + [""]
+        lines += toml_comment(comment) + [""]
     if frames.arm:
         lines.append(f"arm = {_toml_string(frames.arm)}")
     lines.append("joints = [" + ", ".join(_toml_string(n) for n in frames.joints) + "]")
@@ -242,7 +242,11 @@ def save_keyframes(frames: KeyframeFile, path: str | Path, *, comment: str | Non
     """
     target = Path(path)
     text = dumps_keyframes(frames, comment=comment)
-    parse_keyframes(tomllib.loads(text), path=str(target))
+    try:
+        parse_keyframes(tomllib.loads(text), path=str(target))
+    except tomllib.TOMLDecodeError as error:      # never saved: it could not be read back
+        raise ConfigError(f"the keyframes would not read back ({error}); not saved",
+                          path=target) from None
     return atomic_write_text(target, text)
 
 
