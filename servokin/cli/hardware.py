@@ -51,6 +51,8 @@ servokin doctor --port "sim://?baud=57600,1000000,1000000&voltage=3:5.2\""""
 
 
 MAX_READS = 10_000
+#: Off a terminal, how often a long search says how far it got (seconds).
+PLAIN_PROGRESS_S = 5.0
 
 
 def register(subparsers, common) -> None:
@@ -281,7 +283,10 @@ class TerminalSetupUI:
             from contextlib import nullcontext
 
             return nullcontext(lambda done, total: None)
-        return progress(f"  {description}", total)
+        # off a terminal (a script, a log) a line every few seconds: a search of every id
+        # takes a minute on real hardware, which must not look like a hang
+        return progress(f"  {description}", total,
+                        plain_every_s=None if self.quiet else PLAIN_PROGRESS_S)
 
 
 class ScriptedSetupUI(TerminalSetupUI):
@@ -384,7 +389,8 @@ def _print_setup_summary(report, label: str) -> None:
                    ("verified" if o.verified else o.message))
         if len(details) > SETUP_DETAILS_WIDTH:
             # a whole error message wrapped into the column, line by line, at 80 columns
-            if report.error is None or details != error_text(report.error):  # that follows
+            if report.error is None or details not in (error_text(report.error),
+                                                        str(report.error)):  # that follows
                 notes.append(f"{o.joint}: {details}")
             details = "see below"
         t.add_row(o.joint, str(o.target_id), str(o.target_baud), o.result, details)

@@ -100,10 +100,30 @@ def table(*columns: str, title: str | None = None):
 
 
 @contextlib.contextmanager
-def progress(description: str, total: int) -> Iterator[Callable[[int, int], None]]:
-    """A progress bar on standard error (on a terminal only); yields ``update(done, total)``."""
+def progress(description: str, total: int, *, plain_every_s: float | None = None,
+             clock: Callable[[], float] | None = None
+             ) -> Iterator[Callable[[int, int], None]]:
+    """A progress bar on standard error (on a terminal only); yields ``update(done, total)``.
+
+    Off a terminal, with ``plain_every_s``: a plain line (``searching: 40 % (600 of 1512)``)
+    on standard error at most that often, the first after that long (work that ends sooner
+    says nothing), and none otherwise."""
     if not sys.stderr.isatty():
-        yield lambda done, total: None
+        if plain_every_s is None:
+            yield lambda done, total: None
+            return
+        import time
+
+        now = clock or time.monotonic
+        next_at = [now() + plain_every_s]
+
+        def plain(done: int, total: int) -> None:
+            if now() >= next_at[0] and total:
+                next_at[0] = now() + plain_every_s
+                print(f"{description.rstrip()}: {100 * done // total} % ({done} of {total})",
+                      file=sys.stderr, flush=True)
+
+        yield plain
         return
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                TimeRemainingColumn)

@@ -29,7 +29,7 @@ import contextlib
 import signal
 import threading
 from dataclasses import dataclass, field
-from typing import Callable, ContextManager, Iterator, Protocol, Sequence
+from typing import Callable, ContextManager, Iterator, Mapping, Protocol, Sequence
 
 from .. import servos as tables
 from ..buses.interface import Progress
@@ -254,8 +254,10 @@ def single(target: JointTarget, result: SearchResult, *, full_scan: bool = True)
 
 
 def check_servo(info: ServoInfo, target: JointTarget, all_targets: Sequence[JointTarget],
-                ui: SetupUI) -> None:
-    """Refuse a servo that cannot be this joint's."""
+                ui: SetupUI, placed: Mapping[tuple[int, int], str] | None = None) -> None:
+    """Refuse a servo that cannot be this joint's. ``placed`` maps (id, baud) to the joint
+    whose servo this run left there and that nobody can have unplugged since (no person was
+    asked to connect another): a servo found at such a place is that one."""
     spec = target.spec
     if info.protocol != target.protocol:
         raise SetupProblem(
@@ -278,6 +280,15 @@ def check_servo(info: ServoInfo, target: JointTarget, all_targets: Sequence[Join
     if not others:
         return
     other = others[0]
+    here = (placed or {}).get((info.servo_id, info.baud))
+    if here is not None and here != target.joint:
+        raise SetupProblem(
+            "other-joint",
+            f"the servo found at id {info.servo_id}, {info.baud} bps is the one just set up "
+            f"as {here}: nobody connected another one since (--yes asks no one)",
+            hint=f"set up one joint at a time: connect only the servo of joint {target.joint} "
+                 f"and run {SET_UP.words} for that joint", remedies=(
+                     Remedy("set_up", SET_UP.words, joint=target.joint),))
     factory = info.servo_id == FACTORY_ID and info.baud == factory_baud(spec)
     if factory and ui.confirm(
             f"This servo is at id {info.servo_id}, {info.baud} bps: every new {spec.name} "
@@ -360,12 +371,14 @@ def verify(opener: BusOpener, info: ServoInfo, target: JointTarget) -> list[str]
 
 def setup_joint(opener: BusOpener, target: JointTarget, calibration: Calibration,
                 all_targets: Sequence[JointTarget], ui: SetupUI, *,
-                full_scan: bool = True) -> JointOutcome:
-    """Find, check, change and verify the servo of one joint (see the module docstring)."""
+                full_scan: bool = True,
+                placed: Mapping[tuple[int, int], str] | None = None) -> JointOutcome:
+    """Find, check, change and verify the servo of one joint (see the module docstring;
+    ``placed`` as for :func:`check_servo`)."""
     result = locate(opener, target, calibration, ui, full_scan=full_scan)
     info = single(target, result, full_scan=full_scan)
     ui.note(f"found {describe(info)}")
-    check_servo(info, target, all_targets, ui)
+    check_servo(info, target, all_targets, ui, placed)
     with opener.open(info.protocol, info.baud, models={info.servo_id: target.spec}) as bus:
         doubt = second_servo(bus, info.servo_id)
     if doubt is not None:
@@ -420,6 +433,9 @@ def run_setup(calibration: Calibration, opener: BusOpener, ui: SetupUI, *,
     chosen = targets(calibration, joints)
     check_port(opener, calibration)
     outcomes: list[JointOutcome] = []
+    # Where this run left a set-up servo that is still connected: nobody is asked to swap
+    # servos (a non-interactive run) and no simulated bench unplugs it (on_connect).
+    placed: dict[tuple[int, int], str] = {}
     for number, target in enumerate(chosen, 1):
         problem: SetupProblem | None = None
         while True:
@@ -437,8 +453,11 @@ def run_setup(calibration: Calibration, opener: BusOpener, ui: SetupUI, *,
             if on_connect is not None:
                 on_connect(target)
             try:
-                outcomes.append(setup_joint(opener, target, calibration, all_targets, ui,
-                                            full_scan=full_scan))
+                outcome = setup_joint(opener, target, calibration, all_targets, ui,
+                                      full_scan=full_scan, placed=placed)
+                outcomes.append(outcome)
+                if not ui.interactive and on_connect is None:
+                    placed[(target.servo_id, target.baud)] = target.joint
             except SetupProblem as error:
                 problem = error
                 continue
