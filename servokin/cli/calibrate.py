@@ -254,12 +254,19 @@ def _done(cleanup: Callable[[], None] | None) -> None:
 
 
 def run_calibrate(args) -> int:
-    from ..calibration import load_calibration, save_calibration
+    from ..calibration import is_lerobot_file, load_calibration, save_calibration
     from ..workflows.calibration_wizard import CalibrationWizard
 
     if (args.from_lerobot or args.to_lerobot) and args.simulate_hand:
         raise UsageError("--simulate-hand is for the wizard; --from-lerobot and --to-lerobot "
                          "convert files and move nothing")
+    if args.output and is_lerobot_file(args.output):
+        # a .json calibration is read as LeRobot's: TOML in it could never be read again
+        raise UsageError(f"--output {shown(args.output)}: calibrate writes servokin's TOML "
+                         "calibration, and a .json file is read as a LeRobot one; give a name "
+                         "ending in .toml", hint="then write the LeRobot file from it: "
+                                                 "servokin --calibration NAME.toml calibrate "
+                                                 "--to-lerobot NAME.json")
     if args.from_lerobot:
         return run_from_lerobot(args)
     if args.to_lerobot:
