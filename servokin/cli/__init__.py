@@ -17,7 +17,8 @@ import signal
 import sys
 
 from .. import __version__
-from ..errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED, ServokinError
+from ..errors import (EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED, ServokinError,
+                      UsageError)
 from ..resources import DEFAULT_ARM
 
 # Command-group modules, in the order their commands appear in --help.
@@ -56,7 +57,7 @@ examples:
   servokin walk                       the study's whole figure walks; its hands reach
   servokin ports                      which serial adapter is yours (real hardware)
   servokin --port /dev/ttyUSB0 doctor what is wrong with a real arm's bus
-  servokin COMMAND --help             what a command does, with an example
+  servokin help COMMAND               what a command does, with an example
 
 exit codes: 0 ok, 1 goal not reached, 2 bad input, 3 hardware/bus trouble, 130 interrupted,
 143 terminated (SIGTERM)"""
@@ -129,7 +130,38 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(subparsers, common)
+    helper = subparsers.add_parser(
+        "help", help="what a command does, with an example: servokin help COMMAND",
+        description="Print the help of servokin, or of a command (servokin help move is "
+                    "servokin move --help; servokin help arm show, of an action).",
+        formatter_class=_Formatter)
+    helper.add_argument("topic", nargs="*", metavar="COMMAND",
+                        help="a command (and its action); none: every command")
+    helper.set_defaults(run=lambda args: _print_help(parser, args.topic))
     return parser
+
+
+def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return dict(action.choices)
+    return {}
+
+
+def _print_help(parser: argparse.ArgumentParser, topic: list[str]) -> int:
+    """``servokin help [COMMAND [ACTION]]``: that parser's help on standard output."""
+    words = ["servokin"]
+    for word in topic:
+        choices = _subcommands(parser)
+        if word not in choices:
+            known = ", ".join(name for name in choices if name != "help")
+            raise UsageError(f"{' '.join(words)} has no command {word!r}" if choices else
+                             f"{' '.join(words)} has no actions",
+                             hint=f"one of {known}" if choices else None)
+        parser = choices[word]
+        words.append(word)
+    parser.print_help(sys.stdout)
+    return 0
 
 
 def add_command(subparsers, common, name: str, *, help: str, description: str,
@@ -170,8 +202,9 @@ def _main(argv, terminated: list[int]) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "run", None) is None:
-        parser.print_help(sys.stderr)
-        return EXIT_BAD_INPUT
+        # `servokin` alone: what there is to do, as `servokin --help` says it
+        parser.print_help(sys.stdout)
+        return 0
     try:
         code = args.run(args)
     except ServokinError as error:
