@@ -151,8 +151,8 @@ def output_target(path: str | Path) -> Path:
                              hint="choose another file name")
         return real
     if not stat.S_ISREG(here.st_mode):
-        raise UsageError(f"cannot write {given}: it is {_kind(here)}, not a regular file; "
-                         "nothing was written",
+        raise UsageError(f"cannot write {given}: it is {_kind(here)}, not a file servokin "
+                         "may replace; nothing was written",
                          hint="choose a file name")
     return given
 

@@ -16,7 +16,8 @@ from .argtypes import speed as _speed
 from .argtypes import tolerance as _tol
 from .argtypes import positive_int as _count
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_point, left_words, shown, table
+from .output import (emit_json, fmt_point, is_simulated, left_words, shown, simulated_note,
+                     table)
 from .session import open_controller
 
 # A real arm moves gently by default; the simulated one (mock://, sim://) faster, so that the
@@ -119,7 +120,8 @@ def _print_header(arm, port: str, n: int, solvers, speed: float, path) -> None:
           "to the target; ms: solve time", flush=True)
 
 
-def _print_summary(summary: dict, units: str, duration_s: float, state: str) -> None:
+def _print_summary(summary: dict, units: str, duration_s: float, state: str,
+                   port: str) -> None:
     t = table("solver", "converged>", "median iter>", "mean iter>", "median ms>",
               "worst error>", "worst tip err>")
     for solver, s in summary.items():
@@ -142,7 +144,8 @@ def _print_summary(summary: dict, units: str, duration_s: float, state: str) -> 
         if best_it < next_it:
             out.print(f"{best} needed the fewest iterations (median {best_it:g} vs "
                       f"{next_it:g} for {second}).")
-    out.print(f"done in {duration_s:.1f} s; the arm is left {left_words(state)}")
+    out.print(f"done in {duration_s:.1f} s; the arm is left {left_words(state)}"
+              f"{simulated_note(port)}", markup=False)
 
 
 MAX_DEMO_TARGETS = 100_000  # about an hour of moves on the simulated arm
@@ -203,11 +206,11 @@ def run_demo(args) -> int:
         emit_json({"type": "summary", "arm": arm.name, "port": args.port,
                    "targets": count, "rows": len(rows), "solvers": summary,
                    "duration_s": round(duration, 3), "left": state,
-                   "interrupted": interrupted})
+                   "interrupted": interrupted, "simulated": is_simulated(args.port)})
     else:
         if interrupted:
             print(f"interrupted after {len(rows)} of {count * len(solvers)} solves")
-        _print_summary(summary, arm.units, duration, state)
+        _print_summary(summary, arm.units, duration, state, args.port)
     if interrupted:
         raise KeyboardInterrupt
     failed = any(not r.converged or not r.reached for r in rows)

@@ -6,7 +6,7 @@ from __future__ import annotations
 from ..errors import EXIT_NOT_REACHED
 from . import add_command
 from .argtypes import Range, positive_type, within
-from .output import emit_json
+from .output import emit_json, is_simulated, simulated_note
 from .session import load_arm_and_calibration, open_controller
 
 _speed = positive_type("speed must be a positive number (the gripper's unit per second)")
@@ -58,13 +58,15 @@ def run_gripper(args) -> int:
     unit = "%" if report.unit == "percent" else "°"
     if args.json:
         emit_json({**report.to_json(), "command": args.what, "port": args.port,
-                   "left": state})
+                   "left": state, "simulated": is_simulated(args.port)})
     elif report.holding:
         print(f"{report.joint}: holding something at {report.position:.1f}{unit} (load "
-              f"{report.load_pct:.0f} %, limit {force:g} %); left {state}")
+              f"{report.load_pct:.0f} %, limit {force:g} %); left {state}"
+              f"{simulated_note(args.port)}")
     else:
         load = "" if report.load_pct is None else f" (load {report.load_pct:.0f} %)"
         where = "at" if report.reached else "stopped short of"
         print(f"{report.joint}: {where} {report.requested:.1f}{unit}, now at "
-              f"{report.position:.1f}{unit}{load}; holds nothing; left {state}")
+              f"{report.position:.1f}{unit}{load}; holds nothing; left {state}"
+              f"{simulated_note(args.port)}")
     return 0 if report.reached or report.holding else EXIT_NOT_REACHED

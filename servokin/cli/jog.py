@@ -13,7 +13,8 @@ from . import add_command
 from .argtypes import Range, within
 from .argtypes import speed as _speed
 from .hints import error_text
-from .output import emit_json, fmt_angles, fmt_point, left_words, shown
+from .output import (emit_json, fmt_angles, fmt_point, is_simulated, left_words, shown,
+                     simulated_note)
 from .session import open_controller
 
 DESCRIPTION = """\
@@ -162,12 +163,13 @@ def _print_summary(args, session, state: str) -> None:
                    "ticks": {str(i): t for i, t in snap.bus.present_ticks.items()},
                    "solver": snap.solver, "step": snap.step, "moves": snap.bus.moves,
                    "superseded": snap.bus.superseded,
-                   "bus_errors": snap.bus.errors, "left": state, "port": args.port})
+                   "bus_errors": snap.bus.errors, "left": state, "port": args.port,
+                   "simulated": is_simulated(args.port)})
         return
     names = session.controller.calibration.joint_names
     print(f"jog ended: hand at {fmt_point(snap.tip)}, "
           f"{fmt_angles(names, snap.bus.present_deg)}; {_moves_words(snap.bus)}; the arm is "
-          f"left {left_words(state)}; {args.port} closed")
+          f"left {left_words(state)}; {args.port} closed{simulated_note(args.port)}")
 
 
 def _moves_words(bus) -> str:

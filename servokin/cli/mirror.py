@@ -8,7 +8,7 @@ import sys
 
 from . import add_command
 from .argtypes import positive_type
-from .output import emit_json
+from .output import emit_json, is_simulated, simulated_note
 from .replug import wait_for_adapter
 from ..portspec import port_spec
 from .session import load_arm_and_calibration, open_controller
@@ -88,7 +88,7 @@ def _summary(report, args, state: str, percent) -> str:
         gap = f"; the follower is within {worst:.2f}{unit} of the leader (worst: {name})"
     return (f"{report.cycles} cycles in {report.duration_s:.2f} s: {report.rate_hz:.1f} Hz "
             f"(asked {args.rate or 100:g}){lag}{missed}{gap}; the follower is left "
-            f"{state}, the leader's torque off")
+            f"{state}, the leader's torque off{simulated_note(args.port)}")
 
 
 def run_mirror(args) -> int:
@@ -131,7 +131,8 @@ def run_mirror(args) -> int:
         if mirror is not None and mirror.report.cycles:
             if args.json:
                 emit_json({**mirror.report.to_json(), "leader": args.leader,
-                           "follower": args.port, "left": state})
+                           "follower": args.port, "left": state,
+                           "simulated": is_simulated(args.port)})
             else:
                 print(_summary(mirror.report, args, state,
                                controller.calibration.percent_joints), file=out)

@@ -49,6 +49,25 @@ def shown(text, limit: int | None = None) -> str:
     return safe + cut
 
 
+def simulated_note(port: str) -> str:
+    """What a moving command adds to its result on a simulated port (``mock://``,
+    ``sim://``): "; on the simulator (mock://), not a real arm" (else nothing), so that
+    nobody who forgot ``--port`` takes "arrived" for a real arm's."""
+    from ..portspec import port_spec
+
+    spec = port_spec(str(port))
+    if not spec.simulated:
+        return ""
+    return f"; on the simulator ({spec.scheme}://), not a real arm"
+
+
+def is_simulated(port: str) -> bool:
+    """Whether simulated servos answer on ``port`` (the ``simulated`` key of JSON results)."""
+    from ..portspec import port_spec
+
+    return port_spec(str(port)).simulated
+
+
 def left_words(state: str) -> str:
     """The controller's closing state (``ArmController.close``) as it reads after "the arm
     is left ...": "with its torque off", "holding its position", "in an unknown state (...)"."""

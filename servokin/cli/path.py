@@ -7,7 +7,7 @@ from . import add_command
 from .argtypes import positive_type
 from .argtypes import timeout as _timeout
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_point
+from .output import emit_json, fmt_point, is_simulated, left_words, simulated_note
 from .replug import AdapterTimeout, ride_out
 from .servos import _controller, _timed_out_waiting
 
@@ -108,6 +108,7 @@ def run_path(args) -> int:
                                "achieved": list(report.achieved_tip), "error": report.error,
                                "reached": report.reached, "arrived": report.arrived,
                                "max_path_deviation": meter.worst,
+                               "simulated": is_simulated(args.port),
                                # the whole round (the report is its last segment's)
                                "duration_s": round(controller.clock() - began, 4)})
                 else:
@@ -124,5 +125,5 @@ def run_path(args) -> int:
         controller.observers.remove(meter)
         state = controller.close()
     if not args.json:
-        print(f"the arm is left {state}")
+        print(f"the arm is left {left_words(state)}{simulated_note(args.port)}")
     return 0 if report.reached else EXIT_NOT_REACHED

@@ -39,7 +39,8 @@ from .argtypes import duration as _duration
 from .argtypes import speed as _speed
 from .lineinput import LineReader, check_output, keep_unsaved
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_angles, left_words, plural, progress, shown
+from .output import (emit_json, fmt_angles, is_simulated, left_words, plural, progress, shown,
+                     simulated_note)
 from .replug import printer, wait_for_adapter
 from .session import load_arm_and_calibration, open_controller
 
@@ -358,14 +359,15 @@ def run_play(args) -> int:
                    "played": len(played), "passes": loops, "speed_deg_s": speed,
                    "recorded_pace": recorded_pace,
                    "not_reached": missed, "duration_s": round(duration, 3), "left": state,
-                   "interrupted": interrupted})
+                   "interrupted": interrupted, "simulated": is_simulated(args.port)})
     else:
         if interrupted:
             print(f"interrupted after {plural(len(played), 'keyframe')}",
                   flush=True)
         print(f"played {plural(len(played), 'keyframe')} in {duration:.1f} s"
               + (f", {missed} not reached" if missed else "")
-              + f"; the arm is left {left_words(state)}", flush=True)
+              + f"; the arm is left {left_words(state)}{simulated_note(args.port)}",
+              flush=True)
     if interrupted:
         raise KeyboardInterrupt
     return EXIT_NOT_REACHED if missed else 0

@@ -18,7 +18,8 @@ from .hints import error_text
 from .argtypes import positive_type
 from .kin import add_pose_options, pose_options
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_angles, fmt_point, left_words, progress, table
+from .output import (emit_json, fmt_angles, fmt_point, is_simulated, left_words, progress,
+                     simulated_note, table)
 from .replug import AdapterTimeout, ride_out
 from .session import is_mock, load_arm_and_calibration, open_controller, open_plain_bus
 
@@ -342,6 +343,7 @@ def _print_report(args, controller, report, state: str) -> None:
     if args.json:
         data = report.to_json()
         data["left"] = state
+        data["simulated"] = is_simulated(args.port)
         emit_json(data)
         return
     names = controller.calibration.joint_names
@@ -381,7 +383,7 @@ def _print_report(args, controller, report, state: str) -> None:
     else:
         verdict = "did NOT arrive before the timeout"
     lines.append(f"{verdict} in {report.duration_s:.2f} s; the arm is left "
-                 f"{left_words(state)}")
+                 f"{left_words(state)}{simulated_note(args.port)}")
     print("\n".join(lines))
 
 

@@ -285,7 +285,7 @@ def check_servo(info: ServoInfo, target: JointTarget, all_targets: Sequence[Join
         raise SetupProblem(
             "other-joint",
             f"the servo found at id {info.servo_id}, {info.baud} bps is the one just set up "
-            f"as {here}: nobody connected another one since (--yes asks no one)",
+            f"as {here}: nobody connected another one since (nobody is asked in this run)",
             hint=f"set up one joint at a time: connect only the servo of joint {target.joint} "
                  f"and run {SET_UP.words} for that joint", remedies=(
                      Remedy("set_up", SET_UP.words, joint=target.joint),))
