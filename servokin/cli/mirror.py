@@ -4,11 +4,13 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import add_command
 from .argtypes import positive_type
-from .output import emit_json, is_simulated, simulated_note
+from ..errors import UsageError
+from .output import emit_json, is_simulated, shown, simulated_note
 from .replug import wait_for_adapter
 from ..portspec import port_spec
 from .session import load_arm_and_calibration, open_controller
@@ -75,6 +77,24 @@ def open_leader(args):
     return calibration, bus
 
 
+def refuse_one_bus(leader: str, follower: str) -> None:
+    """The leader and the follower must be two arms: the same named simulated bus
+    (``sim://NAME``) or the same device twice would have the arm copy itself (its torque off
+    as a leader's, on as a follower's). ``mock://`` and an unnamed ``sim://`` are a new
+    simulated arm at each opening: two of them are two arms."""
+    a, b = port_spec(str(leader)), port_spec(str(follower))
+    same = (a.sim_bus_name is not None and a.sim_bus_name == b.sim_bus_name)
+    if not same and a.device is not None and b.device is not None:
+        same = os.path.realpath(a.device) == os.path.realpath(b.device)
+    if not same and not (a.simulated or b.simulated) and a.device is None:
+        same = str(leader).strip() == str(follower).strip()     # socket://host:port twice
+    if same:
+        raise UsageError(f"the leader {shown(leader)} and the follower {shown(follower)} are "
+                         "the same bus: the arm would copy itself",
+                         hint="give the leader arm's own port with --leader, and the "
+                              "follower's with --port")
+
+
 def _summary(report, args, state: str, percent) -> str:
     lag = ("" if report.lag_ms is None else
            f"; lag {report.lag_ms:.2f} ms (worst {report.lag_max_ms:.2f} ms)")
@@ -95,6 +115,7 @@ def run_mirror(args) -> int:
     from ..workflows.mirror import DEFAULT_RATE_HZ, DEFAULT_SPEED_DEG_S, Mirror
 
     out = sys.stderr if args.json else sys.stdout
+    refuse_one_bus(args.leader, args.port)
     leader_calibration, leader = open_leader(args)
     try:
         controller = open_controller(args)

@@ -104,7 +104,22 @@ def console(stderr: bool = False):
             os.dup2(devnull, (sys.stderr if stderr else sys.stdout).fileno())
             raise BrokenPipeError
 
-    return _Console(stderr=stderr, highlight=False, soft_wrap=True)
+    stream = sys.stderr if stderr else sys.stdout
+    # Piped or redirected, there is no width to fit: rich would assume 80 columns and cut
+    # a table's cells ("-104447…"); a file or a pipe gets every cell whole.
+    width = None if _isatty(stream) else PIPE_WIDTH
+    return _Console(stderr=stderr, highlight=False, soft_wrap=True, width=width)
+
+
+#: The width tables are laid out for when the output is not a terminal.
+PIPE_WIDTH = 1000
+
+
+def _isatty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):    # a closed or odd stream
+        return False
 
 
 def table(*columns: str, title: str | None = None):
