@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import ConfigError
 from ..resources import resolve
 from .description import ArmSpec, parse_arm, parse_urdf_arm, read_toml
 from .urdf import read_urdf_spec
@@ -13,7 +14,7 @@ def read_arm_spec(path: str | Path) -> ArmSpec:
     """Read and validate an arm file (a user path, or a shipped file of the same name).
 
     A ``.urdf`` file is read as URDF; a TOML file with a ``urdf`` key takes its joints and tips
-    from that URDF (looked up beside the TOML file first, then as given); any other TOML file
+    from that URDF (a path relative to the TOML file's folder, or absolute); any other TOML file
     is servokin's own format. Errors are :class:`~servokin.errors.ConfigError` naming the file.
     """
     file = resolve(path, what="arm description")
@@ -23,8 +24,12 @@ def read_arm_spec(path: str | Path) -> ArmSpec:
     if "urdf" in data:
         given = data["urdf"]
         if isinstance(given, str) and given.strip():
+            # beside the arm file only: never a file of that name in the current folder
+            # or among the shipped ones, which would be another arm
             beside = file.parent / given.strip()
-            urdf = read_urdf_spec(beside if beside.is_file() else given.strip())
-            return parse_urdf_arm(data, file, urdf)
+            if not beside.is_file():
+                raise ConfigError("URDF file not found", path=beside,
+                                  hint=f"the urdf key of {file.name} names a file beside it")
+            return parse_urdf_arm(data, file, read_urdf_spec(beside))
         return parse_urdf_arm(data, file, None)
     return parse_arm(data, file)
