@@ -13,10 +13,11 @@ What is decided when it is not given (the command-line options ``--port``, ``--a
 * the port: ``mock://``, simulated servos in memory;
 * the arm: the shipped thesis arm, or, when only a calibration is given, the arm that
   calibration names (its ``arm`` key: beside the calibration file, else a shipped file);
-* the calibration: for the default arm, ``thesis-arm-xl430.toml`` (Protocol 2.0, ids 1-3 at
-  1 Mbps), whatever the port; for another arm, the one beside it named
-  ``<arm>-<something>.toml``, and when there are several, the one for the port's protocol
-  (a ``sim://`` URL says it: ``dxl2`` unless its ``protocol`` option says otherwise);
+* the calibration: the one beside the arm named ``<arm>-<something>.toml``, and when there
+  are several, the one for the port's protocol (a ``sim://`` URL says it: ``dxl2`` unless its
+  ``protocol`` option says otherwise), else the shipped default (for the thesis arm
+  ``thesis-arm-xl430.toml``: Protocol 2.0, ids 1-3 at 1 Mbps); a calibration of another
+  protocol than the port's is refused, naming both;
 * the protocol, baud rate, ids and models: the calibration's;
 * simulated servos that the opening creates (``mock://``, an unnamed ``sim://`` URL) start
   at the arm's rest pose, at their centre tick where the calibration does not describe them;
@@ -152,15 +153,29 @@ def load_arm_and_calibration(arm=DEFAULT_ARM, calibration=None, *, port: str | N
         if arm_file is None:
             raise ConfigError("an arm built in Python has no file beside which a calibration "
                               "could be found; give the calibration")
-        if arm_given:
-            cal_file = calibration_for_arm(resolve(arm_file, what="arm file"), port_protocol(port))
-        else:
-            # The default pair, whatever the port: on a port of another protocol its servos
-            # do not answer, and the error says where to look.
-            cal_file = resolve(f"calibration/{SHIPPED_DEFAULT_CALIBRATIONS[DEFAULT_ARM]}",
-                               what="calibration file")
+        # the default arm as any other: among its calibrations, the port's protocol's
+        cal_file = calibration_for_arm(resolve(arm_file, what="arm file"), port_protocol(port))
         calibration = load_calibration(cal_file)
+    check_protocol(calibration, port)
     return arm, calibration.bind(arm)
+
+
+def check_protocol(calibration: Calibration, port: str | None) -> None:
+    """A port that says its protocol (a ``sim://`` URL) and a calibration of another: its
+    servos would never answer, and that is the mistake to name, not power or a cable.
+
+    Raises
+    ------
+    ConfigError
+        Naming both protocols; ``path`` is the calibration file.
+    """
+    spoken = port_protocol(port)
+    if spoken is None or spoken == calibration.protocol:
+        return
+    raise ConfigError(f"the calibration is for {calibration.protocol} servos, but the port "
+                      f"{port} serves {spoken} ones", path=calibration.path,
+                      hint=f"for {spoken} servos, {CHOOSE_CALIBRATION.words}; or give the port "
+                           "the calibration's protocol", remedies=(CHOOSE_CALIBRATION,))
 
 
 def open_arm(port: str = DEFAULT_PORT, arm=DEFAULT_ARM, calibration=None, *,

@@ -43,7 +43,10 @@ class SimScheme(SchemeHandler):
             name, options, _ = parse_url(url)
         except OptionError as error:
             return PortSpec(url, scheme, simulated=True, problem=str(error), handler=self)
-        return PortSpec(url, scheme, simulated=True, protocol=options.protocol,
+        # a named bus that is open already speaks what its servos speak, whatever the
+        # URL's default (a bus built in Python is named without options)
+        protocol = BUSES.get(name).protocol if name and name in BUSES else options.protocol
+        return PortSpec(url, scheme, simulated=True, protocol=protocol,
                         sim_bus_name=name, handler=self)
 
     def rest_url(self, spec: PortSpec, calibration, rest_ticks: Mapping[int, int]) -> str:

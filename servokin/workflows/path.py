@@ -554,8 +554,9 @@ def follow_path(controller, waypoints: Sequence[Waypoint], *,
     Returns
     -------
     MoveReport
-        The last segment's report; ``max_line_deviation`` is the farthest the tip strayed
-        from the path (arm units, from the present positions read while moving).
+        The last segment's report, but ``duration_s`` is the whole call's (planning, every
+        segment, settling); ``max_line_deviation`` is the farthest the tip strayed from the
+        path (arm units, from the present positions read while moving).
 
     Raises
     ------
@@ -598,7 +599,8 @@ def follow_path(controller, waypoints: Sequence[Waypoint], *,
             controller.observers.remove(meter)
     # The settled end counts too (the last reading of the move).
     meter.add(report.achieved_deg)
-    return replace(report, max_line_deviation=meter.worst)
+    return replace(report, max_line_deviation=meter.worst,
+                   duration_s=controller.clock() - started)
 
 
 def _sequence(value, name: str) -> list:

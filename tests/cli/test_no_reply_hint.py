@@ -1,18 +1,50 @@
 """The scan a 'no reply' hint suggests finds the servo, even when it speaks another protocol
 than the calibration (Feetech servos, the default Dynamixel calibration): `scan --baud all`
-alone looked only at the calibration's protocol and found nothing."""
+alone looked only at the calibration's protocol and found nothing.
+
+The Feetech servos are served on a pty, as a real adapter would carry them: a port that does
+not say its protocol (a ``sim://?protocol=feetech`` URL says it, and then the arm's Feetech
+calibration is chosen)."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import re
+import sys
+import threading
+
+import pytest
 
 from servokin.cli import main
+from servokin.sim.options import build_bus, from_pairs
+from servokin.sim.ptybridge import PtyBridge
 
-FEETECH = "sim://?protocol=feetech"
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                reason="pseudo-terminals as used here are Linux-only")
 
 
-def test_the_suggested_scan_finds_servos_of_another_protocol(capsys):
+@contextlib.contextmanager
+def served_feetech():
+    bridge = PtyBridge(build_bus(from_pairs({"protocol": "feetech", "ids": "1,2,3"})))
+    stop = threading.Event()
+    thread = threading.Thread(target=bridge.serve, args=(stop.is_set, 0.002), daemon=True)
+    thread.start()
+    try:
+        yield bridge.path
+    finally:
+        stop.set()
+        thread.join(timeout=5)
+        bridge.close()
+
+
+@pytest.fixture
+def FEETECH():
+    with served_feetech() as path:
+        yield path
+
+
+def test_the_suggested_scan_finds_servos_of_another_protocol(capsys, FEETECH):
     assert main(["move", "2", "5.5", "2", "--port", FEETECH]) == 3
     err = capsys.readouterr().err
     suggested = re.search(r"`servokin (scan[^`]*)`", err)

@@ -20,7 +20,7 @@ def test_long_fault_words_go_below_the_table_not_into_a_wrapped_column(capsys):
 
 
 def test_a_silent_servo_keeps_its_joint_name_whole(capsys):
-    code = main(["status", "--port", "sim://?protocol=dxl1"])  # speaks 2.0 to 1.0 servos
+    code = main(["status", "--port", "sim://?ids=7,8,9"])  # servos, none at the arm's ids
     lines = capsys.readouterr().out.splitlines()
     assert code == 3
     assert [line.split()[1] for line in lines[1:4]] == ["shoulder_ud", "shoulder_lr", "elbow"]
