@@ -173,6 +173,12 @@ def add_command(subparsers, common, name: str, *, help: str, description: str,
         formatter_class=_Formatter)
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is (a KeyboardInterrupt, so that the same clean-up
+    runs as for Ctrl-C); a command that takes Ctrl-C as its normal end (``plot``) tells the
+    two apart by this class."""
+
+
 def main(argv: list[str] | None = None) -> int:
     # SIGTERM (kill, a service manager) ends a command the way Ctrl-C does, so the same
     # clean-up runs: without this the process died on the spot, and `--torque-off` left
@@ -181,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def on_sigterm(signum, frame):
         terminated.append(signum)
-        raise KeyboardInterrupt
+        raise Terminated
 
     try:
         previous = signal.signal(signal.SIGTERM, on_sigterm)
@@ -208,12 +214,11 @@ def _main(argv, terminated: list[int]) -> int:
     try:
         code = args.run(args)
     except ServokinError as error:
-        from .hints import error_text
-        from .output import shown
+        from .hints import error_lines
 
         # errors quote what they were given (a file's line, a name, a URL): no control
         # character of it reaches the terminal, and no megabyte of it either
-        print(f"servokin: error: {shown(error_text(error), 1000)}", file=sys.stderr)
+        print(error_lines(error), file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt:
         if terminated:

@@ -29,7 +29,7 @@ from typing import Callable
 from ..errors import EXIT_HARDWARE, EXIT_NOT_REACHED, EXIT_OK, PortError, UsageError
 from . import add_command
 from .argtypes import timeout as _seconds
-from .hints import error_text, render
+from .hints import error_lines, error_text, render
 from .output import QUOTE_LIMIT, emit_json, progress, shown
 from ..portspec import port_spec
 from .session import load_arm_and_calibration
@@ -355,7 +355,7 @@ def run_setup(args, *, ui=None, opener=None, on_connect=None) -> int:
     else:
         _print_setup_summary(report, opener.label)
     if report.error is not None:
-        print(f"servokin: error: {error_text(report.error)}", file=sys.stderr)
+        print(error_lines(report.error), file=sys.stderr)
         return report.error.exit_code
     return EXIT_OK if report.ok else EXIT_NOT_REACHED
 

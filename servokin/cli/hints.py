@@ -64,3 +64,28 @@ def error_text(error: BaseException) -> str:
     if isinstance(error, ServokinError):
         return error.line(hint=render(error.hint, error.remedies))
     return str(error)
+
+
+#: An error line longer than this (four rows of an 80-column terminal) whose message alone
+#: fills LONG_MESSAGE is printed as two: what went wrong, then its hint on a line of its own
+#: (a short message with a long hint, a list of files, reads well enough as one).
+LONG_ERROR = 320
+LONG_MESSAGE = 200
+
+
+def error_lines(error: BaseException, prefix: str = "servokin: error: ") -> str:
+    """What the command line prints for ``error``: one line, ``prefix`` and the message with
+    its hint (:func:`error_text`); when that runs past LONG_ERROR characters and the message
+    past LONG_MESSAGE, the message and then ``  hint: ...`` on a second line. Control
+    characters are shown escaped and a message is cut at 1000 characters (errors quote what
+    they were given)."""
+    from .output import shown
+
+    one = f"{prefix}{shown(error_text(error), 1000)}"
+    if len(one) <= LONG_ERROR or not isinstance(error, ServokinError):
+        return one
+    hint = render(error.hint, error.remedies)
+    message = " ".join(error.line(hint="").split())
+    if not hint or len(prefix) + len(message) <= LONG_MESSAGE:
+        return one
+    return f"{prefix}{shown(message, 1000)}\n  hint: {shown(hint, 1000)}"

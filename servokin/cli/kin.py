@@ -23,7 +23,7 @@ from pathlib import Path
 from ..errors import EXIT_NOT_REACHED, ConfigError, UnreachableError, UsageError
 from . import add_command
 from . import argtypes
-from .hints import error_text
+from .hints import error_lines, error_text
 from .output import QUOTE_LIMIT, _fixed, fmt_point, json_text, shown
 
 FK_EXAMPLE = """\
@@ -271,7 +271,7 @@ def run_ik(args) -> int:
             print("out of reach: best effort")
         _print_text(arm, result)
     if error is not None:
-        print(f"servokin: error: {error_text(error)}", file=sys.stderr)
+        print(error_lines(error), file=sys.stderr)
         return error.exit_code
     return 0 if result.converged else EXIT_NOT_REACHED
 

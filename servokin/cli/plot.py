@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..errors import CommunicationError, EXIT_INTERRUPTED
-from . import add_command
+from . import Terminated, add_command
 from .argtypes import Range, within
 from .argtypes import duration as _duration
 from .output import emit_json, fmt_angles, progress, shown
@@ -133,8 +133,10 @@ def watch(controller, observe: Callable, *, duration_s: float | None, rate_hz: f
                 sleep(pause)
             else:
                 next_time = clock()     # fell behind (a slow bus): do not try to catch up
-    except KeyboardInterrupt:
-        stopped_by = "Ctrl-C"
+    except KeyboardInterrupt as interrupt:
+        # SIGTERM ends the watch as Ctrl-C does (the plot is still saved), but it is no
+        # normal end: the command exits as a terminated one
+        stopped_by = "SIGTERM" if isinstance(interrupt, Terminated) else "Ctrl-C"
     return WatchResult(samples=samples, failed_reads=failed, elapsed_s=clock() - t0,
                        stopped_by=stopped_by, torque_on=torque, last_present_deg=present)
 
@@ -204,6 +206,8 @@ def run(args) -> int:
             lines.append(f"saved   {shown(saved)}")
         lines.append(f"the arm is left as it was (torque {torque_words}; nothing was written)")
         print("\n".join(lines))
+    if result.stopped_by == "SIGTERM":
+        raise Terminated            # after the save and the summary: exit 143
     if result.stopped_by == "Ctrl-C" and args.duration is not None:
         return EXIT_INTERRUPTED     # cut short; without --duration, Ctrl-C is how it ends
     return 0

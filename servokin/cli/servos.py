@@ -19,7 +19,7 @@ from .argtypes import positive_type
 from .kin import add_pose_options, pose_options
 from .liveplot import add_plot_options, check_plot_options, live_plot
 from .output import (emit_json, fmt_angles, fmt_point, is_simulated, left_words, progress,
-                     simulated_note, table)
+                     shown, simulated_note, table)
 from .replug import AdapterTimeout, ride_out
 from .session import is_mock, load_arm_and_calibration, open_controller, open_plain_bus
 
@@ -295,11 +295,13 @@ def run_status(args) -> int:
     t = table("id>", "joint", "model", "ticks>", "degrees>", "°C>", "volts>", "load %>",
               "torque", "errors")
     t.padding = (0, 1, 0, 0)  # one space between columns: with two, ten need 81 of 80
-    notes = []
+    notes, errors = [], []
     for r in rows:
         if "error" in r:
-            # the full message is long: a mark in the table, the message below it
-            notes.append(f"servo {r['id']} ({r['joint']}): {r['error']}")
+            # the full message is long: a mark in the table, and the error as every error
+            # is, one line on standard error
+            errors.append(f"servokin: error: servo {r['id']} ({r['joint']}): "
+                          f"{shown(r['error'], 1000)}")
             t.add_row(str(r["id"]), r["joint"], r["model"], "", "", "", "", "", "",
                       "no answer")
             continue
@@ -316,7 +318,9 @@ def run_status(args) -> int:
     out = console()
     out.print(t)
     for note in notes:
-        out.print(note, soft_wrap=True)
+        out.print(note, soft_wrap=True, markup=False)
+    for error in errors:
+        print(error, file=sys.stderr, flush=True)
     return 3 if failed else 0
 
 

@@ -124,8 +124,12 @@ def _spawn(command: list[str], show: bool, what: str) -> subprocess.Popen[bytes]
     # PYTHONPATH, and a folder holding another servokin checkout would run its code.
     command = [command[0], "-P", *command[1:]]
     try:
+        # in a session of its own: a signal to the whole process group (Ctrl-C in a
+        # terminal, kill -TERM -PGID, a service manager) reaches servokin only, which ends
+        # the plot after saving what was asked; the plot quits when servokin is gone
         return subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, env=env, close_fds=True)
+                                stderr=subprocess.PIPE, env=env, close_fds=True,
+                                start_new_session=True)
     except OSError as error:
         raise PlotError(f"could not start {what}: {error}") from None
 

@@ -53,9 +53,10 @@ MAX_SPACING_REACH_FRACTION = 0.01
 MIN_SPACING_REACH_FRACTION = 1e-4
 #: The tip speeds a line or path may ask for, as fractions of the reach per second: the
 #: slowest crosses the reach in about 17 minutes, its waypoints sent at 10 Hz or more; the
-#: fastest in a second, beyond which the joint speed limit sets the pace anyway.
+#: fastest in a tenth of a second (waypoints sent at up to 1 kHz), far beyond what the joint
+#: speed limit lets the arm do anyway.
 MIN_SPEED_REACH_FRACTION = 1e-3
-MAX_SPEED_REACH_FRACTION = 1.0
+MAX_SPEED_REACH_FRACTION = 10.0
 #: A start whose pitch is this close to the goal's holds the goal's pitch all along.
 HELD_DEG = 0.5
 #: Default tip speed along lines and paths: this fraction of the reach per second.
@@ -239,11 +240,13 @@ def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, s
             result = solve(arm, point, tip=tip, start_rad=start_pose, solver=solver,
                            limits=limits, **blend(f))
         except UnreachableError as error:
+            # the solver's words without its hint, which the refusal gives once at its end
             raise UnreachableError(
                 f"the line from {_fmt(a)} to {_fmt(b)} leaves what the arm can reach at "
-                f"{_fmt(point)} ({100 * f:.0f} % of the way): {error}"
+                f"{_fmt(point)} ({100 * f:.0f} % of the way{_out_by(arm, error)}"
                 f"{end_words(start_pose) if f < 1.0 else ''}; nothing moved",
-                target=b, nearest=error.nearest, distance=error.distance) from None
+                target=b, nearest=error.nearest, distance=error.distance,
+                hint=error.hint) from None
         if not result.converged:
             raise UnreachableError(
                 f"the line from {_fmt(a)} to {_fmt(b)} cannot be followed at {_fmt(point)} "
@@ -289,7 +292,7 @@ def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, s
             result = solve(arm, b, tip=tip, start_rad=old, solver="auto", limits=limits,
                            **blend(1.0))
         except UnreachableError as error:
-            return f", and its end cannot be reached: {error}"
+            return f", and its end cannot be reached: {_out_of_reach(arm, error)}"
         return "" if result.converged else f", and its end cannot be reached: {result.message}"
 
     def biggest_change(old, new):
@@ -363,6 +366,27 @@ def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, s
         smooth = False
         points, poses = waypoints()
     return Segment(a, b, tuple(points), tuple(poses))
+
+
+def _position_only(error: UnreachableError) -> bool:
+    return error.nearest_approach is None and error.distance is not None and bool(error.nearest)
+
+
+def _out_by(arm, error: UnreachableError) -> str:
+    """The end of "... at P (n % of the way": how far out a waypoint the line's words name
+    is, or the solver's own words where a pose goal is what cannot be met."""
+    if _position_only(error):
+        return f", {error.distance:.3g} {arm.units} out)"
+    return f"): {error.message}"
+
+
+def _out_of_reach(arm, error: UnreachableError) -> str:
+    """A refusal of the solver's for a line's end: for a point out of reach, how far and the
+    nearest point; else its own words (the hint, once for the line, is the caller's)."""
+    if _position_only(error):
+        return (f"{error.distance:.3g} {arm.units} out of reach, the nearest reachable point "
+                f"{_fmt(error.nearest)}")
+    return error.message
 
 
 def _goal_blend(arm, start_rad, tip, waypoint: Waypoint) -> Callable[[float], dict]:
@@ -514,7 +538,7 @@ def check_speed(speed_units_s, arm, tip) -> float:
     if not (math.isfinite(speed) and low * (1 - 1e-9) <= speed <= high * (1 + 1e-9)):
         raise InvalidTargetError(f"tip speed {speed:g} must be from {low:.3g} to "
                                  f"{high:.3g} {arm.units} per second (a thousandth of the "
-                                 "arm's reach to all of it per second)")
+                                 "arm's reach to ten times it per second)")
     return speed
 
 

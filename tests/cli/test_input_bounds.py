@@ -51,7 +51,7 @@ def test_a_line_at_a_tip_speed_no_arm_has_is_refused(speed):
 def test_the_tip_speed_bounds_follow_the_reach():
     arm = load_arm("thesis-arm.toml")
     reach = paths.reach_of(arm, None)
-    for bad in (1e-9, reach * 1e-4, reach * 1.01, 1e9):
+    for bad in (1e-9, reach * 1e-4, reach * 10.1, 1e9):
         with pytest.raises(InvalidTargetError, match="tip speed"):
             paths.check_speed(bad, arm, None)
     assert paths.check_speed(reach * 1e-3, arm, None) == pytest.approx(reach * 1e-3)

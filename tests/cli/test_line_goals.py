@@ -24,7 +24,8 @@ CASES = [
 def test_a_bad_pose_goal_of_a_line_is_the_error_a_move_gives(capsys, arm, target, options,
                                                              words, exit_code):
     code, out, err = run_cli(capsys, ["--arm", arm, "move", *target, "--line", *options])
-    assert "Traceback" not in err and err.count("\n") == 1, err
+    # one line, or the message and its hint on two (a long error)
+    assert "Traceback" not in err and err.count("\n") in (1, 2), err
     assert words in err and code == exit_code
     # the same goal without --line: the same kind of error
     plain, _, plain_err = run_cli(capsys, ["--arm", arm, "move", *target, *options])
