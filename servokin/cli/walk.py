@@ -197,8 +197,9 @@ def describe(summary: dict, units: str) -> str:
     skeleton = s["skeleton"]
     lines = [
         f"walked  {s['frames']} frames (timer {s['timer']:g}, +{5 * s['speed']:g} a frame): "
-        f"{s['distance']:.3f} {units} of the {s['path_size'][0]:g} x {s['path_size'][1]:g} "
-        f"rectangle ({perimeter:g} round), {s['corners']} corner"
+        f"{s['distance']:.3f} {_unit(units, s['distance'])} along the "
+        f"{s['path_size'][0]:g} x {s['path_size'][1]:g} rectangle ({perimeter:g} "
+        f"{_unit(units, perimeter)} around), {s['corners']} corner"
         f"{'' if s['corners'] == 1 else 's'} turned",
         f"now at  {fmt_point(s['position'], 3)} facing {_facing(s['heading_deg'])}; pose "
         f"{skeleton['from']} -> {skeleton['to']} {100 * skeleton['fraction']:.0f} %",
@@ -216,6 +217,12 @@ def describe(summary: dict, units: str) -> str:
                          f"it by {s['method']}, {s['hand_error'][hand]:.4f} {units} away; "
                          f"frames reaching: {taken}")
     return "\n".join(lines)
+
+
+def _unit(units: str, value: float) -> str:
+    """An arm's length unit after a number: a symbol as it is ("m"), a word ("unit", as
+    the study's arms have it) in the plural but after exactly 1."""
+    return f"{units}s" if units.isalpha() and len(units) > 2 and value != 1 else units
 
 
 def _facing(heading_deg: float) -> str:

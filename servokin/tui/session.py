@@ -371,7 +371,9 @@ class JogSession:
             return
         pose = self._clamp(pose)
         self.commanded_deg = pose
-        self.mover.request(pose, self.target)
+        # a step goes one iteration towards the target, not to it: its move has arrived
+        # when the servos are at the step's pose (the tip's distance is shown on its own)
+        self.mover.request(pose, None if kind == "step" else self.target)
         if kind == "step":
             self.message = (f"one {SOLVER_WORDS[self.solver]} step: error "
                             f"{result.error:.4g} {self.arm.units}")
