@@ -24,6 +24,10 @@ from .session import open_controller
 # README's first command shows the whole loop in about three seconds.
 DEMO_SPEED_DEG_S = 30.0
 SIM_DEMO_SPEED_DEG_S = 90.0
+#: On mock:// without a window to watch, the moves run this many times faster than real
+#: time (the in-memory servos follow the controller's clock): the SO-101's wrist swings
+#: between the two solvers' answers took 48 s in real time.
+MOCK_TIME_LAPSE = 10.0
 
 
 
@@ -107,7 +111,17 @@ def _line(cells) -> str:
     return line.rstrip()
 
 
-def _print_header(arm, port: str, n: int, solvers, speed: float, path) -> None:
+def _time_lapse(args):
+    """A :class:`~servokin.workflows.demo.TimeLapse` for mock:// when no window shows the
+    moves live (--plot), else None (real time: a real arm, sim://, a window)."""
+    from ..workflows.demo import TimeLapse
+
+    if not port_spec(args.port).in_memory or getattr(args, "plot", False):
+        return None
+    return TimeLapse(MOCK_TIME_LAPSE)
+
+
+def _print_header(arm, port: str, n: int, solvers, speed: float, path, lapse=None) -> None:
     xs = [p[0] for p in path]
     ys = [p[1] for p in path]
     zs = [p[2] for p in path]
@@ -115,7 +129,9 @@ def _print_header(arm, port: str, n: int, solvers, speed: float, path) -> None:
     print(f"servokin demo: {arm.name} on {where}; {n} targets along a closed loop "
           f"x {min(xs):.2f}..{max(xs):.2f}, y {min(ys):.2f}..{max(ys):.2f}, "
           f"z {min(zs):.2f}..{max(zs):.2f} {arm.units}; solvers {', '.join(solvers)} in turn, "
-          f"each from where the arm was; joints at up to {speed:g}°/s", flush=True)
+          f"each from where the arm was; joints at up to {speed:g}°/s"
+          + ("" if lapse is None else f", shown {lapse.factor:g} times faster than real time"),
+          flush=True)
     print("error: the solver's residual; tip error: the servos' tip (after rounding to ticks) "
           "to the target; ms: solve time", flush=True)
 
@@ -171,8 +187,11 @@ def run_demo(args) -> int:
         speed = SIM_DEMO_SPEED_DEG_S if port_spec(args.port).simulated else DEMO_SPEED_DEG_S
     rows = []
     started = time.monotonic()
-    with open_controller(args, speed_deg_s=speed,
-                         torque_off_on_exit=args.torque_off) as controller:
+    lapse = _time_lapse(args)
+    timing = {} if lapse is None else {"clock": lapse, "sleep": lapse.sleep,
+                                       "bus_options": {"clock": lapse}}
+    with open_controller(args, speed_deg_s=speed, torque_off_on_exit=args.torque_off,
+                         **timing) as controller:
         arm = controller.arm
         if args.tip is not None and args.tip not in arm.tips:
             raise UsageError(f"--tip: arm {arm.name!r} has no end effector {args.tip!r}",
@@ -181,7 +200,7 @@ def run_demo(args) -> int:
                          calibration=controller.calibration)
         count = len(path)
         if not args.json:
-            _print_header(arm, args.port, count, solvers, speed, path)
+            _print_header(arm, args.port, count, solvers, speed, path, lapse)
             print(_line([c.rstrip(">") for c in ROW_COLUMNS]), flush=True)
 
         def on_row(row) -> None:
@@ -206,7 +225,8 @@ def run_demo(args) -> int:
         emit_json({"type": "summary", "arm": arm.name, "port": args.port,
                    "targets": count, "rows": len(rows), "solvers": summary,
                    "duration_s": round(duration, 3), "left": state,
-                   "interrupted": interrupted, "simulated": is_simulated(args.port)})
+                   "interrupted": interrupted, "simulated": is_simulated(args.port),
+                   "time_lapse": None if lapse is None else lapse.factor})
     else:
         if interrupted:
             print(f"interrupted after {len(rows)} of {count * len(solvers)} solves")

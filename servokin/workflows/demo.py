@@ -159,6 +159,30 @@ def _full_pose(arm_joint_names, base_deg, chain_names, chain_deg) -> tuple[float
     return tuple(full)
 
 
+class TimeLapse:
+    """A clock for a simulated arm nobody watches live: each sleep of the controller passes
+    in ``1 / factor`` of the time (the simulated servos, given this clock, move by it), so
+    a demo whose moves take 48 s runs in 48 / factor s and its rows still come one by one.
+    Call it for the time (seconds); :meth:`sleep` waits."""
+
+    def __init__(self, factor: float, *, wall: Callable[[], float] = time.monotonic,
+                 wait: Callable[[float], object] = time.sleep) -> None:
+        if not factor >= 1.0:
+            raise ValueError(f"a time lapse speeds time up: factor >= 1, not {factor!r}")
+        self.factor = float(factor)
+        self._wall, self._wait = wall, wait
+        self._start = wall()
+        self._skipped = 0.0             # simulated seconds not waited for in wall time
+
+    def __call__(self) -> float:
+        return self._wall() - self._start + self._skipped
+
+    def sleep(self, seconds: float) -> None:
+        if seconds > 0:
+            self._wait(seconds / self.factor)
+            self._skipped += seconds * (1.0 - 1.0 / self.factor)
+
+
 def run_demo(controller, targets: Iterable[Sequence[float]], *,
              solvers: Sequence[str] = DEFAULT_SOLVERS, tip: str | None = None,
              on_row: Callable[[DemoRow], None] | None = None, tol: float | None = None,
