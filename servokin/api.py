@@ -29,11 +29,13 @@ shipped name (``thesis-arm.toml``) finds the shipped file from any directory.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Union
 
+from .arguments import optional_text, path_like, shown_value, text
 from .calibration import Calibration, load_calibration
-from .errors import ConfigError, Remedy
+from .errors import ConfigError, Remedy, UsageError
 from .fileio import read_toml
 from .portspec import port_spec
 from .resources import resolve, shipped_dir
@@ -84,7 +86,8 @@ def calibration_for_arm(arm_file: PathLike, protocol: str | None = None) -> Path
     ConfigError
         No calibration, or several and nothing to choose by; ``path`` is the arm file.
     """
-    arm_file = Path(arm_file)
+    arm_file = Path(path_like(arm_file, "arm_file"))
+    protocol = optional_text(protocol, "protocol")
     # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too, and beside a URDF
     # (so101.urdf) the arm files that point at it (so101-arm.toml): none is a calibration,
     # which says its protocol
@@ -132,6 +135,13 @@ def load_arm_and_calibration(arm=DEFAULT_ARM, calibration=None, *, port: str | N
     from .calibration import is_lerobot_file
     from .kinematics import Arm, load_arm
 
+    if not (arm is None or isinstance(arm, (str, os.PathLike, Arm))):
+        raise UsageError(f"arm must be an arm file (a str or a Path) or an Arm, not "
+                         f"{shown_value(arm)}")
+    if not (calibration is None or isinstance(calibration, (str, os.PathLike, Calibration))):
+        raise UsageError(f"calibration must be a calibration file (a str or a Path) or a "
+                         f"Calibration, not {shown_value(calibration)}")
+    optional_text(port, "port")
     arm_given = isinstance(arm, Arm) or (arm is not None and str(arm) not in _DEFAULT_ARM_NAMES)
     if (calibration is not None and not isinstance(calibration, Calibration)
             and is_lerobot_file(calibration)):
@@ -209,8 +219,19 @@ def open_arm(port: str = DEFAULT_PORT, arm=DEFAULT_ARM, calibration=None, *,
     """
     from .controller import ArmController
 
+    port = text(port, "port")
+    unknown = sorted(set(options) - OPEN_OPTIONS)
+    if unknown:
+        raise UsageError(f"open_arm takes no argument {unknown[0]!r}",
+                         hint="its options: " + ", ".join(sorted(OPEN_OPTIONS)))
     arm, calibration = load_arm_and_calibration(arm, calibration, port=port)
     return ArmController.open(port, arm, calibration, recovery=recovery, **options)
+
+
+#: What :func:`open_arm` passes on (:meth:`ArmController.open` and its constructor).
+OPEN_OPTIONS = frozenset({"speed_deg_s", "rate_hz", "settle_ticks", "torque_off_on_exit",
+                          "fault_patience_s", "fault_patience_tries", "retries", "bus_options",
+                          "require_healthy", "clock", "sleep"})
 
 
 def _load_lerobot_pair(arm, cal_file: Path, port: str | None):

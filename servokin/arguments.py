@@ -23,6 +23,8 @@ _TEXT = (str, bytes, bytearray, memoryview)
 def shown_value(value: Any, limit: int = 40) -> str:
     """``value`` as an error quotes it: its repr, cut to ``limit`` characters, and its type
     where the repr does not say it (``'abc' (a str)``)."""
+    if value is None:
+        return "None"
     text = repr(value)
     if len(text) > limit:
         text = text[:limit] + "…"

@@ -8,10 +8,11 @@ that does not exist but names a shipped file (``calibration/thesis-arm.toml`` or
 
 from __future__ import annotations
 
+import os
 from importlib import resources
 from pathlib import Path
 
-from .errors import ConfigError
+from .errors import ConfigError, UsageError
 
 DEFAULT_ARM = "calibration/thesis-arm.toml"
 
@@ -40,7 +41,13 @@ def shipped_files() -> list[str]:
 
 
 def resolve(path: str | Path, *, what: str = "file") -> Path:
-    """Return an existing file for ``path``, falling back to a shipped file of the same name."""
+    """Return an existing file for ``path``, falling back to a shipped file of the same name;
+    a ``path`` that is no file name at all (a number, None) is a UsageError naming ``what``."""
+    if not isinstance(path, (str, os.PathLike)):
+        from .arguments import shown_value
+
+        raise UsageError(f"the {what} must be a file name (a str or a Path), not "
+                         f"{shown_value(path)}")
     given = Path(path).expanduser()
     if given.is_file():
         return given

@@ -44,7 +44,6 @@ refusal, a vanished port and a hardware fault still stop the move at once.
 from __future__ import annotations
 
 import functools
-import math
 import time
 from dataclasses import replace
 from typing import (Any, Callable, Concatenate, Generic, Mapping, ParamSpec, Sequence, TypeVar,
@@ -52,13 +51,14 @@ from typing import (Any, Callable, Concatenate, Generic, Mapping, ParamSpec, Seq
 
 from ..buses.interface import Bus
 from ..calibration import Calibration
-from ..errors import ConfigError, InvalidTargetError
+from ..arguments import flag, shown_value
+from ..errors import ConfigError, UsageError
 from ..portspec import port_spec, rest_ticks
 from .link import (OUT_OF_RANGE_SLACK_TICKS, Link, describe_offsets, homing_offset_mismatches,
                    open_arm_bus)
 from .motion import (DEFAULT_RATE_HZ, DEFAULT_SETTLE_TICKS, DEFAULT_SPEED_DEG_S,
-                     MAX_SPEED_DEG_S, MIN_SPEED_DEG_S, OBSERVE_COST_FACTOR, OBSERVE_PERIOD_S,
-                     SETTLE_MARGIN_S, Motion, check_speed)
+                     MAX_RATE_HZ, MAX_SPEED_DEG_S, MIN_SPEED_DEG_S, OBSERVE_COST_FACTOR,
+                     OBSERVE_PERIOD_S, SETTLE_MARGIN_S, Motion, check_rate, check_speed)
 from .planning import Planner
 from .recovery import (DEFAULT_FAULT_PATIENCE_S, GOAL_CONFIRM_ATTEMPTS, WATCHDOG_MARGIN_S,
                        RecoveryPolicy, until_back)
@@ -72,7 +72,7 @@ __all__ = [
     "AdapterEvent", "AdapterTimeout", "ride_out", "wait_for_adapter", "until_back",
     "homing_offset_mismatches", "describe_offsets", "rest_ticks", "mock_bus_options",
     "start_simulated_at_rest", "DEFAULT_SPEED_DEG_S", "MAX_SPEED_DEG_S", "MIN_SPEED_DEG_S",
-    "DEFAULT_RATE_HZ", "DEFAULT_SETTLE_TICKS", "SETTLE_MARGIN_S", "OBSERVE_PERIOD_S",
+    "DEFAULT_RATE_HZ", "MAX_RATE_HZ", "DEFAULT_SETTLE_TICKS", "SETTLE_MARGIN_S", "OBSERVE_PERIOD_S",
     "OBSERVE_COST_FACTOR", "OUT_OF_RANGE_SLACK_TICKS", "DEFAULT_FAULT_PATIENCE_S",
     "GOAL_CONFIRM_ATTEMPTS", "WATCHDOG_MARGIN_S",
 ]
@@ -192,12 +192,13 @@ class ArmController:
         self.calibration = calibration
         self.bus = bus
         check_speed(speed_deg_s)
-        if not (math.isfinite(rate_hz) and rate_hz > 0):
-            raise InvalidTargetError(f"rate must be a positive number of Hz, not {rate_hz!r}")
+        rate_hz = check_rate(rate_hz)
+        if recovery is not None and not isinstance(recovery, RecoveryPolicy):
+            raise UsageError(f"recovery must be a RecoveryPolicy, not {shown_value(recovery)}")
         recovery = _with_patience(recovery or RecoveryPolicy(), fault_patience_s,
                                   fault_patience_tries)
-        self.torque_off_on_exit = torque_off_on_exit
-        self.link = Link(bus, calibration, recovery, rate_hz=float(rate_hz), clock=clock,
+        self.torque_off_on_exit = flag(torque_off_on_exit, "torque_off_on_exit")
+        self.link = Link(bus, calibration, recovery, rate_hz=rate_hz, clock=clock,
                          sleep=sleep)
         self.planner = Planner(arm, calibration)
         self.motion = Motion(self.link, self.planner, speed_deg_s=speed_deg_s,
@@ -274,6 +275,8 @@ class ArmController:
         ArmController
             Connected; a context manager that closes it.
         """
+        if recovery is not None and not isinstance(recovery, RecoveryPolicy):
+            raise UsageError(f"recovery must be a RecoveryPolicy, not {shown_value(recovery)}")
         calibration = calibration.bind(arm)
         policy = recovery or RecoveryPolicy()
         if retries is not None:
@@ -391,7 +394,8 @@ class ArmController:
         tuple of float
             Degrees, arm order.
         """
-        return self.calibration.ticks_to_angles(self.present_ticks(patient=patient))
+        return self.calibration.ticks_to_angles(
+            self.present_ticks(patient=flag(patient, "patient")))
 
     def tip_tolerance(self, angles_deg: Sequence[float], tip: str | None = None) -> float:
         """How far from a target the tip may end and the move still count as reached.
@@ -430,6 +434,8 @@ class ArmController:
         str
             The state the arm was left in, in words (also :attr:`left_state`).
         """
+        torque_off = None if torque_off is None else flag(torque_off, "torque_off")
+        keep_goal = flag(keep_goal, "keep_goal")
         if self._closed:
             return self.left_state
         self._closed = True

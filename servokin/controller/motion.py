@@ -17,12 +17,14 @@ the room for an arrival that counts the load), and what is looked at while drivi
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import replace
 from typing import Any, Iterable, Mapping, Sequence, cast
 
 from ..buses.interface import PreparedWrite
 from ..calibration import Calibration
-from ..errors import CommunicationError, InvalidTargetError, RefusedError, SafetyError
+from ..arguments import flag, numbers, real_number, shown_value
+from ..errors import CommunicationError, InvalidTargetError, RefusedError, SafetyError, UsageError
 from .link import OUT_OF_RANGE_SLACK_TICKS, Link
 from .planning import Planner
 from .reports import MoveReport, Observer, Sample, Vector3, distance, with_solver
@@ -31,16 +33,31 @@ DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
 MIN_SPEED_DEG_S = 0.1           # below, a move across a joint's range takes half an hour
 DEFAULT_RATE_HZ = 50.0          # goal updates per second while moving
+MAX_RATE_HZ = 1000.0            # more goals a second than any serial bus can carry
+#: What move_to passes on to the solver (servokin.kinematics.solve) besides the target, the
+#: tip, the solver and the start: its tolerances, budget, gain and the pose goal.
+SOLVE_OPTIONS = frozenset({"tol", "max_iter", "gain", "best_effort", "approach",
+                           "pitch_deg", "roll_deg", "approach_tol_deg"})
 DEFAULT_SETTLE_TICKS = 3        # a joint this close to its goal has arrived
 SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may take
 OBSERVE_PERIOD_S = 1 / 30       # present positions for the live plot while driving: 30 Hz,
 OBSERVE_COST_FACTOR = 10        # or less often, so that those reads take <= 1/10 of the time
 
 
+def check_rate(rate_hz, name: str = "rate_hz") -> float:
+    """``rate_hz`` as a float, or InvalidTargetError: not a number, not above 0, or above
+    :data:`MAX_RATE_HZ` (a rate of 1e12 cut each move into steps without end)."""
+    rate = real_number(rate_hz, name, error=InvalidTargetError)
+    if not (math.isfinite(rate) and 0.0 < rate <= MAX_RATE_HZ):
+        raise InvalidTargetError(f"{name} {rate_hz!r} Hz must be a positive number of at most "
+                                 f"{MAX_RATE_HZ:g}")
+    return rate
+
+
 def check_speed(speed_deg_s) -> float:
     """``speed_deg_s`` as a float, or InvalidTargetError outside
-    :data:`MIN_SPEED_DEG_S`..:data:`MAX_SPEED_DEG_S`."""
-    speed = float(speed_deg_s)
+    :data:`MIN_SPEED_DEG_S`..:data:`MAX_SPEED_DEG_S` (or not a number at all)."""
+    speed = real_number(speed_deg_s, "speed_deg_s", error=InvalidTargetError)
     if not (math.isfinite(speed) and MIN_SPEED_DEG_S <= speed <= MAX_SPEED_DEG_S):
         raise InvalidTargetError(f"the speed must be from {MIN_SPEED_DEG_S:g} to "
                                  f"{MAX_SPEED_DEG_S:g} degrees per second, not "
@@ -58,8 +75,8 @@ class Motion:
         self.planner = planner
         self.calibration: Calibration = link.calibration
         self.bus = link.bus
-        self.speed_deg_s = check_speed(speed_deg_s)
-        self.settle_ticks = int(settle_ticks)
+        self.speed_deg_s = speed_deg_s
+        self.settle_ticks = settle_ticks
         self.observers: list[Observer] = []
         #: the last goal written (degrees, arm order); None when the servos hold none of ours
         self.goal_deg: tuple[float, ...] | None = None
@@ -70,14 +87,37 @@ class Motion:
         self._last_observed = float("-inf")
         self._observe_every = OBSERVE_PERIOD_S
 
+    @property
+    def speed_deg_s(self) -> float:
+        """The top joint speed of moves, degrees per second (checked when set)."""
+        return self._speed_deg_s
+
+    @speed_deg_s.setter
+    def speed_deg_s(self, value: float) -> None:
+        self._speed_deg_s = check_speed(value)
+
+    @property
+    def settle_ticks(self) -> int:
+        """A joint this close to its goal, in ticks, has arrived (checked when set)."""
+        return self._settle_ticks
+
+    @settle_ticks.setter
+    def settle_ticks(self, value: int) -> None:
+        try:
+            ticks = -1 if isinstance(value, bool) else operator.index(value)
+        except TypeError:
+            ticks = -1
+        if not 0 <= ticks <= 100:
+            raise InvalidTargetError(f"settle_ticks must be a whole number of ticks from 0 to "
+                                     f"100, not {shown_value(value)}")
+        self._settle_ticks = ticks
+
     # -- what may be asked -------------------------------------------------------------------
 
     def check_angles(self, angles_deg) -> tuple[float, ...]:
-        """One finite angle per joint, or InvalidTargetError saying what is wrong."""
-        try:
-            values = tuple(float(a) for a in angles_deg)
-        except (TypeError, ValueError):
-            raise InvalidTargetError(f"joint angles must be numbers, not {angles_deg!r}") from None
+        """One finite angle per joint, or InvalidTargetError saying what is wrong (a string
+        or bytes is no sequence of angles, whatever its characters)."""
+        values = numbers(angles_deg, "the joint angles")
         if len(values) != len(self.calibration.joints):
             raise InvalidTargetError(
                 f"{len(values)} angles given; the arm has {len(self.calibration.joints)} joints "
@@ -123,6 +163,8 @@ class Motion:
         MoveReport
         """
         requested = self.check_angles(angles_deg)
+        if target is not None:
+            target = numbers(target, "target", 3)
         goal, clamped = self.clamp(requested)
         return self.run([goal], requested=requested, clamped=clamped, speed=speed_deg_s,
                         wait=wait, timeout_s=timeout_s, target=target)
@@ -158,6 +200,14 @@ class Motion:
         -------
         MoveReport
         """
+        target = numbers(target, "target", 3)
+        if tip is not None and not isinstance(tip, str):
+            raise InvalidTargetError(f"tip must be the name of an end effector, not "
+                                     f"{shown_value(tip)}")
+        unknown = sorted(set(solve_options) - SOLVE_OPTIONS)
+        if unknown:
+            raise UsageError(f"move_to takes no argument {unknown[0]!r}",
+                             hint="the solver's options: " + ", ".join(sorted(SOLVE_OPTIONS)))
         planner = self.planner
         start = self.start_rad()
         result = planner.solve_for_move(target, start, solver=solver, tip=tip,
@@ -205,9 +255,10 @@ class Motion:
         -------
         MoveReport
         """
-        rate = float(rate_hz)
-        if not (math.isfinite(rate) and rate > 0.0):
-            raise InvalidTargetError(f"rate {rate_hz!r} Hz must be a positive number")
+        rate = check_rate(rate_hz)
+        if isinstance(poses_deg, (str, bytes)):
+            raise InvalidTargetError(f"poses_deg must be a sequence of poses, not "
+                                     f"{shown_value(poses_deg)}")
         plan = []
         clamped: set[str] = set()
         for pose in poses_deg:
@@ -235,9 +286,10 @@ class Motion:
         """Drive ``plan`` (joint poses, degrees, clamped), settle, and report."""
         link = self.link
         speed = self.speed_deg_s if speed is None else check_speed(speed)
-        rate = link.rate_hz if rate_hz is None else float(rate_hz)
+        rate = link.rate_hz if rate_hz is None else check_rate(rate_hz, "stream_rate_hz")
+        wait = flag(wait, "wait")
         if timeout_s is not None:
-            timeout_s = float(timeout_s)
+            timeout_s = real_number(timeout_s, "timeout_s", error=InvalidTargetError)
             if not (math.isfinite(timeout_s) and timeout_s > 0):
                 raise InvalidTargetError(f"the timeout must be a positive number of seconds, "
                                          f"not {timeout_s!r}")

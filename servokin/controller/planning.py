@@ -13,7 +13,8 @@ import math
 from typing import Any, Mapping, Sequence
 
 from ..calibration import Calibration
-from ..errors import UnreachableError
+from ..arguments import numbers, shown_value
+from ..errors import InvalidTargetError, UnreachableError
 from .reports import Vector3
 
 
@@ -113,7 +114,8 @@ class Planner:
         ``angles_deg``: the arm's tolerance plus how far the tip moves when every joint is off
         by ``settle_ticks`` and half a tick (first order, from the Jacobian)."""
         chain = self.arm.chain(tip)
-        q_rad = [math.radians(a) for a in angles_deg]
+        q_rad = [math.radians(a) for a in numbers(angles_deg, "angles_deg",
+                                                  len(self.arm.joint_names))]
         _, jx, jy, jz = chain.tip_and_jacobian(self.arm.chain_pose(q_rad, chain.tip_name))
         slack = 0.0
         for k, index in enumerate(chain.indices):
@@ -137,7 +139,11 @@ class Planner:
         (float, float, float)
             Arm units, base frame.
         """
+        angles_deg = numbers(angles_deg, "angles_deg", len(self.arm.joint_names))
         fk = self.arm.fk([math.radians(a) for a in angles_deg])
+        if tip is not None and tip not in fk.tips:
+            raise InvalidTargetError(f"the arm has no tip {shown_value(tip)}",
+                                     hint="its tips: " + ", ".join(fk.tips))
         x, y, z = fk.tip if tip is None else fk.tips[tip]
         return (x, y, z)
 

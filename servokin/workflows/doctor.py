@@ -34,7 +34,8 @@ from .. import servos
 from ..buses.interface import FIND_SERVO, REBOOT, Bus
 from ..buses.status import ServoInfo
 from ..calibration import Calibration
-from ..errors import CommunicationError, PortError, Remedy, ServokinError
+from ..arguments import shown_value, text
+from ..errors import CommunicationError, PortError, Remedy, ServokinError, UsageError
 from .setup import SET_UP
 from .probe import (FACTORY_ID, BusOpener, Progress, bauds_for, describe, info_json, plan,
                     protocol_order, search, second_servo, total_pings)
@@ -617,6 +618,10 @@ def diagnose(port: str, calibration: Calibration, *, opener: BusOpener | None = 
     """
     from .probe import opener_for
 
+    port = text(port, "port")
+    if not isinstance(calibration, Calibration):
+        raise UsageError(f"calibration must be a Calibration (load_calibration reads one), not "
+                         f"{shown_value(calibration)}")
     own = opener is None
     used = opener_for(port, purpose="doctor") if opener is None else opener
     doctor = Doctor(calibration, used, host=host if host is not None else adapters.Host(),

@@ -37,7 +37,8 @@ from typing import Callable, Mapping, Sequence
 
 from ..controller import MAX_SPEED_DEG_S, MIN_SPEED_DEG_S, AdapterEvent
 from ..controller.replug import wait_for_adapter
-from ..errors import BusError, ConfigError, PortError
+from ..arguments import flag, path_like, real_number, shown_value
+from ..errors import BusError, ConfigError, InvalidTargetError, PortError, UsageError
 from ..calibration import joints_mismatch
 from ..fileio import atomic_write_text, read_toml, toml_comment
 from ..fileio import toml_string as _toml_string
@@ -240,7 +241,9 @@ def save_keyframes(frames: KeyframeFile, path: str | Path, *, comment: str | Non
     Path
         The file written.
     """
-    target = Path(path)
+    if not isinstance(frames, KeyframeFile):
+        raise UsageError(f"frames must be a KeyframeFile, not {shown_value(frames)}")
+    target = Path(path_like(path, "path"))
     text = dumps_keyframes(frames, comment=comment)
     try:
         parse_keyframes(tomllib.loads(text), path=str(target))
@@ -349,9 +352,17 @@ def play(controller, frames: KeyframeFile, *, speed_deg_s: float, loops: int | N
     list of PlayedKeyframe
         One per keyframe reached, in order.
     """
+    if not isinstance(frames, KeyframeFile):
+        raise UsageError(f"frames must be a KeyframeFile (load_keyframes reads one), not "
+                         f"{shown_value(frames)}")
+    speed_deg_s = real_number(speed_deg_s, "speed_deg_s", error=InvalidTargetError)
+    if loops is not None and (isinstance(loops, bool) or not isinstance(loops, int)
+                              or loops < 1):
+        raise UsageError(f"loops must be a whole number from 1, or None, not "
+                         f"{shown_value(loops)}")
     if tuple(frames.joints) != tuple(controller.arm.joint_names):
         frames = frames.for_arm(controller.arm)
-    smooth = frames.smooth if smooth is None else smooth
+    smooth = frames.smooth if smooth is None else flag(smooth, "smooth")
     clock = controller.clock
     played: list[PlayedKeyframe] = []
     count = len(frames.keyframes)

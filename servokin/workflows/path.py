@@ -729,9 +729,10 @@ def read_path(path: str | Path) -> list[Waypoint]:
     ConfigError
         The file is missing, empty or malformed (naming the line).
     """
+    from ..arguments import path_like
     from ..fileio import read_text
 
-    file = Path(path)
+    file = Path(path_like(path, "path"))
     if not file.exists():
         raise ConfigError("path file not found", path=file)
     text = read_text(file)                   # bounded; a byte-order mark dropped
