@@ -27,7 +27,8 @@ from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from ..workflows.walk import BALL_STEP
 from .drawing import ViewWindow
-from .figure import BOX_FACES, Cylinder, Sphere, box_corners, walk_scene
+from .figure import (BOX_FACES, LEFT_PATH, RIGHT_PATH, Cylinder, Sphere, box_corners,
+                     walk_scene)
 from .geometry import Camera
 
 BACKGROUND = "#ffffff"
@@ -41,6 +42,18 @@ FLOOR_BASIS = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 FIGURE_HEIGHT = 8.5
 ORIGIN = QtCore.QPointF(0.0, 0.0)
 STATUS_PERIOD_S = 0.25      # the status line's text changes at most this often while running
+KEYS_HELP = ("keys: arrows, Page Up/Down move the ball; 2 CCD/Jacobian; e one step; space "
+             "reaching on/off; 1 figure; w a s d turn, z u zoom; p pause; Esc quits")
+
+
+def hand_legend() -> str:
+    """The legend of the hands' colours (their paths, and the targets each takes), as the
+    rich text of a label."""
+    def swatch(colour) -> str:
+        return f"<span style='color: #{colour[0]:02x}{colour[1]:02x}{colour[2]:02x}'>■</span>"
+
+    return (f"{swatch(LEFT_PATH)} left hand: its path and the targets it takes &nbsp; "
+            f"{swatch(RIGHT_PATH)} right hand")
 
 
 def _shade(colour, factor: float) -> QtGui.QColor:
@@ -226,9 +239,10 @@ class WalkView(ViewWindow):
         self.item = SceneItem()
         self.box.addItem(self.item)
         self.status = self.addLabel("", row=2, col=0)
-        self.addLabel("keys: arrows, Page Up/Down move the ball; 2 CCD/Jacobian; e one step; "
-                      "space reaching on/off; 1 figure; w a s d turn, z u zoom; p pause; Esc "
-                      "quits", row=3, col=0, size="8pt")
+        # which colour is which hand: on the screen and in a saved image alike
+        self.addLabel(hand_legend(), row=3, col=0, size="8pt")
+        # the keys only on the screen: in a saved image they mean nothing
+        self.keys = self.addLabel(KEYS_HELP, row=4, col=0, size="8pt")
         width, depth = walk.width, walk.depth
         self.center = np.array([0.0, FIGURE_HEIGHT / 2.5, 0.0])
         self.radius = 0.42 * math.hypot(width + 4.0, depth + 4.0, FIGURE_HEIGHT)
@@ -272,6 +286,14 @@ class WalkView(ViewWindow):
         if timed:
             self.update_s += time.perf_counter() - started
             self.update_cpu_s += time.thread_time() - cpu
+
+    def image(self) -> QtGui.QImage:
+        """The view as drawn now, without the key help (a saved image has no keys)."""
+        self.keys.setText("")
+        try:
+            return super().image()
+        finally:
+            self.keys.setText(KEYS_HELP)
 
     def describe(self) -> str:
         w = self.walk

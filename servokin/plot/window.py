@@ -42,8 +42,13 @@ GOAL_ARM_COLOUR = "#f0a030"
 TARGET_COLOUR = "#e0007a"
 TIP_MARK_COLOUR = "#00a0a0"
 GRID_COLOUR = "#d8d8d8"
-PLANNED_COLOUR = "#6a3dd8"      # the planned path (dashed) in the arm views
-TRACE_COLOUR = "#3cb4b4"        # the achieved tip's trace in the arm views
+PLANNED_COLOUR = "#6a3dd8"      # the planned path (dashed, thicker) in the arm views
+TRACE_COLOUR = "#3cb4b4"        # the achieved tip's trace in the arm views (thin, solid)
+PLANNED_WIDTH = 3
+TARGET_ALPHA = 150              # what was asked (dashed) is drawn over what was read, lighter
+TURN_TITLE = "turn: w a s d, zoom: z u"
+SAVED_TURN_TITLE = "3-D view"   # a saved image has no keys
+FIT_PADDING = 0.12              # a saved image's arm views: what was drawn, and this around
 MAX_TRACE_POINTS = 600          # the trace is thinned to about this many points
 
 CURVE_WIDTH = 1.0
@@ -108,7 +113,14 @@ def _curve(plot, colour: str, *, dashed: bool = False, name: str | None = None):
     # A Trace: the samples come already cut to the window and thinned to the panel's
     # width (decimate), so pyqtgraph's clipping, downsampling and per-paint checks, which
     # cost more per frame than the drawing, have nothing left to do.
-    curve = Trace(make_pen(colour, CURVE_WIDTH, dashed))
+    pen = make_pen(colour, CURVE_WIDTH, dashed)
+    if dashed:
+        # the target over the achieved curve, lighter: where they agree both show
+        faded = pen.color()
+        faded.setAlpha(TARGET_ALPHA)
+        pen.setColor(faded)
+    curve = Trace(pen)
+    curve.setZValue(1 if dashed else 0)
     plot.addItem(curve)
     if name is not None and plot.legend is not None:
         plot.legend.addItem(curve, name)
@@ -133,7 +145,7 @@ def _arm_items(plot) -> dict:
         # the planned path over the trace: where the arm keeps to it, the trace shows
         # between the dashes
         "trace": Trace(make_pen(TRACE_COLOUR, 1)),
-        "planned": Trace(make_pen(PLANNED_COLOUR, 1, dashed=True)),
+        "planned": Trace(make_pen(PLANNED_COLOUR, PLANNED_WIDTH, dashed=True)),
         "body": Trace(make_pen(BODY_COLOUR, 2), connect="pairs"),
         "goal": Trace(make_pen(GOAL_ARM_COLOUR, 2, dashed=True), connect="pairs"),
         "arm": Trace(make_pen(ARM_COLOUR, 4), connect="pairs"),
@@ -245,7 +257,7 @@ class PlotView(ViewWindow):
         _arm_panel(top_view, self.bounds.span(side), self.bounds.span(forward))
         self.plots["top"] = top_view
 
-        turn_view = self.addPlot(row=1, col=2, rowspan=2, title="turn: w a s d, zoom: z u")
+        turn_view = self.addPlot(row=1, col=2, rowspan=2, title=TURN_TITLE)
         turn_view.hideAxis("left")
         turn_view.hideAxis("bottom")
         turn_view.setMouseEnabled(x=False, y=False)
@@ -493,6 +505,11 @@ class PlotView(ViewWindow):
             self.view_items[view]["trace"].setData(*self._screen(view, tips), finite=True)
 
     def _draw_planned(self, views) -> None:
+        if "side" in views:
+            # which line is which, where both are drawn
+            self.plots["side"].setTitle("side view" if self.planned is None else
+                                        "side view: planned path (violet, dashed), the "
+                                        "tip's trace (teal)")
         for view in views:
             item = self.view_items[view]["planned"]
             if self.planned is None:
@@ -542,7 +559,37 @@ class PlotView(ViewWindow):
         # the sample count of this very moment: the running figures change once a second,
         # and a saved image must not show the count of up to a second before
         self._show_status()
-        return super().image()
+        if not self.live:
+            self._fit_arm_views()           # drawn only to be saved: fill the views
+        turn = self.plots["turn"]
+        turn.setTitle(SAVED_TURN_TITLE)
+        try:
+            return super().image()
+        finally:
+            turn.setTitle(TURN_TITLE)
+
+    def _fit_arm_views(self) -> None:
+        """The side and top views' ranges around what was drawn (the arm, its trace, the
+        planned path, the target), with FIT_PADDING: a path in a corner of the arm's whole
+        workspace fills a small part of the view."""
+        h = self.history
+        parts = [self.skeleton.link_array(self.arm.fk(h.pose_rad("present") or
+                                                      h.pose_rad("goal") or
+                                                      list(self.arm.rest_rad)))]
+        rows = h.visible()
+        tips = h.achieved_tip[rows]
+        parts.append(tips[np.isfinite(tips).all(axis=1)])
+        if self.planned is not None:
+            parts.append(self.planned)
+        if h.last_target is not None:
+            parts.append(np.asarray(h.last_target, dtype=float).reshape(-1, 3))
+        points = np.vstack([p.reshape(-1, 3) for p in parts if len(p)])
+        for view in ("side", "top"):
+            x, y = self._screen(view, points)
+            pad = FIT_PADDING * max(float(np.ptp(x)), float(np.ptp(y)), 1e-9)
+            self.plots[view].setRange(xRange=(float(x.min()) - pad, float(x.max()) + pad),
+                                      yRange=(float(y.min()) - pad, float(y.max()) + pad),
+                                      padding=0)
 
     def show_rates(self, samples_per_s: float, fps: float) -> None:
         """The running figures of the status line (the plot process gives them once a

@@ -1,0 +1,88 @@
+"""What a saved picture shows: no key help (it means nothing in a file), a legend of which
+colour is which hand in the walk, the targets (dashed, lighter) over the achieved curves, the
+planned path told apart from the trace, and the arm views fitted to what was drawn."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyqtgraph")
+pytest.importorskip("PySide6")
+
+from servokin.plot import drawing  # noqa: E402
+from servokin.plot import window as plot_window  # noqa: E402
+from servokin.plot.protocol import sample_tuple  # noqa: E402
+from servokin.plot.window import PlotView  # noqa: E402
+
+from .test_walkview import walk_view  # noqa: E402,F401
+
+
+def _texts_at_grab(monkeypatch, view, read):
+    """What ``read(view)`` gives while the image is being grabbed."""
+    seen = []
+    real = drawing.ViewWindow.image
+
+    def grab(self):
+        seen.append(read(self))
+        return real(self)
+
+    monkeypatch.setattr(drawing.ViewWindow, "image", grab)
+    view.image()
+    return seen[0]
+
+
+@pytest.fixture
+def saved_view(qapp, arm):
+    v = PlotView(arm, title="test", window_s=10.0, fps=30, size=(1400, 820))
+    v.live = False
+    v.show()
+    qapp.processEvents()
+    yield v
+    v.close()
+    v.deleteLater()
+
+
+def test_a_saved_plot_has_no_key_help(monkeypatch, saved_view, stream):
+    saved_view.add_samples([sample_tuple(s) for s in stream])
+    title = _texts_at_grab(monkeypatch, saved_view, lambda v: v.plots["turn"].titleLabel.text)
+    assert "w a s d" not in title and title == plot_window.SAVED_TURN_TITLE
+    assert "w a s d" in saved_view.plots["turn"].titleLabel.text    # the window keeps it
+
+
+def test_a_saved_walk_has_no_key_help_and_a_legend_of_the_hands(monkeypatch, walk_view):
+    keys = _texts_at_grab(monkeypatch, walk_view, lambda v: v.keys.text)
+    assert keys == ""
+    labels = " ".join(item.text for item in walk_view.ci.items if hasattr(item, "text"))
+    assert "left hand" in labels and "right hand" in labels
+    assert "Esc quits" in walk_view.keys.text
+
+
+def test_targets_are_drawn_over_the_achieved_curves_and_lighter(saved_view):
+    for dashed, solid in zip(saved_view.goal_curves + saved_view.target_curves,
+                             saved_view.present_curves + saved_view.achieved_curves):
+        assert dashed.zValue() > solid.zValue()
+        assert dashed.opts["pen"].color().alpha() < solid.opts["pen"].color().alpha()
+
+
+def test_the_planned_path_is_thicker_than_the_trace_and_named(saved_view, stream):
+    saved_view.add_samples([sample_tuple(s) for s in stream])
+    tip = np.array([s.tip for s in stream[-20:]])
+    saved_view.set_planned(tip)
+    saved_view.image()
+    items = saved_view.view_items["side"]
+    assert items["planned"].opts["pen"].widthF() > items["trace"].opts["pen"].widthF()
+    assert "planned path" in saved_view.plots["side"].titleLabel.text
+
+
+def test_a_saved_plot_fits_its_arm_views_to_what_was_drawn(saved_view, stream):
+    before = saved_view.plots["side"].vb.viewRange()
+    saved_view.add_samples([sample_tuple(s) for s in stream])
+    saved_view.image()
+    after = saved_view.plots["side"].vb.viewRange()
+    width = lambda r: r[0][1] - r[0][0]                    # noqa: E731
+    assert width(after) < width(before)
+    drawn = saved_view.screen_xy("side", np.array([s.tip for s in stream]))
+    (x0, x1), (y0, y1) = after
+    assert x0 <= drawn[:, 0].min() and drawn[:, 0].max() <= x1
+    assert y0 <= drawn[:, 1].min() and drawn[:, 1].max() <= y1
