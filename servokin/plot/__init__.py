@@ -432,16 +432,17 @@ class LivePlot:
 
     # -- saving and closing ------------------------------------------------------------------
 
-    def save(self, path, *, timeout_s: float = SAVE_TIMEOUT_S) -> Path:
+    def save(self, path, *, timeout_s: float = SAVE_TIMEOUT_S, fit: bool = False) -> Path:
         """Write the plot as it is now (every sample observed so far) to a PNG; returns the
-        path. Works with the window closed, or never shown."""
+        path. Works with the window closed, or never shown. ``fit``: the arm views fitted to
+        what was drawn (a command's final picture; the window keeps its view)."""
         path = check_save_path(path)
         if self._dead.is_set() or self._process.poll() is not None:
             raise PlotError(f"cannot save the plot to {path}: the plot process has ended "
                             f"({self._last_error()})")
         token = next(self._tokens)
         deadline = time.monotonic() + timeout_s
-        if not self._command(("save", token, str(path)), wait_s=timeout_s):
+        if not self._command(("save", token, str(path), bool(fit)), wait_s=timeout_s):
             raise PlotError(f"the plot was not saved to {path}: "
                             + ("the plot process ended" if self._dead.is_set() else
                                f"the plot took nothing in for {timeout_s:g} s"))
@@ -474,7 +475,7 @@ class LivePlot:
         try:
             if save and self.save_path is not None:
                 try:
-                    saved = self.save(self.save_path)
+                    saved = self.save(self.save_path, fit=True)
                 except PlotError as error:
                     failure = error
         finally:
@@ -655,7 +656,7 @@ def render_png(samples, arm_file, path, **options) -> Path:
                 batch = []
         if batch:
             plot._send_bulk(("samples", batch))
-        return plot.save(path)
+        return plot.save(path, fit=True)
 
 
 def run_walk(arm_file, walk_file, *, path_size=None, speed: float = 1.0, method: str = "ccd",

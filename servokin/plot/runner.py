@@ -143,13 +143,16 @@ def main(argv=None) -> int:
         elif kind == "zoom":
             view.zoom(message[1])
         elif kind == "save":
-            _, token, path = message
+            _, token, path, *rest = message
+            view.fit_for_save = bool(rest and rest[0])
             try:
                 view.save_png(path)
             except Exception as error:  # reported to the parent, which raises it there
                 events.send("saved", token=token, path=path, error=str(error) or repr(error))
             else:
                 events.send("saved", token=token, path=path, error=None)
+            finally:
+                view.fit_for_save = False
         elif kind == "close_window":
             view.close_window()
         elif kind == "quit":

@@ -42,13 +42,14 @@ GOAL_ARM_COLOUR = "#f0a030"
 TARGET_COLOUR = "#e0007a"
 TIP_MARK_COLOUR = "#00a0a0"
 GRID_COLOUR = "#d8d8d8"
-PLANNED_COLOUR = "#6a3dd8"      # the planned path (dashed, thicker) in the arm views
+PLANNED_COLOUR = "#6a3dd8"      # the planned path (dashed) in the arm views, over the trace
 TRACE_COLOUR = "#3cb4b4"        # the achieved tip's trace in the arm views (thin, solid)
-PLANNED_WIDTH = 3
-TARGET_ALPHA = 150              # what was asked (dashed) is drawn over what was read, lighter
-TURN_TITLE = "turn: w a s d, zoom: z u"
-SAVED_TURN_TITLE = "3-D view"   # a saved image has no keys
-FIT_PADDING = 0.12              # a saved image's arm views: what was drawn, and this around
+PLANNED_WIDTH = 1
+TARGET_DASHES = [3.0, 5.0]      # what was asked (dashed) over what was read: less ink
+TURN_TITLE = "3-D view"         # its keys are in the window's title: a saved image has none
+KEYS_HELP = "keys: w a s d turn the 3-D view, z u zoom, Esc closes"
+FIT_PADDING = 0.12              # a saved image's arm views: what was drawn, and this around,
+FIT_BELOW = 0.6                 # where that fills less than this of the view in both ways
 MAX_TRACE_POINTS = 600          # the trace is thinned to about this many points
 
 CURVE_WIDTH = 1.0
@@ -115,10 +116,9 @@ def _curve(plot, colour: str, *, dashed: bool = False, name: str | None = None):
     # cost more per frame than the drawing, have nothing left to do.
     pen = make_pen(colour, CURVE_WIDTH, dashed)
     if dashed:
-        # the target over the achieved curve, lighter: where they agree both show
-        faded = pen.color()
-        faded.setAlpha(TARGET_ALPHA)
-        pen.setColor(faded)
+        # the target over the achieved curve, lighter (short dashes, long gaps): where they
+        # agree both show
+        pen.setDashPattern(TARGET_DASHES)
     curve = Trace(pen)
     curve.setZValue(1 if dashed else 0)
     plot.addItem(curve)
@@ -166,9 +166,11 @@ class PlotView(ViewWindow):
     def __init__(self, arm, *, joint_names=None, title: str = "servokin", window_s: float = 10.0,
                  tip: str | None = None, fps: float = 60.0, size=DEFAULT_SIZE) -> None:
         configure()
-        super().__init__(title=title)
+        super().__init__(title=f"{title} — {KEYS_HELP}")   # on the window, never in an image
         self.arm = arm
         self.title = title
+        #: the next image is a command's final picture: its arm views fitted to what was drawn
+        self.fit_for_save = False
         self.joint_names = tuple(joint_names) if joint_names else tuple(arm.joint_names)
         if len(self.joint_names) != len(arm.joint_names):
             raise ValueError(f"{len(self.joint_names)} joint names for an arm of "
@@ -505,11 +507,6 @@ class PlotView(ViewWindow):
             self.view_items[view]["trace"].setData(*self._screen(view, tips), finite=True)
 
     def _draw_planned(self, views) -> None:
-        if "side" in views:
-            # which line is which, where both are drawn
-            self.plots["side"].setTitle("side view" if self.planned is None else
-                                        "side view: planned path (violet, dashed), the "
-                                        "tip's trace (teal)")
         for view in views:
             item = self.view_items[view]["planned"]
             if self.planned is None:
@@ -559,14 +556,9 @@ class PlotView(ViewWindow):
         # the sample count of this very moment: the running figures change once a second,
         # and a saved image must not show the count of up to a second before
         self._show_status()
-        if not self.live:
-            self._fit_arm_views()           # drawn only to be saved: fill the views
-        turn = self.plots["turn"]
-        turn.setTitle(SAVED_TURN_TITLE)
-        try:
-            return super().image()
-        finally:
-            turn.setTitle(TURN_TITLE)
+        if self.fit_for_save:
+            self._fit_arm_views()           # a command's final picture: fill the views
+        return super().image()
 
     def _fit_arm_views(self) -> None:
         """The side and top views' ranges around what was drawn (the arm, its trace, the
@@ -587,9 +579,13 @@ class PlotView(ViewWindow):
         for view in ("side", "top"):
             x, y = self._screen(view, points)
             pad = FIT_PADDING * max(float(np.ptp(x)), float(np.ptp(y)), 1e-9)
-            self.plots[view].setRange(xRange=(float(x.min()) - pad, float(x.max()) + pad),
-                                      yRange=(float(y.min()) - pad, float(y.max()) + pad),
-                                      padding=0)
+            x_range = (float(x.min()) - pad, float(x.max()) + pad)
+            y_range = (float(y.min()) - pad, float(y.max()) + pad)
+            (x0, x1), (y0, y1) = self.plots[view].vb.viewRange()
+            # only where it helps: what was drawn fills less than FIT_BELOW of the view
+            if (x_range[1] - x_range[0] < FIT_BELOW * (x1 - x0)
+                    and y_range[1] - y_range[0] < FIT_BELOW * (y1 - y0)):
+                self.plots[view].setRange(xRange=x_range, yRange=y_range, padding=0)
 
     def show_rates(self, samples_per_s: float, fps: float) -> None:
         """The running figures of the status line (the plot process gives them once a

@@ -1,6 +1,6 @@
 """What a saved picture shows: no key help (it means nothing in a file), a legend of which
 colour is which hand in the walk, the targets (dashed, lighter) over the achieved curves, the
-planned path told apart from the trace, and the arm views fitted to what was drawn."""
+planned path dashed over the trace, and the arm views fitted to what was drawn."""
 
 from __future__ import annotations
 
@@ -43,11 +43,13 @@ def saved_view(qapp, arm):
     v.deleteLater()
 
 
-def test_a_saved_plot_has_no_key_help(monkeypatch, saved_view, stream):
+def test_a_saved_plot_has_no_key_help(saved_view, stream):
     saved_view.add_samples([sample_tuple(s) for s in stream])
-    title = _texts_at_grab(monkeypatch, saved_view, lambda v: v.plots["turn"].titleLabel.text)
-    assert "w a s d" not in title and title == plot_window.SAVED_TURN_TITLE
-    assert "w a s d" in saved_view.plots["turn"].titleLabel.text    # the window keeps it
+    saved_view.image()
+    shown = [item.text for item in saved_view.ci.items if hasattr(item, "text")]
+    shown += [plot.titleLabel.text for plot in saved_view.plots.values()]
+    assert not any("w a s d" in text for text in shown)
+    assert "w a s d" in saved_view.windowTitle()       # the window's title bar says them
 
 
 def test_a_saved_walk_has_no_key_help_and_a_legend_of_the_hands(monkeypatch, walk_view):
@@ -62,20 +64,20 @@ def test_targets_are_drawn_over_the_achieved_curves_and_lighter(saved_view):
     for dashed, solid in zip(saved_view.goal_curves + saved_view.target_curves,
                              saved_view.present_curves + saved_view.achieved_curves):
         assert dashed.zValue() > solid.zValue()
-        assert dashed.opts["pen"].color().alpha() < solid.opts["pen"].color().alpha()
+        pattern = dashed.opts["pen"].dashPattern()       # less ink than the default dashes
+        assert pattern and pattern[1] > pattern[0]
+        assert dashed.opts["pen"].color() == solid.opts["pen"].color()
 
 
-def test_the_planned_path_is_thicker_than_the_trace_and_named(saved_view, stream):
-    saved_view.add_samples([sample_tuple(s) for s in stream])
-    tip = np.array([s.tip for s in stream[-20:]])
-    saved_view.set_planned(tip)
-    saved_view.image()
+def test_the_planned_path_is_dashed_over_the_trace_in_its_own_colour(saved_view):
     items = saved_view.view_items["side"]
-    assert items["planned"].opts["pen"].widthF() > items["trace"].opts["pen"].widthF()
-    assert "planned path" in saved_view.plots["side"].titleLabel.text
+    planned, trace = items["planned"].opts["pen"], items["trace"].opts["pen"]
+    assert items["planned"].zValue() > items["trace"].zValue()
+    assert planned.color() != trace.color() and planned.style() != trace.style()
 
 
 def test_a_saved_plot_fits_its_arm_views_to_what_was_drawn(saved_view, stream):
+    saved_view.fit_for_save = True                 # as the plot process sets it for a save
     before = saved_view.plots["side"].vb.viewRange()
     saved_view.add_samples([sample_tuple(s) for s in stream])
     saved_view.image()
