@@ -142,6 +142,10 @@ def load_arm_and_calibration(arm=DEFAULT_ARM, calibration=None, *, port: str | N
         raise UsageError(f"calibration must be a calibration file (a str or a Path) or a "
                          f"Calibration, not {shown_value(calibration)}")
     optional_text(port, "port")
+    if isinstance(arm, os.PathLike):
+        arm = Path(arm)
+    if isinstance(calibration, os.PathLike):
+        calibration = Path(calibration)
     arm_given = isinstance(arm, Arm) or (arm is not None and str(arm) not in _DEFAULT_ARM_NAMES)
     if (calibration is not None and not isinstance(calibration, Calibration)
             and is_lerobot_file(calibration)):

@@ -319,8 +319,8 @@ def run_status(args) -> int:
     out.print(t)
     for note in notes:
         out.print(note, soft_wrap=True, markup=False)
-    for error in errors:
-        print(error, file=sys.stderr, flush=True)
+    for line in errors:
+        print(line, file=sys.stderr, flush=True)
     return 3 if failed else 0
 
 

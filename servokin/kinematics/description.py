@@ -383,7 +383,7 @@ def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
     raw_joints = data.get("joints")
     if not isinstance(raw_joints, list) or not raw_joints:
         reader.fail("joints", "the arm needs at least one [[joints]] table")
-    if len(raw_joints) > MAX_JOINTS:
+    if isinstance(raw_joints, list) and len(raw_joints) > MAX_JOINTS:
         reader.fail("joints", f"{len(raw_joints)} joints: an arm may have at most {MAX_JOINTS}")
     joints: list[Joint] = []
     names: set[str] = set()
@@ -401,7 +401,7 @@ def parse_arm(data: dict, path: str | Path = "<arm>") -> ArmSpec:
     raw_tips = data.get("tips")
     if not isinstance(raw_tips, list) or not raw_tips:
         reader.fail("tips", "the arm needs at least one [[tips]] table (an end effector)")
-    if len(raw_tips) > MAX_LINKS:
+    if isinstance(raw_tips, list) and len(raw_tips) > MAX_LINKS:
         reader.fail("tips", f"{len(raw_tips)} tips: an arm may have at most {MAX_LINKS}")
     tips: list[Tip] = []
     tip_names: set[str] = set()

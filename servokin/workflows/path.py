@@ -682,8 +682,11 @@ def move_line(controller, target: Sequence[float], *, tip: str | None = None,
         raise UsageError(f"move_line takes no argument {unknown[0]!r}",
                          hint="its pose goal is approach, pitch_deg or roll_deg")
     x, y, z = numbers(target, "target", 3)
-    approach = goal.get("approach")
-    waypoint = Waypoint((x, y, z), None if approach is None else numbers(approach, "approach", 3),
+    approach = None
+    if goal.get("approach") is not None:
+        ax, ay, az = numbers(goal["approach"], "approach", 3)
+        approach = (ax, ay, az)
+    waypoint = Waypoint((x, y, z), approach,
                         optional_number(goal.get("pitch_deg"), "pitch_deg",
                                         error=InvalidTargetError),
                         optional_number(goal.get("roll_deg"), "roll_deg",
@@ -737,7 +740,7 @@ def read_path(path: str | Path) -> list[Waypoint]:
         raise ConfigError("path file not found", path=file)
     text = read_text(file)                   # bounded; a byte-order mark dropped
     header = None
-    out = []
+    out: list[Waypoint] = []
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
         if not line:
