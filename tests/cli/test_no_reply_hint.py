@@ -8,39 +8,23 @@ calibration is chosen)."""
 
 from __future__ import annotations
 
-import contextlib
 import json
 import re
 import sys
-import threading
 
 import pytest
 
+from buses.test_stale_replies import served
 from servokin.cli import main
 from servokin.sim.options import build_bus, from_pairs
-from servokin.sim.ptybridge import PtyBridge
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"),
                                 reason="pseudo-terminals as used here are Linux-only")
 
 
-@contextlib.contextmanager
-def served_feetech():
-    bridge = PtyBridge(build_bus(from_pairs({"protocol": "feetech", "ids": "1,2,3"})))
-    stop = threading.Event()
-    thread = threading.Thread(target=bridge.serve, args=(stop.is_set, 0.002), daemon=True)
-    thread.start()
-    try:
-        yield bridge.path
-    finally:
-        stop.set()
-        thread.join(timeout=5)
-        bridge.close()
-
-
 @pytest.fixture
 def FEETECH():
-    with served_feetech() as path:
+    with served(build_bus(from_pairs({"protocol": "feetech", "ids": "1,2,3"}))) as path:
         yield path
 
 

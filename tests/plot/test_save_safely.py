@@ -12,17 +12,7 @@ import pytest
 pytest.importorskip("pyqtgraph")
 pytest.importorskip("PySide6")
 
-from servokin.plot.window import PlotView  # noqa: E402
-
-
-@pytest.fixture
-def view(qapp, arm):
-    v = PlotView(arm, title="test", window_s=10.0, fps=30, size=(400, 300))
-    v.show()
-    qapp.processEvents()
-    yield v
-    v.close()
-    v.deleteLater()
+from .test_window import view  # noqa: E402,F401
 
 
 def test_a_link_at_the_old_predictable_temporary_name_writes_nothing_through_it(view, tmp_path):

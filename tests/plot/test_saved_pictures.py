@@ -13,9 +13,9 @@ pytest.importorskip("PySide6")
 from servokin.plot import drawing  # noqa: E402
 from servokin.plot import window as plot_window  # noqa: E402
 from servokin.plot.protocol import sample_tuple  # noqa: E402
-from servokin.plot.window import PlotView  # noqa: E402
 
 from .test_walkview import walk_view  # noqa: E402,F401
+from .test_window_fit import saved_view  # noqa: E402,F401
 
 
 def _texts_at_grab(monkeypatch, view, read):
@@ -30,17 +30,6 @@ def _texts_at_grab(monkeypatch, view, read):
     monkeypatch.setattr(drawing.ViewWindow, "image", grab)
     view.image()
     return seen[0]
-
-
-@pytest.fixture
-def saved_view(qapp, arm):
-    v = PlotView(arm, title="test", window_s=10.0, fps=30, size=(1400, 820))
-    v.live = False
-    v.show()
-    qapp.processEvents()
-    yield v
-    v.close()
-    v.deleteLater()
 
 
 def test_a_saved_plot_has_no_key_help(saved_view, stream):
