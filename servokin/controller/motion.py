@@ -54,6 +54,33 @@ def check_rate(rate_hz, name: str = "rate_hz") -> float:
     return rate
 
 
+def check_angles(calibration: Calibration, angles_deg) -> tuple[float, ...]:
+    """One finite angle per joint of ``calibration``, or InvalidTargetError saying what is
+    wrong (a string or bytes is no sequence of angles, whatever its characters)."""
+    values = numbers(angles_deg, "the joint angles")
+    if len(values) != len(calibration.joints):
+        raise InvalidTargetError(
+            f"{len(values)} angles given; the arm has {len(calibration.joints)} joints "
+            f"({', '.join(calibration.joint_names)})")
+    bad = [n for n, a in zip(calibration.joint_names, values) if not math.isfinite(a)]
+    if bad:
+        raise InvalidTargetError(f"joint angle of {', '.join(bad)} is not a finite number; "
+                                 "the arm did not move")
+    return values
+
+
+def check_settle_ticks(value) -> int:
+    """A whole number of ticks from 0 to 100, or InvalidTargetError."""
+    try:
+        ticks = -1 if isinstance(value, bool) else operator.index(value)
+    except TypeError:
+        ticks = -1
+    if not 0 <= ticks <= 100:
+        raise InvalidTargetError(f"settle_ticks must be a whole number of ticks from 0 to "
+                                 f"100, not {shown_value(value)}")
+    return ticks
+
+
 def check_speed(speed_deg_s) -> float:
     """``speed_deg_s`` as a float, or InvalidTargetError outside
     :data:`MIN_SPEED_DEG_S`..:data:`MAX_SPEED_DEG_S` (or not a number at all)."""
@@ -103,30 +130,13 @@ class Motion:
 
     @settle_ticks.setter
     def settle_ticks(self, value: int) -> None:
-        try:
-            ticks = -1 if isinstance(value, bool) else operator.index(value)
-        except TypeError:
-            ticks = -1
-        if not 0 <= ticks <= 100:
-            raise InvalidTargetError(f"settle_ticks must be a whole number of ticks from 0 to "
-                                     f"100, not {shown_value(value)}")
-        self._settle_ticks = ticks
+        self._settle_ticks = check_settle_ticks(value)
 
     # -- what may be asked -------------------------------------------------------------------
 
     def check_angles(self, angles_deg) -> tuple[float, ...]:
-        """One finite angle per joint, or InvalidTargetError saying what is wrong (a string
-        or bytes is no sequence of angles, whatever its characters)."""
-        values = numbers(angles_deg, "the joint angles")
-        if len(values) != len(self.calibration.joints):
-            raise InvalidTargetError(
-                f"{len(values)} angles given; the arm has {len(self.calibration.joints)} joints "
-                f"({', '.join(self.calibration.joint_names)})")
-        bad = [n for n, a in zip(self.calibration.joint_names, values) if not math.isfinite(a)]
-        if bad:
-            raise InvalidTargetError(f"joint angle of {', '.join(bad)} is not a finite number; "
-                                     "the arm did not move")
-        return values
+        """One finite angle per joint (:func:`check_angles`)."""
+        return check_angles(self.calibration, angles_deg)
 
     def clamp(self, angles_deg: Sequence[float]) -> tuple[tuple[float, ...], tuple[str, ...]]:
         """The pose clamped into every joint's range, and the joints that were clamped."""

@@ -87,7 +87,9 @@ def test_a_toml_arm_with_too_many_joints_is_refused(capsys, tmp_path):
 
 
 def test_a_path_file_with_too_many_waypoints_is_refused(tmp_path, monkeypatch):
-    monkeypatch.setattr(paths, "MAX_PATH_WAYPOINTS", 5)
+    from servokin.workflows import pathfile
+
+    monkeypatch.setattr(pathfile, "MAX_PATH_WAYPOINTS", 5)
     file = tmp_path / "long.csv"
     file.write_text("".join(f"{i},0,0\n" for i in range(6)), encoding="utf-8")
     from servokin.errors import ConfigError
