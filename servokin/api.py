@@ -13,10 +13,11 @@ What is decided when it is not given (the command-line options ``--port``, ``--a
 * the port: ``mock://``, simulated servos in memory;
 * the arm: the shipped thesis arm, or, when only a calibration is given, the arm that
   calibration names (its ``arm`` key: beside the calibration file, else a shipped file);
-* the calibration: for the default arm, ``thesis-arm-xl430.toml`` (Protocol 2.0, ids 1-3 at
-  1 Mbps), whatever the port; for another arm, the one beside it named
-  ``<arm>-<something>.toml``, and when there are several, the one for the port's protocol
-  (a ``sim://`` URL says it: ``dxl2`` unless its ``protocol`` option says otherwise);
+* the calibration: the one beside the arm named ``<arm>-<something>.toml``, and when there
+  are several, the one for the port's protocol (a ``sim://`` URL says it: ``dxl2`` unless its
+  ``protocol`` option says otherwise), else the shipped default (for the thesis arm
+  ``thesis-arm-xl430.toml``: Protocol 2.0, ids 1-3 at 1 Mbps); a calibration of another
+  protocol than the port's is refused, naming both;
 * the protocol, baud rate, ids and models: the calibration's;
 * simulated servos that the opening creates (``mock://``, an unnamed ``sim://`` URL) start
   at the arm's rest pose, at their centre tick where the calibration does not describe them;
@@ -28,12 +29,14 @@ shipped name (``thesis-arm.toml``) finds the shipped file from any directory.
 
 from __future__ import annotations
 
-import tomllib
+import os
 from pathlib import Path
 from typing import Union
 
+from .arguments import optional_text, path_like, shown_value, text
 from .calibration import Calibration, load_calibration
-from .errors import ConfigError, Remedy
+from .errors import ConfigError, Remedy, UsageError
+from .fileio import read_toml
 from .portspec import port_spec
 from .resources import resolve, shipped_dir
 
@@ -83,7 +86,8 @@ def calibration_for_arm(arm_file: PathLike, protocol: str | None = None) -> Path
     ConfigError
         No calibration, or several and nothing to choose by; ``path`` is the arm file.
     """
-    arm_file = Path(arm_file)
+    arm_file = Path(path_like(arm_file, "arm_file"))
+    protocol = optional_text(protocol, "protocol")
     # keyframe files (<arm>-walk.keyframes.toml) sit beside the arm too, and beside a URDF
     # (so101.urdf) the arm files that point at it (so101-arm.toml): none is a calibration,
     # which says its protocol
@@ -131,6 +135,17 @@ def load_arm_and_calibration(arm=DEFAULT_ARM, calibration=None, *, port: str | N
     from .calibration import is_lerobot_file
     from .kinematics import Arm, load_arm
 
+    if not (arm is None or isinstance(arm, (str, os.PathLike, Arm))):
+        raise UsageError(f"arm must be an arm file (a str or a Path) or an Arm, not "
+                         f"{shown_value(arm)}")
+    if not (calibration is None or isinstance(calibration, (str, os.PathLike, Calibration))):
+        raise UsageError(f"calibration must be a calibration file (a str or a Path) or a "
+                         f"Calibration, not {shown_value(calibration)}")
+    optional_text(port, "port")
+    if isinstance(arm, os.PathLike):
+        arm = Path(arm)
+    if isinstance(calibration, os.PathLike):
+        calibration = Path(calibration)
     arm_given = isinstance(arm, Arm) or (arm is not None and str(arm) not in _DEFAULT_ARM_NAMES)
     if (calibration is not None and not isinstance(calibration, Calibration)
             and is_lerobot_file(calibration)):
@@ -152,15 +167,29 @@ def load_arm_and_calibration(arm=DEFAULT_ARM, calibration=None, *, port: str | N
         if arm_file is None:
             raise ConfigError("an arm built in Python has no file beside which a calibration "
                               "could be found; give the calibration")
-        if arm_given:
-            cal_file = calibration_for_arm(resolve(arm_file, what="arm file"), port_protocol(port))
-        else:
-            # The default pair, whatever the port: on a port of another protocol its servos
-            # do not answer, and the error says where to look.
-            cal_file = resolve(f"calibration/{SHIPPED_DEFAULT_CALIBRATIONS[DEFAULT_ARM]}",
-                               what="calibration file")
+        # the default arm as any other: among its calibrations, the port's protocol's
+        cal_file = calibration_for_arm(resolve(arm_file, what="arm file"), port_protocol(port))
         calibration = load_calibration(cal_file)
+    check_protocol(calibration, port)
     return arm, calibration.bind(arm)
+
+
+def check_protocol(calibration: Calibration, port: str | None) -> None:
+    """A port that says its protocol (a ``sim://`` URL) and a calibration of another: its
+    servos would never answer, and that is the mistake to name, not power or a cable.
+
+    Raises
+    ------
+    ConfigError
+        Naming both protocols; ``path`` is the calibration file.
+    """
+    spoken = port_protocol(port)
+    if spoken is None or spoken == calibration.protocol:
+        return
+    raise ConfigError(f"the calibration is for {calibration.protocol} servos, but the port "
+                      f"{port} serves {spoken} ones", path=calibration.path,
+                      hint=f"for {spoken} servos, {CHOOSE_CALIBRATION.words}; or give the port "
+                           "the calibration's protocol", remedies=(CHOOSE_CALIBRATION,))
 
 
 def open_arm(port: str = DEFAULT_PORT, arm=DEFAULT_ARM, calibration=None, *,
@@ -194,8 +223,19 @@ def open_arm(port: str = DEFAULT_PORT, arm=DEFAULT_ARM, calibration=None, *,
     """
     from .controller import ArmController
 
+    port = text(port, "port")
+    unknown = sorted(set(options) - OPEN_OPTIONS)
+    if unknown:
+        raise UsageError(f"open_arm takes no argument {unknown[0]!r}",
+                         hint="its options: " + ", ".join(sorted(OPEN_OPTIONS)))
     arm, calibration = load_arm_and_calibration(arm, calibration, port=port)
     return ArmController.open(port, arm, calibration, recovery=recovery, **options)
+
+
+#: What :func:`open_arm` passes on (:meth:`ArmController.open` and its constructor).
+OPEN_OPTIONS = frozenset({"speed_deg_s", "rate_hz", "settle_ticks", "torque_off_on_exit",
+                          "fault_patience_s", "fault_patience_tries", "retries", "bus_options",
+                          "require_healthy", "clock", "sleep"})
 
 
 def _load_lerobot_pair(arm, cal_file: Path, port: str | None):
@@ -282,8 +322,8 @@ def _arm_named_by(calibration: Calibration, cal_file: Path | None):
 
 def _says_protocol(path: Path) -> bool:
     try:
-        return "protocol" in tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return "protocol" in read_toml(path)
+    except ConfigError:
         return True             # a broken calibration is still a candidate: loading says why
 
 

@@ -49,6 +49,25 @@ def shown(text, limit: int | None = None) -> str:
     return safe + cut
 
 
+def simulated_note(port: str) -> str:
+    """What a moving command adds to its result on a simulated port (``mock://``,
+    ``sim://``): "; on the simulator (mock://), not a real arm" (else nothing), so that
+    nobody who forgot ``--port`` takes "arrived" for a real arm's."""
+    from ..portspec import port_spec
+
+    spec = port_spec(str(port))
+    if not spec.simulated:
+        return ""
+    return f"; on the simulator ({spec.scheme}://), not a real arm"
+
+
+def is_simulated(port: str) -> bool:
+    """Whether simulated servos answer on ``port`` (the ``simulated`` key of JSON results)."""
+    from ..portspec import port_spec
+
+    return port_spec(str(port)).simulated
+
+
 def left_words(state: str) -> str:
     """The controller's closing state (``ArmController.close``) as it reads after "the arm
     is left ...": "with its torque off", "holding its position", "in an unknown state (...)"."""
@@ -85,7 +104,22 @@ def console(stderr: bool = False):
             os.dup2(devnull, (sys.stderr if stderr else sys.stdout).fileno())
             raise BrokenPipeError
 
-    return _Console(stderr=stderr, highlight=False, soft_wrap=True)
+    stream = sys.stderr if stderr else sys.stdout
+    # Piped or redirected, there is no width to fit: rich would assume 80 columns and cut
+    # a table's cells ("-104447…"); a file or a pipe gets every cell whole.
+    width = None if _isatty(stream) else PIPE_WIDTH
+    return _Console(stderr=stderr, highlight=False, soft_wrap=True, width=width)
+
+
+#: The width tables are laid out for when the output is not a terminal.
+PIPE_WIDTH = 1000
+
+
+def _isatty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):    # a closed or odd stream
+        return False
 
 
 def table(*columns: str, title: str | None = None):
@@ -100,10 +134,30 @@ def table(*columns: str, title: str | None = None):
 
 
 @contextlib.contextmanager
-def progress(description: str, total: int) -> Iterator[Callable[[int, int], None]]:
-    """A progress bar on standard error (on a terminal only); yields ``update(done, total)``."""
+def progress(description: str, total: int, *, plain_every_s: float | None = None,
+             clock: Callable[[], float] | None = None
+             ) -> Iterator[Callable[[int, int], None]]:
+    """A progress bar on standard error (on a terminal only); yields ``update(done, total)``.
+
+    Off a terminal, with ``plain_every_s``: a plain line (``searching: 40 % (600 of 1512)``)
+    on standard error at most that often, the first after that long (work that ends sooner
+    says nothing), and none otherwise."""
     if not sys.stderr.isatty():
-        yield lambda done, total: None
+        if plain_every_s is None:
+            yield lambda done, total: None
+            return
+        import time
+
+        now = clock or time.monotonic
+        next_at = [now() + plain_every_s]
+
+        def plain(done: int, total: int) -> None:
+            if now() >= next_at[0] and total:
+                next_at[0] = now() + plain_every_s
+                print(f"{description.rstrip()}: {100 * done // total} % ({done} of {total})",
+                      file=sys.stderr, flush=True)
+
+        yield plain
         return
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                TimeRemainingColumn)

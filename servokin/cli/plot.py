@@ -19,10 +19,11 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..errors import CommunicationError, EXIT_INTERRUPTED
+from ..controller.signals import Interrupted
 from . import add_command
 from .argtypes import Range, within
 from .argtypes import duration as _duration
-from .output import emit_json, fmt_angles, progress
+from .output import emit_json, fmt_angles, progress, shown
 
 DEFAULT_RATE_HZ = 50.0
 MAX_RATE_HZ = 1000.0
@@ -67,7 +68,7 @@ class WatchResult:
     samples: int            # readings handed to the plot
     failed_reads: int       # readings lost to bus errors (retried next period)
     elapsed_s: float
-    stopped_by: str         # "duration", "window closed", "Ctrl-C"
+    stopped_by: str         # "duration", "window closed", "Ctrl-C", or "SIGTERM" and the like
     torque_on: dict         # {servo id: bool} at the last check
     last_present_deg: tuple | None
 
@@ -133,8 +134,11 @@ def watch(controller, observe: Callable, *, duration_s: float | None, rate_hz: f
                 sleep(pause)
             else:
                 next_time = clock()     # fell behind (a slow bus): do not try to catch up
-    except KeyboardInterrupt:
-        stopped_by = "Ctrl-C"
+    except KeyboardInterrupt as interrupt:
+        # SIGTERM (or SIGHUP, SIGQUIT) ends the watch as Ctrl-C does (the plot is still
+        # saved), but it is no normal end: the command exits as that signal says
+        name = getattr(interrupt, "name", "SIGINT")
+        stopped_by = "Ctrl-C" if name == "SIGINT" else name
     return WatchResult(samples=samples, failed_reads=failed, elapsed_s=clock() - t0,
                        stopped_by=stopped_by, torque_on=torque, last_present_deg=present)
 
@@ -201,9 +205,12 @@ def run(args) -> int:
             lines.append("pose    " + fmt_angles(controller.calibration.joint_names,
                                                  result.last_present_deg))
         if saved is not None:
-            lines.append(f"saved   {saved}")
+            lines.append(f"saved   {shown(saved)}")
         lines.append(f"the arm is left as it was (torque {torque_words}; nothing was written)")
         print("\n".join(lines))
+    if result.stopped_by.startswith("SIG"):
+        # after the save and the summary: the exit code of that signal (SIGTERM: 143)
+        raise Interrupted(result.stopped_by)
     if result.stopped_by == "Ctrl-C" and args.duration is not None:
         return EXIT_INTERRUPTED     # cut short; without --duration, Ctrl-C is how it ends
     return 0

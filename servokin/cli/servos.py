@@ -18,7 +18,8 @@ from .hints import error_text
 from .argtypes import Range, positive_type, within
 from .kin import add_pose_options, pose_options
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_angles, fmt_point, left_words, progress, table
+from .output import (emit_json, fmt_angles, fmt_point, is_simulated, left_words, progress,
+                     shown, simulated_note, table)
 from .replug import AdapterTimeout, ride_out
 from .session import is_mock, load_arm_and_calibration, open_controller, open_plain_bus
 
@@ -344,11 +345,13 @@ def run_status(args) -> int:
     t = table("id>", "joint", "model", "ticks>", "degrees>", "°C>", "volts>", "N·m>",
               "load %>", "torque", "errors")
     t.padding = (0, 1, 0, 0)  # one space between columns: with two, ten need 81 of 80
-    notes = []
+    notes, errors = [], []
     for r in rows:
         if "error" in r:
-            # the full message is long: a mark in the table, the message below it
-            notes.append(f"servo {r['id']} ({r['joint']}): {r['error']}")
+            # the full message is long: a mark in the table, and the error as every error
+            # is, one line on standard error
+            errors.append(f"servokin: error: servo {r['id']} ({r['joint']}): "
+                          f"{shown(r['error'], 1000)}")
             t.add_row(str(r["id"]), r["joint"], r["model"], "", "", "", "", "", "", "",
                       "no answer")
             continue
@@ -367,7 +370,9 @@ def run_status(args) -> int:
     out = console()
     out.print(t)
     for note in notes + notes_found:
-        out.print(note, soft_wrap=True)
+        out.print(note, soft_wrap=True, markup=False)
+    for line in errors:
+        print(line, file=sys.stderr, flush=True)
     return 3 if failed else 0
 
 
@@ -399,6 +404,7 @@ def _print_report(args, controller, report, state: str) -> None:
     if args.json:
         data = report.to_json()
         data["left"] = state
+        data["simulated"] = is_simulated(args.port)
         emit_json(data)
         return
     names = controller.calibration.joint_names
@@ -443,7 +449,7 @@ def _print_report(args, controller, report, state: str) -> None:
         verdict = "did NOT arrive before the timeout"
     why = f" ({report.why_not})" if report.why_not and not report.arrived else ""
     lines.append(f"{verdict} in {report.duration_s:.2f} s{why}; the arm is left "
-                 f"{left_words(state)}")
+                 f"{left_words(state)}{simulated_note(args.port)}")
     print("\n".join(lines))
 
 

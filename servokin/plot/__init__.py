@@ -124,8 +124,12 @@ def _spawn(command: list[str], show: bool, what: str) -> subprocess.Popen[bytes]
     # PYTHONPATH, and a folder holding another servokin checkout would run its code.
     command = [command[0], "-P", *command[1:]]
     try:
+        # in a session of its own: a signal to the whole process group (Ctrl-C in a
+        # terminal, kill -TERM -PGID, a service manager) reaches servokin only, which ends
+        # the plot after saving what was asked; the plot quits when servokin is gone
         return subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, env=env, close_fds=True)
+                                stderr=subprocess.PIPE, env=env, close_fds=True,
+                                start_new_session=True)
     except OSError as error:
         raise PlotError(f"could not start {what}: {error}") from None
 
@@ -428,16 +432,17 @@ class LivePlot:
 
     # -- saving and closing ------------------------------------------------------------------
 
-    def save(self, path, *, timeout_s: float = SAVE_TIMEOUT_S) -> Path:
+    def save(self, path, *, timeout_s: float = SAVE_TIMEOUT_S, fit: bool = False) -> Path:
         """Write the plot as it is now (every sample observed so far) to a PNG; returns the
-        path. Works with the window closed, or never shown."""
+        path. Works with the window closed, or never shown. ``fit``: the arm views fitted to
+        what was drawn (a command's final picture; the window keeps its view)."""
         path = check_save_path(path)
         if self._dead.is_set() or self._process.poll() is not None:
             raise PlotError(f"cannot save the plot to {path}: the plot process has ended "
                             f"({self._last_error()})")
         token = next(self._tokens)
         deadline = time.monotonic() + timeout_s
-        if not self._command(("save", token, str(path)), wait_s=timeout_s):
+        if not self._command(("save", token, str(path), bool(fit)), wait_s=timeout_s):
             raise PlotError(f"the plot was not saved to {path}: "
                             + ("the plot process ended" if self._dead.is_set() else
                                f"the plot took nothing in for {timeout_s:g} s"))
@@ -470,7 +475,7 @@ class LivePlot:
         try:
             if save and self.save_path is not None:
                 try:
-                    saved = self.save(self.save_path)
+                    saved = self.save(self.save_path, fit=True)
                 except PlotError as error:
                     failure = error
         finally:
@@ -609,6 +614,14 @@ def check_save_path(path) -> Path:
     """The absolute path a plot image will be written to; :class:`PlotError` when it cannot
     be (a folder, a missing folder, not a .png name). The one check for every caller."""
     path = Path(path).expanduser().absolute()
+    if path.exists() and not path.is_dir():
+        from ..errors import UsageError
+        from ..fileio import output_target
+
+        try:            # a device or a FIFO named *.png is refused, never replaced
+            path = output_target(path)
+        except UsageError as error:
+            raise PlotError(f"cannot write the plot: {error.message}", hint=error.hint) from None
     if path.is_dir():
         raise PlotError(f"cannot write the plot to {path}: it is a folder",
                         hint="give a file name, e.g. plot.png")
@@ -643,7 +656,7 @@ def render_png(samples, arm_file, path, **options) -> Path:
                 batch = []
         if batch:
             plot._send_bulk(("samples", batch))
-        return plot.save(path)
+        return plot.save(path, fit=True)
 
 
 def run_walk(arm_file, walk_file, *, path_size=None, speed: float = 1.0, method: str = "ccd",

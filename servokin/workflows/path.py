@@ -9,7 +9,8 @@ before anything moves: a waypoint that cannot be reached (the segment leaves the
 or the approach cannot be held there) or a joint that would jump between neighbouring
 waypoints refuses the move, naming where.
 
-Path files (:func:`read_path`), in the arm's units and base frame, one waypoint per line:
+Path files (:func:`read_path`, from :mod:`.pathfile`, re-exported here), in the arm's units
+and base frame, one waypoint per line:
 
 * CSV: ``x,y,z`` and optionally a pitch (``x,y,z,pitch``) or an approach direction
   (``x,y,z,ax,ay,az``); or a header line naming the columns (``x,y,z,pitch,roll`` or
@@ -22,13 +23,13 @@ Path files (:func:`read_path`), in the arm's units and base frame, one waypoint 
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable, Sequence
 
-from ..errors import ConfigError, InvalidTargetError, UnreachableError
+from ..arguments import numbers, optional_number, real_number, shown_value
+from ..errors import InvalidTargetError, UnreachableError, UsageError
+from .pathfile import MAX_PATH_WAYPOINTS, Waypoint, read_path  # noqa: F401 - re-exported
 
 #: Largest change of any revolute joint between neighbouring waypoints (degrees): more is a
 #: jump (a flip of branch, or a pass by a singularity) and refuses the line.
@@ -45,8 +46,17 @@ CONTINUE_TOLERANCE_FRACTION = 0.1
 #: A waypoint whose closed-form pose moves a joint more than this from the previous one is
 #: first sought next to the previous pose, within the tolerances (see plan_segment).
 SMOOTH_STEP_DEG = 2.0
-#: Waypoints are at most this fraction of the arm's reach apart, whatever the speed.
+#: Waypoints are at most this fraction of the arm's reach apart, whatever the speed ...
 MAX_SPACING_REACH_FRACTION = 0.01
+#: ... and at least this fraction: a line (at most twice the reach long) is then at most
+#: 20,000 waypoints, however slowly it is followed (a slow tip is sent them less often).
+MIN_SPACING_REACH_FRACTION = 1e-4
+#: The tip speeds a line or path may ask for, as fractions of the reach per second: the
+#: slowest crosses the reach in about 17 minutes, its waypoints sent at 10 Hz or more; the
+#: fastest in a tenth of a second (waypoints sent at up to 1 kHz), far beyond what the joint
+#: speed limit lets the arm do anyway.
+MIN_SPEED_REACH_FRACTION = 1e-3
+MAX_SPEED_REACH_FRACTION = 10.0
 #: A start whose pitch is this close to the goal's holds the goal's pitch all along.
 HELD_DEG = 0.5
 #: Default tip speed along lines and paths: this fraction of the reach per second.
@@ -66,38 +76,6 @@ TURN_SCHEDULES = (
 
 
 @dataclass(frozen=True)
-class Waypoint:
-    """A point of a path and its pose goal (at most one of approach and pitch_deg).
-
-    Parameters
-    ----------
-    point : (x, y, z)
-        Where the tip goes, arm units, base frame.
-    approach : (ax, ay, az), optional
-        The direction the tool points along there.
-    pitch_deg : float, optional
-        The tool's pitch there, degrees.
-    roll_deg : float, optional
-        The tool's roll there, degrees.
-    """
-
-    point: tuple[float, float, float]
-    approach: tuple[float, float, float] | None = None
-    pitch_deg: float | None = None
-    roll_deg: float | None = None
-
-    def goal(self) -> dict:
-        out: dict = {}
-        if self.approach is not None:
-            out["approach"] = self.approach
-        if self.pitch_deg is not None:
-            out["pitch_deg"] = self.pitch_deg
-        if self.roll_deg is not None:
-            out["roll_deg"] = self.roll_deg
-        return out
-
-
-@dataclass(frozen=True)
 class Segment:
     """A planned straight segment: its ends, the waypoints and the arm pose (degrees, every
     joint in arm order) at each."""
@@ -113,8 +91,11 @@ def reach_of(arm, tip: str | None) -> float:
 
 
 def spacing_for(arm, tip: str | None, speed_units_s: float, rate_hz: float) -> float:
-    """Waypoint spacing (arm units): one controller period at that speed, capped."""
-    return min(speed_units_s / rate_hz, MAX_SPACING_REACH_FRACTION * reach_of(arm, tip))
+    """Waypoint spacing (arm units): one controller period at that speed, within
+    MIN_SPACING_REACH_FRACTION and MAX_SPACING_REACH_FRACTION of the reach."""
+    reach = reach_of(arm, tip)
+    return max(MIN_SPACING_REACH_FRACTION * reach,
+               min(speed_units_s / rate_hz, MAX_SPACING_REACH_FRACTION * reach))
 
 
 def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoint: Waypoint,
@@ -132,7 +113,10 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         A waypoint cannot be reached (with its pose goal), or a joint would jump more than
         JUMP_LIMIT_DEG between neighbours; nothing has moved.
     """
+    check_waypoint(arm, tip, waypoint)
     first_pose = [math.radians(v) if r else v for v, r in zip(start_deg, arm.revolute)]
+    _refuse_far_end(arm, first_pose, start, waypoint.point, tip=tip, solver=solver,
+                    limits=limits)
     turning = _goal_blend(arm, first_pose, tip, waypoint)
     turns = turning(0.0) != turning(1.0)         # the start does not meet the pose goal
     refusals: list[UnreachableError] = []      # one per schedule tried, all of them
@@ -152,6 +136,43 @@ def plan_segment(arm, start_deg: Sequence[float], start: Sequence[float], waypoi
         f"{refused.message.removesuffix('; nothing moved')}; turning the pose goal {tried} "
         "does not plan either; nothing moved", target=refused.target,
         nearest=refused.nearest, distance=refused.distance, hint=refused.hint) from None
+
+
+def check_waypoint(arm, tip: str | None, waypoint: Waypoint) -> None:
+    """The waypoint's point and pose goal as a move to it checks them: a point that is not
+    three finite numbers, a pose goal for a tip without a tool axis, a zero approach or a
+    pitch out of range is refused here, before any planning.
+
+    Raises
+    ------
+    InvalidTargetError, KinematicsError
+        As :func:`servokin.kinematics.solve` raises them for the same goal.
+    """
+    from ..kinematics.pose import make_goal
+    from ..kinematics.checks import check_point
+
+    point = check_point(waypoint.point)
+    goal = waypoint.goal()
+    if goal:
+        make_goal(arm.chain(tip), point, tol=arm.tolerance, **goal)
+
+
+def _refuse_far_end(arm, first_pose, start, end, *, tip, solver, limits) -> None:
+    """Both ends of a line lie within the reach of the chain's root, so ends farther apart
+    than twice the reach mean an end out of reach: refused with the solver's own words
+    (before a line of 1e308 is cut into more waypoints than there are numbers)."""
+    from ..kinematics import solve
+
+    a = tuple(float(v) for v in start)
+    if math.dist(a, end) <= 2.0 * reach_of(arm, tip):
+        return
+    try:
+        solve(arm, end, tip=tip, start_rad=first_pose, solver=solver, limits=limits)
+    except UnreachableError as error:
+        raise UnreachableError(
+            f"the line from {_fmt(a)} to {_fmt(end)} ends out of reach: {error.message}; "
+            "nothing moved", target=end, nearest=error.nearest, distance=error.distance,
+            hint=error.hint) from None
 
 
 def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, solver,
@@ -187,11 +208,13 @@ def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, s
             result = solve(arm, point, tip=tip, start_rad=start_pose, solver=solver,
                            limits=limits, **blend(f))
         except UnreachableError as error:
+            # the solver's words without its hint, which the refusal gives once at its end
             raise UnreachableError(
                 f"the line from {_fmt(a)} to {_fmt(b)} leaves what the arm can reach at "
-                f"{_fmt(point)} ({100 * f:.0f} % of the way): {error}"
+                f"{_fmt(point)} ({100 * f:.0f} % of the way{_out_by(arm, error)}"
                 f"{end_words(start_pose) if f < 1.0 else ''}; nothing moved",
-                target=b, nearest=error.nearest, distance=error.distance) from None
+                target=b, nearest=error.nearest, distance=error.distance,
+                hint=error.hint) from None
         if not result.converged:
             raise UnreachableError(
                 f"the line from {_fmt(a)} to {_fmt(b)} cannot be followed at {_fmt(point)} "
@@ -237,7 +260,7 @@ def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, s
             result = solve(arm, b, tip=tip, start_rad=old, solver="auto", limits=limits,
                            **blend(1.0))
         except UnreachableError as error:
-            return f", and its end cannot be reached: {error}"
+            return f", and its end cannot be reached: {_out_of_reach(arm, error)}"
         return "" if result.converged else f", and its end cannot be reached: {result.message}"
 
     def biggest_change(old, new):
@@ -311,6 +334,27 @@ def _plan_segment(arm, first_pose, start, waypoint: Waypoint, *, tip, spacing, s
         smooth = False
         points, poses = waypoints()
     return Segment(a, b, tuple(points), tuple(poses))
+
+
+def _position_only(error: UnreachableError) -> bool:
+    return error.nearest_approach is None and error.distance is not None and bool(error.nearest)
+
+
+def _out_by(arm, error: UnreachableError) -> str:
+    """The end of "... at P (n % of the way": how far out a waypoint the line's words name
+    is, or the solver's own words where a pose goal is what cannot be met."""
+    if _position_only(error):
+        return f", {error.distance:.3g} {arm.units} out)"
+    return f"): {error.message}"
+
+
+def _out_of_reach(arm, error: UnreachableError) -> str:
+    """A refusal of the solver's for a line's end: for a point out of reach, how far and the
+    nearest point; else its own words (the hint, once for the line, is the caller's)."""
+    if _position_only(error):
+        return (f"{error.distance:.3g} {arm.units} out of reach, the nearest reachable point "
+                f"{_fmt(error.nearest)}")
+    return error.message
 
 
 def _goal_blend(arm, start_rad, tip, waypoint: Waypoint) -> Callable[[float], dict]:
@@ -451,12 +495,18 @@ def follow(controller, segments: Sequence[Segment], *, speed_units_s: float, spa
 
 
 def check_speed(speed_units_s, arm, tip) -> float:
+    """The tip speed of a line or path (arm units per second; None: the default), or
+    InvalidTargetError outside MIN_SPEED_REACH_FRACTION..MAX_SPEED_REACH_FRACTION of the
+    reach per second."""
+    reach = reach_of(arm, tip)
     if speed_units_s is None:
-        return DEFAULT_SPEED_REACH_FRACTION * reach_of(arm, tip)
-    speed = float(speed_units_s)
-    if not (math.isfinite(speed) and speed > 0.0):
-        raise InvalidTargetError(f"tip speed {speed_units_s!r} must be a positive number "
-                                 f"({arm.units} per second)")
+        return DEFAULT_SPEED_REACH_FRACTION * reach
+    speed = real_number(speed_units_s, "speed_units_s", error=InvalidTargetError)
+    low, high = MIN_SPEED_REACH_FRACTION * reach, MAX_SPEED_REACH_FRACTION * reach
+    if not (math.isfinite(speed) and low * (1 - 1e-9) <= speed <= high * (1 + 1e-9)):
+        raise InvalidTargetError(f"tip speed {speed:g} must be from {low:.3g} to "
+                                 f"{high:.3g} {arm.units} per second (a thousandth of the "
+                                 "arm's reach to ten times it per second)")
     return speed
 
 
@@ -496,8 +546,9 @@ def follow_path(controller, waypoints: Sequence[Waypoint], *,
     Returns
     -------
     MoveReport
-        The last segment's report; ``max_line_deviation`` is the farthest the tip strayed
-        from the path (arm units, from the present positions read while moving).
+        The last segment's report, but ``duration_s`` is the whole call's (planning, every
+        segment, settling); ``max_line_deviation`` is the farthest the tip strayed from the
+        path (arm units, from the present positions read while moving).
 
     Raises
     ------
@@ -507,12 +558,25 @@ def follow_path(controller, waypoints: Sequence[Waypoint], *,
     from dataclasses import replace
 
     arm = controller.arm
+    started = controller.clock()          # the timeout counts the planning too
+    waypoints = [] if isinstance(waypoints, Waypoint) else _sequence(waypoints, "waypoints")
+    if not waypoints or not all(isinstance(w, Waypoint) for w in waypoints):
+        raise InvalidTargetError("waypoints must be a sequence of at least one Waypoint "
+                                 "(read_path gives them from a file)")
+    timeout_s = optional_number(timeout_s, "timeout_s", error=InvalidTargetError)
+    if timeout_s is not None and not (math.isfinite(timeout_s) and timeout_s > 0):
+        raise InvalidTargetError(f"timeout_s must be a positive number of seconds, not "
+                                 f"{timeout_s:g}")
     speed = check_speed(speed_units_s, arm, tip)
     spacing = spacing_for(arm, tip, speed, controller.rate_hz)
     present = controller.present_deg()
     start = controller.tip_at(present, tip)
     segments = plan_path(arm, present, start, waypoints, tip=tip, spacing=spacing,
                          solver=solver, limits=controller.commandable_limits_rad)
+    if timeout_s is not None:
+        # what planning took is gone from the move's time (a plan that took all of it
+        # sends nothing: the report says not arrived)
+        timeout_s = max(1e-6, timeout_s - (controller.clock() - started))
     if on_plan is not None:
         on_plan(segments)
     own = meter is None
@@ -527,7 +591,17 @@ def follow_path(controller, waypoints: Sequence[Waypoint], *,
             controller.observers.remove(meter)
     # The settled end counts too (the last reading of the move).
     meter.add(report.achieved_deg)
-    return replace(report, max_line_deviation=meter.worst)
+    return replace(report, max_line_deviation=meter.worst,
+                   duration_s=controller.clock() - started)
+
+
+def _sequence(value, name: str) -> list:
+    if isinstance(value, (str, bytes)):
+        raise InvalidTargetError(f"{name} must be a sequence, not {shown_value(value)}")
+    try:
+        return list(value)
+    except TypeError:
+        raise InvalidTargetError(f"{name} must be a sequence, not {shown_value(value)}") from None
 
 
 def move_line(controller, target: Sequence[float], *, tip: str | None = None,
@@ -571,9 +645,20 @@ def move_line(controller, target: Sequence[float], *, tip: str | None = None,
     """
     from dataclasses import replace
 
-    x, y, z = target
-    waypoint = Waypoint((float(x), float(y), float(z)), goal.get("approach"),
-                        goal.get("pitch_deg"), goal.get("roll_deg"))
+    unknown = sorted(set(goal) - {"approach", "pitch_deg", "roll_deg"})
+    if unknown:
+        raise UsageError(f"move_line takes no argument {unknown[0]!r}",
+                         hint="its pose goal is approach, pitch_deg or roll_deg")
+    x, y, z = numbers(target, "target", 3)
+    approach = None
+    if goal.get("approach") is not None:
+        ax, ay, az = numbers(goal["approach"], "approach", 3)
+        approach = (ax, ay, az)
+    waypoint = Waypoint((x, y, z), approach,
+                        optional_number(goal.get("pitch_deg"), "pitch_deg",
+                                        error=InvalidTargetError),
+                        optional_number(goal.get("roll_deg"), "roll_deg",
+                                        error=InvalidTargetError))
     planned: list[Segment] = []
 
     def plan(segments: list[Segment]) -> None:
@@ -588,114 +673,6 @@ def move_line(controller, target: Sequence[float], *, tip: str | None = None,
                                              waypoint.goal())
         report = replace(report, approach=axis, approach_error_deg=error)
     return replace(report, solver=solver, iterations=len(planned[0].points))
-
-
-# -- path files ---------------------------------------------------------------------------------
-
-_COLUMNS = {"x", "y", "z", "pitch", "roll", "ax", "ay", "az"}
-
-
-def read_path(path: str | Path) -> list[Waypoint]:
-    """The waypoints of a path file.
-
-    Parameters
-    ----------
-    path : str or Path
-        A CSV or JSON-lines file (see the module docstring for the forms of a line).
-
-    Returns
-    -------
-    list of Waypoint
-        In the file's order, at least one.
-
-    Raises
-    ------
-    ConfigError
-        The file is missing, empty or malformed (naming the line).
-    """
-    file = Path(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError("path file not found", path=file) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"cannot read the path file: {error}", path=file) from None
-    header = None
-    out = []
-    for number, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].strip()
-        if not line:
-            continue
-        where = f"line {number}"
-        if line.startswith("{"):
-            out.append(_json_waypoint(file, where, line))
-            continue
-        cells = [c.strip() for c in line.split(",")]
-        if header is None and not out and all(c.lower() in _COLUMNS for c in cells):
-            header = [c.lower() for c in cells]
-            if not {"x", "y", "z"} <= set(header) or len(set(header)) != len(header):
-                raise ConfigError("the header must name x, y and z once each (and may add "
-                                  "pitch, roll or ax, ay, az)", path=file, field=where)
-            continue
-        try:
-            values = [float(c) for c in cells]
-        except ValueError:
-            raise ConfigError(f"expected numbers separated by commas, got {line!r}",
-                              path=file, field=where) from None
-        if not all(math.isfinite(v) for v in values):
-            raise ConfigError(f"not a finite number in {line!r}", path=file, field=where)
-        names = header or {3: ["x", "y", "z"], 4: ["x", "y", "z", "pitch"],
-                           6: ["x", "y", "z", "ax", "ay", "az"]}.get(len(values))
-        if names is None or len(names) != len(values):
-            raise ConfigError(f"expected {len(names) if names else '3, 4 or 6'} values "
-                              "(x,y,z[,pitch] or x,y,z,ax,ay,az), got " + str(len(values)),
-                              path=file, field=where)
-        out.append(_waypoint(file, where, dict(zip(names, values))))
-    if not out:
-        raise ConfigError("no waypoints in the path file", path=file)
-    return out
-
-
-def _json_waypoint(file, where, line) -> Waypoint:
-    try:
-        data = json.loads(line)
-    except json.JSONDecodeError as error:
-        raise ConfigError(f"not a JSON object: {error.msg}", path=file, field=where) from None
-    if not isinstance(data, dict):
-        raise ConfigError("expected a JSON object", path=file, field=where)
-    values = {}
-    for key, value in data.items():
-        if key == "approach":
-            if not (isinstance(value, list) and len(value) == 3):
-                raise ConfigError("approach must be three numbers", path=file, field=where)
-            values["ax"], values["ay"], values["az"] = value
-        elif key in ("x", "y", "z", "pitch", "roll"):
-            values[key] = value
-        else:
-            raise ConfigError(f"unknown key {key!r} (x, y, z, pitch, approach, roll)",
-                              path=file, field=where)
-    for key, value in values.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value):
-            raise ConfigError(f"{key} must be a finite number, not {value!r}", path=file,
-                              field=where)
-    return _waypoint(file, where, values)
-
-
-def _waypoint(file, where, values: dict) -> Waypoint:
-    missing = [k for k in ("x", "y", "z") if k not in values]
-    if missing:
-        raise ConfigError(f"missing {', '.join(missing)}", path=file, field=where)
-    has_axis = any(k in values for k in ("ax", "ay", "az"))
-    if has_axis and not all(k in values for k in ("ax", "ay", "az")):
-        raise ConfigError("an approach needs ax, ay and az", path=file, field=where)
-    if has_axis and "pitch" in values:
-        raise ConfigError("give an approach or a pitch, not both", path=file, field=where)
-    approach = ((float(values["ax"]), float(values["ay"]), float(values["az"]))
-                if has_axis else None)
-    return Waypoint((float(values["x"]), float(values["y"]), float(values["z"])), approach,
-                    float(values["pitch"]) if "pitch" in values else None,
-                    float(values["roll"]) if "roll" in values else None)
 
 
 def _fmt(point) -> str:
