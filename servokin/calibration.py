@@ -36,6 +36,17 @@ servo's Homing_Offset register must hold for these ticks to mean what they say: 
 connect) and ``drive_mode`` (LeRobot's, kept so that the file can be written back). A fractional
 ``zero_tick`` (the middle of a range, 2047.5) is allowed.
 
+A joint driven by two servos on one shaft (the dual-servo shoulder of Interbotix arms) names
+its second servo: ``secondary = { id = 3, model = "XM430-W350", reverse = true }`` (``model``
+defaults to the joint's). The second servo answers at its own id and follows the joint's
+servo through the DYNAMIXEL Secondary ID (ROBOTIS e-Manual, X series control table,
+"Secondary(Shadow) ID" (12)): its Secondary_ID register holds the joint's ``id``, so every
+instruction to that id reaches it too and it sends no reply, and ``reverse`` (default true)
+is the Normal/Reverse bit 0 of its Drive_Mode, which turns it the other way round, as its
+mirrored mount needs. Goals go to the joint's ``id`` only; :attr:`Calibration.per_servo`
+and :attr:`Calibration.servo_ids` list every servo (pings, health, torque),
+:attr:`Calibration.ids` the joints' own.
+
 LeRobot calibration files (JSON, one object per motor name: ``id``, ``drive_mode``,
 ``homing_offset``, ``range_min``, ``range_max``) are read and written by :func:`parse_lerobot`
 and :func:`lerobot_json`. Their angles are LeRobot's own (``lerobot.motors.motors_bus``,
@@ -63,10 +74,11 @@ from typing import Mapping, Sequence
 
 from . import servos
 from .errors import ConfigError, InvalidTargetError
-from .fileio import atomic_write_text, read_toml
+from .fileio import atomic_write_text, read_text, read_toml, toml_comment
 from .fileio import toml_key as _toml_key
 from .fileio import toml_string as _toml_string
 from .resources import resolve
+from .secondary import SecondaryServo, check_servo_id, parse_secondary, spec_of
 
 PROTOCOLS = servos.PROTOCOLS
 DIRECTIONS = (1, -1)
@@ -77,6 +89,8 @@ PERCENT_SPAN = 100.0      # a percent joint's range, min_tick..max_tick, is 100 
 MIN_RANGE_TICKS = 64
 # Angles closer than this to a limit count as inside it (no "clamped" report for round-off).
 ANGLE_EPS_DEG = 1e-9
+#: what names a joint's second servo after the joint's name ("shoulder (secondary)")
+SECONDARY_SUFFIX = " (secondary)"
 
 
 class BaudError(ValueError):
@@ -94,7 +108,8 @@ class TickGoal:
 
 @dataclass(frozen=True)
 class JointCalibration:
-    """How one joint maps to one servo. See the module docstring."""
+    """How one joint maps to one servo (and to its second servo, ``secondary``, when two
+    turn it). See the module docstring."""
 
     joint: str
     servo_id: int
@@ -112,20 +127,14 @@ class JointCalibration:
     scale_ticks: float | None = None
     homing_offset: int | None = None
     drive_mode: int | None = None
+    secondary: SecondaryServo | None = None
     spec: servos.ModelSpec = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        try:
-            spec = servos.model(self.model)
-        except KeyError as error:
-            raise ValueError(str(error).strip('"')) from None
+        spec = spec_of(self.model)
         object.__setattr__(self, "spec", spec)
         object.__setattr__(self, "model", spec.name)
-        id_register = spec.register("ID")
-        if isinstance(self.servo_id, bool) or not id_register.accepts(self.servo_id):
-            # 254 is the broadcast id, and an id past a byte cannot be sent at all
-            raise ValueError(f"servo id {self.servo_id} is not an id a {spec.name} can have: "
-                             f"use {id_register.minimum}..{id_register.maximum}")
+        check_servo_id(spec, self.servo_id)
         if self.direction not in DIRECTIONS:
             raise ValueError(f"direction must be 1 or -1, not {self.direction}")
         if self.unit not in UNITS:
@@ -150,6 +159,18 @@ class JointCalibration:
                                  f"{spec.name}'s {low}..{high}")
         if self.drive_mode not in (None, 0, 1):
             raise ValueError(f"drive_mode must be 0 or 1, not {self.drive_mode!r}")
+        second = self.secondary
+        if second is not None:
+            if "Secondary_ID" not in spec:
+                raise ValueError(f"a {spec.name} cannot be followed through a Secondary ID: "
+                                 "a joint with two servos needs DYNAMIXEL X-series or MX(2.0)")
+            if second.servo_id == self.servo_id:
+                raise ValueError(f"the secondary servo needs an id of its own, not the "
+                                 f"joint's {self.servo_id}")
+            if (second.spec.positions, second.spec.range_deg) != (spec.positions,
+                                                                  spec.range_deg):
+                raise ValueError(f"the secondary {second.spec.name} counts its turn "
+                                 f"differently from the {spec.name}: both take the same goal")
         for name in ("zero_tick", "min_tick", "max_tick"):
             value = getattr(self, name)
             if not spec.min_tick <= value <= spec.max_tick:
@@ -217,6 +238,15 @@ class JointCalibration:
     def with_limits(self, lower_deg: float, upper_deg: float) -> "JointCalibration":
         return replace(self, lower_deg=float(lower_deg), upper_deg=float(upper_deg))
 
+    def of_secondary(self) -> "JointCalibration":
+        """The second servo's own calibration: this joint's map and range at its id and
+        model (it reads the joint's ticks), named "JOINT (secondary)"."""
+        if self.secondary is None:
+            raise ValueError(f"joint {self.joint} has no secondary servo")
+        return replace(self, joint=self.joint + SECONDARY_SUFFIX,
+                       servo_id=self.secondary.servo_id, model=self.secondary.model,
+                       homing_offset=None, drive_mode=None, secondary=None)
+
 
 @dataclass(frozen=True)
 class Calibration:
@@ -253,7 +283,7 @@ class Calibration:
             raise ValueError(f"protocol must be one of {', '.join(PROTOCOLS)}, "
                              f"not {self.protocol!r}")
         seen: dict[int, str] = {}
-        for joint in self.joints:
+        for joint in self.per_servo:
             if joint.servo_id in seen:
                 raise ValueError(f"servo id {joint.servo_id} is used by both "
                                  f"{seen[joint.servo_id]} and {joint.joint}")
@@ -261,7 +291,7 @@ class Calibration:
             if joint.spec.protocol != self.protocol:
                 raise ValueError(f"joint {joint.joint}: a {joint.model} speaks "
                                  f"{joint.spec.protocol}, but the bus is {self.protocol}")
-        for joint in self.joints:
+        for joint in self.per_servo:
             # checked here, not when a command opens the bus: a typo (100000) is bad input
             rates = sorted(rate for _, rate in joint.spec.baud_codes)
             if self.baud not in rates:
@@ -275,7 +305,34 @@ class Calibration:
 
     @property
     def ids(self) -> tuple[int, ...]:
+        """The joints' own servo ids, arm order: where goals go and positions are read."""
         return tuple(j.servo_id for j in self.joints)
+
+    @property
+    def per_servo(self) -> tuple[JointCalibration, ...]:
+        """One calibration per servo on the bus, arm order: each joint's, and right after it
+        its second servo's (:meth:`JointCalibration.of_secondary`)."""
+        out = []
+        for j in self.joints:
+            out.append(j)
+            if j.secondary is not None:
+                out.append(j.of_secondary())
+        return tuple(out)
+
+    @property
+    def servo_ids(self) -> tuple[int, ...]:
+        """Every servo's id (:attr:`per_servo`): the joints' own and their second servos'."""
+        return tuple(j.servo_id for j in self.per_servo)
+
+    @property
+    def models(self) -> dict[int, str]:
+        """Model name by servo id, for every servo (:attr:`per_servo`)."""
+        return {j.servo_id: j.model for j in self.per_servo}
+
+    @property
+    def secondaries(self) -> tuple[tuple[JointCalibration, SecondaryServo], ...]:
+        """(joint, its second servo) for each joint that two servos turn."""
+        return tuple((j, j.secondary) for j in self.joints if j.secondary is not None)
 
     @property
     def percent_joints(self) -> tuple[str, ...]:
@@ -330,16 +387,51 @@ class Calibration:
             raise ConfigError(f"joints do not match the arm {getattr(arm, 'name', '')}: "
                               + mismatch, path=self.path, field="joints")
         joints = []
+        # the tool joints: the arm file's, and the one LeRobot reads in percent by its name
+        tools = tuple(getattr(arm, "tools", ()) or ()) + (LEROBOT_GRIPPER,)
         for name, (lo, hi) in zip(names, arm.limits_deg):
             joint = self.joint(name)
             if joint.unit == "percent":
+                if name not in tools:
+                    # its own range would be its limit: the arm's limits would not bind
+                    raise ConfigError(
+                        f'unit = "percent" on {name}, a joint of the arm that places the tip '
+                        f"(its limits are {lo:g}..{hi:g}°): a percent joint is held only to "
+                        "its calibrated range, which would let it past those limits",
+                        path=self.path, field=f"joints.{name}.unit",
+                        hint="percent is for the arm file's tool joints (tools = [...]) and "
+                             "a joint named gripper; give this joint degrees")
                 # the arm's limits are degrees; a percent joint's own range is its limit
                 lo, hi = joint._range_angles()
             try:
-                joints.append(joint.with_limits(lo, hi))
+                bound = joint.with_limits(lo, hi)
             except ValueError as error:
                 raise ConfigError(str(error), path=self.path, field=f"joints.{name}") from None
+            if bound.unit == "deg":
+                _check_scale(bound, lo, hi, path=self.path)
+            joints.append(bound)
         return replace(self, joints=tuple(joints))
+
+
+def _check_scale(joint: JointCalibration, lower_deg: float, upper_deg: float, *,
+                 path: str | None) -> None:
+    """ConfigError when the joint's ``ticks_per_deg`` is so far above its model's that the
+    shaft, commanded to the ends of its range, would turn past the arm's limits
+    ``lower_deg..upper_deg`` (by more than a tick)."""
+    model = joint.spec.positions / joint.spec.range_deg      # the model's ticks per degree
+    scale = joint.ticks_per_deg / model
+    lo, hi = joint.angle_range_deg
+    slack = 1.0 / model + ANGLE_EPS_DEG
+    turned = (lo * scale, hi * scale)           # what the shaft turns from its zero
+    if turned[0] >= lower_deg - slack and turned[1] <= upper_deg + slack:
+        return
+    end = turned[0] if turned[0] < lower_deg - slack else turned[1]
+    raise ConfigError(
+        f"ticks_per_deg {joint.ticks_per_deg:g} is far from the {joint.model}'s {model:g}: "
+        f"commanded to the end of its range ({lo if end == turned[0] else hi:.1f}°), the shaft "
+        f"would turn {end:.1f}°, past the arm's limits {lower_deg:g}..{upper_deg:g}°",
+        path=path, field=f"joints.{joint.joint}.ticks_per_deg",
+        hint="leave ticks_per_deg out (the model's is used), or calibrate again")
 
 
 # -- files ------------------------------------------------------------------------------------
@@ -347,7 +439,7 @@ class Calibration:
 _JOINT_KEYS = {"id": int, "model": str, "zero_tick": float, "direction": int,
                "min_tick": int, "max_tick": int}
 _OPTIONAL_JOINT_KEYS = {"ticks_per_deg": float, "unit": str, "homing_offset": int,
-                        "drive_mode": int}
+                        "drive_mode": int, "secondary": Mapping}
 
 
 def _check_type(value, kind, *, path, field):
@@ -399,16 +491,24 @@ def parse_calibration(data: Mapping, *, path: str | None = None) -> Calibration:
             if key in entry:
                 _check_type(entry[key], kind, path=path, field=f"{where}.{key}")
         try:
-            joints.append(JointCalibration(
+            joint = JointCalibration(
                 joint=name, servo_id=entry["id"], model=entry["model"],
                 zero_tick=entry["zero_tick"], direction=entry["direction"],
                 min_tick=entry["min_tick"], max_tick=entry["max_tick"],
                 unit=entry.get("unit", "deg"),
                 scale_ticks=(float(entry["ticks_per_deg"]) if "ticks_per_deg" in entry
                              else None),
-                homing_offset=entry.get("homing_offset"), drive_mode=entry.get("drive_mode")))
+                homing_offset=entry.get("homing_offset"), drive_mode=entry.get("drive_mode"))
         except ValueError as error:
             raise ConfigError(str(error), path=path, field=where) from None
+        if "secondary" in entry:
+            field_name = f"{where}.secondary"
+            secondary = parse_secondary(entry["secondary"], joint.model, path=path, field=field_name)
+            try:
+                joint = replace(joint, secondary=secondary)
+            except ValueError as error:
+                raise ConfigError(str(error), path=path, field=field_name) from None
+        joints.append(joint)
     try:
         calibration = Calibration(joints=tuple(joints), protocol=protocol, baud=baud, arm=arm,
                                   path=path)
@@ -472,7 +572,7 @@ def dumps_calibration(calibration: Calibration, *, comment: str | None = None) -
     """The TOML text of a calibration (what :func:`save_calibration` writes)."""
     lines = []
     if comment:
-        lines += [f"# {line}".rstrip() for line in comment.splitlines()] + [""]
+        lines += toml_comment(comment) + [""]
     if calibration.arm:
         lines.append(f"arm = {_toml_string(calibration.arm)}")
     lines += [f"protocol = {_toml_string(calibration.protocol)}", f"baud = {calibration.baud}"]
@@ -489,6 +589,10 @@ def dumps_calibration(calibration: Calibration, *, comment: str | None = None) -
             lines.append(f"homing_offset = {j.homing_offset}")
         if j.drive_mode is not None:
             lines.append(f"drive_mode = {j.drive_mode}")
+        if j.secondary is not None:
+            lines.append(f"secondary = {{ id = {j.secondary.servo_id}, model = "
+                         f"{_toml_string(j.secondary.model)}, reverse = "
+                         f"{'true' if j.secondary.reverse else 'false'} }}")
     return "\n".join(lines) + "\n"
 
 
@@ -595,8 +699,10 @@ def parse_lerobot(data: Mapping, template: Calibration, *, path: str | None = No
         percent = (name == LEROBOT_GRIPPER or name in percent_joints
                    or like.unit == "percent")
         try:
-            joints.append(lerobot_joint(name, entry, model=like.model,
-                                        protocol=template.protocol, percent=percent))
+            joint = lerobot_joint(name, entry, model=like.model, protocol=template.protocol,
+                                  percent=percent)
+            # LeRobot's file has one motor per name: a second servo comes from the template
+            joints.append(replace(joint, secondary=like.secondary) if like.secondary else joint)
         except ValueError as error:
             raise ConfigError(str(error), path=path, field=name) from None
     try:
@@ -610,13 +716,22 @@ def read_lerobot(file: Path) -> dict:
     """The parsed JSON of a LeRobot calibration file; errors name the file."""
     import json
 
+    def no_repeats(pairs):
+        # json.loads keeps the last of two equal keys: a motor given twice is a mistake to
+        # name, not one of the two to take silently
+        seen: dict = {}
+        for key, value in pairs:
+            if key in seen:
+                raise ConfigError(f"{key!r} is given twice", path=file, field=key,
+                                  hint="keep one entry per motor")
+            seen[key] = value
+        return seen
+
+    text = read_text(Path(file))         # bounded; a byte-order mark dropped
     try:
-        data = json.loads(Path(file).read_text(encoding="utf-8"))
+        return json.loads(text, object_pairs_hook=no_repeats)
     except json.JSONDecodeError as error:
         raise ConfigError(f"not valid JSON ({error})", path=file) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"cannot be read ({error})", path=file) from None
-    return data
 
 
 def load_lerobot(path: str | Path, template: Calibration, arm=None) -> Calibration:
@@ -686,6 +801,9 @@ def lerobot_json(calibration: Calibration,
                 if gap >= 0.01:
                     notes.append(f"{j.ticks_per_deg:g} ticks per degree, LeRobot's {scale:g}: "
                                  f"up to {gap:.2f}° apart at the ends of the range")
+        if j.secondary is not None:
+            notes.append(f"its second servo (id {j.secondary.servo_id}) is not in LeRobot's "
+                         "file, which has one motor per name")
         if notes:
             differences[j.joint] = "; ".join(notes)
         data[j.joint] = {"id": j.servo_id, "drive_mode": drive_mode, "homing_offset": offset,

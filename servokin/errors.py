@@ -8,7 +8,9 @@
     ├── KinematicsError
     │   ├── InvalidTargetError       NaN, inf or a wrong number of coordinates     (exit 2)
     │   └── UnreachableError         outside the workspace or the joint limits;
-    │                                carries the nearest reachable point           (exit 1)
+    │       │                        carries the nearest reachable point           (exit 1)
+    │       └── OverloadError        a servo would hold more than it safely can: names
+    │                                the joint, the torque needed and the servo's  (exit 1)
     ├── BusError                     anything between the computer and the servos  (exit 3)
     │   ├── PortError                the port cannot be opened, or vanished
     │   │   └── PortURLError         --port is a malformed URL (also a UsageError: exit 2)
@@ -21,7 +23,11 @@
     │   ├── PortBusyError            the port is in use by another process (names it)
     │   ├── ServoHardwareError       a servo reports a hardware fault (overload, heat, ...)
     │   ├── ModelMismatchError       the servo at an id is not the model the calibration names
-    │   └── HomingOffsetMismatchError  a servo's Homing_Offset is not the calibration's
+    │   ├── HomingOffsetMismatchError  a servo's Homing_Offset is not the calibration's
+    │   ├── ServoSettingsError       a servo's settings do not fit the calibration (operating
+    │   │                            mode, drive mode, status return level)
+    │   └── GoalNotHeldError         goals sent do not take, and why (a tripped watchdog,
+    │                                torque off, a refused goal)
     └── SafetyError                  a command was refused because it would be unsafe   (exit 3)
 
 Errors state facts: the servo id, port, instruction, cause, file and field they concern, and a
@@ -30,7 +36,10 @@ reboot it, set it up) is a :class:`Remedy` among ``remedies``, never a command l
 command line names its commands there.
 
 Exit codes: 0 success; 1 the goal was not reached (not converged, unreachable); 2 bad input;
-3 hardware, bus or safety trouble; 130 interrupted (Ctrl-C).
+3 hardware, bus or safety trouble; 129 hung up (SIGHUP: the terminal closed); 130
+interrupted (Ctrl-C); 131 quit (SIGQUIT); 138 emergency stop (another servokin asked for
+it: the torque went off); 143 terminated (SIGTERM). After a signal the arm is left in its
+defined state first (:mod:`servokin.controller.signals`).
 """
 
 from __future__ import annotations
@@ -43,6 +52,9 @@ EXIT_BAD_INPUT = 2
 EXIT_HARDWARE = 3
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 128 + 15     # SIGTERM, as a shell reports a terminated program
+EXIT_HANGUP = 128 + 1          # SIGHUP: the terminal closed, an SSH session dropped
+EXIT_QUIT = 128 + 3            # SIGQUIT (Ctrl-\)
+EXIT_EMERGENCY_STOP = 128 + 10  # SIGUSR1 (Linux's number), servokin's e-stop signal
 
 
 @dataclass(frozen=True)
@@ -179,6 +191,19 @@ class UnreachableError(KinematicsError):
         self.orientation_error_deg = orientation_error_deg
 
 
+class OverloadError(UnreachableError):
+    """A move refused before anything moved: along it ``joint`` (servo ``servo_id``) would
+    have to hold ``torque_nm`` N·m, more than a safe share of its ``stall_nm`` N·m."""
+
+    def __init__(self, message: str, *, joint: str, servo_id: int, torque_nm: float,
+                 stall_nm: float, hint: str | None = None) -> None:
+        super().__init__(message, hint=hint)
+        self.joint = joint
+        self.servo_id = servo_id
+        self.torque_nm = torque_nm
+        self.stall_nm = stall_nm
+
+
 class BusError(ServokinError):
     """Trouble between the computer and the servos."""
 
@@ -282,6 +307,26 @@ class HomingOffsetMismatchError(BusError):
     def __init__(self, message: str, *, mismatches: dict, hint: str | None = None) -> None:
         super().__init__(message, hint=hint)
         self.mismatches = dict(mismatches)
+
+
+class ServoSettingsError(BusError):
+    """Servos whose settings change what a tick means or how they answer (operating mode,
+    drive mode, status return level), so that the calibration does not fit them.
+    ``problems`` is ``{joint: message}``."""
+
+    def __init__(self, message: str, *, problems: dict, hint: str | None = None) -> None:
+        super().__init__(message, hint=hint)
+        self.problems = dict(problems)
+
+
+class GoalNotHeldError(BusError):
+    """Goals were sent and read back, and servos do not hold them; ``reasons`` is
+    ``{servo_id: why}``, in words, as far as the servos tell (a tripped watchdog, torque off,
+    a hardware fault, a goal refused as outside the position limits)."""
+
+    def __init__(self, message: str, *, reasons: dict, hint: str | None = None) -> None:
+        super().__init__(message, hint=hint)
+        self.reasons = dict(reasons)
 
 
 class SafetyError(ServokinError):

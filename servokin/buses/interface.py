@@ -41,65 +41,20 @@ from __future__ import annotations
 
 import abc
 import math
-from typing import Callable, ClassVar, Iterable, Mapping, NamedTuple, Self
+from typing import Callable, ClassVar, Iterable, Mapping, Self
 
 from .. import servos
 from ..errors import (BusError, CommunicationError, NoReplyError, PortError, RefusedError,
                       Remedy, ServoHardwareError, UsageError)
 from .status import ServoInfo, ServoStatus
+# the words of one transaction, importable from here as they always were
+from .transaction import PendingRead, PreparedWrite, Refused, TransientFault, raising
+
 
 DEFAULT_RETRIES = 2
 DEFAULT_BAUD = 1_000_000
 
 Progress = Callable[[int, int], None]  # (done, total)
-
-
-class TransientFault(Exception):
-    """A transaction failed in a way worth retrying; ``cause`` says how, in words.
-    ``servo_id`` names the servo that failed when the transaction addressed several (a sync
-    read), so that the final error can name it."""
-
-    def __init__(self, cause: str, *, servo_id: int | None = None) -> None:
-        super().__init__(cause)
-        self.cause = cause
-        self.servo_id = servo_id
-
-
-class PendingRead(NamedTuple):
-    """A sync read whose request went out and whose reply is still to be collected.
-
-    ``collect`` runs the first attempt's receiving half (None: nothing was sent, the whole
-    read is done at the collect, as on a bus that cannot split it)."""
-
-    reg: servos.Register
-    ids: list[int]
-    collect: Callable[[], dict[int, int]] | None
-
-
-class PreparedWrite(NamedTuple):
-    """A sync write checked and framed, not yet sent (:meth:`Bus.prepare_sync_write`).
-
-    ``frame``: the bus's own form of the packet (:class:`~servokin.buses.sdk.SdkBus`: the
-    bytes its SDK framed), or None where the bus frames it when it sends."""
-
-    reg: servos.Register
-    values: dict[int, int]
-    frame: object
-
-
-class Refused(Exception):
-    """The servo answered, with an error status; ``cause`` says which, in words."""
-
-    def __init__(self, cause: str) -> None:
-        super().__init__(cause)
-        self.cause = cause
-
-
-
-def _raising(fault: TransientFault) -> Callable[[], dict[int, int]]:
-    def collect() -> dict[int, int]:
-        raise fault
-    return collect
 
 
 #: a reboot over the bus clears a servo's latched hardware error
@@ -153,6 +108,8 @@ class RegisterBus(abc.ABC):
                       "failed": 0}
         # Set when a transaction was cut short: the line is settled before the next one.
         self._line_unsettled = False
+        # Transient faults recovered inside the attempt now running (see _absorbed).
+        self._absorbed_now = 0
         # A split sync read whose reply is still due (start_sync_read .. finish_sync_read).
         self._pending: PendingRead | None = None
 
@@ -271,6 +228,7 @@ class RegisterBus(abc.ABC):
         attempts = 1 + (self.retries if retries is None else retries)
         faults: list[TransientFault] = []
         stats = self.stats
+        self._absorbed_now = 0
         for attempt in range(attempts):
             stats["transactions"] += 1
             if attempt:
@@ -287,8 +245,9 @@ class RegisterBus(abc.ABC):
                 faults.append(fault)
                 # The reply that did not come (or came garbled) may still be on its way:
                 # once it lands it would be taken as the answer to the next request, so the
-                # next request waits for the line to go quiet.
+                # next request waits until it can no longer come.
                 self._line_unsettled = True
+                self._note_failure(servo_id if fault.servo_id is None else fault.servo_id)
                 continue
             except Refused as refusal:
                 stats["failed"] += 1
@@ -302,7 +261,7 @@ class RegisterBus(abc.ABC):
                 # come. Whoever sends next waits for the line to go quiet first.
                 self._line_unsettled = True
                 raise
-            if faults:
+            if faults or self._absorbed_now:
                 stats["recovered"] += 1
             return result
         stats["failed"] += 1
@@ -328,6 +287,17 @@ class RegisterBus(abc.ABC):
         a late reply is never taken as the answer to the next request. Buses over a real
         line override this (:meth:`SdkBus._settle_line`); the default has nothing to wait for."""
         self._line_unsettled = False
+
+    def _absorbed(self, fault: TransientFault) -> None:
+        """A transient fault the driver recovered from inside one attempt (another way of
+        reading, a stray reply skipped): counted like a failed attempt, and the transaction
+        as recovered when it succeeds."""
+        self.stats["transient"] += 1
+        self._absorbed_now += 1
+
+    def _note_failure(self, servo_id: int | None) -> None:
+        """Hook: a transaction to ``servo_id`` (None: a group) failed; its reply may still
+        come (:class:`SdkBus` works out until when)."""
 
     # -- hardware faults reported in status packets ---------------------------------------
 
@@ -400,7 +370,8 @@ class RegisterBus(abc.ABC):
             collect = self._start_sync_read(reg, ids)
         except TransientFault as fault:
             self._line_unsettled = True
-            collect = _raising(fault)
+            self._note_failure(fault.servo_id)
+            collect = raising(fault)
         except PortError:
             self.stats["transactions"] += 1
             self._port_gone()
@@ -687,6 +658,16 @@ class Bus(RegisterBus):
         return self.read(servo_id, "Bus_Watchdog") < 0
 
     def hardware_error(self, servo_id: int) -> int:
+        """The servo's hardware error bits (the model's layout), 0 when it reports none. A
+        value other than 0 is believed only when a second read says so too (its bits are
+        the second read's): one reading may be a late or stray reply (another item's value,
+        a firmware version) taken for this one."""
+        errors = self._hardware_error_once(servo_id)
+        if errors:
+            errors = self._hardware_error_once(servo_id)
+        return errors
+
+    def _hardware_error_once(self, servo_id: int) -> int:
         spec = self.spec(servo_id)
         if "Hardware_Error_Status" in spec:
             return self.read(servo_id, "Hardware_Error_Status")

@@ -7,15 +7,15 @@ reset), and the SDK defects worked around (:data:`WORKAROUNDS`). It imports no S
 
 from __future__ import annotations
 
-import functools
-import time
-from typing import Any, Callable, ClassVar, Iterable, Literal, Mapping, NamedTuple, cast
+from typing import Any, Callable, ClassVar, Iterable, Mapping, cast
 
 from .. import servos
 from ..errors import BusError, PortError, PortURLError, UsageError
 from ..portspec import scheme_of
 from . import ports
 from .interface import DEFAULT_BAUD, DEFAULT_RETRIES, Bus, PreparedWrite, TransientFault
+from .lateness import DEFAULT_LATE_REPLY_MS, MAX_LATE_REPLY_MS, LateReplies
+from .replies import ReplyChecks
 from .timing import SDK_LATENCY_MS, default_latency_ms
 
 #: The vendor SDKs' defects that :class:`SdkBus` subclasses work around. Each can be
@@ -68,44 +68,6 @@ LONGEST_REPLY_BYTES = 64
 #: A line that never goes quiet (noise, an echoing adapter) is given up on after this many
 #: quiet windows; the reply checks then stop whatever is left from being taken as an answer.
 QUIET_GIVE_UP_WINDOWS = 10
-
-
-class ReplyLayout(NamedTuple):
-    """Where a protocol's status packet keeps the servo id and the length field, and how
-    many bytes the length counts beyond the parameters (error byte, checksum or CRC, and on
-    Protocol 2.0 the instruction byte)."""
-
-    id_at: int
-    length_at: tuple[int, ...]      # little-endian bytes of the length field
-    overhead: int
-
-
-#: ROBOTIS e-Manual, Protocol 2.0, Status Packet: FF FF FD 00 ID LEN_L LEN_H 0x55 ERR P.. CRC CRC
-P2_REPLY = ReplyLayout(id_at=4, length_at=(5, 6), overhead=4)
-#: ROBOTIS e-Manual, Protocol 1.0, Status Packet (and Feetech's, the same frame):
-#: FF FF ID LEN ERR P.. CHECKSUM
-P1_REPLY = ReplyLayout(id_at=2, length_at=(3,), overhead=2)
-
-
-@functools.cache
-def recording_packet_handler(handler_class: type) -> type:
-    """``handler_class`` (an SDK's packet handler) with the last status packet it decoded
-    kept in ``last_reply`` (None after a failed one), so that the driver can check every
-    reply against its request: the SDKs check only the id, and slice the data they were
-    asked for out of any status packet that has it."""
-
-    class Recording(handler_class):
-        last_reply: list[int] | None = None
-
-        def rxPacket(self, port, *args):   # noqa: N802 - the SDK's name
-            packet, result = super().rxPacket(port, *args)
-            self.last_reply = packet if result == 0 else None
-            return packet, result
-
-    Recording.__name__ = Recording.__qualname__ = "Recording" + handler_class.__name__
-    return Recording
-
-
 #: URL schemes of ports with nothing to plug in: a failure to open them is the URL's
 URL_ONLY_SCHEMES = ("sim", "socket", "rfc2217", "loop")
 
@@ -141,15 +103,19 @@ class Framer:
         self.timeout_length = packet_length
 
 
-class SdkBus(Bus):
+class SdkBus(Bus, ReplyChecks):
     """A bus over a vendor SDK (``dynamixel_sdk``, ``scservo_sdk``): the parts both drivers
     share. Their ``PortHandler`` is the same code in both SDKs.
 
     ``latency_ms`` is what the SDK's module-global ``LATENCY_TIMER`` is set to before every
     transaction of this bus (it is read at call time; the SDK waits 2 x it + 2 ms + the bytes'
     time for a reply; default :func:`default_latency_ms`). ``quiet_margin_ms`` is the margin
-    of the quiet-line wait after a failure (:meth:`quiet_window_ms`; at least the latency). ``workarounds`` are the names of
-    :data:`WORKAROUNDS` to apply (default: all that concern the subclass's SDK).
+    of the quiet-line wait after a failure (:meth:`quiet_window_ms`; at least the latency).
+    ``late_reply_ms`` is the port's worst lateness: how much later than its timeout a reply
+    may still come (default: what the open port states, else
+    :data:`~servokin.buses.lateness.DEFAULT_LATE_REPLY_MS`; it grows to what is seen: see
+    :mod:`servokin.buses.lateness`). ``workarounds`` are the names of :data:`WORKAROUNDS` to
+    apply (default: all that concern the subclass's SDK).
 
     Subclasses set ``WORKAROUNDS`` and ``supported_bauds``, provide ``_make_port_handler``,
     ``_sdk_module``, ``_sdk_port_module``, ``_comm``, ``packets`` (the SDK's packet handler) and
@@ -165,11 +131,21 @@ class SdkBus(Bus):
                  models: Mapping[int, str | servos.ModelSpec] | None = None,
                  latency_ms: float | None = None,
                  workarounds: Iterable[str] | None = None,
-                 quiet_margin_ms: float = QUIET_MARGIN_MS) -> None:
+                 quiet_margin_ms: float = QUIET_MARGIN_MS,
+                 late_reply_ms: float | None = None) -> None:
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
         if not (isinstance(quiet_margin_ms, (int, float)) and 0 <= quiet_margin_ms <= 1000):
             raise UsageError(f"quiet_margin_ms must be 0..1000 ms, not {quiet_margin_ms!r}")
         self.quiet_margin_ms = float(quiet_margin_ms)
+        if late_reply_ms is not None and not (isinstance(late_reply_ms, (int, float))
+                                              and 0 <= late_reply_ms <= MAX_LATE_REPLY_MS):
+            raise UsageError(f"late_reply_ms must be 0..{MAX_LATE_REPLY_MS:g} ms, "
+                             f"not {late_reply_ms!r}")
+        self._late_given = late_reply_ms
+        #: the port's late replies: its worst lateness, the servos heard, the wait after a
+        #: failure (see :mod:`servokin.buses.lateness`)
+        self.late_replies = LateReplies(DEFAULT_LATE_REPLY_MS if late_reply_ms is None
+                                        else late_reply_ms)
         if latency_ms is not None:
             try:
                 latency_ms = float(latency_ms)
@@ -256,16 +232,30 @@ class SdkBus(Bus):
             spec = servos.model_by_number(model_number, self.protocol)
         except KeyError:
             return model_number, None
-        return model_number, self._read_with(servo_id, spec, spec.register("Firmware_Version"))
+        try:
+            firmware = self._read_with(servo_id, spec, spec.register("Firmware_Version"))
+        except TransientFault as fault:
+            # It answered the ping: it is there. A servo whose Status_Return_Level is 0
+            # answers pings only; calling it absent would send the user to its cable.
+            self._absorbed(fault)
+            self._line_unsettled = True
+            return model_number, None
+        return model_number, firmware
 
     def _read(self, servo_id: int, reg: servos.Register) -> int:
         return self._read_with(servo_id, self.spec(servo_id), reg)
 
     def _read_with(self, servo_id: int, spec: servos.ModelSpec, reg: servos.Register) -> int:
         def exchange(port):
-            data, result, error = self.packets.readTxRx(port, servo_id, reg.address, reg.size)
-            self._comm.check(result, servo_id)
-            self._check_reply(servo_id, reg.size)
+            if not self._reply_checks:
+                data, result, error = self.packets.readTxRx(port, servo_id, reg.address,
+                                                            reg.size)
+                self._comm.check(result, servo_id)
+                self._status(servo_id, error)
+                return data
+            self._comm.check(self.packets.readTx(port, servo_id, reg.address, reg.size),
+                             servo_id)
+            data, error = self._receive(port, servo_id, reg.size)
             self._status(servo_id, error)
             return data
 
@@ -379,7 +369,6 @@ class SdkBus(Bus):
     def _sync_read_halves(self, reg: servos.Register, ids: list[int]):
         """(send, receive) of a checked sync read, each a function of the port handler:
         the request, and one status packet per servo as (id, data, error byte)."""
-        packets = self.packets
         size = reg.size
         comm = self._comm
         extra = self._sync_read_tx_extra
@@ -392,9 +381,7 @@ class SdkBus(Bus):
         def receive(port):
             replies = []
             for servo_id in ids:
-                data, result, error = packets.readRx(port, servo_id, size)
-                comm.check(result, servo_id, "to the sync read")
-                self._check_reply(servo_id, size, " to the sync read")
+                data, error = self._receive(port, servo_id, size, " to the sync read")
                 replies.append((servo_id, data, error))
             return replies
 
@@ -429,62 +416,6 @@ class SdkBus(Bus):
         raw = self._guarded(self._group_guard_id(ids), exchange)
         return {i: self._value(i, reg, value, " in the sync read") for i, value in raw.items()}
 
-    # -- every reply checked against its request ---------------------------------------------
-
-    #: the status packet's layout (subclasses: :data:`P2_REPLY` or :data:`P1_REPLY`)
-    _reply_layout: ReplyLayout = P1_REPLY
-
-    def _check_reply(self, servo_id: int, params: int, what: str = "") -> None:
-        """Raise :class:`TransientFault` unless the status packet the SDK just decoded comes
-        from ``servo_id`` and carries ``params`` bytes of parameters: anything else is a late
-        or stray reply to another request (the SDKs take any status packet from the right id,
-        and slice the bytes they want out of it). Called before the error byte is looked at,
-        so that a hardware fault is believed only from a reply that answers its request."""
-        if not self._reply_checks:
-            return
-        reply = getattr(self.packets, "last_reply", None)
-        layout = self._reply_layout
-        if reply is None or len(reply) <= max(layout.length_at):
-            raise TransientFault(f"no complete status packet{what}", servo_id=servo_id)
-        got_id = reply[layout.id_at]
-        got = sum(reply[i] << (8 * k) for k, i in enumerate(layout.length_at)) - layout.overhead
-        if got_id != servo_id or got != params:
-            raise TransientFault(
-                f"a reply that does not answer the request{what} (from id {got_id} with {got} "
-                f"parameter bytes; servo {servo_id} was asked for {params}): a late or stray "
-                "reply", servo_id=servo_id)
-
-    @classmethod
-    def _decode(cls, servo_id: int, reg: servos.Register, data, byteorder: str,
-                what: str = "") -> int:
-        """The value of the bytes ``data`` read from ``reg`` (see :meth:`_value`); the
-        callers have checked that there are ``reg.size`` of them."""
-        order = cast(Literal["little", "big"], byteorder)
-        return cls._value(servo_id, reg, int.from_bytes(bytes(data), order), what)
-
-    @staticmethod
-    def _value(servo_id: int, reg: servos.Register, raw: int, what: str = "") -> int:
-        """The value of the raw ``raw`` read from ``reg``. Raw bits the register's encoding
-        cannot hold (a sign-magnitude item with bits above its sign bit) are no reading a
-        servo sends: a garbled or stray reply, a transient fault like an implausible value."""
-        try:
-            return reg.from_raw(raw)
-        except ValueError as error:
-            raise TransientFault(f"an undecodable {reg.name}{what} ({error}): a garbled or "
-                                 "stray reply", servo_id=servo_id) from None
-
-    def _check_plausible(self, servo_id: int, reg: servos.Register, value: int,
-                         what: str = "") -> int:
-        """``value`` when the model says a servo can hold it in ``reg``; else the reply is
-        garbled or another request's (e.g. a Torque_Enable of 25): a transient fault."""
-        if not self._reply_checks:
-            return value
-        stated = reg.minimum is not None or reg.maximum is not None or reg.choices is not None
-        if stated and not reg.accepts(value):
-            raise TransientFault(f"an implausible {reg.name} of {value}{what} (the model "
-                                 "cannot hold it): a garbled or stray reply", servo_id=servo_id)
-        return value
-
     # -- the line after a failure ------------------------------------------------------------
 
     def quiet_window_ms(self) -> float:
@@ -493,32 +424,28 @@ class SdkBus(Bus):
         margin_ms = max(self.quiet_margin_ms, self.latency_ms)
         return self.latency_ms + LONGEST_REPLY_BYTES * 10_000.0 / self.baud + margin_ms
 
-    def _settle_line(self) -> None:
-        """Wait until the line has been quiet for :meth:`quiet_window_ms`, discarding what
-        arrives meanwhile (a late or cut-off reply of the transaction that failed)."""
-        super()._settle_line()
+    def _note_failure(self, servo_id: int | None) -> None:
         handler = self._handler
-        ser = getattr(handler, "ser", None)
+        self.late_replies.failed(servo_id, getattr(handler, "request_started_s", None),
+                                 getattr(handler, "request_timeout_s", None))
+
+    def _settle_line(self) -> None:
+        """Wait until the reply of the transaction that failed can no longer come (its whole
+        packet timeout and the port's worst lateness, :mod:`servokin.buses.lateness`) and
+        the line has been quiet for :meth:`quiet_window_ms`, discarding what arrives
+        meanwhile; a reply that arrives tells how late replies come on this port."""
+        super()._settle_line()
+        ser = getattr(self._handler, "ser", None)
         if ser is None or not self._quiet_line:
+            self.late_replies.settled()
             return
-        window_s = self.quiet_window_ms() / 1000.0
-        poll_s = min(0.001, window_s / 4)
-        start = last = time.monotonic()
         try:
-            while True:
-                waiting = ser.in_waiting
-                now = time.monotonic()
-                if waiting:
-                    ser.read(waiting)
-                    self.stats["discarded_bytes"] = self.stats.get("discarded_bytes", 0) + waiting
-                    last = now
-                elif now - last >= window_s:
-                    return
-                if now - start >= QUIET_GIVE_UP_WINDOWS * window_s:
-                    return
-                time.sleep(poll_s)
+            discarded = self.late_replies.wait_out(ser, self.quiet_window_ms() / 1000.0,
+                                                   QUIET_GIVE_UP_WINDOWS)
         except self._port_failures as error:
             raise self._lost(error) from None
+        if discarded:
+            self.stats["discarded_bytes"] = self.stats.get("discarded_bytes", 0) + discarded
 
     def _lost(self, error: BaseException) -> PortError:
         return PortError(f"lost the port {self.port}: {error}", port=self.port,
@@ -550,6 +477,10 @@ class SdkBus(Bus):
             raise UsageError(f"the SDK cannot open {self.port} at {self.baud} bps")
         if self._latency_given is None:
             self.latency_ms = default_latency_ms(self.port, getattr(handler, "ser", None))
+        if self._late_given is None:
+            stated = getattr(getattr(handler, "ser", None), "late_reply_ms", None)
+            if stated is not None:
+                self.late_replies.worst_ms = max(0.0, min(float(stated), MAX_LATE_REPLY_MS))
         if self.usb_serial_number is None:
             self.usb_serial_number = ports.usb_serial_number(self.port)
 
@@ -589,8 +520,14 @@ class SdkBus(Bus):
             result = exchange(handler)
             if self._quiet_line and not reply_due and handler.ser.in_waiting:
                 # bytes beyond the reply (a duplicate, another's late reply): the next
-                # request waits for the line to go quiet instead of reading them
+                # request waits for the line to go quiet instead of reading them; and with
+                # a reply checked against its request, the one taken may be the stray one
+                # (of the same shape): no answer is taken from a line that carried two
                 self._line_unsettled = True
+                if self._reply_checks and servo_id is not None:
+                    self.stats["stray"] = self.stats.get("stray", 0) + 1
+                    raise TransientFault("two replies came for one request: one of them is "
+                                         "a late reply to an earlier one", servo_id=servo_id)
             return result
         except self._port_failures as error:
             raise self._lost(error) from None

@@ -16,13 +16,18 @@ from .argtypes import speed as _speed
 from .argtypes import tolerance as _tol
 from .argtypes import positive_int as _count
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_point, left_words, table
+from .output import (emit_json, fmt_point, is_simulated, left_words, shown, simulated_note,
+                     table)
 from .session import open_controller
 
 # A real arm moves gently by default; the simulated one (mock://, sim://) faster, so that the
 # README's first command shows the whole loop in about three seconds.
 DEMO_SPEED_DEG_S = 30.0
 SIM_DEMO_SPEED_DEG_S = 90.0
+#: On mock:// without a window to watch, the moves run this many times faster than real
+#: time (the in-memory servos follow the controller's clock): the SO-101's wrist swings
+#: between the two solvers' answers took 48 s in real time.
+MOCK_TIME_LAPSE = 10.0
 
 
 
@@ -106,7 +111,17 @@ def _line(cells) -> str:
     return line.rstrip()
 
 
-def _print_header(arm, port: str, n: int, solvers, speed: float, path) -> None:
+def _time_lapse(args):
+    """A :class:`~servokin.workflows.demo.TimeLapse` for mock:// when no window shows the
+    moves live (--plot), else None (real time: a real arm, sim://, a window)."""
+    from ..workflows.demo import TimeLapse
+
+    if not port_spec(args.port).in_memory or getattr(args, "plot", False):
+        return None
+    return TimeLapse(MOCK_TIME_LAPSE)
+
+
+def _print_header(arm, port: str, n: int, solvers, speed: float, path, lapse=None) -> None:
     xs = [p[0] for p in path]
     ys = [p[1] for p in path]
     zs = [p[2] for p in path]
@@ -114,12 +129,15 @@ def _print_header(arm, port: str, n: int, solvers, speed: float, path) -> None:
     print(f"servokin demo: {arm.name} on {where}; {n} targets along a closed loop "
           f"x {min(xs):.2f}..{max(xs):.2f}, y {min(ys):.2f}..{max(ys):.2f}, "
           f"z {min(zs):.2f}..{max(zs):.2f} {arm.units}; solvers {', '.join(solvers)} in turn, "
-          f"each from where the arm was; joints at up to {speed:g}°/s", flush=True)
+          f"each from where the arm was; joints at up to {speed:g}°/s"
+          + ("" if lapse is None else f", shown {lapse.factor:g} times faster than real time"),
+          flush=True)
     print("error: the solver's residual; tip error: the servos' tip (after rounding to ticks) "
           "to the target; ms: solve time", flush=True)
 
 
-def _print_summary(summary: dict, units: str, duration_s: float, state: str) -> None:
+def _print_summary(summary: dict, units: str, duration_s: float, state: str,
+                   port: str) -> None:
     t = table("solver", "converged>", "median iter>", "mean iter>", "median ms>",
               "worst error>", "worst tip err>")
     for solver, s in summary.items():
@@ -142,7 +160,8 @@ def _print_summary(summary: dict, units: str, duration_s: float, state: str) -> 
         if best_it < next_it:
             out.print(f"{best} needed the fewest iterations (median {best_it:g} vs "
                       f"{next_it:g} for {second}).")
-    out.print(f"done in {duration_s:.1f} s; the arm is left {left_words(state)}")
+    out.print(f"done in {duration_s:.1f} s; the arm is left {left_words(state)}"
+              f"{simulated_note(port)}", markup=False)
 
 
 MAX_DEMO_TARGETS = 100_000  # about an hour of moves on the simulated arm
@@ -168,8 +187,11 @@ def run_demo(args) -> int:
         speed = SIM_DEMO_SPEED_DEG_S if port_spec(args.port).simulated else DEMO_SPEED_DEG_S
     rows = []
     started = time.monotonic()
-    with open_controller(args, speed_deg_s=speed,
-                         torque_off_on_exit=args.torque_off) as controller:
+    lapse = _time_lapse(args)
+    timing = {} if lapse is None else {"clock": lapse, "sleep": lapse.sleep,
+                                       "bus_options": {"clock": lapse}}
+    with open_controller(args, speed_deg_s=speed, torque_off_on_exit=args.torque_off,
+                         **timing) as controller:
         arm = controller.arm
         if args.tip is not None and args.tip not in arm.tips:
             raise UsageError(f"--tip: arm {arm.name!r} has no end effector {args.tip!r}",
@@ -178,7 +200,7 @@ def run_demo(args) -> int:
                          calibration=controller.calibration)
         count = len(path)
         if not args.json:
-            _print_header(arm, args.port, count, solvers, speed, path)
+            _print_header(arm, args.port, count, solvers, speed, path, lapse)
             print(_line([c.rstrip(">") for c in ROW_COLUMNS]), flush=True)
 
         def on_row(row) -> None:
@@ -203,11 +225,12 @@ def run_demo(args) -> int:
         emit_json({"type": "summary", "arm": arm.name, "port": args.port,
                    "targets": count, "rows": len(rows), "solvers": summary,
                    "duration_s": round(duration, 3), "left": state,
-                   "interrupted": interrupted})
+                   "interrupted": interrupted, "simulated": is_simulated(args.port),
+                   "time_lapse": None if lapse is None else lapse.factor})
     else:
         if interrupted:
             print(f"interrupted after {len(rows)} of {count * len(solvers)} solves")
-        _print_summary(summary, arm.units, duration, state)
+        _print_summary(summary, arm.units, duration, state, args.port)
     if interrupted:
         raise KeyboardInterrupt
     failed = any(not r.converged or not r.reached for r in rows)
@@ -341,7 +364,7 @@ def run_figure_demo(args, arm) -> int:
         out.width = max(out.width, 90)
         out.print(t)
         if saved:
-            print(f"saved   {saved}")
+            print(f"saved   {shown(saved)}")
         print(f"done in {duration:.1f} s; {walk.frame} frames walked, "
               f"{walk.distance:.2f} {arm.units} along the path")
     if interrupted:

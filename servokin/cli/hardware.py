@@ -29,7 +29,7 @@ from typing import Callable
 from ..errors import EXIT_HARDWARE, EXIT_NOT_REACHED, EXIT_OK, PortError, UsageError
 from . import add_command
 from .argtypes import timeout as _seconds
-from .hints import error_text, render
+from .hints import error_lines, error_text, render
 from .output import QUOTE_LIMIT, emit_json, progress, shown
 from ..portspec import port_spec
 from .session import load_arm_and_calibration
@@ -51,6 +51,8 @@ servokin doctor --port "sim://?baud=57600,1000000,1000000&voltage=3:5.2\""""
 
 
 MAX_READS = 10_000
+#: Off a terminal, how often a long search says how far it got (seconds).
+PLAIN_PROGRESS_S = 5.0
 
 
 def register(subparsers, common) -> None:
@@ -281,7 +283,10 @@ class TerminalSetupUI:
             from contextlib import nullcontext
 
             return nullcontext(lambda done, total: None)
-        return progress(f"  {description}", total)
+        # off a terminal (a script, a log) a line every few seconds: a search of every id
+        # takes a minute on real hardware, which must not look like a hang
+        return progress(f"  {description}", total,
+                        plain_every_s=None if self.quiet else PLAIN_PROGRESS_S)
 
 
 class ScriptedSetupUI(TerminalSetupUI):
@@ -350,7 +355,7 @@ def run_setup(args, *, ui=None, opener=None, on_connect=None) -> int:
     else:
         _print_setup_summary(report, opener.label)
     if report.error is not None:
-        print(f"servokin: error: {error_text(report.error)}", file=sys.stderr)
+        print(error_lines(report.error), file=sys.stderr)
         return report.error.exit_code
     return EXIT_OK if report.ok else EXIT_NOT_REACHED
 
@@ -384,7 +389,8 @@ def _print_setup_summary(report, label: str) -> None:
                    ("verified" if o.verified else o.message))
         if len(details) > SETUP_DETAILS_WIDTH:
             # a whole error message wrapped into the column, line by line, at 80 columns
-            if report.error is None or details != error_text(report.error):  # that follows
+            if report.error is None or details not in (error_text(report.error),
+                                                        str(report.error)):  # that follows
                 notes.append(f"{o.joint}: {details}")
             details = "see below"
         t.add_row(o.joint, str(o.target_id), str(o.target_baud), o.result, details)

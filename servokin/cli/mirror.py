@@ -4,11 +4,13 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import add_command
 from .argtypes import positive_type
-from .output import emit_json
+from ..errors import UsageError
+from .output import emit_json, is_simulated, shown, simulated_note
 from .replug import wait_for_adapter
 from ..portspec import port_spec
 from .session import load_arm_and_calibration, open_controller
@@ -71,8 +73,26 @@ def open_leader(args):
     # the leader's simulated servos start at rest where the URL itself makes them (mock://)
     options = port_spec(given.port).rest_options(arm, calibration)
     bus = open_bus(given.port, calibration.protocol, baud=calibration.baud,
-                   models={j.servo_id: j.model for j in calibration.joints}, **options)
+                   models=calibration.models, **options)
     return calibration, bus
+
+
+def refuse_one_bus(leader: str, follower: str) -> None:
+    """The leader and the follower must be two arms: the same named simulated bus
+    (``sim://NAME``) or the same device twice would have the arm copy itself (its torque off
+    as a leader's, on as a follower's). ``mock://`` and an unnamed ``sim://`` are a new
+    simulated arm at each opening: two of them are two arms."""
+    a, b = port_spec(str(leader)), port_spec(str(follower))
+    same = (a.sim_bus_name is not None and a.sim_bus_name == b.sim_bus_name)
+    if not same and a.device is not None and b.device is not None:
+        same = os.path.realpath(a.device) == os.path.realpath(b.device)
+    if not same and not (a.simulated or b.simulated) and a.device is None:
+        same = str(leader).strip() == str(follower).strip()     # socket://host:port twice
+    if same:
+        raise UsageError(f"the leader {shown(leader)} and the follower {shown(follower)} are "
+                         "the same bus: the arm would copy itself",
+                         hint="give the leader arm's own port with --leader, and the "
+                              "follower's with --port")
 
 
 def _summary(report, args, state: str, percent) -> str:
@@ -88,13 +108,14 @@ def _summary(report, args, state: str, percent) -> str:
         gap = f"; the follower is within {worst:.2f}{unit} of the leader (worst: {name})"
     return (f"{report.cycles} cycles in {report.duration_s:.2f} s: {report.rate_hz:.1f} Hz "
             f"(asked {args.rate or 100:g}){lag}{missed}{gap}; the follower is left "
-            f"{state}, the leader's torque off")
+            f"{state}, the leader's torque off{simulated_note(args.port)}")
 
 
 def run_mirror(args) -> int:
     from ..workflows.mirror import DEFAULT_RATE_HZ, DEFAULT_SPEED_DEG_S, Mirror
 
     out = sys.stderr if args.json else sys.stdout
+    refuse_one_bus(args.leader, args.port)
     leader_calibration, leader = open_leader(args)
     try:
         controller = open_controller(args)
@@ -131,7 +152,8 @@ def run_mirror(args) -> int:
         if mirror is not None and mirror.report.cycles:
             if args.json:
                 emit_json({**mirror.report.to_json(), "leader": args.leader,
-                           "follower": args.port, "left": state})
+                           "follower": args.port, "left": state,
+                           "simulated": is_simulated(args.port)})
             else:
                 print(_summary(mirror.report, args, state,
                                controller.calibration.percent_joints), file=out)

@@ -15,10 +15,11 @@ from .argtypes import number
 from .argtypes import speed as _speed
 from .argtypes import timeout as _timeout
 from .hints import error_text
-from .argtypes import positive_type
+from .argtypes import Range, positive_type, within
 from .kin import add_pose_options, pose_options
 from .liveplot import add_plot_options, check_plot_options, live_plot
-from .output import emit_json, fmt_angles, fmt_point, left_words, progress, table
+from .output import (emit_json, fmt_angles, fmt_point, is_simulated, left_words, progress,
+                     shown, simulated_note, table)
 from .replug import AdapterTimeout, ride_out
 from .session import is_mock, load_arm_and_calibration, open_controller, open_plain_bus
 
@@ -52,7 +53,23 @@ def parse_ids(text: str) -> list[int]:
     return sorted(set(ids))
 
 
+_payload = within(Range(0.0, 1000.0, "kg", closed_low=True), "the payload")
+
+
+def add_load_options(parser: argparse.ArgumentParser) -> None:
+    """--payload and --no-compensation (move, joints, line and path moves)."""
+    parser.add_argument("--payload", type=_payload, metavar="KG", default=None,
+                        help="what the tip carries, kg: the sag compensation, the arrival "
+                             "and the torque check before the move count it (default: the "
+                             "arm file's payload_kg, else 0)")
+    parser.add_argument("--no-compensation", action="store_true",
+                        help="do not offset the goals by the sag the arm's weight predicts "
+                             "nor correct them from the encoders (on by default for an arm "
+                             "with masses)")
+
+
 def _motion_options(parser: argparse.ArgumentParser) -> None:
+    add_load_options(parser)
     parser.add_argument("--speed", type=_speed, metavar="DEG_S", default=None,
                         help=f"top joint speed, {_speed.range_text} "
                              "(default 30)")
@@ -83,7 +100,10 @@ def register(subparsers, common) -> None:
     p = add_command(
         subparsers, common, "status", help="position, temperature, voltage, load, errors",
         description="For each servo of the arm: position in ticks and joint degrees, "
-                    "temperature, input voltage, load, torque, and hardware errors in words.",
+                    "temperature, input voltage, the torque it produces at its joint (N·m, "
+                    "from its load or current reading and its stall torque) and as a share "
+                    "of its stall torque, whether its torque is on, and hardware errors in "
+                    "words.",
         example="servokin status --port /dev/ttyUSB0 --calibration my-arm.toml")
     p.set_defaults(run=run_status)
 
@@ -260,16 +280,45 @@ def _status_of(bus, servo_id: int):
                 raise
 
 
+def _torque_of(bus, model, index: int, joint, s) -> tuple[float | None, float | None]:
+    """(torque at the joint, N·m; share of the stall torque, %) from a status and, for a
+    model that reports current rather than load, its Present_Current."""
+    current = None
+    if s.load_pct is None and "Present_Current" in joint.spec:
+        reg = joint.spec.register("Present_Current")
+        current = reg.to_physical(bus.read(joint.servo_id, "Present_Current"))
+    got = model.reading_torque(index, s.voltage_v, s.load_pct, current)
+    if got is None:
+        return None, s.load_pct
+    return got
+
+
 def run_status(args) -> int:
+    from ..controller.settings import survey
+    from ..controller.torque import LoadModel
     from ..errors import CommunicationError
 
     arm, calibration = load_arm_and_calibration(args)
     bus = open_plain_bus(args, calibration.protocol, calibration.baud, calibration, arm)
+    model = LoadModel(arm, calibration)
     rows = []
     try:
-        for joint in calibration.joints:
+        # what every connect checks (the model, the offset, the settings): angles through a
+        # calibration that does not fit the servo would be wrong, so they are not shown
+        problems = survey(bus, calibration)
+        index_of = {j.servo_id: k for k, j in enumerate(calibration.joints)}
+        for first, second in calibration.secondaries:   # it drives its joint's shaft too
+            index_of[second.servo_id] = index_of[first.servo_id]
+        for joint in calibration.per_servo:      # a joint's second servo too, by its own id
+            index = index_of[joint.servo_id]
+            wrong = [f for f in problems.get(joint.servo_id, ()) if f.blocking]
+            if wrong:
+                rows.append({"id": joint.servo_id, "joint": joint.joint, "model": joint.model,
+                             "error": "; ".join(f.message for f in wrong)})
+                continue
             try:
                 s = _status_of(bus, joint.servo_id)
+                torque_nm, load_pct = _torque_of(bus, model, index, joint, s)
             except CommunicationError as error:
                 rows.append({"id": joint.servo_id, "joint": joint.joint, "model": joint.model,
                              "error": error_text(error)})
@@ -281,25 +330,29 @@ def run_status(args) -> int:
                 # a LeRobot gripper's value is a percent of its range, not degrees
                 "unit": joint.unit,
                 "temperature_c": s.temperature_c, "voltage_v": round(s.voltage_v, 2),
-                "load_pct": None if s.load_pct is None else round(s.load_pct, 1),
+                "torque_nm": None if torque_nm is None else round(torque_nm, 3) + 0.0,
+                "load_pct": None if load_pct is None else round(load_pct, 1) + 0.0,
                 "torque": s.torque_on, "moving": s.moving, "faults": list(s.faults)})
     finally:
         bus.close()
+    notes_found = [f.message for found in problems.values() for f in found if not f.blocking]
     failed = sum(1 for r in rows if "error" in r or r["faults"])
     if args.json:
-        emit_json({"port": args.port, "servos": rows})
+        emit_json({"port": args.port, "servos": rows, "notes": notes_found})
         return 3 if failed else 0
     from .output import console
 
-    t = table("id>", "joint", "model", "ticks>", "degrees>", "°C>", "volts>", "load %>",
-              "torque", "errors")
+    t = table("id>", "joint", "model", "ticks>", "degrees>", "°C>", "volts>", "N·m>",
+              "load %>", "torque", "errors")
     t.padding = (0, 1, 0, 0)  # one space between columns: with two, ten need 81 of 80
-    notes = []
+    notes, errors = [], []
     for r in rows:
         if "error" in r:
-            # the full message is long: a mark in the table, the message below it
-            notes.append(f"servo {r['id']} ({r['joint']}): {r['error']}")
-            t.add_row(str(r["id"]), r["joint"], r["model"], "", "", "", "", "", "",
+            # the full message is long: a mark in the table, and the error as every error
+            # is, one line on standard error
+            errors.append(f"servokin: error: servo {r['id']} ({r['joint']}): "
+                          f"{shown(r['error'], 1000)}")
+            t.add_row(str(r["id"]), r["joint"], r["model"], "", "", "", "", "", "", "",
                       "no answer")
             continue
         faults = ", ".join(r["faults"]) or "none"
@@ -310,12 +363,16 @@ def run_status(args) -> int:
         t.add_row(str(r["id"]), r["joint"], r["model"], str(r["position_ticks"]),
                   f"{r['position_deg']:.1f}" + ("%" if r["unit"] == "percent" else ""),
                   f"{r['temperature_c']:.0f}",
-                  f"{r['voltage_v']:.1f}", "" if r["load_pct"] is None else f"{r['load_pct']:.1f}",
+                  f"{r['voltage_v']:.1f}",
+                  "" if r["torque_nm"] is None else f"{r['torque_nm']:.2f}",
+                  "" if r["load_pct"] is None else f"{r['load_pct']:.1f}",
                   "on" if r["torque"] else "off", faults)
     out = console()
     out.print(t)
-    for note in notes:
-        out.print(note, soft_wrap=True)
+    for note in notes + notes_found:
+        out.print(note, soft_wrap=True, markup=False)
+    for line in errors:
+        print(line, file=sys.stderr, flush=True)
     return 3 if failed else 0
 
 
@@ -325,9 +382,14 @@ def run_status(args) -> int:
 def _controller(args):
     """The connected controller of a command that moves the arm. Interrupted (Ctrl-C,
     SIGTERM), the arm is left in its defined state first, and the command says which."""
+    load = {}
+    if getattr(args, "payload", None) is not None:
+        load["payload_kg"] = args.payload
+    if getattr(args, "no_compensation", False):
+        load["compensation"] = False
     controller = open_controller(args, torque_off_on_exit=getattr(args, "torque_off", False),
                                  **({"speed_deg_s": args.speed} if getattr(args, "speed", None)
-                                    else {}))
+                                    else {}), **load)
     with controller:
         try:
             yield controller
@@ -342,6 +404,7 @@ def _print_report(args, controller, report, state: str) -> None:
     if args.json:
         data = report.to_json()
         data["left"] = state
+        data["simulated"] = is_simulated(args.port)
         emit_json(data)
         return
     names = controller.calibration.joint_names
@@ -378,6 +441,10 @@ def _print_report(args, controller, report, state: str) -> None:
                      f"{report.orientation_error_deg:.3g}° from the goal")
     if report.clamped:
         lines.append("clamped   " + ", ".join(report.clamped) + " (outside the joint's range)")
+    if report.compensation_clamped:
+        lines.append("sag       " + ", ".join(report.compensation_clamped) + ": the goal that "
+                     "would hold them at their target under the load is outside the "
+                     "calibrated range, so they end short of it")
     if report.reached:
         verdict = "arrived"
     elif report.arrived:
@@ -385,8 +452,9 @@ def _print_report(args, controller, report, state: str) -> None:
                    f"({report.tolerance:.3g} {controller.arm.units}) of the target; done")
     else:
         verdict = "did NOT arrive before the timeout"
-    lines.append(f"{verdict} in {report.duration_s:.2f} s; the arm is left "
-                 f"{left_words(state)}")
+    why = f" ({report.why_not})" if report.why_not and not report.arrived else ""
+    lines.append(f"{verdict} in {report.duration_s:.2f} s{why}; the arm is left "
+                 f"{left_words(state)}{simulated_note(args.port)}")
     print("\n".join(lines))
 
 
@@ -498,9 +566,20 @@ def run_joints(args) -> int:
 
 def run_torque(args) -> int:
     # Turning torque off is always allowed: a servo that reports a hardware fault is the
-    # first one a user wants limp.
-    with open_controller(args, torque_off_on_exit=args.state == "off",
-                         require_healthy=args.state == "on") as controller:
+    # first one a user wants limp; and while another servokin holds the port, it is the
+    # emergency stop (servokin stop).
+    from ..errors import PortBusyError
+
+    try:
+        controller = open_controller(args, torque_off_on_exit=args.state == "off",
+                                     require_healthy=args.state == "on")
+    except PortBusyError:
+        if args.state != "off":
+            raise
+        from .estop import run_stop
+
+        return run_stop(args)
+    with controller:
         if args.state == "on":
             pose = controller.enable()
         else:
@@ -512,7 +591,7 @@ def run_torque(args) -> int:
                    "port": args.port})
     else:
         calibration = controller.calibration
-        print(f"torque {args.state} on {len(calibration.ids)} servo(s); pose "
+        print(f"torque {args.state} on {len(calibration.servo_ids)} servo(s); pose "
               + fmt_angles(calibration.joint_names, pose, percent=calibration.percent_joints)
               + ("; on mock:// nothing is kept after this run" if is_mock(args.port) else ""))
     return 0

@@ -14,6 +14,7 @@ the port layer's to say (:func:`servokin.portspec.port_spec`).
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 from .. import api
@@ -50,9 +51,21 @@ def recovery_policy(args: argparse.Namespace) -> RecoveryPolicy:
 
 
 def open_controller(args: argparse.Namespace, **options):
-    """A connected :class:`~servokin.controller.ArmController` for the command-line options."""
+    """A connected :class:`~servokin.controller.ArmController` for the command-line options;
+    what the connect did or found that the user should know (a tripped watchdog cleared)
+    goes to standard error."""
     options.setdefault("recovery", recovery_policy(args))
-    return api.open_arm(args.port, args.arm, args.calibration, **options)
+    controller = api.open_arm(args.port, args.arm, args.calibration, **options)
+    say_notices(controller.notices)
+    return controller
+
+
+def say_notices(notices) -> None:
+    """Each notice of a connect on standard error, one line each."""
+    from .output import shown
+
+    for notice in notices:
+        print(f"servokin: {shown(notice, 1000)}", file=sys.stderr, flush=True)
 
 
 def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibration=None,
@@ -64,7 +77,7 @@ def open_plain_bus(args: argparse.Namespace, protocol: str, baud: int, calibrati
     # The calibration's models are what the servos should be; on another protocol than the
     # calibration's (scan --protocol all) nothing is known about what answers.
     calibrated = calibration is not None and calibration.protocol == protocol
-    models = {j.servo_id: j.model for j in calibration.joints} if calibrated else None
+    models = calibration.models if calibrated else None
     options: dict[str, Any] = {}
     port = args.port
     spec = port_spec(port)

@@ -17,7 +17,7 @@ from pathlib import Path
 from ..errors import ConfigError, UsageError
 from . import add_command
 from .argtypes import Range, number, whole, within
-from .output import emit_json, fmt_point
+from .output import emit_json, fmt_point, shown
 
 HUMAN_ARM = "human.toml"
 MAX_FRAMES = 1_000_000
@@ -184,9 +184,9 @@ def run(args) -> int:
     print(describe(summary, arm.units))
     frames_saved = [p for p in saved if p != args.save_plot]
     if frames_saved:
-        print(f"saved   {len(frames_saved)} frames in {args.save_frames}")
+        print(f"saved   {len(frames_saved)} frames in {shown(args.save_frames)}")
     if args.save_plot is not None and args.save_plot in saved:
-        print(f"saved   {args.save_plot}")
+        print(f"saved   {shown(args.save_plot)}")
     return 0
 
 
@@ -197,8 +197,9 @@ def describe(summary: dict, units: str) -> str:
     skeleton = s["skeleton"]
     lines = [
         f"walked  {s['frames']} frames (timer {s['timer']:g}, +{5 * s['speed']:g} a frame): "
-        f"{s['distance']:.3f} {units} of the {s['path_size'][0]:g} x {s['path_size'][1]:g} "
-        f"rectangle ({perimeter:g} round), {s['corners']} corner"
+        f"{s['distance']:.3f} {_unit(units, s['distance'])} along the "
+        f"{s['path_size'][0]:g} x {s['path_size'][1]:g} rectangle ({perimeter:g} "
+        f"{_unit(units, perimeter)} around), {s['corners']} corner"
         f"{'' if s['corners'] == 1 else 's'} turned",
         f"now at  {fmt_point(s['position'], 3)} facing {_facing(s['heading_deg'])}; pose "
         f"{skeleton['from']} -> {skeleton['to']} {100 * skeleton['fraction']:.0f} %",
@@ -216,6 +217,12 @@ def describe(summary: dict, units: str) -> str:
                          f"it by {s['method']}, {s['hand_error'][hand]:.4f} {units} away; "
                          f"frames reaching: {taken}")
     return "\n".join(lines)
+
+
+def _unit(units: str, value: float) -> str:
+    """An arm's length unit after a number: a symbol as it is ("m"), a word ("unit", as
+    the study's arms have it) in the plural but after exactly 1."""
+    return f"{units}s" if units.isalpha() and len(units) > 2 and value != 1 else units
 
 
 def _facing(heading_deg: float) -> str:

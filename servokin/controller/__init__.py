@@ -29,7 +29,9 @@ Its safety rules, on every path:
   moves the tip), never only that the servos reached their goals.
 * :meth:`ArmController.close` (also on Ctrl-C, through ``with``) stops sending, leaves the
   arm holding where it is (torque on, goal = present position) or, when asked, with torque
-  off, and closes the port. Nothing is ever written to the arm or calibration files here.
+  off, and closes the port; stop signals wait until it is done (:mod:`.signals`: a third
+  one abandons it), and an e-stop from another process makes it torque off. Nothing is ever
+  written to the arm or calibration files here.
 
 Transient faults (a lost, garbled or late reply that survived the bus's retries) never abort
 a move: a read that fails is tried again a control period later (the sample is skipped and
@@ -44,7 +46,6 @@ refusal, a vanished port and a hardware fault still stop the move at once.
 from __future__ import annotations
 
 import functools
-import math
 import time
 from dataclasses import replace
 from typing import (Any, Callable, Concatenate, Generic, Mapping, ParamSpec, Sequence, TypeVar,
@@ -52,19 +53,21 @@ from typing import (Any, Callable, Concatenate, Generic, Mapping, ParamSpec, Seq
 
 from ..buses.interface import Bus
 from ..calibration import Calibration
-from ..errors import ConfigError, InvalidTargetError
+from ..arguments import flag, shown_value
+from ..errors import ConfigError, UsageError
 from ..portspec import port_spec, rest_ticks
 from .link import (OUT_OF_RANGE_SLACK_TICKS, Link, describe_offsets, homing_offset_mismatches,
                    open_arm_bus)
 from .motion import (DEFAULT_RATE_HZ, DEFAULT_SETTLE_TICKS, DEFAULT_SPEED_DEG_S,
-                     MAX_SPEED_DEG_S, MIN_SPEED_DEG_S, OBSERVE_COST_FACTOR, OBSERVE_PERIOD_S,
-                     SETTLE_MARGIN_S, Motion, check_speed)
+                     MAX_RATE_HZ, MAX_SPEED_DEG_S, MIN_SPEED_DEG_S, OBSERVE_COST_FACTOR,
+                     OBSERVE_PERIOD_S, SETTLE_MARGIN_S, Motion, check_rate, check_speed)
 from .planning import Planner
 from .recovery import (DEFAULT_FAULT_PATIENCE_S, GOAL_CONFIRM_ATTEMPTS, WATCHDOG_MARGIN_S,
                        RecoveryPolicy, until_back)
 from .replug import AdapterEvent, AdapterTimeout, ride_out, wait_for_adapter
 from .reports import MoveReport, Observer, Sample, StreamStep
-from .stopping import leave, torque_off_verified
+from . import signals
+from .stopping import leave, stop_now, torque_off_verified
 from .stream import Streamer
 
 __all__ = [
@@ -72,7 +75,7 @@ __all__ = [
     "AdapterEvent", "AdapterTimeout", "ride_out", "wait_for_adapter", "until_back",
     "homing_offset_mismatches", "describe_offsets", "rest_ticks", "mock_bus_options",
     "start_simulated_at_rest", "DEFAULT_SPEED_DEG_S", "MAX_SPEED_DEG_S", "MIN_SPEED_DEG_S",
-    "DEFAULT_RATE_HZ", "DEFAULT_SETTLE_TICKS", "SETTLE_MARGIN_S", "OBSERVE_PERIOD_S",
+    "DEFAULT_RATE_HZ", "MAX_RATE_HZ", "DEFAULT_SETTLE_TICKS", "SETTLE_MARGIN_S", "OBSERVE_PERIOD_S",
     "OBSERVE_COST_FACTOR", "OUT_OF_RANGE_SLACK_TICKS", "DEFAULT_FAULT_PATIENCE_S",
     "GOAL_CONFIRM_ATTEMPTS", "WATCHDOG_MARGIN_S",
 ]
@@ -172,6 +175,12 @@ class ArmController:
         ``RecoveryPolicy()``).
     clock, sleep : callable
         Seconds, and how to wait: injectable, so that tests run moves in simulated time.
+    compensation : bool, optional
+        Offset goals by the sag the arm's weight predicts and correct them from the encoders
+        (default: when the arm has masses; :mod:`.sag`).
+    payload_kg : float, optional
+        What the tip carries, kg (default: the arm file's ``payload_kg``): for the
+        compensation, the arrival and the torque check of every move.
     """
 
     def __init__(self, arm, calibration: Calibration, bus: Bus, *,
@@ -181,7 +190,8 @@ class ArmController:
                  fault_patience_tries: int | None = None,
                  recovery: RecoveryPolicy | None = None,
                  clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], object] = time.sleep) -> None:
+                 sleep: Callable[[float], object] = time.sleep,
+                 compensation: bool | None = None, payload_kg: float | None = None) -> None:
         if not all(getattr(arm, "revolute", ())):
             raise ConfigError("servokin drives revolute joints only; the arm has a prismatic "
                               "joint", path=getattr(arm, "path", None), field="joints")
@@ -192,16 +202,18 @@ class ArmController:
         self.calibration = calibration
         self.bus = bus
         check_speed(speed_deg_s)
-        if not (math.isfinite(rate_hz) and rate_hz > 0):
-            raise InvalidTargetError(f"rate must be a positive number of Hz, not {rate_hz!r}")
+        rate_hz = check_rate(rate_hz)
+        if recovery is not None and not isinstance(recovery, RecoveryPolicy):
+            raise UsageError(f"recovery must be a RecoveryPolicy, not {shown_value(recovery)}")
         recovery = _with_patience(recovery or RecoveryPolicy(), fault_patience_s,
                                   fault_patience_tries)
-        self.torque_off_on_exit = torque_off_on_exit
-        self.link = Link(bus, calibration, recovery, rate_hz=float(rate_hz), clock=clock,
+        self.torque_off_on_exit = flag(torque_off_on_exit, "torque_off_on_exit")
+        self.link = Link(bus, calibration, recovery, rate_hz=rate_hz, clock=clock,
                          sleep=sleep)
         self.planner = Planner(arm, calibration)
         self.motion = Motion(self.link, self.planner, speed_deg_s=speed_deg_s,
-                             settle_ticks=settle_ticks)
+                             settle_ticks=settle_ticks, compensation=compensation,
+                             payload_kg=payload_kg)
         self.streamer = Streamer(self.motion)
         self.left_state = "closed"      # what close() left the arm in, in words
         self._closed = False
@@ -220,6 +232,9 @@ class ArmController:
         "link", "Transient faults absorbed (a failed transaction tried again).")
     watchdog_expiries = _Joined[int]("link", "Times a servo's own watchdog was found expired.")
     watchdog_s = _Joined[float | None]("link", "The armed watchdog's time (s), or None.")
+    notices = _Joined[list[str]](
+        "link", "What the last connect did or found that the user should know, in words "
+                "(a tripped Bus_Watchdog cleared, position limits to be written).")
     speed_deg_s = _Joined[float]("motion", "The top joint speed, degrees per second.")
     settle_ticks = _Joined[int]("motion", "A joint this close (ticks) has arrived.")
     observers = _Joined[list[Observer]](
@@ -235,6 +250,44 @@ class ArmController:
         "patience_s")
     fault_patience_tries = _PolicyField[int | None](
         "recovery", "Or after this many failed transactions in a row.", "patience_tries")
+
+    @property
+    def payload_kg(self) -> float:
+        """What the tip carries, kg: every move's compensation and torque check count it."""
+        return self.motion.sag.payload_kg
+
+    @payload_kg.setter
+    def payload_kg(self, value: float) -> None:
+        from .sag import check_payload
+
+        self.motion.sag.payload_kg = check_payload(value)
+
+    @property
+    def compensation(self) -> bool:
+        """Whether goals are offset by the predicted sag and corrected from the encoders."""
+        return self.motion.sag.compensation
+
+    @compensation.setter
+    def compensation(self, value: bool) -> None:
+        self.motion.sag.compensation = bool(value)
+
+    def holding_torques(self, angles_deg: Sequence[float] | None = None
+                        ) -> tuple[float, ...]:
+        """The torque each joint holds against gravity (and the payload) at ``angles_deg``
+        (default: the present pose), N·m, arm order.
+
+        Parameters
+        ----------
+        angles_deg : sequence of float, optional
+            A pose, degrees, arm order.
+
+        Returns
+        -------
+        tuple of float
+            N·m per joint (0 for an arm without masses).
+        """
+        pose = self.present_deg() if angles_deg is None else angles_deg
+        return tuple(self.motion.sag.load.joint_torques(pose, self.payload_kg))
 
     @property
     def commandable_limits_rad(self) -> tuple[tuple[float, float], ...]:
@@ -274,6 +327,8 @@ class ArmController:
         ArmController
             Connected; a context manager that closes it.
         """
+        if recovery is not None and not isinstance(recovery, RecoveryPolicy):
+            raise UsageError(f"recovery must be a RecoveryPolicy, not {shown_value(recovery)}")
         calibration = calibration.bind(arm)
         policy = recovery or RecoveryPolicy()
         if retries is not None:
@@ -289,9 +344,11 @@ class ArmController:
             controller.connect(require_healthy=require_healthy)
         except KeyboardInterrupt:
             # Ctrl-C or SIGTERM while connecting: the servos may hold with torque on from an
-            # earlier command; with torque off asked for, the servos verified so far get it.
-            if controller.torque_off_on_exit:
-                torque_off_verified(controller.link)
+            # earlier command; with torque off asked for (or an e-stop), the servos verified
+            # so far get it.
+            if controller.torque_off_on_exit or signals.emergency_stop_requested():
+                with signals.holding():
+                    torque_off_verified(controller.link)
             bus.close()
             raise
         except BaseException:
@@ -392,7 +449,8 @@ class ArmController:
         tuple of float
             Degrees, arm order.
         """
-        return self.calibration.ticks_to_angles(self.present_ticks(patient=patient))
+        return self.calibration.ticks_to_angles(
+            self.present_ticks(patient=flag(patient, "patient")))
 
     def tip_tolerance(self, angles_deg: Sequence[float], tip: str | None = None) -> float:
         """How far from a target the tip may end and the move still count as reached.
@@ -431,16 +489,24 @@ class ArmController:
         str
             The state the arm was left in, in words (also :attr:`left_state`).
         """
+        torque_off = None if torque_off is None else flag(torque_off, "torque_off")
+        keep_goal = flag(keep_goal, "keep_goal")
         if self._closed:
             return self.left_state
         self._closed = True
         torque_off = self.torque_off_on_exit if torque_off is None else torque_off
-        state = "closed"
-        try:
-            state = leave(self.link, self.motion, torque_off=torque_off, keep_goal=keep_goal)
-        finally:
-            self.bus.close()
-            self.left_state = state
+        state = "unknown (the clean-up was cut short)"
+        # Stop signals wait until the arm is left (a third one abandons it, saying so); an
+        # e-stop asked by another process turns the torque off whatever was asked here.
+        with signals.holding():
+            try:
+                state = leave(self.link, self.motion, keep_goal=keep_goal,
+                              torque_off=torque_off or signals.emergency_stop_requested())
+                if signals.emergency_stop_requested() and not state.startswith("torque off"):
+                    state = stop_now(self.link, self.motion)     # it came during the leave
+            finally:
+                self.bus.close()
+                self.left_state = state
         return state
 
     def __enter__(self) -> "ArmController":

@@ -1,16 +1,13 @@
 """The link: the servos at the far end of the bus, as the controller talks to them.
 
 Opening a bus for an arm (through the port layer, which says how simulated servos start),
-the checks at connect (every servo answers, is the calibration's model, is healthy and holds
-the calibration's Homing_Offset), patience with transient faults (the
-:class:`~.recovery.RecoveryPolicy`), reading positions, torque, the servos' own watchdog, a
-stream's read in flight, and coming back after the adapter was unplugged. What the link
-believes (torque on, servos that lost it) is what the servos last said.
-
-Checks a connect should make beyond these (a tripped or foreign Bus_Watchdog, position
-limits, the offset a calibration was made with) belong in :meth:`Link.check_servos`; what
-stops the arm from outside the process (an e-stop, a signal) beside it, through
-:meth:`Link.set_torque`.
+the checks at connect (every servo answers, is the calibration's model, is healthy, and its
+settings fit the calibration: :mod:`.settings`; a tripped or foreign Bus_Watchdog is
+cleared), patience with transient faults (the :class:`~.recovery.RecoveryPolicy`), reading
+positions, torque, the servos' own watchdog, a stream's read in flight, and coming back
+after the adapter was unplugged. What the link believes (torque on, servos that lost it) is
+what the servos last said. What a connect did that the user should know (a watchdog
+cleared) is kept in :attr:`Link.notices`.
 """
 
 from __future__ import annotations
@@ -26,7 +23,9 @@ from ..errors import (CommunicationError, HomingOffsetMismatchError, InvalidTarg
                       ModelMismatchError, NoReplyError, PortError, RefusedError, SafetyError,
                       ServokinError)
 from ..portspec import port_spec
+from . import settings
 from .recovery import RecoveryPolicy, Silence, until_back
+from .secondaries import refuse_unless_followed
 
 OUT_OF_RANGE_SLACK_TICKS = 3    # a joint this far outside its range is only round-off
 
@@ -62,7 +61,7 @@ def open_arm_bus(port: str, arm, calibration: Calibration, *, retries: int,
     url, options = port_spec(port).start_at_rest(arm, calibration, bus_options or {})
     options["retries"] = retries
     bus = open_bus(url, calibration.protocol, baud=calibration.baud,
-                   models={j.servo_id: j.model for j in calibration.joints}, **options)
+                   models=calibration.models, **options)
     bus.port = str(port)
     return bus
 
@@ -96,20 +95,44 @@ class Link:
         self.watchdog_s: float | None = None
         self._read_in_flight = False
         self._stream_silence: Silence | None = None
+        #: what the last connect did or found that the user should know, in words
+        self.notices: list[str] = []
+        #: servos whose position limits the connect found not to be the calibrated range,
+        #: with the limits found (written when the torque goes on:
+        #: :meth:`write_position_limits`)
+        self.limits_to_write: dict[int, tuple[int, ...]] = {}
 
     # -- connecting ----------------------------------------------------------------------
 
     def check_servos(self, *, require_healthy: bool = True) -> None:
         """Every servo answers and is the calibration's model; with ``require_healthy``, it
-        reports no hardware fault and holds the calibration's Homing_Offset. Then whether
-        torque is on is read (:attr:`torque_on`)."""
+        reports no hardware fault and its settings fit the calibration (Homing_Offset,
+        Drive_Mode, Operating_Mode, Status_Return_Level: :mod:`.settings`), and each joint's
+        second servo follows its joint's servo (:mod:`.secondaries`). A Bus_Watchdog that
+        expired or that another program armed is cleared (the servo would refuse every goal),
+        and :attr:`notices` says so. Then whether torque is on is read (:attr:`torque_on`)."""
         self.verified = []
-        for joint in self.calibration.joints:
+        self.notices = []
+        for joint in self.calibration.per_servo:        # a joint's second servo too
             self.check_servo(joint)
             self.verified.append(joint.servo_id)
-            if require_healthy:
-                self.patiently("read Hardware_Error_Status",
-                               lambda: self.bus.check_healthy(joint.servo_id))
+            try:
+                if require_healthy:
+                    self.patiently("read Hardware_Error_Status",
+                                   lambda: self.bus.check_healthy(joint.servo_id))
+                else:
+                    self.torque_enabled(joint.servo_id)
+            except NoReplyError as error:
+                raise NoReplyError(
+                    servo_id=joint.servo_id, port=self.bus.port, instruction=error.instruction,
+                    cause=f"it answers a ping but not a read ({error.cause})",
+                    hint="its Status_Return_Level may be 0 (it then answers pings only): "
+                         "power-cycle it where that setting is kept in RAM (DYNAMIXEL X), or "
+                         f"set it back to {settings.needed_status_return_level(joint.spec)} "
+                         "with the vendor's tool") from None
+        self.clear_foreign_watchdogs()
+        if require_healthy:
+            self._check_settings()
         # A servo whose Homing_Offset is not the file's reads every position shifted by the
         # difference, so the calibrated range would sit somewhere else on the joint: nothing
         # may be commanded through such a calibration, hence an error rather than a warning.
@@ -123,8 +146,19 @@ class Link:
                 hint="the servos were calibrated again since this file was written, or it is "
                      "another arm's file: use the file of the last calibration, or calibrate "
                      "again")
-        self.torque_on = all(self.torque_enabled(i) for i in self.calibration.ids)
+        if require_healthy:
+            refuse_unless_followed(self.bus, self.calibration)
+        self.torque_on = all(self.torque_enabled(i) for i in self.calibration.servo_ids)
         self.connected = True
+
+    def _check_settings(self) -> None:
+        settings.check_link_settings(self)
+
+    def clear_foreign_watchdogs(self) -> tuple[int, ...]:
+        """Clear every Bus_Watchdog that is not 0 (expired, or armed by another program),
+        saying so in :attr:`notices` (:func:`.settings.clear_foreign_watchdogs`). Returns
+        the ids cleared."""
+        return settings.clear_foreign_watchdogs(self)
 
     def torque_enabled(self, servo_id: int) -> bool:
         return self.patiently("read Torque_Enable",
@@ -213,17 +247,32 @@ class Link:
     def confirmed_ticks(self, attempts: int, tolerance_ticks: float) -> dict[int, int]:
         """Present positions that two readings in a row agree on (within ``tolerance_ticks``
         plus what the servo can move between them); CommunicationError when they never do."""
-        before, t_before = self.present_ticks(), self.clock()
+        return self._agreeing(self.present_ticks, self.calibration.joints, attempts,
+                              tolerance_ticks, None)
+
+    def confirmed_ticks_of(self, servo_id: int, attempts: int, tolerance_ticks: float) -> int:
+        """The present position of one servo, as :meth:`confirmed_ticks` (each read of it
+        patient)."""
+        def read() -> dict[int, int]:
+            return {servo_id: self.patiently(
+                "read Present_Position", lambda: self.bus.read(servo_id, "Present_Position"))}
+
+        joint = self.calibration.by_id(servo_id)
+        return self._agreeing(read, (joint,), attempts, tolerance_ticks, servo_id)[servo_id]
+
+    def _agreeing(self, read: Callable[[], dict[int, int]], joints, attempts: int,
+                  tolerance_ticks: float, servo_id: int | None) -> dict[int, int]:
+        before, t_before = read(), self.clock()
         for _ in range(attempts):
-            now, t_now = self.present_ticks(), self.clock()
+            now, t_now = read(), self.clock()
             elapsed = max(0.0, t_now - t_before)
             if all(abs(now[j.servo_id] - before[j.servo_id])
                    <= tolerance_ticks + 1.5 * elapsed * j.spec.max_speed_ticks_s
-                   for j in self.calibration.joints):
+                   for j in joints):
                 return now
             before, t_before = now, t_now
         raise CommunicationError(
-            servo_id=None, port=self.bus.port, instruction="read Present_Position",
+            servo_id=servo_id, port=self.bus.port, instruction="read Present_Position",
             cause=f"{attempts + 1} readings in a row disagree (late or garbled replies)",
             hint="a noisy or loose cable, or a return delay too long for the timeout")
 
@@ -282,7 +331,7 @@ class Link:
         """Torque on or off on every servo, one patient write each. Off: each servo is tried
         even when another one fails, and the first failure is raised after all were tried."""
         first: ServokinError | None = None
-        for servo_id in self.calibration.ids:
+        for servo_id in self.calibration.servo_ids:
             try:
                 self.patiently("write Torque_Enable",
                                lambda: self.bus.set_torque([servo_id], on))
@@ -292,6 +341,12 @@ class Link:
                 first = first or error
         if first is not None:
             raise first
+
+    def write_position_limits(self) -> tuple[int, ...]:
+        """Write the calibrated range into the servos' own position limits where the
+        connect found them otherwise and the EEPROM can be written now
+        (:func:`.settings.write_link_limits`). Returns the ids written."""
+        return settings.write_link_limits(self)
 
     def refuse_if_torque_lost(self) -> None:
         """SafetyError while servos that lost torque (a brown-out, a reboot) are still limp."""
@@ -432,7 +487,7 @@ class Link:
                         retry_s=policy.replug_retry_s if retry_s is None else retry_s,
                         timeout_s=policy.replug_timeout_s if timeout_s is None else timeout_s,
                         keep_waiting=keep_waiting)
-        self.lost_torque = tuple(i for i in self.calibration.ids if was_on and not on[i])
+        self.lost_torque = tuple(i for i in self.calibration.servo_ids if was_on and not on[i])
         self.torque_on = all(on.values())
         self.connected = True
         return on
@@ -453,9 +508,9 @@ class Link:
     def _check_after_replug(self, clear_watchdog: bool) -> dict[int, bool]:
         """The servos after a replug: each answers and is the calibration's model; their
         expired watchdog cleared (``clear_watchdog``). Returns whether each has torque on."""
-        for joint in self.calibration.joints:
+        for joint in self.calibration.per_servo:
             self.check_servo(joint)
-        on = {i: self.torque_enabled(i) for i in self.calibration.ids}
+        on = {i: self.torque_enabled(i) for i in self.calibration.servo_ids}
         if clear_watchdog:
             for servo_id in self.calibration.ids:
                 if self.bus.has_watchdog(servo_id):  # expired while nobody talked: clear

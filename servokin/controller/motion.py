@@ -8,38 +8,91 @@ interpolated in joint space so that no joint moves faster than ``speed_deg_s``; 
 at the control rate. A goal that failed to go out is left to the next one, which supersedes it;
 the last one is read back and sent again (the recovery policy's ``goal_confirm_attempts``).
 
-Where a move's rules live: what a goal in ticks is for a pose (:meth:`Motion.goal_ticks`, the
-room for compensating a sag under load), when a joint has arrived (:meth:`Motion.arrived`,
-the room for an arrival that counts the load), and what is looked at while driving
-(:meth:`Motion.drive`, the room for ending a move at the next reading that shows a fault).
+Where a move's rules live: what a goal in ticks is for a pose (:meth:`Motion.goal_ticks`,
+offset by the sag predicted under the load when compensating), when a joint has arrived
+(:meth:`Motion.arrived`: stopped where its servo can hold it under the load), the corrections
+from the encoders after arrival (:meth:`Motion.correct`), all three as :mod:`.sag` works them
+out, and what is looked at while driving (:meth:`Motion.drive` reads the present positions
+every :data:`OBSERVE_PERIOD_S` or so, and a reading whose status packets report a hardware
+fault ends the move there: see :meth:`Motion.stop_if_faulted`). A move too heavy for a servo
+is refused before anything moves (:class:`~servokin.errors.OverloadError`).
 """
 
 from __future__ import annotations
 
 import math
+import operator
+from dataclasses import replace
 from typing import Any, Iterable, Mapping, Sequence, cast
 
 from ..buses.interface import PreparedWrite
 from ..calibration import Calibration
-from ..errors import CommunicationError, InvalidTargetError, RefusedError, SafetyError
+from ..arguments import flag, numbers, real_number, shown_value
+from ..errors import CommunicationError, InvalidTargetError, RefusedError, SafetyError, UsageError
+from . import faultstop
 from .link import OUT_OF_RANGE_SLACK_TICKS, Link
 from .planning import Planner
 from .reports import MoveReport, Observer, Sample, Vector3, distance, with_solver
+from .sag import CORRECTION_TICKS, Sag
+from .settling import correct, naming_the_joint, settle
 
 DEFAULT_SPEED_DEG_S = 30.0      # gentle for a hobby arm; users raise it with --speed
 MAX_SPEED_DEG_S = 360.0         # beyond this hobby servos cannot follow anyway
 MIN_SPEED_DEG_S = 0.1           # below, a move across a joint's range takes half an hour
 DEFAULT_RATE_HZ = 50.0          # goal updates per second while moving
+MAX_RATE_HZ = 1000.0            # more goals a second than any serial bus can carry
+#: What move_to passes on to the solver (servokin.kinematics.solve) besides the target, the
+#: tip, the solver and the start: its tolerances, budget, gain and the pose goal.
+SOLVE_OPTIONS = frozenset({"tol", "max_iter", "gain", "best_effort", "approach",
+                           "pitch_deg", "roll_deg", "approach_tol_deg"})
 DEFAULT_SETTLE_TICKS = 3        # a joint this close to its goal has arrived
 SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may take
-OBSERVE_PERIOD_S = 1 / 30       # present positions for the live plot while driving: 30 Hz,
-OBSERVE_COST_FACTOR = 10        # or less often, so that those reads take <= 1/10 of the time
+OBSERVE_PERIOD_S = 1 / 30       # present positions read while driving (faults, the live
+OBSERVE_COST_FACTOR = 10        # plot): 30 Hz, or less often, so that those reads take
+                                # <= 1/10 of the time
+
+
+def check_rate(rate_hz, name: str = "rate_hz") -> float:
+    """``rate_hz`` as a float, or InvalidTargetError: not a number, not above 0, or above
+    :data:`MAX_RATE_HZ` (a rate of 1e12 cut each move into steps without end)."""
+    rate = real_number(rate_hz, name, error=InvalidTargetError)
+    if not (math.isfinite(rate) and 0.0 < rate <= MAX_RATE_HZ):
+        raise InvalidTargetError(f"{name} {rate_hz!r} Hz must be a positive number of at most "
+                                 f"{MAX_RATE_HZ:g}")
+    return rate
+
+
+def check_angles(calibration: Calibration, angles_deg) -> tuple[float, ...]:
+    """One finite angle per joint of ``calibration``, or InvalidTargetError saying what is
+    wrong (a string or bytes is no sequence of angles, whatever its characters)."""
+    values = numbers(angles_deg, "the joint angles")
+    if len(values) != len(calibration.joints):
+        raise InvalidTargetError(
+            f"{len(values)} angles given; the arm has {len(calibration.joints)} joints "
+            f"({', '.join(calibration.joint_names)})")
+    bad = [n for n, a in zip(calibration.joint_names, values) if not math.isfinite(a)]
+    if bad:
+        raise InvalidTargetError(f"joint angle of {', '.join(bad)} is not a finite number; "
+                                 "the arm did not move")
+    return values
+
+
+def check_settle_ticks(value) -> int:
+    """A whole number of ticks from 0 to 100, or InvalidTargetError."""
+    try:
+        ticks = -1 if isinstance(value, bool) else operator.index(value)
+    except TypeError:
+        ticks = -1
+    if not 0 <= ticks <= 100:
+        raise InvalidTargetError(f"settle_ticks must be a whole number of ticks from 0 to "
+                                 f"100, not {shown_value(value)}")
+    return ticks
 
 
 def check_speed(speed_deg_s) -> float:
     """``speed_deg_s`` as a float, or InvalidTargetError outside
-    :data:`MIN_SPEED_DEG_S`..:data:`MAX_SPEED_DEG_S`."""
-    speed = float(speed_deg_s)
+    :data:`MIN_SPEED_DEG_S`..:data:`MAX_SPEED_DEG_S` (or not a number at all)."""
+    speed = real_number(speed_deg_s, "speed_deg_s", error=InvalidTargetError)
     if not (math.isfinite(speed) and MIN_SPEED_DEG_S <= speed <= MAX_SPEED_DEG_S):
         raise InvalidTargetError(f"the speed must be from {MIN_SPEED_DEG_S:g} to "
                                  f"{MAX_SPEED_DEG_S:g} degrees per second, not "
@@ -49,16 +102,18 @@ def check_speed(speed_deg_s) -> float:
 
 class Motion:
     """Goals for the servos of ``link``: plans from ``planner``, at up to ``speed_deg_s``;
-    a joint within ``settle_ticks`` of its goal has arrived."""
+    a joint within ``settle_ticks`` of its goal (of where the load holds it) has arrived;
+    ``compensation`` and ``payload_kg`` as :class:`~servokin.controller.sag.Sag` takes them."""
 
     def __init__(self, link: Link, planner: Planner, *, speed_deg_s: float,
-                 settle_ticks: int) -> None:
+                 settle_ticks: int, compensation: bool | None = None,
+                 payload_kg: float | None = None) -> None:
         self.link = link
         self.planner = planner
         self.calibration: Calibration = link.calibration
         self.bus = link.bus
-        self.speed_deg_s = check_speed(speed_deg_s)
-        self.settle_ticks = int(settle_ticks)
+        self.speed_deg_s = speed_deg_s
+        self.settle_ticks = settle_ticks
         self.observers: list[Observer] = []
         #: the last goal written (degrees, arm order); None when the servos hold none of ours
         self.goal_deg: tuple[float, ...] | None = None
@@ -68,24 +123,34 @@ class Motion:
         self.goals_resent = 0
         self._last_observed = float("-inf")
         self._observe_every = OBSERVE_PERIOD_S
+        #: the load the moves meet and how their goals allow for it
+        self.sag = Sag(planner.arm, self.calibration, compensation=compensation,
+                       payload_kg=payload_kg)
+        self._goals: dict[int, int] | None = None     # the last goals written
+
+    @property
+    def speed_deg_s(self) -> float:
+        """The top joint speed of moves, degrees per second (checked when set)."""
+        return self._speed_deg_s
+
+    @speed_deg_s.setter
+    def speed_deg_s(self, value: float) -> None:
+        self._speed_deg_s = check_speed(value)
+
+    @property
+    def settle_ticks(self) -> int:
+        """A joint this close to its goal, in ticks, has arrived (checked when set)."""
+        return self._settle_ticks
+
+    @settle_ticks.setter
+    def settle_ticks(self, value: int) -> None:
+        self._settle_ticks = check_settle_ticks(value)
 
     # -- what may be asked -------------------------------------------------------------------
 
     def check_angles(self, angles_deg) -> tuple[float, ...]:
-        """One finite angle per joint, or InvalidTargetError saying what is wrong."""
-        try:
-            values = tuple(float(a) for a in angles_deg)
-        except (TypeError, ValueError):
-            raise InvalidTargetError(f"joint angles must be numbers, not {angles_deg!r}") from None
-        if len(values) != len(self.calibration.joints):
-            raise InvalidTargetError(
-                f"{len(values)} angles given; the arm has {len(self.calibration.joints)} joints "
-                f"({', '.join(self.calibration.joint_names)})")
-        bad = [n for n, a in zip(self.calibration.joint_names, values) if not math.isfinite(a)]
-        if bad:
-            raise InvalidTargetError(f"joint angle of {', '.join(bad)} is not a finite number; "
-                                     "the arm did not move")
-        return values
+        """One finite angle per joint (:func:`check_angles`)."""
+        return check_angles(self.calibration, angles_deg)
 
     def clamp(self, angles_deg: Sequence[float]) -> tuple[tuple[float, ...], tuple[str, ...]]:
         """The pose clamped into every joint's range, and the joints that were clamped."""
@@ -93,8 +158,9 @@ class Motion:
 
     def goal_ticks(self, pose_deg: Sequence[float]) -> dict[int, int]:
         """The goal ticks, by servo id, that put the joints at ``pose_deg`` (degrees, arm
-        order): the one place where a pose becomes what the servos are sent."""
-        return self.calibration.angles_to_ticks(pose_deg)[0]
+        order): the one place where a pose becomes what the servos are sent (offset by the
+        predicted sag when compensating, inside the calibrated range)."""
+        return self.sag.goal_ticks(pose_deg, self.calibration.angles_to_ticks(pose_deg)[0])
 
     # -- moves -------------------------------------------------------------------------------
 
@@ -122,6 +188,8 @@ class Motion:
         MoveReport
         """
         requested = self.check_angles(angles_deg)
+        if target is not None:
+            target = numbers(target, "target", 3)
         goal, clamped = self.clamp(requested)
         return self.run([goal], requested=requested, clamped=clamped, speed=speed_deg_s,
                         wait=wait, timeout_s=timeout_s, target=target)
@@ -158,6 +226,14 @@ class Motion:
         -------
         MoveReport
         """
+        target = numbers(target, "target", 3)
+        if tip is not None and not isinstance(tip, str):
+            raise InvalidTargetError(f"tip must be the name of an end effector, not "
+                                     f"{shown_value(tip)}")
+        unknown = sorted(set(solve_options) - SOLVE_OPTIONS)
+        if unknown:
+            raise UsageError(f"move_to takes no argument {unknown[0]!r}",
+                             hint="the solver's options: " + ", ".join(sorted(SOLVE_OPTIONS)))
         planner = self.planner
         start = self.start_rad()
         result = planner.solve_for_move(target, start, solver=solver, tip=tip,
@@ -202,9 +278,10 @@ class Motion:
         -------
         MoveReport
         """
-        rate = float(rate_hz)
-        if not (math.isfinite(rate) and rate > 0.0):
-            raise InvalidTargetError(f"rate {rate_hz!r} Hz must be a positive number")
+        rate = check_rate(rate_hz)
+        if isinstance(poses_deg, (str, bytes)):
+            raise InvalidTargetError(f"poses_deg must be a sequence of poses, not "
+                                     f"{shown_value(poses_deg)}")
         plan = []
         clamped: set[str] = set()
         for pose in poses_deg:
@@ -232,14 +309,19 @@ class Motion:
         """Drive ``plan`` (joint poses, degrees, clamped), settle, and report."""
         link = self.link
         speed = self.speed_deg_s if speed is None else check_speed(speed)
-        rate = link.rate_hz if rate_hz is None else float(rate_hz)
+        rate = link.rate_hz if rate_hz is None else check_rate(rate_hz, "stream_rate_hz")
+        wait = flag(wait, "wait")
         if timeout_s is not None:
-            timeout_s = float(timeout_s)
+            timeout_s = real_number(timeout_s, "timeout_s", error=InvalidTargetError)
             if not (math.isfinite(timeout_s) and timeout_s > 0):
                 raise InvalidTargetError(f"the timeout must be a positive number of seconds, "
                                          f"not {timeout_s!r}")
         t0 = link.clock()
         link.refuse_if_torque_lost()
+        start = self.goal_deg if self.goal_deg is not None else \
+            self.calibration.ticks_to_angles(link.present_ticks())
+        self.sag.check(plan, start)            # too heavy: refused before anything moves
+        self.sag.start(start, plan[-1])
         if not link.torque_on:
             self.enable()
         # --timeout bounds the whole move: sending the goals as well as waiting for them
@@ -249,23 +331,33 @@ class Motion:
         goal_ticks = self.goal_ticks(goal_deg)
         # The last goal has no later one to supersede it if it was lost: read it back.
         # (A move cut short by its timeout has not sent its last goal: nothing to confirm.)
-        expired = (complete and not self.confirm_goals(goal_ticks)
-                   and link.recover_watchdog(self.hold))
+        expired, why_not = (faultstop.when_unheld(self, self.unheld_goals(goal_ticks))
+                            if complete else
+                            (False, "the timeout came before the last goal was sent"))
         planned = link.clock() - t0
         reached = complete and not expired
         if wait and reached:
             limit = planned + SETTLE_MARGIN_S if timeout_s is None else float(timeout_s)
+            self.sag.expect(goal_deg, goal_ticks, self.settle_ticks)
             reached = self.settle(goal_ticks, t0, limit, target)
+            if reached and self.sag.compensation and self.sag.active:
+                goal_ticks = self.correct(goal_deg, goal_ticks, t0, limit, target)
+        self.sag.idle()
         if wait and not reached:
             self.raise_reported_faults()
         achieved_ticks = link.present_ticks()
+        if wait and not reached and why_not is None:
+            why_not = faultstop.still_away(self, achieved_ticks, goal_ticks, link.clock() - t0)
         achieved_deg = self.calibration.ticks_to_angles(achieved_ticks)
         tip_now = self.planner.tip_at(achieved_deg, tip)
         arrived = reached
         error = tolerance = None
         if target is not None:
             error = distance(tip_now, target)
-            tolerance = self.planner.tip_tolerance(achieved_deg, tip, self.settle_ticks)
+            # compensating, the joints were corrected until they read their targets
+            slack = (CORRECTION_TICKS if self.sag.compensation and self.sag.active
+                     else self.settle_ticks)
+            tolerance = self.planner.tip_tolerance(achieved_deg, tip, slack)
             reached = arrived and error <= tolerance
         return MoveReport(
             target=None if target is None else cast(Vector3, tuple(float(v) for v in target)),
@@ -273,7 +365,15 @@ class Motion:
             commanded_ticks=goal_ticks, clamped=tuple(clamped),
             achieved_deg=achieved_deg, achieved_ticks=achieved_ticks, achieved_tip=tip_now,
             error=error, reached=reached, converged=True, duration_s=link.clock() - t0,
-            goals_sent=sent, arrived=arrived, tolerance=tolerance)
+            goals_sent=sent, arrived=arrived, tolerance=tolerance,
+            corrections=self.sag.corrections,
+            compensation_clamped=tuple(sorted(self.sag.clamped)),
+            why_not=None if arrived else why_not)
+
+    def stop_if_faulted(self) -> None:
+        """:func:`.faultstop.stop_if_faulted`: a hardware fault a reading reported ends the
+        move, every servo that answers held where it is."""
+        faultstop.stop_if_faulted(self)
 
     def last_goal(self) -> tuple[float, ...]:
         """The last goal written (degrees, arm order)."""
@@ -305,9 +405,9 @@ class Motion:
                 sent += 1
                 self.goals_driven += 1
                 self.notify(pose, None, target)         # the goal, as soon as it is sent
-                present = self._observed_present()
-                if present is not None:
-                    self.notify(pose, present, target)
+                present = self._reading()
+                if present is not None and self.observers:
+                    self.notify(pose, self.calibration.ticks_to_angles(present), target)
                 next_time += period
                 pause = next_time - clock()
                 if pause > 0:
@@ -319,50 +419,46 @@ class Motion:
                     next_time = clock()
         return sent, True
 
-    def _observed_present(self) -> tuple[float, ...] | None:
-        """The present pose for the observers (the live plot, the jog's screen) while
-        driving; None between readings and when nobody observes. Readings are at most
-        OBSERVE_PERIOD_S apart, and further apart when a reading is slow (a USB adapter with
-        a 16 ms latency timer): they never take more than 1/OBSERVE_COST_FACTOR of the
-        loop's time. A failed reading only costs the observers a point: the move goes on,
-        and settling reads (and reports) the positions anyway."""
-        if not self.observers:
-            return None
+    def _reading(self) -> dict[int, int] | None:
+        """The present positions (ticks by id) read while driving, None between readings:
+        at most OBSERVE_PERIOD_S apart, further when a reading is slow, so that they take no
+        more than 1/OBSERVE_COST_FACTOR of the loop's time. Each is where a hardware fault
+        is seen (:meth:`stop_if_faulted`) and what the observers get; a failed one costs
+        nothing else (the next reading, or the settling, reads again)."""
         clock = self.link.clock
         now = clock()
         if now - self._last_observed < self._observe_every:
             return None
         self._last_observed = now
+        ticks = None
         try:
-            return self.calibration.ticks_to_angles(self.link.present_ticks(patient=False))
+            ticks = self.link.present_ticks(patient=False)
+        except RefusedError:
+            raise
         except CommunicationError:
             self.link.faults_absorbed += 1
-            return None
         finally:
             cost = max(0.0, clock() - now)
             self._observe_every = max(OBSERVE_PERIOD_S, OBSERVE_COST_FACTOR * cost)
+        self.stop_if_faulted()
+        return ticks
 
     def arrived(self, ticks: Mapping[int, int], goal_ticks: Mapping[int, int]) -> bool:
         """Whether the servos at ``ticks`` have arrived at ``goal_ticks``: every one within
-        the settle tolerance."""
-        return all(abs(ticks[i] - t) <= self.settle_ticks for i, t in goal_ticks.items())
+        the settle tolerance of its goal or, under a load, of anywhere between its goal and
+        where the load holds it (:meth:`Sag.within <servokin.controller.sag.Sag.within>`)."""
+        return self.sag.within(ticks, goal_ticks, self.settle_ticks)
 
     def settle(self, goal_ticks: Mapping[int, int], t0: float, limit_s: float,
                target: Sequence[float] | None) -> bool:
-        """Read the positions every control period until the servos have arrived (True) or
-        ``limit_s`` has passed since ``t0`` (False)."""
-        link = self.link
-        period = 1.0 / link.rate_hz
-        goal = self.last_goal()
-        while True:
-            ticks = link.present_ticks()
-            if self.arrived(ticks, goal_ticks):
-                self.notify(goal, self.calibration.ticks_to_angles(ticks), target)
-                return True
-            if link.clock() - t0 > limit_s:
-                return False
-            self.notify(goal, self.calibration.ticks_to_angles(ticks), target)
-            link.sleep(period)
+        """:func:`.settling.settle`: wait until the servos have arrived at ``goal_ticks``
+        (a reading that reports a hardware fault ends the move: :meth:`stop_if_faulted`)."""
+        return settle(self, goal_ticks, t0, limit_s, target)
+
+    def correct(self, goal_deg: Sequence[float], goal_ticks: Mapping[int, int], t0: float,
+                limit_s: float, target: Sequence[float] | None) -> dict[int, int]:
+        """:func:`.settling.correct`: the goals corrected from the encoders after arrival."""
+        return correct(self, goal_deg, goal_ticks, t0, limit_s, target)
 
     def raise_reported_faults(self) -> None:
         """A move that did not arrive, with a servo whose status packets report a hardware
@@ -371,13 +467,15 @@ class Motion:
         bus = self.bus
         for servo_id in bus.alerted_ids:
             if servo_id in self.calibration.ids:
-                bus.check_healthy(servo_id)
+                with naming_the_joint(self.calibration, servo_id):
+                    bus.check_healthy(servo_id)
 
     # -- goals on the wire ---------------------------------------------------------------------
 
     def check_goals(self, goals: Mapping[int, int]) -> None:
+        """SafetyError for a goal (ticks by id, all servos or some) outside its range."""
         for joint in self.calibration.joints:
-            tick = goals[joint.servo_id]
+            tick = goals.get(joint.servo_id, joint.min_tick)
             if not joint.min_tick <= tick <= joint.max_tick:  # cannot happen; never trust it
                 raise SafetyError(f"refused goal {tick} for servo {joint.servo_id}: outside "
                                   f"{joint.min_tick}..{joint.max_tick}")
@@ -387,6 +485,7 @@ class Motion:
         self.link.end_stream_read()
         self.check_goals(goals)
         self.bus.write_goals(goals)
+        self._goals = dict(goals)
 
     def prepare_goals(self, goals: Mapping[int, int]) -> PreparedWrite | None:
         """The goals' sync write checked and framed, to be sent by :meth:`send_goals`
@@ -405,6 +504,7 @@ class Motion:
                 self.write_goals(goals)
             else:
                 self.bus.send_prepared(prepared)
+                self._goals = dict(goals)
         except RefusedError:
             raise
         except CommunicationError:
@@ -414,18 +514,22 @@ class Motion:
         """Read the goals back and send them again where a servo does not hold them (a goal
         packet that was lost or garbled on the way): True once every servo holds its goal,
         False after the recovery policy's ``goal_confirm_attempts`` sendings did not take."""
+        return not self.unheld_goals(goals)
+
+    def unheld_goals(self, goals: Mapping[int, int]) -> dict[int, int]:
+        """:meth:`confirm_goals`, returning the goals (ticks by id) that some servo still
+        does not hold after the last sending ({} once every servo holds its goal)."""
         ids = list(goals)
         attempts = self.link.recovery.goal_confirm_attempts
+        missing: dict[int, int] = {}
         for attempt in range(attempts + 1):
             held = self.link.read_each("Goal_Position", ids)
             missing = {i: goals[i] for i in ids if held[i] != goals[i]}
-            if not missing:
-                return True
-            if attempt == attempts:
-                return False
+            if not missing or attempt == attempts:
+                return missing
             self.goals_resent += 1
             self.send_goals(goals)
-        return False
+        return missing
 
     def notify(self, goal_deg: Sequence[float], present_deg: Sequence[float] | None,
                target: Sequence[float] | None) -> None:
@@ -462,9 +566,11 @@ class Motion:
 
     def hold(self) -> None:
         """Stop where the arm is now: goal = the present position (inside the range), as
-        two readings in a row agree on it."""
+        two readings in a row agree on it; under a load, the goals that hold it there (the
+        last ones, when the joints stand where those hold them)."""
         ticks = self.link.patiently("read Present_Position", self.confirmed_ticks)
-        goals = {j.servo_id: min(max(ticks[j.servo_id], j.min_tick), j.max_tick)
+        held = self.sag.hold_goals(ticks, self._goals)
+        goals = {j.servo_id: min(max(held[j.servo_id], j.min_tick), j.max_tick)
                  for j in self.calibration.joints}
         self.write_goals(goals)
         self.goal_deg = self.calibration.ticks_to_angles(goals)
@@ -512,6 +618,9 @@ class Motion:
                     f"its calibrated range {joint.min_tick}..{joint.max_tick}; torque stays off",
                     hint="move the joint back into its range by hand, or recalibrate")
             goals[joint.servo_id] = min(max(tick, joint.min_tick), joint.max_tick)
+        # the servos back the software clamp from now on: their own position limits become
+        # the calibrated range while their EEPROM can still be written (torque off)
+        link.write_position_limits()
         self.write_goals(goals)
         if not self.confirm_goals(goals):
             raise SafetyError("the servos do not hold the goal set to their present position "

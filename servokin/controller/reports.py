@@ -107,6 +107,14 @@ class MoveReport:
         quaternion (w, x, y, z), base frame.
     orientation_error_deg : float or None
         Full-orientation goals: its angle from the goal orientation, degrees.
+    corrections : int
+        Under a load, with sag compensation: how many times the goals were corrected from
+        the encoder readings after the joints stopped.
+    compensation_clamped : tuple of str
+        The joints whose goal, offset for the sag, the calibrated range cut short: they end
+        lower than compensation would have put them.
+    why_not : str or None
+        When the joints did not arrive: why, in words, as far as it is known.
     """
 
     target: Vector3 | None
@@ -132,6 +140,9 @@ class MoveReport:
     tip_name: str | None = None
     orientation: tuple[float, float, float, float] | None = None
     orientation_error_deg: float | None = None
+    corrections: int = 0
+    compensation_clamped: tuple[str, ...] = ()
+    why_not: str | None = None
 
     @property
     def achieved(self) -> Vector3:
@@ -150,7 +161,9 @@ class MoveReport:
             ``approach``, ``approach_error_deg`` for pose goals, ``tip_name`` for a move
             to a target, ``orientation`` (a quaternion w, x, y, z) and
             ``orientation_error_deg`` for full-orientation goals, ``max_line_deviation`` and
-            ``waypoints`` for a line.
+            ``waypoints`` for a line; ``corrections`` when the goals were corrected from the
+            encoders, ``compensation_clamped`` when the range cut an offset goal short,
+            ``why_not`` when the joints did not arrive.
         """
         data: dict[str, Any] = {
             "target": list(self.target) if self.target is not None else None,
@@ -176,6 +189,12 @@ class MoveReport:
         if self.max_line_deviation is not None:
             # a line: iterations counts its waypoints
             data.update(max_line_deviation=self.max_line_deviation, waypoints=self.iterations)
+        if self.corrections:
+            data.update(corrections=self.corrections)
+        if self.compensation_clamped:
+            data.update(compensation_clamped=list(self.compensation_clamped))
+        if self.why_not is not None:
+            data["why_not"] = self.why_not
         return data
 
 

@@ -1,8 +1,10 @@
 """Reading a URDF (the ROS Unified Robot Description Format) into an :class:`ArmSpec`.
 
-Only kinematics is read: ``<link>`` names and ``<joint>`` elements (``type``, ``<parent>``,
-``<child>``, ``<origin xyz rpy>``, ``<axis xyz>``, ``<limit lower upper>``, ``<mimic>``).
-Meshes, inertials, materials, transmissions and plugins are ignored. The standard library's
+Kinematics and masses are read: ``<link>`` names with their ``<inertial>`` (``<origin xyz>``,
+the centre of mass, and ``<mass value>``; the inertia tensor is not needed for the static
+torques servokin computes) and ``<joint>`` elements (``type``, ``<parent>``, ``<child>``,
+``<origin xyz rpy>``, ``<axis xyz>``, ``<limit lower upper>``, ``<mimic>``). Meshes,
+materials, transmissions and plugins are ignored. The standard library's
 XML parser is enough for that; a URDF library would add a dependency for mesh handling that
 kinematics does not need.
 
@@ -42,8 +44,10 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..resources import resolve
-from .description import (BASE, CONTINUOUS, IDENTITY, PRISMATIC, REVOLUTE, ArmSpec, Joint, Mimic,
-                          Tip, rotation_from_rpy)
+from ..fileio import read_bytes
+from .description import (BASE, CONTINUOUS, IDENTITY, MAX_JOINTS, MAX_LINKS, PRISMATIC,
+                          REVOLUTE, ArmSpec, Joint, Mimic, Tip, rotation_from_rpy)
+from .masses import MAX_MASS_KG, Inertial
 
 #: The default IK tolerance of a URDF arm, in metres (half a millimetre).
 URDF_TOLERANCE_M = 0.0005
@@ -148,14 +152,22 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
         reader.fail(f"<{root.tag}>", "the top element must be <robot>")
     robot_name = root.get("name") or Path(path).stem
 
+    nodes = root.findall("link")
+    if len(nodes) > MAX_LINKS:
+        reader.fail("<robot>", f"{len(nodes)} links: servokin reads URDFs of at most "
+                    f"{MAX_LINKS} links")
     links: list[str] = []
-    for node in root.findall("link"):
+    masses: dict[str, tuple[float, tuple[float, float, float]]] = {}   # link: (kg, centre)
+    for node in nodes:
         name = node.get("name")
         if not name:
             reader.fail("<link>", "a link without a name")
         if name in links:
             reader.fail(f'link "{name}"', "link name used twice")
         links.append(name)
+        mass = _read_inertial(reader, node, f'link "{name}" <inertial>')
+        if mass is not None:
+            masses[str(name)] = mass
     link_set = set(links)
 
     raw = []            # (name, type, parent, child, origin frame, axis, lower, upper, mimic)
@@ -245,6 +257,9 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
 
     if not raw:
         reader.fail("<robot>", "no joints: an arm needs at least one movable joint")
+    moving = sum(1 for entry in raw if entry[1] in _MOVING)
+    if moving > MAX_JOINTS:
+        reader.fail("<robot>", f"{moving} moving joints: an arm may have at most {MAX_JOINTS}")
     roots = [link for link in links if link not in child_of]
     if len(roots) > 1:
         reader.fail("<robot>", "more than one root link (" + ", ".join(roots) + "): the links "
@@ -301,8 +316,37 @@ def parse_urdf(text: str | bytes, path: str | Path = "<urdf>") -> ArmSpec:
     default = max(leaves or tips, key=lambda t: link_frames[t.name][2])
     default = _tool_frame(default, leaves, link_frames, raw)
     tips.sort(key=lambda t: t.name != default.name)
+    # each link's centre of mass in the frame of the joint that moves it (fixed joints folded)
+    inertials = []
+    for link in order:
+        if link in masses:
+            above, frame, _ = link_frames[link]
+            mass_kg, com = masses[link]
+            inertials.append(Inertial(link, above, mass_kg, _compose(frame, (IDENTITY, com))[1]))
     return ArmSpec(robot_name, f"URDF robot {robot_name!r}", "m", URDF_TOLERANCE_M,
-                   tuple(joints), tuple(tips), str(path), default.name, (), str(path))
+                   tuple(joints), tuple(tips), str(path), default.name, (), str(path),
+                   inertials=tuple(inertials))
+
+
+def _read_inertial(reader: _Urdf, link_node, element: str
+                   ) -> tuple[float, tuple[float, float, float]] | None:
+    """A link's ``<inertial>``: (mass in kg, centre of mass in the link's frame), or None
+    when the link has none."""
+    node = link_node.find("inertial")
+    if node is None:
+        return None
+    mass_node = node.find("mass")
+    if mass_node is None:
+        reader.fail(f"{element} <mass>", "missing: an inertial needs its mass",
+                    hint='e.g. <mass value="0.1"/>')
+    mass = reader.number(mass_node, f"{element} <mass>", "value")
+    if not 0.0 <= mass <= MAX_MASS_KG:
+        reader.fail(f"{element} <mass>", f"{mass:g} kg is not a link's mass (0 to "
+                    f"{MAX_MASS_KG:g})")
+    origin = node.find("origin")
+    x, y, z = reader.numbers(origin.get("xyz") if origin is not None else None,
+                             f"{element} <origin>", "xyz", 3, (0.0, 0.0, 0.0))
+    return mass, (x, y, z)
 
 
 def _tool_frame(default: Tip, leaves: list[Tip], link_frames, raw) -> Tip:
@@ -350,8 +394,4 @@ def read_urdf_spec(path: str | Path) -> ArmSpec:
     """Read a URDF file (a user path, or a shipped file of the same name); see
     :func:`parse_urdf`."""
     file = resolve(path, what="URDF file")
-    try:
-        data = file.read_bytes()
-    except OSError as error:
-        raise ConfigError(f"cannot read: {error.strerror}", path=file) from None
-    return parse_urdf(data, file)
+    return parse_urdf(read_bytes(file), file)

@@ -34,14 +34,31 @@ _REFUSAL_WORDS = {
 }
 
 
-def _only_objects(extra: str) -> bool:
-    """Whether a ``mock://`` URL's tail is a query of ``object=...`` items only."""
+#: what a ``mock://`` URL may say (see :mod:`.port_mock`)
+_URL_ITEMS = ("object", "physics", "payload")
+
+
+def _url_items(extra: str) -> list[tuple[str, str]] | None:
+    """The query items of a ``mock://`` URL's tail, or None when it is not a query of the
+    items a mock bus takes."""
     import urllib.parse
 
     if not extra.startswith("?"):
-        return False
+        return None
     items = urllib.parse.parse_qsl(extra[1:], keep_blank_values=True)
-    return bool(items) and all(name == "object" for name, _ in items)
+    if not items or any(name not in _URL_ITEMS for name, _ in items):
+        return None
+    return items
+
+
+class _NoJoints:
+    """A calibration with no joints: reading a mock URL's physics= without an arm."""
+
+    joints = ()
+    joint_names = ()
+
+
+_NO_JOINTS = _NoJoints()
 
 
 class MockBus(Bus):
@@ -51,8 +68,9 @@ class MockBus(Bus):
     of the protocol's default model; ``{}``: none), answering at ``sim_baud`` (default: the
     bus's ``baud``), at ``positions[id]`` ticks (default: the model's centre tick), with
     ``homing_offsets[id]`` in their Homing_Offset register (``positions`` is then what they
-    read, the offset applied), and an object at ``objects[id]`` ticks that the servo cannot
-    pass (see :meth:`SimServo.place_object`). Pass
+    read, the offset applied), more items ``registers[id]`` in their image (a joint's second
+    servo's Secondary_ID and Drive_Mode), and an object at ``objects[id]`` ticks that the
+    servo cannot pass (see :meth:`SimServo.place_object`). Pass
     ``sim_bus`` to share a simulated bus with a test (to move servos by hand, inject faults,
     or use a manual clock).
     """
@@ -64,11 +82,19 @@ class MockBus(Bus):
                  sim_baud: int | None = None,
                  homing_offsets: Mapping[int, int] | None = None,
                  objects: Mapping[int, float] | None = None,
+                 registers: Mapping[int, Mapping[str, int]] | None = None,
+                 physics: bool | None = None, arm_load=None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         extra = str(port)[len("mock://"):] if str(port).startswith("mock://") else ""
-        if _only_objects(extra) and objects is not None:
+        items = _url_items(extra)
+        if items is not None and (objects is not None or all(n != "object" for n, _ in items)):
             # mock://?object=JOINT:VALUE: the joints are the calibration's, so the command
-            # line reads it and passes ``objects`` (ticks by servo id)
+            # line reads it and passes ``objects`` (ticks by servo id); physics= and
+            # payload= likewise (port_mock.mock_bus_options)
+            if physics is None and arm_load is None:
+                from .port_mock import mock_bus_options
+
+                physics = mock_bus_options(_NO_JOINTS, {}, str(port)).get("physics")
             extra = ""
         if extra:
             # like sim://, which refuses an option it does not know: "mock://?x=1" was
@@ -77,8 +103,12 @@ class MockBus(Bus):
                                f"object=JOINT:VALUE from the command line (got {extra!r}); "
                                "sim://NAME?OPTIONS is the simulated bus that does",
                                port=str(port))
+        if physics is None:
+            physics = arm_load is not None and arm_load.has_masses
         super().__init__(port, protocol=protocol, baud=baud, retries=retries, models=models)
         if sim_bus is None:
+            from .port_mock import motion_class_for
+
             wanted = models if models is not None else {
                 i: tables.DEFAULT_MODELS[protocol] for i in (1, 2, 3)}
             servos = []
@@ -87,11 +117,15 @@ class MockBus(Bus):
                 servos.append(offset_servo(
                     spec, servo_id, baud=sim_baud or baud, clock=clock,
                     position=(positions or {}).get(servo_id),
-                    homing_offset=(homing_offsets or {}).get(servo_id)))
+                    homing_offset=(homing_offsets or {}).get(servo_id),
+                    registers=(registers or {}).get(servo_id),
+                    motion_class=motion_class_for(physics)))
             placed = objects or {}
             for servo in servos:
                 if servo.id in placed:
                     servo.place_object(placed[servo.id])
+            if physics and arm_load is not None:
+                arm_load.attach(servos)
             sim_bus = SimBus(protocol, servos, host_baud=baud)
         elif sim_bus.protocol != protocol:
             raise ValueError(f"the simulated bus speaks {sim_bus.protocol}, not {protocol}")
@@ -144,7 +178,16 @@ class MockBus(Bus):
         except SimRefused as refusal:
             raise Refused(_REFUSAL_WORDS[refusal.reason]) from None
 
+    def _follow(self, servo_id: int, reg: tables.Register, value: int, *,
+                registered: bool = False) -> None:
+        """The servos following ``servo_id`` through their Secondary ID get the bytes of the
+        write too, whatever the servo at the id does with them (see :mod:`.bus`)."""
+        self._check_plugged()
+        data = reg.encode(value, self.spec(servo_id).byteorder)
+        self.sim.shadow_write(servo_id, reg.address, data, registered=registered)
+
     def _write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        self._follow(servo_id, reg, value)
         servo = self._one(servo_id)
         try:
             servo.write(reg.name, value)
@@ -163,8 +206,10 @@ class MockBus(Bus):
                     servo.write(reg.name, value)
                 except SimRefused:
                     pass
+            self._follow(servo_id, reg, value)
 
     def _reg_write(self, servo_id: int, reg: tables.Register, value: int) -> None:
+        self._follow(servo_id, reg, value, registered=True)
         servo = self._one(servo_id)
         try:
             servo.reg_write(reg.address, reg.encode(value, servo.spec.byteorder))
@@ -177,7 +222,10 @@ class MockBus(Bus):
             for servo in self.sim.hearing():
                 servo.action()
             return
-        if not self._one(servo_id).action() and self.protocol != "feetech":
+        self._check_plugged()
+        self.sim.shadow_action(servo_id)
+        done = self._one(servo_id).action()
+        if not done and self.protocol != "feetech":
             raise Refused("instruction error (Action without a Reg Write)")
 
     @property

@@ -13,11 +13,19 @@ ones to pass):
 6. ``hardware_error``: the servo's hardware error bits, in words, with what to do; a reboot
    clears them where the protocol has one (Protocol 2.0), with ``fix=True`` or when
    ``confirm`` says yes;
-7. ``homing_offset``: for a calibration that records each servo's Homing_Offset (a LeRobot
-   file, or one converted from it), the register holds that value: otherwise every position
-   reads shifted and the file's ranges and angles are wrong for this arm;
+7. the settings every connect checks (:mod:`servokin.controller.settings`):
+   ``status_return_level`` (every instruction answered), ``operating_mode`` (a position
+   mode), ``drive_mode`` and ``homing_offset`` where the calibration records them (otherwise
+   every position reads reversed or shifted and the file's ranges and angles are wrong for
+   this arm), ``position_limits`` (the calibrated range: a note where they are wider, which
+   the next torque-on mends), ``bus_watchdog`` (expired, or armed by another program: the
+   servo refuses goals);
 8. ``multi_turn``: said only when a Feetech STS servo has Phase bit 4 set (multi-turn angle
    feedback: positions outside 0..4095);
+   ``secondary``: for a joint that two servos turn, its second servo follows the joint's
+   (Secondary_ID, Drive_Mode bit 0, both reading the same position; see
+   :mod:`servokin.controller.secondaries`). Every other check covers a second servo too, by
+   its own id, named "JOINT (secondary)";
 9. ``round_trip``: the time a read takes, against what the wire and the servo's return delay
    need at this rate; slow reads point at the adapter's USB latency timer.
 
@@ -35,8 +43,10 @@ from . import adapters
 from .. import servos
 from ..buses.interface import FIND_SERVO, REBOOT, Bus
 from ..buses.status import ServoInfo
-from ..calibration import Calibration
-from ..errors import CommunicationError, PortError, Remedy, ServokinError
+from ..arguments import shown_value, text
+from ..calibration import SECONDARY_SUFFIX, Calibration
+from ..controller.secondaries import problems_of
+from ..errors import CommunicationError, PortError, Remedy, ServokinError, UsageError
 from .setup import SET_UP
 from .probe import (FACTORY_ID, BusOpener, Progress, bauds_for, describe, info_json, plan,
                     protocol_order, search, second_servo, total_pings)
@@ -97,7 +107,9 @@ class Check:
 
 
 def _set_up(joint: str) -> Remedy:
-    return Remedy("set_up", f"the setup of joint {joint}", joint=joint)
+    # a joint's second servo is set up with its joint
+    return Remedy("set_up", f"the setup of joint {joint}",
+                  joint=joint.removesuffix(SECONDARY_SUFFIX))
 
 
 def _who(servo_id: int, joint: str) -> str:
@@ -177,7 +189,7 @@ class Doctor:
         """The bus at the calibration's protocol and rate, with its servos' models."""
         cal = self.calibration
         return self.opener.open(cal.protocol, cal.baud,
-                                models={j.servo_id: j.model for j in cal.joints})
+                                models=cal.models)
 
     def check_port(self) -> Bus | None:
         cal = self.calibration
@@ -204,7 +216,7 @@ class Doctor:
         answering: dict[int, ServoInfo] = {}
         missing = []
         first = len(self.checks)
-        for joint in self.calibration.joints:
+        for joint in self.calibration.per_servo:
             try:
                 info = bus.ping(joint.servo_id)
             except CommunicationError as error:
@@ -240,10 +252,10 @@ class Doctor:
         if missing:
             bus.close()   # the search re-opens the port at other rates
             self._explain_missing(missing, everyone_missing=not answering and
-                                  len(missing) == len(self.calibration.joints))
+                                  len(missing) == len(self.calibration.per_servo))
             # in the arm's joint order, as every other check
             order: dict[str | None, int] = {j.joint: i
-                                            for i, j in enumerate(self.calibration.joints)}
+                                            for i, j in enumerate(self.calibration.per_servo)}
             self.checks[first:] = sorted(self.checks[first:],
                                          key=lambda c: order.get(c.joint, len(order)))
         return answering
@@ -327,7 +339,7 @@ class Doctor:
 
     def check_models(self, bus: Bus, answering: dict[int, ServoInfo]) -> list:
         usable = []
-        for joint in self.calibration.joints:
+        for joint in self.calibration.per_servo:
             info = answering.get(joint.servo_id)
             if info is None:
                 continue
@@ -409,30 +421,23 @@ class Doctor:
                                f"{who}: {celsius:.0f} °C, limit {limit:.0f} °C{warm}",
                                servo_id=joint.servo_id, joint=joint.joint, data=data))
 
-    # -- 7. homing offsets ---------------------------------------------------------------
+    # -- 7. the settings the calibration stands on -------------------------------------------
 
-    def check_homing_offsets(self, bus: Bus, usable) -> None:
-        for joint, spec in usable:
-            if joint.homing_offset is None or "Homing_Offset" not in spec:
-                continue
-            who = _who(joint.servo_id, joint.joint)
-            found = bus.read(joint.servo_id, "Homing_Offset")
-            data = {"homing_offset": found, "expected": joint.homing_offset}
-            if found == joint.homing_offset:
-                self.add(Check("homing_offset", True, f"{who}: Homing_Offset {found}, as the "
-                                                      "calibration says",
-                               servo_id=joint.servo_id, joint=joint.joint, data=data))
-                continue
-            shift = found - joint.homing_offset
-            self.add(Check(
-                "homing_offset", False,
-                f"{who}: Homing_Offset {found}, but the calibration says {joint.homing_offset}: "
-                f"its positions read {abs(shift)} ticks "
-                f"({abs(shift) / joint.spec.ticks_per_rev * 360:.1f}°) away from what the file "
-                "means", servo_id=joint.servo_id, joint=joint.joint, data=data,
-                hint="the servo was calibrated again since this file was written (LeRobot "
-                     "writes the offset when it calibrates), or the file is another arm's: use "
-                     "the file of the last calibration, or calibrate again"))
+    def check_settings(self, bus: Bus, usable) -> None:
+        """The checks every connect makes (:mod:`servokin.controller.settings`): status
+        return level, operating mode, drive mode and homing offset where the calibration
+        records them, position limits, the bus watchdog; for servos of the calibration's
+        model only."""
+        from ..controller import settings
+
+        mine = [joint for joint, spec in usable if spec is joint.spec]
+        for check in settings.CONNECT_CHECKS:       # each check across the servos, in order
+            for joint in mine:
+                finding = check(bus, joint)
+                if finding is not None:
+                    self.add(Check(finding.check, finding.ok, finding.message,
+                                   hint=finding.hint, servo_id=finding.servo_id,
+                                   joint=finding.joint, data=dict(finding.data)))
 
     def check_multi_turn(self, bus: Bus, usable) -> None:
         """An STS servo with Phase bit 4 set reads multi-turn positions (outside 0..4095)."""
@@ -445,6 +450,26 @@ class Doctor:
                 servo_id=joint.servo_id, joint=joint.joint, data={"phase": 0x10},
                 hint="clear bit 4 of its Phase register (18), keeping the other bits, as "
                      "LeRobot does when it configures the servo"))
+
+    def check_secondaries(self, bus: Bus, usable) -> None:
+        """Each joint's second servo follows the joint's servo (both of them usable)."""
+        ids = {joint.servo_id for joint, _ in usable}
+        for joint, second in self.calibration.secondaries:
+            if not {joint.servo_id, second.servo_id} <= ids:
+                continue
+            who = _who(second.servo_id, joint.joint + SECONDARY_SUFFIX)
+            found = problems_of(bus, joint, second)
+            for problem in found:
+                self.add(Check("secondary", False, problem.message, hint=problem.hint,
+                               servo_id=second.servo_id, joint=joint.joint,
+                               remedies=(problem.remedy,) if problem.remedy else ()))
+            if not found:
+                mode = "Reverse" if second.reverse else "Normal"
+                self.add(Check("secondary", True, f"{who} follows servo {joint.servo_id} "
+                                                  f"(Secondary ID) in {mode} mode, as "
+                                                  "calibrated, and reads where it reads",
+                               servo_id=second.servo_id, joint=joint.joint,
+                               data={"follows": joint.servo_id, "reverse": second.reverse}))
 
     # -- 6. hardware errors ----------------------------------------------------------------
 
@@ -579,8 +604,9 @@ class Doctor:
             self.check_voltage(bus, usable)
             self.check_temperature(bus, usable)
             self.check_errors(bus, usable)
-            self.check_homing_offsets(bus, usable)
+            self.check_settings(bus, usable)
             self.check_multi_turn(bus, usable)
+            self.check_secondaries(bus, usable)
             self.check_round_trip(bus, usable)
         except ServokinError as error:
             # a check that cannot finish (the adapter unplugged half-way) is itself a finding
@@ -632,6 +658,10 @@ def diagnose(port: str, calibration: Calibration, *, opener: BusOpener | None = 
     """
     from .probe import opener_for
 
+    port = text(port, "port")
+    if not isinstance(calibration, Calibration):
+        raise UsageError(f"calibration must be a Calibration (load_calibration reads one), not "
+                         f"{shown_value(calibration)}")
     own = opener is None
     used = opener_for(port, purpose="doctor") if opener is None else opener
     doctor = Doctor(calibration, used, host=host if host is not None else adapters.Host(),

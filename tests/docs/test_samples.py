@@ -36,6 +36,9 @@ NOT_RUN = {
                                                    "samples, which run)",
     "servokin status --port /dev/pts/0": "part of the sim-port session above",
     "pytest -q test_center.py": "run by tests/sim/test_pytest_plugin.py",
+    "servokin stop --port /dev/ttyUSB0": "two processes at once, one of them holding a real "
+                                         "adapter (the e-stop against a holder runs in "
+                                         "tests/cli/test_estop_and_signals.py)",
     "servokin path thesis-rectangle.csv --speed-units-s 1 --save-plot docs/path-plot.png":
         "13 s of motion; the circle's path sample runs",
     "servokin --calibration thesis-arm-xl430.toml --port sim://replug move 2 5.5 2 --stream "
@@ -69,11 +72,18 @@ PER_COMMAND_VARYING = {
     "demo": [r"^(\s*\d+\s+(?:\w+\s+)?(?:ccd|jacobian)\s+\d+\s+[\d.]+\s+)[\d.]+",
              r"^((?:ccd|jacobian)\s+\d+/\d+\s+\d+\s+(?:\d+\.\d\s+)?)[\d.]+"],
     "calibrate": [r"\d+ readings in [\d.]+ s \(\d+ per second\)"],
-    "mirror": [r"\d+ cycles in [\d.]+ s: [\d.]+ Hz", r"lag [\d.]+ ms \(worst [\d.]+ ms\)"],
+    "mirror": [r"\d+ cycles in [\d.]+ s: [\d.]+ Hz", r"lag [\d.]+ ms \(worst [\d.]+ ms\)",
+               # a follower that carries its weight trails by what its servos' timing gives
+               r"within [\d.]+° of the leader \(worst: \w+\)"],
+    # the load a gripper servo reads when it stops, and where its friction stops it, as its
+    # timing gives them
+    "gripper": [r"(?<=\(load )\d+(?= %)", r"(?<=now at )\d+\.\d(?=%)"],
     "play": [r"(?<=°)\s+\d+\.\d\d$"],
     "plot": [r"\d+ readings \([\d.]+ per second", r"\d+ frames per second",
              r"\d+ samples dropped"],
     "doctor": [r"a read takes [\d.]+ ms \(median of 10, fastest [\d.]+ ms\)"],
+    # how long the servos took to read limp after the e-stop was asked
+    "stop": [r"\d+\.\d\d s after the stop was asked", r"acknowledged in \d+\.\d\d s"],
 }
 
 
