@@ -61,10 +61,12 @@ def joint_drive(joint) -> JointDrive:
         return JointDrive(ratio, None, None, 0.0, 0.0, 0.0)
     stall = stiffness = friction = 0.0
     for servo_spec in specs:
-        servo_stall = servo_spec.actuator.stall_torque_at(servo_spec.nominal_voltage)
+        actuator = servo_spec.actuator
+        assert actuator is not None                  # every spec was checked above
+        servo_stall = actuator.stall_torque_at(servo_spec.nominal_voltage)
         stall += servo_stall
         stiffness += default_loop(servo_spec).kp * servo_stall
-        friction += servo_spec.actuator.friction_nm
+        friction += actuator.friction_nm
     # friction per N·m of load stays the first servo's: each carries its share of the load
     return JointDrive(ratio, stall, stiffness, default_loop(spec).deadband, friction,
                       spec.actuator.friction_per_nm)

@@ -105,7 +105,7 @@ class SimOptions:
             baud = self.baud_for(i)
             if baud != FACTORY:
                 try:
-                    spec.baud_code(baud)
+                    spec.baud_code(int(baud))
                 except ValueError as error:
                     raise OptionError(f"baud: {error}") from None
         for i, _ in enumerate(self.ids):
@@ -122,15 +122,15 @@ class SimOptions:
             if plan.kind not in spec.fault_table:
                 raise OptionError(f"hw-error: {spec.name} has no fault {plan.kind!r}; it has "
                                   + ", ".join(spec.fault_table))
-        for servo_id, _ in self.objects:
-            if servo_id not in known:
-                raise OptionError(f"object: no servo at id {servo_id}")
-        for servo_id, value in self.homing_offsets:
-            if servo_id is not None and servo_id not in known:
-                raise OptionError(f"homing-offset: no servo at id {servo_id}")
+        for object_id, _ in self.objects:
+            if object_id not in known:
+                raise OptionError(f"object: no servo at id {object_id}")
+        for offset_id, value in self.homing_offsets:
+            if offset_id is not None and offset_id not in known:
+                raise OptionError(f"homing-offset: no servo at id {offset_id}")
             for i, other in enumerate(self.ids):
                 spec = self.spec_for(i)
-                if servo_id in (None, other) and (
+                if offset_id in (None, other) and (
                         "Homing_Offset" not in spec
                         or not spec.register("Homing_Offset").accepts(int(value))
                         or value != int(value)):
@@ -144,9 +144,9 @@ class SimOptions:
             if name not in spec or not spec.register(name).accepts(value):
                 raise OptionError(f"{option}: {value} is not a {name} a {spec.name} can hold")
         for name, pairs in (("voltage", self.voltages), ("temperature", self.temperatures)):
-            for servo_id, _ in pairs:
-                if servo_id is not None and servo_id not in known:
-                    raise OptionError(f"{name}: no servo at id {servo_id}")
+            for pair_id, _ in pairs:
+                if pair_id is not None and pair_id not in known:
+                    raise OptionError(f"{name}: no servo at id {pair_id}")
         if self.arm is not None:
             from .armload import ARMS
 
@@ -314,7 +314,7 @@ def parse_objects(text: str) -> tuple[tuple[int, float], ...]:
     pairs = parse_per_servo("object", text)
     if any(servo_id is None for servo_id, _ in pairs):
         raise OptionError(f"object: expected ID:TICK pairs (e.g. 6:2500), not {text!r}")
-    return tuple((int(servo_id), ticks) for servo_id, ticks in pairs)
+    return tuple((servo_id, ticks) for servo_id, ticks in pairs if servo_id is not None)
 
 
 def parse_registers(pairs: dict[str, str]) -> tuple[tuple[str, int, int], ...]:
@@ -344,11 +344,11 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         corrupt=parse_probability("corrupt", get("corrupt", "0")),
         late=parse_probability("late", get("late", "0")),
         late_ms=parse_number("late-ms", get("late-ms", "50"), maximum=MAX_DELAY_MS),
-        unplug_after=(parse_number("unplug-after", get("unplug-after"), int)
+        unplug_after=(parse_number("unplug-after", pairs["unplug-after"], int)
                       if get("unplug-after") not in (None, "") else None),
         echo=parse_flag("echo", get("echo", "0")),
         hw_errors=parse_hw_errors(get("hw-error", "")),
-        seed=parse_number("seed", get("seed"), int) if get("seed") not in (None, "") else None,
+        seed=parse_number("seed", pairs["seed"], int) if get("seed") not in (None, "") else None,
         latency_ms=parse_number("latency-ms", get("latency-ms", "0"), maximum=MAX_DELAY_MS),
     )
     return SimOptions(
@@ -363,7 +363,7 @@ def from_pairs(pairs: dict[str, str], *, protocol_default: str | None = "dxl2") 
         homing_offsets=parse_per_servo("homing-offset", get("homing-offset", "")),
         registers=parse_registers(pairs),
         faults=faults,
-        wire_timing=(parse_flag("wire-timing", get("wire-timing"))
+        wire_timing=(parse_flag("wire-timing", pairs["wire-timing"])
                      if get("wire-timing") is not None else None),
         physics=parse_flag("physics", physics) if physics is not None else None,
         payload_kg=(parse_number("payload", payload, maximum=MAX_PAYLOAD_KG)

@@ -149,6 +149,7 @@ def with_start_positions(url: str, positions: Mapping[int, tuple[str, int]]) -> 
         model_name, tick = positions.get(servo_id, (None, None))
         if model_name != spec.name or not spec.min_tick <= tick <= spec.max_tick:
             tick = spec.center_tick
+        assert tick is not None
         ticks.append(str(int(tick)))
     joiner = "&" if urllib.parse.urlsplit(url).query else ("" if url.endswith("?") else "?")
     return f"{url}{joiner}position={','.join(ticks)}"
@@ -198,6 +199,8 @@ class Serial(SerialBase):
     BAUDRATES = (4800, 9600, 14400, 19200, 38400, 57600, 76800, 115200, 128000, 230400,
                  250000, 460800, 500000, 576000, 921600, 1000000, 1152000, 2000000, 2500000,
                  3000000, 3500000, 4000000, 4500000)
+
+    is_open: bool                                    # set by SerialBase
 
     def __init__(self, *args, **kwargs) -> None:
         self.sim_bus: SimBus | None = None
@@ -274,7 +277,7 @@ class Serial(SerialBase):
             self._rx.append([data, arrives])
 
     def _check_plugged(self, what: str) -> None:
-        if self.sim_bus.unplugged:
+        if self.sim_bus is not None and self.sim_bus.unplugged:
             self._later.clear()
             raise SerialException(f"{what} failed: the simulated adapter was unplugged "
                                   f"(device disconnected)")
@@ -341,6 +344,7 @@ class Serial(SerialBase):
             raise PortNotOpenError()
         data = to_bytes(data)
         bus = self.sim_bus
+        assert bus is not None                       # an open port has its bus
         now = time.monotonic()
         try:
             deliveries = bus.exchange(data, now)
