@@ -212,7 +212,9 @@ def open_arm(port: str = DEFAULT_PORT, arm=DEFAULT_ARM, calibration=None, *,
     **options
         For :meth:`ArmController.open <servokin.controller.ArmController.open>`:
         ``speed_deg_s`` (default 30), ``rate_hz``, ``torque_off_on_exit``, ``retries``,
-        ``fault_patience_s``, ``bus_options``.
+        ``fault_patience_s``, ``bus_options``; ``compensation`` (offset the goals for the
+        sag the arm's weight predicts: default on when the arm has masses) and
+        ``payload_kg`` (what the tip carries); see :data:`OPEN_OPTIONS` for all.
 
     Returns
     -------
@@ -235,7 +237,7 @@ def open_arm(port: str = DEFAULT_PORT, arm=DEFAULT_ARM, calibration=None, *,
 #: What :func:`open_arm` passes on (:meth:`ArmController.open` and its constructor).
 OPEN_OPTIONS = frozenset({"speed_deg_s", "rate_hz", "settle_ticks", "torque_off_on_exit",
                           "fault_patience_s", "fault_patience_tries", "retries", "bus_options",
-                          "require_healthy", "clock", "sleep"})
+                          "require_healthy", "clock", "sleep", "compensation", "payload_kg"})
 
 
 def _load_lerobot_pair(arm, cal_file: Path, port: str | None):

@@ -91,3 +91,21 @@ def test_a_connected_arm(arm, call, named):
     assert named in str(caught.value)
     assert arm.present_deg() == pytest.approx(before, abs=0.2)       # nothing moved
     arm.motion.speed_deg_s = 30.0
+
+
+def test_open_arm_passes_on_every_option_the_controller_takes():
+    # open_arm names an unknown keyword itself, so its list must hold every keyword of
+    # ArmController.open and of the constructor it passes the rest to (compensation and
+    # payload_kg were refused once, which broke move --no-compensation)
+    import inspect
+
+    from servokin.api import OPEN_OPTIONS
+    from servokin.controller import ArmController
+
+    taken = set()
+    for function in (ArmController.open, ArmController.__init__):
+        taken |= {name for name, p in inspect.signature(function).parameters.items()
+                  if p.kind is p.KEYWORD_ONLY}
+    assert taken - {"recovery"} == set(OPEN_OPTIONS)
+    with open_arm(compensation=False, payload_kg=0.1) as controller:
+        assert controller.compensation is False and controller.payload_kg == 0.1
