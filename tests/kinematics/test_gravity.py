@@ -61,6 +61,8 @@ def _urdfs():
                        "so101.urdf", id="so101")
     yield pytest.param(ROOT / "calibration" / "koch-arm.toml", ROOT / "calibration" /
                        "koch.urdf", id="koch")
+    yield pytest.param(ROOT / "calibration" / "wx250s-arm.toml", ROOT / "calibration" /
+                       "wx250s.urdf", id="wx250s")
     for rel in OTHERS:
         yield pytest.param(None, rel, id=Path(rel).stem)
 
@@ -236,3 +238,110 @@ def test_masses_survive_conversion_to_toml():
         q = [rng.uniform(lo, hi) for lo, hi in arm.limits_rad]
         assert np.allclose(again.gravity_torques(q, 0.2), arm.gravity_torques(q, 0.2),
                            atol=1e-12)
+
+
+# -- the plain-float torques against their numpy reference ---------------------------------
+
+#: how far GravityModel.torques (plain floats) may be from reference_torques (numpy)
+FLOAT_TOLERANCE_NM = 1e-12
+
+
+def _shipped_arms_with_masses() -> list[Path]:
+    found = []
+    for path in sorted((ROOT / "calibration").glob("*.toml")):
+        try:
+            arm = load_arm(path)
+        except ConfigError:
+            continue                     # a calibration, not an arm file
+        if arm.has_masses:
+            found.append(path)
+    return found
+
+
+def _float_gap(model, q, payload_kg: float) -> float:
+    fast = model.torques(q, payload_kg)
+    return float(np.max(np.abs(fast - model.reference_torques(q, payload_kg))))
+
+
+def test_the_shipped_arms_with_masses_are_found():
+    assert {p.name for p in _shipped_arms_with_masses()} >= {
+        "so101-arm.toml", "koch-arm.toml", "wx250s-arm.toml"}
+
+
+@pytest.mark.parametrize("path", _shipped_arms_with_masses(), ids=lambda p: p.stem)
+def test_float_torques_equal_the_numpy_reference_on_shipped_arms(path):
+    from servokin.kinematics.gravity import GravityModel
+
+    arm = load_arm(path)
+    model = GravityModel(arm.spec)
+    rng = random.Random(11)
+    worst = 0.0
+    for k in range(300):
+        if k % 2:
+            q = [rng.uniform(lo, hi) for lo, hi in arm.limits_rad]
+        else:                            # anywhere, past the limits too
+            q = [rng.uniform(-4.0, 4.0) for _ in arm.joint_names]
+        worst = max(worst, _float_gap(model, q, (0.0, 0.25, 1.5)[k % 3]))
+    assert worst < FLOAT_TOLERANCE_NM
+    assert model.torque_list(arm.rest_rad) == list(model.torques(arm.rest_rad))
+
+
+def test_float_torques_equal_the_numpy_reference_on_the_stored_pinocchio_cases():
+    from servokin.kinematics.gravity import GravityModel
+
+    stored = json.loads(REFERENCE.read_text(encoding="utf-8"))
+    checked = 0
+    for entry in stored["arms"]:
+        model = GravityModel(load_arm(ROOT / "calibration" / entry["arm"]).spec)
+        for case in entry["cases"]:
+            assert _float_gap(model, case["q_rad"], case["payload_kg"]) < FLOAT_TOLERANCE_NM
+            reference = model.reference_torques(case["q_rad"], case["payload_kg"])
+            assert np.max(np.abs(reference - case["torques_nm"])) < TOLERANCE_NM
+            checked += 1
+    assert checked == 40
+
+
+def _random_tree(rng: random.Random, size: int) -> dict:
+    """An arm file's data: ``size`` joints in a random tree, slanted axes and frames, some
+    sliding, one following another (mimic), most carrying a mass; in centimetres."""
+    joints = []
+    for k in range(size):
+        axis = rng.choice([[0, 0, 1], [0, 0, -1], [1, 0, 0], [0, -1, 0],
+                           [rng.uniform(-1, 1) for _ in range(3)]])
+        joint = {"name": f"j{k}", "parent": "base" if k == 0 else f"j{rng.randrange(k)}",
+                 "axis": axis, "origin": [rng.uniform(-10, 10) for _ in range(3)]}
+        if rng.random() < 0.6:
+            joint["rpy_deg"] = [rng.uniform(-180, 180) for _ in range(3)]
+        if k and rng.random() < 0.25:
+            joint.update(kind="prismatic", limits=[-5.0, 5.0])
+        else:
+            joint["limits_deg"] = [-180, 180]
+        if rng.random() < 0.8:
+            joint.update(mass_kg=rng.uniform(0.05, 2.0),
+                         com=[rng.uniform(-5, 5) for _ in range(3)])
+        joints.append(joint)
+    follower = joints[-1]
+    if follower.get("kind") != "prismatic":
+        leader = next(j["name"] for j in joints[:-1] if j.get("kind") != "prismatic")
+        follower["mimic"] = {"joint": leader, "multiplier": -0.7, "offset": 0.2}
+    tip = {"name": "hand", "parent": joints[rng.randrange(size)]["name"],
+           "origin": [rng.uniform(-5, 5) for _ in range(3)]}
+    return {"name": "random-tree", "units": "cm", "tolerance": 0.1, "joints": joints,
+            "tips": [tip]}
+
+
+def test_float_torques_equal_the_numpy_reference_on_random_trees():
+    from servokin.kinematics import Arm
+    from servokin.kinematics.gravity import GravityModel
+
+    rng = random.Random(5)
+    slides = mimics = 0
+    for _ in range(40):
+        arm = Arm(parse_arm(_random_tree(rng, rng.randrange(2, 9))))
+        model = GravityModel(arm.spec)
+        slides += sum(j.kind == "prismatic" for j in arm.spec.joints)
+        mimics += sum(j.mimic is not None for j in arm.spec.joints)
+        for _ in range(20):
+            q = [rng.uniform(lo, hi) for lo, hi in arm.limits_rad]
+            assert _float_gap(model, q, rng.choice((0.0, 0.8))) < FLOAT_TOLERANCE_NM
+    assert slides and mimics                  # the cases the shipped arms lack were met
