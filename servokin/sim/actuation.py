@@ -15,7 +15,7 @@ both of the shaft's own count):
   at the duty limit (PWM limit, Torque Limit, or a protection's holding torque);
 * the motor at the output: ``τ = τs(V) (d - θ̇/ω0(V))`` (:mod:`servokin.servos.actuator`);
   the shaft moves when ``τ`` overcomes the load ``L`` (the arm's gravity, from
-  :mod:`.armload`) and the gearbox's friction ``F = f0 + μ|L|``, at the speed where they
+  :mod:`.armload`; the servos of one arm take their steps together, :mod:`.lockstep`) and the gearbox's friction ``F = f0 + μ|L|``, at the speed where they
   balance; it stands still while ``|τs d - L| <= F`` (so it stops where friction and the
   loop's pull meet: short of the goal by about ``L / (kp τs)``);
 * the gearbox's backlash: the encoder sits on the output, which hangs on the side of the play
@@ -147,6 +147,12 @@ class PhysicalMotion(IdealMotion):
 
     # -- motion ------------------------------------------------------------------------------
 
+    def driven_by_loop(self, mode: str, torque: bool) -> bool:
+        """Whether the firmware's position loop drives the shaft (otherwise it moves as the
+        ideal one does: torque off, wheel mode, a model without figures)."""
+        return (torque and mode in _POSITION_MODES and self.actuator is not None
+                and self.host is not None)
+
     def advance(self, dt: float, now: float, mode: str, target: float, torque: bool) -> None:
         if self.actuator is None or self.host is None:
             super().advance(dt, now, mode, target, torque)
@@ -159,27 +165,39 @@ class PhysicalMotion(IdealMotion):
             self.profile.put(self.position)
             self.duty = self.torque_out = 0.0
             self._over_s = self._overcurrent_s = 0.0
-            self._heat(dt)
+            self._heat(dt, self.effort())
             return
-        self.hand = None
         load = self.load
         stops = load.stops(self.host) if load is not None else None
         remaining = dt
-        profile = self.profile
         while remaining > 0.0:
             h = STEP_S if remaining > STEP_S else remaining
             remaining -= h
-            profile.advance(h, now, mode, target, True)
-            if (self.velocity == 0.0 and profile.velocity == 0.0 and self.loop.ki == 0.0
-                    and self._holds(profile.position, load)):
-                # standing, and friction holds it: nothing changes in the rest of the step
+            load_nm = load.torque_nm(self.host) if load is not None else 0.0
+            if self.substep(h, now, mode, target, load_nm, stops):
                 break
-            self._step(h, profile.position, profile.velocity, load, stops)
-        self._protections(dt)
-        self._heat(dt)
+        self.finish(dt)
 
-    def _load_nm(self, load: LoadSource | None) -> float:
-        return load.torque_nm(self.host) if load is not None else 0.0
+    def substep(self, h: float, now: float, mode: str, target: float, load_nm: float,
+                stops: tuple[float, float] | None) -> bool:
+        """One integration step of ``h`` seconds (at most :data:`STEP_S`) of a shaft the loop
+        drives (:meth:`driven_by_loop`), against ``load_nm`` (N m, toward fewer ticks of its
+        own count). Returns True when the shaft stands and friction holds it: then nothing
+        changes until the load or the goal does."""
+        self.hand = None
+        profile = self.profile
+        profile.advance(h, now, mode, target, True)
+        if (self.velocity == 0.0 and profile.velocity == 0.0 and self.loop.ki == 0.0
+                and self._holds(profile.position, load_nm)):
+            return True
+        self._step(h, profile.position, profile.velocity, load_nm, stops)
+        return False
+
+    def finish(self, dt: float) -> None:
+        """After the steps of ``dt`` seconds the loop drove: the protections and the heat."""
+        effort = self.effort()
+        self._protections(dt, effort)
+        self._heat(dt, effort)
 
     def _duty_limit(self) -> float:
         limit = self.loop.limit
@@ -196,14 +214,13 @@ class PhysicalMotion(IdealMotion):
             drive = math.copysign(loop.punch + loop.kp * magnitude, error)
         return drive + loop.ki * self.integral + (loop.kd + loop.kff) * setpoint_speed
 
-    def _holds(self, setpoint: float, load: LoadSource | None) -> bool:
+    def _holds(self, setpoint: float, load_nm: float) -> bool:
         """Whether the shaft, standing, stays where it is (friction takes what the loop's
         duty and the load leave): the duty and torque are brought up to date either way."""
         actuator = self.actuator
         assert actuator is not None
         limit = self._duty_limit()
         duty = max(-limit, min(limit, self._command(setpoint, 0.0)))
-        load_nm = self._load_nm(load)
         stall = actuator.stall_torque_at(self.host.health.voltage)
         self.duty, self.torque_out = duty, stall * duty
         friction = actuator.friction_nm + actuator.friction_per_nm * abs(load_nm)
@@ -217,8 +234,8 @@ class PhysicalMotion(IdealMotion):
                 self.play = play
                 self.position = self.motor + play
 
-    def _step(self, h: float, setpoint: float, setpoint_speed: float,
-              load: LoadSource | None, stops: tuple[float, float] | None) -> None:
+    def _step(self, h: float, setpoint: float, setpoint_speed: float, load_nm: float,
+              stops: tuple[float, float] | None) -> None:
         """Move the shaft for ``h`` seconds toward ``setpoint`` (explicit Euler: the loop's
         rate times ``h`` stays below 0.1 for every model here)."""
         actuator = self.actuator
@@ -227,7 +244,6 @@ class PhysicalMotion(IdealMotion):
         volts = self.host.health.voltage
         stall = actuator.stall_torque_at(volts)
         top = self._no_load_ticks_s * max(0.0, volts) / self._nominal_v
-        load_nm = self._load_nm(load)
         friction = actuator.friction_nm + actuator.friction_per_nm * abs(load_nm)
         limit = self._duty_limit()
         command = self._command(setpoint, setpoint_speed)
@@ -280,10 +296,10 @@ class PhysicalMotion(IdealMotion):
 
     # -- heat and protections ----------------------------------------------------------------
 
-    def _heat(self, dt: float) -> None:
+    def _heat(self, dt: float, effort: Effort | None) -> None:
+        """The winding's temperature after ``dt`` seconds at ``effort``'s current."""
         actuator, health = self.actuator, self.host.health
         assert actuator is not None
-        effort = self.effort()
         current = effort.current_a if effort is not None else 0.0
         steady = ROOM_C + current * current * actuator.winding_ohm * actuator.thermal_k_per_w
         temperature = health.temperature
@@ -294,7 +310,9 @@ class PhysicalMotion(IdealMotion):
             self._reported_c = degrees
             self.host.set_temperature(temperature)
 
-    def _protections(self, dt: float) -> None:
+    def _protections(self, dt: float, effort: Effort | None) -> None:
+        """The overload and over-current protections after ``dt`` seconds at ``effort``
+        (tripping leaves what the motor produced in the interval as it was)."""
         protect, host = self.protect, self.host
         if protect is None:
             return
@@ -304,7 +322,6 @@ class PhysicalMotion(IdealMotion):
                 self._trip_overload(protect)
         else:
             self._over_s = 0.0
-        effort = self.effort()
         if protect.overcurrent_a is not None and effort is not None \
                 and abs(effort.current_a) > protect.overcurrent_a:
             self._overcurrent_s += dt

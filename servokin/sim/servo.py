@@ -25,7 +25,8 @@ Motion: the shaft is the motion model's (:mod:`servokin.sim.motion`; the ideal o
 default, ``motion_class`` another). Positions cross between two frames: the shaft's own
 count (``actual``) and what Present Position reads (the rules' offset, direction and what the
 sensor can report); goals, objects and hands are given in present-position ticks and become
-shaft ticks here.
+shaft ticks here. The servos that carry one arm move together (:attr:`SimServo.lockstep`,
+:mod:`.lockstep`): bringing one of them up to now brings them all.
 
 The other parts: :mod:`.image` holds the bytes (and what survives a power cycle),
 :mod:`.writes` checks a write, :mod:`.readings` computes what the servo reports,
@@ -47,7 +48,7 @@ of every instruction packet it hears (:meth:`SimServo.heard_packet`).
 from __future__ import annotations
 
 import time
-from typing import Callable, Mapping
+from typing import TYPE_CHECKING, Callable, Mapping
 
 from ..servos import ModelSpec, Register
 from .health import Health
@@ -58,6 +59,9 @@ from .readings import Readings
 from .rules import GOAL_ITEMS, REFUSALS, FamilyRules, Refused, rules_for
 from .watchdog import TRIPPED, BusWatchdog
 from .writes import plan_write
+
+if TYPE_CHECKING:
+    from .lockstep import Lockstep
 
 __all__ = ["Clock", "ManualClock", "REFUSALS", "Refused", "SimServo", "offset_servo"]
 
@@ -109,6 +113,9 @@ class SimServo(ServoInstructions):
         self._set_raw = self.image.set
         self.motion = motion_class(float(spec.center_tick if position is None else position))
         self.motion.bind(self)
+        #: the servos this one moves with as one mechanical system (set by the arm's load,
+        #: :meth:`ArmLoad.attach <servokin.sim.armload.ArmLoad.attach>`), or None
+        self.lockstep: Lockstep | None = None
         self._t = clock()
         self._t0 = self._t
         self.health = Health(spec, spec.nominal_voltage if voltage is None else voltage,
@@ -221,13 +228,22 @@ class SimServo(ServoInstructions):
         return self._torque_reg == 1
 
     def _advance(self) -> None:
+        lockstep = self.lockstep
+        if lockstep is not None:
+            lockstep.advance_to(self._clock())
+        else:
+            self.advance_alone(self._clock())
+
+    def advance_alone(self, now: float) -> None:
+        """Move this servo's shaft, and nothing else, up to ``now`` (the Bus Watchdog
+        expiring on the way)."""
         dog = self._watchdog
         if dog is not None:
             due = dog.due(self.torque)
-            if due is not None and self._clock() >= due:
+            if due is not None and now >= due:
                 self._move(due)
                 self._trip_watchdog(dog, due)
-        self._move(self._clock())
+        self._move(now)
 
     def _move(self, now: float) -> None:
         dt = now - self._t
@@ -235,6 +251,33 @@ class SimServo(ServoInstructions):
             return
         self._t = now
         self.motion.advance(dt, now, self._mode, self._target, self._torque_reg == 1)
+
+    # -- what a lockstep (the servos of one arm, :mod:`.lockstep`) moves --------------------
+
+    @property
+    def time_s(self) -> float:
+        """The time (the servo's clock, seconds) its shaft has been moved up to."""
+        return self._t
+
+    def moved_to(self, now: float) -> None:
+        """The shaft was moved up to ``now`` from outside (by the servo's lockstep)."""
+        if now > self._t:
+            self._t = now
+
+    @property
+    def target_shaft_ticks(self) -> float:
+        """Where the goal puts the shaft, in ticks of its own count."""
+        return self._target
+
+    def watchdog_due(self) -> float | None:
+        """When the Bus Watchdog expires if no packet comes (None: it is not watching)."""
+        dog = self._watchdog
+        return None if dog is None else dog.due(self.torque)
+
+    def trip_watchdog(self, at: float) -> None:
+        """The Bus Watchdog expired at ``at`` (the shaft moved up to then)."""
+        if self._watchdog is not None:
+            self._trip_watchdog(self._watchdog, at)
 
     def _trip_watchdog(self, dog: BusWatchdog, at: float) -> None:
         """The Bus Watchdog expired at ``at``: the servo stops where it is."""
