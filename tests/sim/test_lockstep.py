@@ -14,6 +14,7 @@ from servokin.calibration import load_calibration
 from servokin.kinematics import load_arm
 from servokin.kinematics.gravity import GravityModel
 from servokin.sim.actuation import STEP_S, PhysicalMotion
+from servokin.sim.lockstep import MIN_ADVANCE_S
 from servokin.sim.options import build_bus, from_pairs
 from servokin.sim.port_mock import mock_bus_options
 from servokin.sim.servo import ManualClock, SimServo, offset_servo
@@ -134,3 +135,17 @@ def test_ideal_servos_and_servos_without_an_arm_move_on_their_own():
     alone = SimServo(tables.STS3215, 1, motion_class=PhysicalMotion)
     for servo in [*ideal.servos, *bare.servos, alone]:
         assert servo.lockstep is None
+
+
+def test_reads_closer_together_than_the_shortest_advance_lose_no_time():
+    clock = ManualClock()
+    calibration, servos, _ = arm_rig(SO101, clock)
+    send_goals(calibration, servos, 20.0)
+    for _ in range(200):                               # 40 µs apart: within one advance
+        clock.advance(MIN_ADVANCE_S * 0.4)
+        servos[2].read("Present_Position")
+        assert clock.now - MIN_ADVANCE_S < servos[5].time_s <= clock.now
+    clock.advance(MIN_ADVANCE_S)
+    servos[2].read("Present_Position")
+    assert all(s.time_s == clock.now for s in servos.values())
+    assert servos[2].moving                            # 8 ms of the move went by
