@@ -44,7 +44,8 @@ MAX_RATE_HZ = 1000.0            # more goals a second than any serial bus can ca
 #: What move_to passes on to the solver (servokin.kinematics.solve) besides the target, the
 #: tip, the solver and the start: its tolerances, budget, gain and the pose goal.
 SOLVE_OPTIONS = frozenset({"tol", "max_iter", "gain", "best_effort", "approach",
-                           "pitch_deg", "roll_deg", "approach_tol_deg"})
+                           "pitch_deg", "roll_deg", "approach_tol_deg", "orientation",
+                           "orientation_tol_deg", "priority", "weights"})
 DEFAULT_SETTLE_TICKS = 3        # a joint this close to its goal has arrived
 SETTLE_MARGIN_S = 2.0           # how long past the planned duration a move may take
 OBSERVE_PERIOD_S = 1 / 30       # present positions read while driving (faults, the live

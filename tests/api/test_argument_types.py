@@ -109,3 +109,17 @@ def test_open_arm_passes_on_every_option_the_controller_takes():
     assert taken - {"recovery"} == set(OPEN_OPTIONS)
     with open_arm(compensation=False, payload_kg=0.1) as controller:
         assert controller.compensation is False and controller.payload_kg == 0.1
+
+
+def test_move_to_passes_on_every_goal_option_of_solve():
+    # move_to names an unknown keyword itself; every keyword of solve() that it does not set
+    # itself must pass (the full orientation's were refused once, which broke move --rpy)
+    import inspect
+
+    from servokin.controller.motion import SOLVE_OPTIONS
+    from servokin.kinematics import solve
+
+    own = {"tip", "start_rad", "solver", "keep_path", "path", "limits"}
+    goal = {name for name, p in inspect.signature(solve).parameters.items()
+            if p.kind is p.KEYWORD_ONLY} - own
+    assert goal == set(SOLVE_OPTIONS)

@@ -78,3 +78,13 @@ def test_the_readme_is_a_front_page():
     text = README.read_text(encoding="utf-8")
     assert len(text.splitlines()) <= 300
     assert "](docs/README.md)" in text
+
+
+def test_every_tool_script_is_in_the_development_table():
+    # the benchmarks and reproductions under tools/ are how figures are obtained: each has a
+    # row saying what it measures
+    tools = DOCS.parent / "tools"
+    text = (DOCS / "development.md").read_text(encoding="utf-8")
+    rows = set(re.findall(r"^\| `tools/([\w.]+\.py)`", text, flags=re.M))
+    scripts = {p.name for p in tools.glob("*.py")}
+    assert scripts - rows == set(), "add a row to docs/development.md's tools table"
