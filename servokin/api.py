@@ -132,7 +132,7 @@ def load_arm_and_calibration(arm=DEFAULT_ARM, calibration=None, *, port: str | N
     -------
     (Arm, Calibration)
     """
-    from .calibration import is_lerobot_file
+    from .calibration.lerobot import is_lerobot_file
     from .kinematics import Arm, load_arm
 
     if not (arm is None or isinstance(arm, (str, os.PathLike, Arm))):
@@ -244,7 +244,7 @@ def _load_lerobot_pair(arm, cal_file: Path, port: str | None):
     """(arm, calibration) for a LeRobot calibration file. It names no servo models, so the
     arm's own calibration (as :func:`calibration_for_arm` finds it) gives them; without an
     arm, the arm is the shipped one whose calibration has the file's motor names."""
-    from .calibration import load_lerobot, read_lerobot
+    from .calibration.lerobot import load_lerobot, read_lerobot
     from .kinematics import Arm, load_arm
 
     arm_file: str | Path | None

@@ -254,7 +254,8 @@ def _done(cleanup: Callable[[], None] | None) -> None:
 
 
 def run_calibrate(args) -> int:
-    from ..calibration import is_lerobot_file, load_calibration, save_calibration
+    from ..calibration import load_calibration, save_calibration
+    from ..calibration.lerobot import is_lerobot_file
     from ..workflows.calibration_wizard import CalibrationWizard
 
     if (args.from_lerobot or args.to_lerobot) and args.simulate_hand:
@@ -395,7 +396,8 @@ def _unit_label(joint) -> str:
 
 
 def run_from_lerobot(args) -> int:
-    from ..calibration import is_lerobot_file, load_calibration, save_calibration
+    from ..calibration import load_calibration, save_calibration
+    from ..calibration.lerobot import is_lerobot_file
 
     source = Path(args.from_lerobot).expanduser()
     if not is_lerobot_file(source):
@@ -433,7 +435,7 @@ def run_from_lerobot(args) -> int:
 
 
 def run_to_lerobot(args) -> int:
-    from ..calibration import save_lerobot
+    from ..calibration.lerobot import save_lerobot
     from .session import open_plain_bus
 
     arm, calibration = load_arm_and_calibration(args)

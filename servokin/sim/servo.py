@@ -53,8 +53,9 @@ from typing import TYPE_CHECKING, Callable, Mapping
 from ..servos import ModelSpec, Register
 from .health import Health
 from .image import ControlImage
+from .handling import ServoHands
 from .instructions import ServoInstructions
-from .motion import HandSweep, IdealMotion
+from .motion import IdealMotion
 from .readings import Readings
 from .rules import GOAL_ITEMS, REFUSALS, FamilyRules, Refused, rules_for
 from .watchdog import TRIPPED, BusWatchdog
@@ -87,7 +88,7 @@ class ManualClock:
         return self.now
 
 
-class SimServo(ServoInstructions):
+class SimServo(ServoInstructions, ServoHands):
     """A simulated servo of model ``spec`` at ``servo_id`` (any value 0..253, duplicates on a
     bus allowed), answering at ``baud`` bits per second (``None``: the model's factory rate).
     ``position`` is the present position at power-on (default: the centre tick); ``voltage``
@@ -334,48 +335,6 @@ class SimServo(ServoInstructions):
         if self._mode not in ("position", "extended"):
             return 0.0
         return self._direction * self.motion.pressing_ticks(self._target)
-
-    # -- objects and hands -----------------------------------------------------------------
-
-    def place_object(self, ticks: float) -> None:
-        """Put an object at present position ``ticks`` that the shaft cannot pass: it stays on
-        the side it is on now (a gripper closing on what lies between its jaws). A servo
-        driven against it stops there and presses: its load grows with the distance to its
-        goal (as a position controller's effort does), up to the full 100 %."""
-        self._advance()
-        self.motion.place_object(self.shaft_ticks_for(ticks))
-
-    def remove_object(self) -> None:
-        self.motion.remove_object()
-
-    @property
-    def object_ticks(self) -> float | None:
-        """Where the object is (present-position ticks), or None."""
-        obstacle = self.motion.obstacle
-        if obstacle is None:
-            return None
-        return self._direction * obstacle[0] + self._offset
-
-    def set_position(self, ticks: float) -> None:
-        """Move the shaft from outside (a hand moving the arm) so that it reads ``ticks``.
-        Only with torque off: a servo holding its position does not give way."""
-        if self.torque:
-            raise RuntimeError(f"servo {self.id}: torque is on, it holds its position")
-        self._advance()
-        self.motion.put(self.shaft_ticks_for(ticks))
-        self._target = self.shaft_ticks_for(self._goal)
-
-    def sweep(self, start_ticks: float, end_ticks: float, seconds: float) -> None:
-        """A hand turns the shaft from where it reads ``start_ticks`` to where it reads
-        ``end_ticks`` over ``seconds`` (from now, at an even pace); only with torque off, and
-        it lets go when the torque comes on."""
-        if self.torque:
-            raise RuntimeError(f"servo {self.id}: torque is on, it holds its position")
-        self._advance()
-        start = self.shaft_ticks_for(start_ticks)
-        end = start + self._direction * (float(end_ticks) - float(start_ticks))
-        now = self._clock()
-        self.motion.sweep(HandSweep(now, now + max(0.0, float(seconds)), start, end))
 
     # -- faults ----------------------------------------------------------------------------
 

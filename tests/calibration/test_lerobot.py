@@ -9,8 +9,8 @@ import random
 import pytest
 
 from helpers import LEROBOT_FOLLOWER, SIX_JOINTS, run_cli, write_six_arm
-from servokin.calibration import (lerobot_json, load_calibration, load_lerobot, parse_lerobot,
-                                  save_calibration)
+from servokin.calibration import load_calibration, save_calibration
+from servokin.calibration.lerobot import lerobot_json, load_lerobot, parse_lerobot
 from servokin.controller import ArmController
 from servokin.errors import ConfigError, HomingOffsetMismatchError
 from servokin.kinematics import load_arm

@@ -8,6 +8,7 @@ import tomllib
 import pytest
 
 from servokin import calibration as cal
+from servokin.calibration import lerobot
 from servokin.errors import ConfigError
 
 BASE = """\
@@ -123,7 +124,7 @@ def test_a_secondary_of_another_protocol_or_resolution_is_refused():
 
 def test_the_lerobot_export_says_the_second_servo_is_not_in_it():
     c = parse("secondary = { id = 3 }\n")
-    export = cal.lerobot_json(c, homing_offsets={1: 0, 2: 0})
+    export = lerobot.lerobot_json(c, homing_offsets={1: 0, 2: 0})
     assert set(export.data) == {"waist", "shoulder"}
     assert "second servo (id 3)" in export.differences["shoulder"]
 
@@ -132,7 +133,7 @@ def test_a_lerobot_file_takes_the_second_servo_from_its_template():
     template = parse("secondary = { id = 3 }\n")
     data = {name: {"id": i, "drive_mode": 0, "homing_offset": 0, "range_min": 900,
                    "range_max": 3000} for name, i in (("waist", 1), ("shoulder", 2))}
-    c = cal.parse_lerobot(data, template)
+    c = lerobot.parse_lerobot(data, template)
     assert c.joint("shoulder").secondary == template.joint("shoulder").secondary
     assert c.servo_ids == (1, 2, 3)
 

@@ -26,7 +26,7 @@ def test_a_motor_named_twice_in_a_lerobot_file_is_named(tmp_path):
     twice = text.replace('{\n', '{\n    "elbow_flex": {"id": 9, "drive_mode": 0, "homing_offset": '
                                '0, "range_min": 10, "range_max": 20},\n', 1)
     json_file.write_text(twice, encoding="utf-8")
-    from servokin.calibration import load_lerobot
+    from servokin.calibration.lerobot import load_lerobot
 
     with pytest.raises(ConfigError, match="'elbow_flex' is given twice") as caught:
         load_lerobot(json_file, load_calibration(template), load_arm(arm_file))
@@ -74,7 +74,7 @@ def test_ik_targets_with_a_bom(capsys, tmp_path):
 def test_a_lerobot_file_with_a_bom_reads(tmp_path):
     arm_file, template, json_file = write_six_arm(tmp_path)
     json_file.write_text(BOM + json_file.read_text(encoding="utf-8"), encoding="utf-8")
-    from servokin.calibration import load_lerobot
+    from servokin.calibration.lerobot import load_lerobot
 
     calibration = load_lerobot(json_file, load_calibration(template), load_arm(arm_file))
     assert calibration.joint_names[0] == "shoulder_pan"

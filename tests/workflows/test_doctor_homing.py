@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from helpers import write_six_arm
-from servokin.calibration import load_calibration, load_lerobot
+from servokin.calibration import load_calibration
+from servokin.calibration.lerobot import load_lerobot
 from servokin.cli.hardware import arm_sim_bus
 from servokin.kinematics import load_arm
 from servokin.workflows.doctor import Doctor

@@ -9,7 +9,8 @@ import json
 import pytest
 
 from helpers import run_cli, write_six_arm
-from servokin.calibration import load_calibration, load_lerobot
+from servokin.calibration import load_calibration
+from servokin.calibration.lerobot import load_lerobot
 from servokin.controller import ArmController
 from servokin.errors import UsageError
 from servokin.kinematics import load_arm

@@ -9,7 +9,8 @@ import json
 import pytest
 
 from helpers import LEROBOT_FOLLOWER, run_cli, write_six_arm
-from servokin.calibration import load_calibration, parse_lerobot
+from servokin.calibration import load_calibration
+from servokin.calibration.lerobot import parse_lerobot
 from servokin.controller import ArmController
 from servokin.errors import PortError
 from servokin.kinematics import load_arm
