@@ -241,6 +241,9 @@ XM540_W270 = _x_series(
     indirect=tuple((f"External_Port_Data_{n}", 150 + 2 * n, 2, "RW", 0) for n in (1, 2, 3))
     + _INDIRECT_56,
     memory_size=662, max_speed_rpm=30.0, nominal_voltage=12.0,
+    # 10.6 N m at 12.0 V, 4.4 A; backlash 15 arcmin (e-Manual, XM540-W270-T/R, Specifications)
+    actuator=Actuator(10.6, 4.4, 12.0, backlash_deg=0.25, friction_nm=0.424,
+                      source=_X_SOURCE),
     datasheet="ROBOTIS e-Manual, XM540-W270-T/R, Control Table")
 
 _ACCELERATION_LIMIT = (("Acceleration_Limit", 40, 4, "RW", 32767,

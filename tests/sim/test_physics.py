@@ -243,3 +243,12 @@ def test_a_sagging_servo_reads_the_same_through_the_vendor_sdk():
         assert load == int.from_bytes(raw, "little") and load & 0x3FF > 200
     finally:
         BUSES.remove("physics-sdk")
+
+
+def test_every_servo_model_has_its_actuator_figures():
+    # physics needs a model's stall torque; one without (the XM540-W270, added after the
+    # physics round) moved as an ideal servo and was left out of the controller's load model
+    from servokin import servos
+
+    missing = [name for name, spec in servos.MODELS.items() if spec.actuator is None]
+    assert missing == []
