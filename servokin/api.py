@@ -330,7 +330,13 @@ def _says_protocol(path: Path) -> bool:
 
 
 def _is_shipped(path: Path) -> bool:
+    """A shipped arm file: in the shipped folder, or a byte-for-byte copy of the shipped file
+    of its name (the source checkout's ``calibration/`` folder, found from the current folder
+    when servokin is installed from it without ``-e``)."""
     try:
-        return path.resolve().parent == shipped_dir().resolve()
+        if path.resolve().parent == shipped_dir().resolve():
+            return True
+        shipped = shipped_dir() / path.name
+        return shipped.is_file() and shipped.read_bytes() == path.read_bytes()
     except OSError:
         return False
