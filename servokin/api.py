@@ -330,13 +330,17 @@ def _says_protocol(path: Path) -> bool:
 
 
 def _is_shipped(path: Path) -> bool:
-    """A shipped arm file: in the shipped folder, or a byte-for-byte copy of the shipped file
-    of its name (the source checkout's ``calibration/`` folder, found from the current folder
-    when servokin is installed from it without ``-e``)."""
+    """A shipped arm file: in the shipped folder, or in the ``calibration/`` folder of a
+    servokin source tree (beside its ``servokin/`` package), which is where the shipped files
+    come from: installed without ``-e`` and run in the checkout, ``calibration/thesis-arm.toml``
+    is found there, from the current folder, rather than in the installed copy. A copy of a
+    shipped arm anywhere else is the user's own."""
     try:
-        if path.resolve().parent == shipped_dir().resolve():
+        folder = path.resolve().parent
+        if folder == shipped_dir().resolve():
             return True
-        shipped = shipped_dir() / path.name
-        return shipped.is_file() and shipped.read_bytes() == path.read_bytes()
+        return (folder.name == "calibration"
+                and (folder.parent / "servokin" / "__init__.py").is_file()
+                and (folder.parent / "servokin" / "resources.py").is_file())
     except OSError:
         return False

@@ -60,23 +60,26 @@ def test_a_named_bus_speaks_what_its_servos_speak():
         BUSES.remove("feetech-arm")
 
 
-def test_a_copy_of_the_shipped_arm_takes_the_shipped_default(tmp_path, monkeypatch):
+def test_the_checkouts_own_arm_takes_the_shipped_default(tmp_path, monkeypatch):
     # installed without -e and run in the source checkout, "calibration/thesis-arm.toml" is
     # the checkout's copy, not the installed one: `servokin demo` asked which calibration
-    # went with it (the README's first command failed in CI)
+    # went with it (the README's first command failed in CI). A copy elsewhere is the user's
+    # own arm and still asks (test_open_arm.py).
     import servokin.api as api
     from servokin.resources import shipped_dir
 
     installed = tmp_path / "site" / "_calibration"
-    checkout = tmp_path / "checkout" / "calibration"
-    for folder in (installed, checkout):
+    checkout = tmp_path / "checkout"
+    elsewhere = tmp_path / "mine" / "calibration"
+    for folder in (installed, checkout / "calibration", elsewhere):
         folder.mkdir(parents=True)
         for name in ("thesis-arm.toml", "thesis-arm-xl430.toml", "thesis-arm-sts3215.toml"):
             (folder / name).write_bytes((shipped_dir() / name).read_bytes())
+    (checkout / "servokin").mkdir()
+    for name in ("__init__.py", "resources.py"):
+        (checkout / "servokin" / name).write_text("")
     monkeypatch.setattr(api, "shipped_dir", lambda: installed)
-    chosen = api.calibration_for_arm(checkout / "thesis-arm.toml")
-    assert chosen == checkout / "thesis-arm-xl430.toml"
-    (checkout / "thesis-arm.toml").write_text("# edited\n" + (shipped_dir() / "thesis-arm.toml")
-                                              .read_text())
+    chosen = api.calibration_for_arm(checkout / "calibration" / "thesis-arm.toml")
+    assert chosen == checkout / "calibration" / "thesis-arm-xl430.toml"
     with pytest.raises(ConfigError, match="which calibration goes with this arm"):
-        api.calibration_for_arm(checkout / "thesis-arm.toml")      # your own arm: you choose
+        api.calibration_for_arm(elsewhere / "thesis-arm.toml")
