@@ -38,7 +38,7 @@ from .calibration import Calibration, load_calibration
 from .errors import ConfigError, Remedy, UsageError
 from .fileio import read_toml
 from .portspec import port_spec
-from .resources import resolve, shipped_dir
+from .resources import is_shipped, resolve, shipped_dir
 
 DEFAULT_PORT = "mock://"
 DEFAULT_ARM = "thesis-arm.toml"
@@ -104,7 +104,7 @@ def calibration_for_arm(arm_file: PathLike, protocol: str | None = None) -> Path
         if len(chosen) == 1:
             return chosen[0]
     default = SHIPPED_DEFAULT_CALIBRATIONS.get(arm_file.name)
-    if default and _is_shipped(arm_file):
+    if default and is_shipped(arm_file):
         for path in chosen:
             if path.name == default:
                 return path
@@ -327,20 +327,3 @@ def _says_protocol(path: Path) -> bool:
         return "protocol" in read_toml(path)
     except ConfigError:
         return True             # a broken calibration is still a candidate: loading says why
-
-
-def _is_shipped(path: Path) -> bool:
-    """A shipped arm file: in the shipped folder, or in the ``calibration/`` folder of a
-    servokin source tree (beside its ``servokin/`` package), which is where the shipped files
-    come from: installed without ``-e`` and run in the checkout, ``calibration/thesis-arm.toml``
-    is found there, from the current folder, rather than in the installed copy. A copy of a
-    shipped arm anywhere else is the user's own."""
-    try:
-        folder = path.resolve().parent
-        if folder == shipped_dir().resolve():
-            return True
-        return (folder.name == "calibration"
-                and (folder.parent / "servokin" / "__init__.py").is_file()
-                and (folder.parent / "servokin" / "resources.py").is_file())
-    except OSError:
-        return False

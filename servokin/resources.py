@@ -34,6 +34,23 @@ def shipped_dir() -> Path:
         raise
 
 
+def is_shipped(path: str | Path) -> bool:
+    """Whether ``path`` is one of the files servokin ships: in :func:`shipped_dir`, or in the
+    ``calibration/`` folder of a servokin source tree (beside its ``servokin/`` package),
+    which is where the shipped files come from. Installed without ``-e`` and run in the
+    checkout, ``calibration/thesis-arm.toml`` is found there, from the current folder, rather
+    than in the installed copy. A copy of a shipped file anywhere else is the user's own."""
+    try:
+        folder = Path(path).resolve().parent
+        if folder == shipped_dir().resolve():
+            return True
+        return (folder.name == "calibration"
+                and (folder.parent / "servokin" / "__init__.py").is_file()
+                and (folder.parent / "servokin" / "resources.py").is_file())
+    except OSError:
+        return False
+
+
 def shipped_files() -> list[str]:
     """Names of the shipped files, sorted."""
     return sorted(p.name for p in shipped_dir().iterdir()

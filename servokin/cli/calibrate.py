@@ -212,7 +212,7 @@ def default_output(args, arm) -> Path:
     is the user's own (recalibrating it), else ``<arm>-calibration.toml`` beside the user's own
     arm file (where ``--arm`` alone finds it), else in the current folder (never among the
     shipped files)."""
-    from .lineinput import is_shipped
+    from ..resources import is_shipped
 
     if args.calibration:
         own = resolve(args.calibration, what="calibration file")
@@ -371,7 +371,7 @@ def _keep_measurement(calibration, comment: str, output: Path, error: ServokinEr
 def _arm_key(arm, output: Path) -> str:
     """The ``arm`` key of a converted file: a shipped arm by its name, another by its path
     relative to the new file's folder."""
-    from .lineinput import is_shipped
+    from ..resources import is_shipped
 
     arm_file = Path(arm.path)
     if is_shipped(arm_file):

@@ -23,7 +23,7 @@ from typing import NoReturn
 from ..errors import ServokinError, UsageError
 from ..fileio import output_target
 from .output import shown
-from ..resources import shipped_dir
+from ..resources import is_shipped
 
 _EOF = object()
 _POLL_S = 0.1  # how often a blocking wait wakes up, so Ctrl-C is seen promptly
@@ -101,14 +101,6 @@ class LineReader:
     def interactive(self) -> bool:
         isatty = getattr(self.stream, "isatty", None)
         return bool(isatty and isatty())
-
-
-def is_shipped(path: Path) -> bool:
-    """Whether ``path`` is one of the files servokin ships (in ``calibration/``)."""
-    try:
-        return path.resolve().parent == shipped_dir().resolve()
-    except OSError:
-        return False
 
 
 def _check_writable(folder: Path) -> None:

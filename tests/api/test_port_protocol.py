@@ -66,6 +66,7 @@ def test_the_checkouts_own_arm_takes_the_shipped_default(tmp_path, monkeypatch):
     # went with it (the README's first command failed in CI). A copy elsewhere is the user's
     # own arm and still asks (test_open_arm.py).
     import servokin.api as api
+    from servokin import resources
     from servokin.resources import shipped_dir
 
     installed = tmp_path / "site" / "_calibration"
@@ -78,7 +79,7 @@ def test_the_checkouts_own_arm_takes_the_shipped_default(tmp_path, monkeypatch):
     (checkout / "servokin").mkdir()
     for name in ("__init__.py", "resources.py"):
         (checkout / "servokin" / name).write_text("")
-    monkeypatch.setattr(api, "shipped_dir", lambda: installed)
+    monkeypatch.setattr(resources, "shipped_dir", lambda: installed)
     chosen = api.calibration_for_arm(checkout / "calibration" / "thesis-arm.toml")
     assert chosen == checkout / "calibration" / "thesis-arm-xl430.toml"
     with pytest.raises(ConfigError, match="which calibration goes with this arm"):
